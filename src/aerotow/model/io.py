@@ -1,0 +1,115 @@
+"""Team descriptions from YAML, validated once at the edge.
+
+Format (every key but ``payload.mass`` and ``payload.attachments`` is optional)::
+
+    name: square
+    payload:
+      mass: 0.4                     # kg
+      attachments: [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]   # body frame, m
+      com: [0.5, 0.5, 0]            # default: centroid of the uniform plate
+      inertia: [[..], [..], [..]]   # about com, kg m^2; default: uniform plate
+    cables:
+      length: 1.0                   # one value for all, or one per attachment point, m
+    robots:
+      mass: 0.5                     # kg
+      radius: 0.3                   # bounding sphere, m
+    gravity: 9.81                   # m/s^2
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from aerotow.errors import AerotowError, fmt
+from aerotow.model.payload import Payload
+from aerotow.model.team import GRAVITY, Robot, Team
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class PayloadSpec(_Strict):
+    mass: float
+    attachments: list[Vec3] = Field(min_length=2)
+    com: Vec3 | None = None
+    inertia: list[Vec3] | None = Field(default=None, min_length=3, max_length=3)
+
+
+class CableSpec(_Strict):
+    length: float | list[float] = 1.0
+
+
+class RobotSpec(_Strict):
+    mass: float = 0.5
+    radius: float = 0.3
+
+
+class TeamSpec(_Strict):
+    name: str = "team"
+    payload: PayloadSpec
+    cables: CableSpec = CableSpec()
+    robots: RobotSpec = RobotSpec()
+    gravity: float = GRAVITY
+
+
+def _pydantic_message(err: ValidationError, source: str) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
+    value = first.get("input")
+    shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
+    if len(shown) > 80:
+        shown = shown[:77] + "..."
+    return f"{source}: {loc} = {shown}: {first['msg']}"
+
+
+def team_from_dict(data: object, source: str = "team") -> Team:
+    """Build a validated ``Team`` from parsed YAML/JSON data."""
+    if not isinstance(data, dict):
+        raise AerotowError(f"{source}: top level must be a mapping with a 'payload' key")
+    try:
+        spec = TeamSpec.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(_pydantic_message(err, source)) from None
+    p = spec.payload
+    att = np.array(p.attachments, dtype=float)
+    try:
+        if p.inertia is None:
+            if att.shape[0] < 3:
+                raise AerotowError(
+                    f"{source}: payload.inertia is required for fewer than 3 attachment points")
+            payload = Payload.plate(att, p.mass, None if p.com is None else np.array(p.com), spec.name)
+        else:
+            com = att.mean(axis=0) if p.com is None else np.array(p.com, dtype=float)
+            payload = Payload(att, p.mass, com, np.array(p.inertia, dtype=float), spec.name)
+        lengths = np.asarray(spec.cables.length, dtype=float)
+        robot = Robot(spec.robots.mass, spec.robots.radius)
+        return Team(payload, lengths, (robot,), spec.gravity)
+    except AerotowError as err:
+        if str(err).startswith(source):
+            raise
+        raise AerotowError(f"{source}: {err}") from None
+
+
+def load_team(path: str | Path) -> Team:
+    """Read a team YAML file; every problem is reported as one ``AerotowError`` line."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or "cannot parse"
+        raise AerotowError(f"{path}: malformed YAML{where}: {problem}") from None
+    return team_from_dict(data, str(path))

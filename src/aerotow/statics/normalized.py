@@ -1,0 +1,219 @@
+"""The paper's frame B and normalized coordinates for three-robot teams (Sect. II-B, III-A).
+
+Frame B: origin at P1, x toward P2, z the attachment-plane normal on the payload's +z side (the side
+the robots are on), y = z x x. In B, P1 = 0, P2 = (a2, 0, 0), P3 = (a3, b3, 0); b3 may be negative
+when the attachment points run clockwise, which the paper's ``y3 > 0`` excludes and we do not.
+
+Normalized coordinates q_hat_i = (x_hat_i, y_hat_i, 1) give the cable direction from P_i in B,
+scaled to unit height above the plane; the robot sits at q~_i = l_i q_hat_i / |q_hat_i| + P_i.
+
+Closed form of (6)
+------------------
+Write G = m g R_WB^T e3 (the cable force total in B) and mu_i = lambda_i / |q_hat_i|. Equilibrium
+sum_i mu_i q_hat_i = G and sum_i mu_i P_i x q_hat_i = c x G (moments about P1, c = C in B) reads,
+row by row, with P_i = (a_i, b_i, 0):
+
+    z force:   mu1 + mu2 + mu3           = G_z
+    x moment:  sum mu_i b_i              = c_y G_z - c_z G_y
+    y moment:  sum mu_i a_i              = c_x G_z - c_z G_x
+    x force:   sum mu_i x_hat_i          = G_x
+    y force:   sum mu_i y_hat_i          = G_y
+    z moment:  sum mu_i (a_i y_hat_i - b_i x_hat_i) = c_x G_y - c_y G_x
+
+The first three do not involve the normalized coordinates: mu is G_z times the barycentric
+coordinates, in the attachment triangle, of the point where the line of gravity through C pierces
+the attachment plane. So positive tensions exist at a pose exactly when that point is inside the
+triangle, and then every choice of (x_hat1, y_hat1, y_hat2) gives positive tensions. The last three
+are linear in (x_hat2, x_hat3, y_hat3) given (x_hat1, y_hat1, y_hat2):
+
+    y_hat3 = (G_y - mu1 y_hat1 - mu2 y_hat2) / mu3
+    x_hat3 = (mu2 a2 y_hat2 + mu3 a3 y_hat3 - (c_x G_y - c_y G_x)) / (mu3 b3)
+    x_hat2 = (G_x - mu1 x_hat1 - mu3 x_hat3) / mu2
+
+an affine map, which is what makes workspace maps cheap. Tensions are lambda_i = mu_i |q_hat_i|.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerotow.errors import AerotowError, fail, fmt, require_finite
+from aerotow.model.payload import Payload
+from aerotow.model.team import Team
+
+
+@dataclass(frozen=True)
+class PaperFrame:
+    """Frame B of a three-point payload.
+
+    origin: (3,) P1 in body coordinates, m. rotation: (3, 3) R_bB, columns are B's axes in body
+    coordinates. attachments: (3, 3) P_i in B (rows), m. com: (3,) C in B, m.
+    """
+
+    origin: np.ndarray
+    rotation: np.ndarray
+    attachments: np.ndarray
+    com: np.ndarray
+
+
+def paper_frame(payload: Payload) -> PaperFrame:
+    """Frame B for a payload with exactly three attachment points."""
+    if payload.n != 3:
+        raise AerotowError(
+            f"payload.attachments: has {payload.n} points; the closed form (normalized coordinates) "
+            "needs exactly 3; use the tension allocation for other n")
+    P = payload.attachments
+    x = P[1] - P[0]
+    x /= np.linalg.norm(x)
+    z = payload.normal - (payload.normal @ x) * x
+    z /= np.linalg.norm(z)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z], axis=1)
+    att = (P - P[0]) @ R
+    # Exact zeros by construction of B; rounding would otherwise leak 1e-17 terms into (6).
+    att[0] = 0.0
+    att[1, 1:] = 0.0
+    att[2, 2] = 0.0
+    com = (payload.com - P[0]) @ R
+    return PaperFrame(P[0].copy(), R, att, com)
+
+
+@dataclass(frozen=True)
+class AffineNormalized:
+    """Solution of (6) at a batch of poses as an affine map.
+
+    mu: (..., 3) tension per unit |q_hat_i|, N. A: (..., 3, 3), b: (..., 3) with
+    (x_hat2, x_hat3, y_hat3) = A @ (x_hat1, y_hat1, y_hat2) + b. R_WB: (..., 3, 3) B to world.
+    P1_world: (..., 3) world position of P1, m.
+    """
+
+    mu: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    R_WB: np.ndarray
+    P1_world: np.ndarray
+
+
+def affine_normalized(team: Team, position: np.ndarray, rotation: np.ndarray) -> AffineNormalized:
+    """Closed-form coefficients of (6) for a batch of poses.
+
+    position: (..., 3) centre of mass, world, m. rotation: (..., 3, 3) body to world.
+    Fails with a one-line error if a pose tips the attachment plane over, or if the line of gravity
+    misses the attachment triangle (no positive tensions exist at that pose).
+    """
+    frame = paper_frame(team.payload)
+    position = require_finite("pose.position", position)
+    rotation = require_finite("pose.rotation", rotation)
+    R_WB = rotation @ frame.rotation
+    G = team.weight * R_WB[..., 2, :]  # m g R_WB^T e3, the cable force total in B
+    if np.any(G[..., 2] <= 0):
+        idx = np.unravel_index(np.argmin(G[..., 2]), G.shape[:-1])
+        fail("pose", np.asarray(rotation)[idx], "the attachment plane faces down (the payload is flipped)")
+    (a1, b1), (a2, _), (a3, b3) = frame.attachments[:, :2]
+    c = frame.com
+    M3 = np.array([[1.0, 1.0, 1.0], [a1, a2, a3], [b1, 0.0, b3]])
+    rhs = np.stack([G[..., 2], c[0] * G[..., 2] - c[2] * G[..., 0], c[1] * G[..., 2] - c[2] * G[..., 1]],
+                   axis=-1)
+    mu = np.linalg.solve(M3, rhs[..., None])[..., 0]
+    if np.any(mu <= 0):
+        idx = np.unravel_index(np.argmin(mu.min(axis=-1)), mu.shape[:-1])
+        w = mu[idx] / G[idx + (2,)]
+        raise AerotowError(
+            f"pose = {fmt(np.asarray(position)[idx])}: the line of gravity through the centre of mass "
+            f"misses the attachment triangle (barycentric weights {fmt(w)}), so some cable would have "
+            "to push; no positive tensions exist at this orientation")
+    mu1, mu2, mu3 = mu[..., 0], mu[..., 1], mu[..., 2]
+    Mz = c[0] * G[..., 1] - c[1] * G[..., 0]
+    A = np.zeros(mu.shape[:-1] + (3, 3))
+    bvec = np.zeros(mu.shape)
+    # y_hat3 row
+    A[..., 2, 1] = -mu1 / mu3
+    A[..., 2, 2] = -mu2 / mu3
+    bvec[..., 2] = G[..., 1] / mu3
+    # x_hat3 row: substitute y_hat3
+    k = a3 / b3
+    A[..., 1, 1] = k * A[..., 2, 1]
+    A[..., 1, 2] = mu2 * a2 / (mu3 * b3) + k * A[..., 2, 2]
+    bvec[..., 1] = k * bvec[..., 2] - Mz / (mu3 * b3)
+    # x_hat2 row: substitute x_hat3
+    A[..., 0, 0] = -mu1 / mu2
+    A[..., 0, 1] = -mu3 / mu2 * A[..., 1, 1]
+    A[..., 0, 2] = -mu3 / mu2 * A[..., 1, 2]
+    bvec[..., 0] = (G[..., 0] - mu3 * bvec[..., 1]) / mu2
+    # World position of P1 = r + R_WB (0 - c_B)
+    P1_world = position - np.einsum("...ij,j->...i", R_WB, c)
+    return AffineNormalized(mu, A, bvec, R_WB, P1_world)
+
+
+@dataclass(frozen=True)
+class NormalizedSolution:
+    """Inverse-problem solution for a batch of poses (three robots).
+
+    robots: (..., 3, 3) world robot positions q_i, m. attachments: (..., 3, 3) world P_i, m.
+    tensions: (..., 3) N. normalized: (..., 3, 3) rows (x_hat_i, y_hat_i, 1).
+    robots_B: (..., 3, 3) robot positions in frame B, m.
+    """
+
+    robots: np.ndarray
+    attachments: np.ndarray
+    tensions: np.ndarray
+    normalized: np.ndarray
+    robots_B: np.ndarray
+
+
+def complete_normalized(aff: AffineNormalized, xh1: np.ndarray, yh1: np.ndarray, yh2: np.ndarray) -> np.ndarray:
+    """All normalized coordinates from the three free ones. Returns (..., 3, 3) rows (x_hat, y_hat, 1)."""
+    free = np.stack(np.broadcast_arrays(xh1, yh1, yh2), axis=-1)
+    dep = np.einsum("...ij,...j->...i", aff.A, free) + aff.b
+    qh = np.empty(dep.shape[:-1] + (3, 3))
+    qh[..., 0, 0], qh[..., 0, 1] = free[..., 0], free[..., 1]
+    qh[..., 1, 0], qh[..., 1, 1] = dep[..., 0], free[..., 2]
+    qh[..., 2, 0], qh[..., 2, 1] = dep[..., 1], dep[..., 2]
+    qh[..., 2] = 1.0
+    return qh
+
+
+def solve_normalized(
+    team: Team,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    xh1: np.ndarray,
+    yh1: np.ndarray,
+    yh2: np.ndarray,
+) -> NormalizedSolution:
+    """Problem 1 for three robots in closed form.
+
+    position: (..., 3) centre of mass, world, m; rotation: (..., 3, 3) body to world;
+    xh1, yh1, yh2: (...) free normalized coordinates (broadcast with the poses).
+    """
+    xh1 = require_finite("normalized.x_hat1", xh1)
+    yh1 = require_finite("normalized.y_hat1", yh1)
+    yh2 = require_finite("normalized.y_hat2", yh2)
+    aff = affine_normalized(team, position, rotation)
+    qh = complete_normalized(aff, xh1, yh1, yh2)
+    frame = paper_frame(team.payload)
+    norm = np.linalg.norm(qh, axis=-1)
+    tensions = aff.mu * norm
+    robots_B = frame.attachments + team.cable_lengths[:, None] * qh / norm[..., None]
+    world = lambda x: aff.P1_world[..., None, :] + np.einsum("...ij,...nj->...ni", aff.R_WB, x)  # noqa: E731
+    return NormalizedSolution(world(robots_B), world(np.broadcast_to(frame.attachments, robots_B.shape)),
+                              tensions, qh, robots_B)
+
+
+def normalized_from_robots(team: Team, position: np.ndarray, rotation: np.ndarray,
+                           robots: np.ndarray) -> np.ndarray:
+    """Normalized coordinates of given robot positions at a pose (the map back from q_i to q_hat_i).
+
+    robots: (..., 3, 3) world, m. Returns (..., 3, 3) rows (x_hat_i, y_hat_i, 1). Fails if a robot
+    is not above the attachment plane.
+    """
+    frame = paper_frame(team.payload)
+    R_WB = np.asarray(rotation) @ frame.rotation
+    P1_world = np.asarray(position) - np.einsum("...ij,j->...i", R_WB, frame.com)
+    q_B = np.einsum("...ji,...nj->...ni", R_WB, np.asarray(robots) - P1_world[..., None, :])
+    d = q_B - frame.attachments
+    if np.any(d[..., 2] <= 0):
+        fail("robots", robots, "a robot is not above the attachment plane (assumption 4 of the paper)")
+    return d / d[..., 2:3]
