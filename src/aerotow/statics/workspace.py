@@ -218,6 +218,9 @@ def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
     try:
         with os.fdopen(fd, mode) as f:
             writer(f)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -1,0 +1,1 @@
+"""Command-line interface (typer); wiring only, no physics here."""
