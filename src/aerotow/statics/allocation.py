@@ -10,7 +10,8 @@ desired pose. Constraints:
   implies |T_i| >= lambda_min. The first solve uses u_i = e3; if a lower bound is active the
   problem is solved again with u_i along the first solution's cables, which tightens the
   (conservative, convex) inner approximation of the non-convex set |T_i| >= lambda_min;
-* for a flat payload, each cable leaves on the robots' side of the attachment plane (n . T_i >= 0).
+* for a flat payload, each cable leaves on the robots' side of the attachment plane (n . T_i >= 0,
+  the paper's assumption 4).
 
 Objective (documented choice): ``"sum_squares"`` minimises sum_i |T_i|^2, the smallest total load
 in the least-squares sense, which for free cables is the Moore-Penrose solution; ``"max_tension"``
@@ -22,6 +23,7 @@ infeasible, an elastic version with one slack per bound and cable says which bou
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -33,7 +35,7 @@ from aerotow.model.team import Team
 from aerotow.statics.wrench import equilibrium_residual
 
 OBJECTIVES = ("sum_squares", "max_tension")
-_SOLVER_OPTS = {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11, "max_iter": 200}
+_SOLVER_OPTS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200}
 
 
 @dataclass(frozen=True)
@@ -123,18 +125,21 @@ def _is_flat(team: Team) -> bool:
 
 
 def _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slack=None):
-    s_min, s_max, s_ang = slack if slack is not None else (0, 0, 0)
-    idx = lambda s, i: s if np.isscalar(s) else s[i]  # noqa: E731
+    """Constraint list; ``slack`` maps a bound family to an (n,) nonnegative slack variable."""
+    slack = slack or {}
+    zero = np.zeros(team.n)
+    s_min, s_max, s_ang, s_side = (slack.get(k, zero) for k in ("lambda_min", "lambda_max",
+                                                                "max_angle", "side"))
     cons = [cp.sum(T, axis=0) == np.array([0.0, 0.0, team.weight])]
     cons.append(sum(_skew(arms[i]) @ T[i] for i in range(team.n)) == 0)
     tan = np.tan(max_angle)
     for i in range(team.n):
-        cons.append(u[i] @ T[i] >= lmin - idx(s_min, i))
-        cons.append(cp.norm(T[i, :2]) <= tan * T[i, 2] + idx(s_ang, i))
+        cons.append(u[i] @ T[i] >= lmin - s_min[i])
+        cons.append(cp.norm(T[i, :2]) <= tan * T[i, 2] + s_ang[i])
         if lmax is not None:
-            cons.append(cp.norm(T[i]) <= lmax + idx(s_max, i))
+            cons.append(cp.norm(T[i]) <= lmax + s_max[i])
         if normal_w is not None:
-            cons.append(normal_w @ T[i] >= 0)
+            cons.append(normal_w @ T[i] >= -s_side[i])
     return cons
 
 
@@ -148,43 +153,83 @@ def _solve(team, arms, u, normal_w, lmin, lmax, max_angle, objective):
         cons += [cp.norm(T[i]) <= t for i in range(team.n)]
         obj = cp.Minimize(t)
     prob = cp.Problem(obj, cons)
-    try:
-        prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
-    except cp.SolverError as err:
-        raise AerotowError(f"allocation: the conic solver failed: {err}") from None
+    with warnings.catch_warnings():
+        # "inaccurate" solutions are judged below by their own equilibrium residual instead
+        warnings.simplefilter("ignore", UserWarning)
+        try:
+            prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
+        except cp.SolverError as err:
+            raise AerotowError(f"allocation: the conic solver failed: {err}") from None
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         return None, None
-    return np.array(T.value), float(prob.value)
+    forces = np.array(T.value)
+    net = np.concatenate([forces.sum(axis=0) - [0.0, 0.0, team.weight],
+                          np.cross(arms, forces).sum(axis=0)])
+    if np.linalg.norm(net) > 1e-9 * team.weight:
+        raise AerotowError(f"allocation: the conic solver stopped at an inaccurate point "
+                           f"(status {prob.status}, residual {np.linalg.norm(net) / team.weight:.1e})")
+    return forces, float(prob.value)
+
+
+def _feasible(team, arms, u, normal_w, lmin, lmax, max_angle) -> bool:
+    T = cp.Variable((team.n, 3))
+    prob = cp.Problem(cp.Minimize(0), _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle))
+    prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
+    return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 
 
 def _diagnose(team, arms, u, normal_w, lmin, lmax, max_angle) -> None:
+    """Name the bound that makes the request infeasible, then raise InfeasibleError.
+
+    A bound family binds when relaxing it alone makes the request feasible. Its smallest
+    violation per cable (an elastic program with slack on that family only) gives the numbers.
+    """
+    relaxed = {
+        "lambda_max": (lmin, None, max_angle, normal_w),
+        "max_angle": (lmin, lmax, 0.999 * np.pi / 2, normal_w),
+        "lambda_min": (1e-12 * team.weight, lmax, max_angle, normal_w),
+        "side": (lmin, lmax, max_angle, None),
+    }
+    families = [f for f in relaxed if not (f == "lambda_max" and lmax is None)
+                and not (f == "side" and normal_w is None)]
+    binding = [f for f in families
+               if _feasible(team, arms, u, relaxed[f][3], relaxed[f][0], relaxed[f][1], relaxed[f][2])]
+    pick = binding or families
     n = team.n
     T = cp.Variable((n, 3))
-    s_min, s_max, s_ang = cp.Variable(n, nonneg=True), cp.Variable(n, nonneg=True), cp.Variable(n, nonneg=True)
-    cons = _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, (s_min, s_max, s_ang))
-    w = team.weight
-    prob = cp.Problem(cp.Minimize((cp.sum(s_min) + cp.sum(s_max) + cp.sum(s_ang)) / w), cons)
+    slacks = {f: cp.Variable(n, nonneg=True) for f in pick}
+    cons = _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slacks)
+    prob = cp.Problem(cp.Minimize(sum(cp.sum(v) for v in slacks.values()) / team.weight), cons)
     prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise InfeasibleError("allocation: equilibrium itself is infeasible at this pose "
                               "(attachment points degenerate)")
-    sm, sx, sa = (np.maximum(np.array(v.value), 0) for v in (s_min, s_max, s_ang))
-    worst = max(("lambda_min", sm), ("lambda_max", sx), ("max_angle", sa), key=lambda kv: kv[1].max())
-    name, s = worst
+    values = {f: np.maximum(np.array(v.value), 0) for f, v in slacks.items()}
+    name = max(values, key=lambda f: values[f].max())
+    s = values[name]
     i = int(np.argmax(s))
+    also = [f for f in binding if f != name]
+    tail = f" (relaxing {' or '.join(also)} instead would also work)" if also else ""
+    if not binding:
+        tail = " (no single bound is to blame: several conflict)"
     if name == "lambda_min":
         need = lmin - s[i]
         if need <= 0:
             raise InfeasibleError(
                 f"lambda_min = {lmin:.6g} N cannot be met: at this pose cable {i} would have to push "
-                "(no positive tensions hold the payload here)")
+                f"(no positive tensions hold the payload here){tail}")
         raise InfeasibleError(
-            f"lambda_min = {lmin:.6g} N cannot be met: at this pose the vertical load share of cable "
-            f"{i} is at most {need:.6g} N (the lower bound acts on the vertical component)")
+            f"lambda_min = {lmin:.6g} N cannot be met: the closest allocation leaves cable {i} with a "
+            f"vertical load share of {need:.6g} N (the lower bound acts on the vertical component)"
+            f"{tail}")
     if name == "lambda_max":
         raise InfeasibleError(
             f"lambda_max = {lmax:.6g} N cannot be met: at this pose cable {i} needs at least "
-            f"{lmax + s[i]:.6g} N")
+            f"{lmax + s[i]:.6g} N{tail}")
+    if name == "side":
+        raise InfeasibleError(
+            f"pose: cable {i} would have to pull from below the attachment plane (robots must stay on "
+            f"one side of the payload, assumption 4 of the paper); try a smaller tilt{tail}")
     raise InfeasibleError(
         f"max_angle = {max_angle:.6g} rad cannot be met: cable {i} would have to lean further from "
-        "the vertical to hold the payload at this pose")
+        f"the vertical to hold the payload at this pose{tail}")

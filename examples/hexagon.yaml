@@ -1,0 +1,16 @@
+# A regular hexagonal plate (circumradius 0.8 m), six robots on 1.2 m cables.
+name: hexagon
+payload:
+  mass: 0.6
+  attachments:
+    - [0.8, 0.0, 0]
+    - [0.4, 0.69282032, 0]
+    - [-0.4, 0.69282032, 0]
+    - [-0.8, 0.0, 0]
+    - [-0.4, -0.69282032, 0]
+    - [0.4, -0.69282032, 0]
+cables:
+  length: 1.2
+robots:
+  mass: 0.5
+  radius: 0.25
