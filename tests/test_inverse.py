@@ -35,40 +35,59 @@ def about_origin_residual(robots, attachments, com, mass, g, lam):
 
 
 @settings(max_examples=300, deadline=None)
-@given(roll=angle, pitch=angle, yaw=st.floats(-np.pi, np.pi), x1=coord, y1=coord, y2=coord,
-       pos=st.tuples(*[st.floats(-3, 3)] * 3))
+@given(
+    roll=angle,
+    pitch=angle,
+    yaw=st.floats(-np.pi, np.pi),
+    x1=coord,
+    y1=coord,
+    y2=coord,
+    pos=st.tuples(*[st.floats(-3, 3)] * 3),
+)
 def test_inverse_solution_is_an_equilibrium(team, roll, pitch, yaw, x1, y1, y2, pos):
     pose = Pose.from_euler(np.array(pos), roll, pitch, yaw)
     sol = solve_normalized(team, pose.position, pose.rotation, x1, y1, y2)
     m, g = team.payload.mass, team.gravity
     res = about_origin_residual(sol.robots, sol.attachments, pose.position, m, g, sol.tensions)
     assert res < 1e-9
-    assert equilibrium_residual(sol.robots, sol.attachments, pose.position, m, g, sol.tensions) < 1e-9
+    assert (
+        equilibrium_residual(sol.robots, sol.attachments, pose.position, m, g, sol.tensions) < 1e-9
+    )
     lengths = np.linalg.norm(sol.robots - sol.attachments, axis=-1)
     np.testing.assert_allclose(lengths, team.cable_lengths, rtol=1e-12)
     assert np.all(sol.tensions > 0)
     # attachments really are the payload's points at this pose
-    np.testing.assert_allclose(sol.attachments, pose.to_world(team.payload.attachments, team.payload.com),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        sol.attachments, pose.to_world(team.payload.attachments, team.payload.com), atol=1e-12
+    )
 
 
 @settings(max_examples=100, deadline=None)
-@given(roll=st.floats(-0.5, 0.5), pitch=st.floats(-0.5, 0.5), yaw=st.floats(-np.pi, np.pi),
-       x1=st.floats(-1, 1), y1=st.floats(-1, 1), y2=st.floats(-1, 1))
+@given(
+    roll=st.floats(-0.5, 0.5),
+    pitch=st.floats(-0.5, 0.5),
+    yaw=st.floats(-np.pi, np.pi),
+    x1=st.floats(-1, 1),
+    y1=st.floats(-1, 1),
+    y2=st.floats(-1, 1),
+)
 def test_inverse_on_a_general_three_point_payload(offset_triangle, roll, pitch, yaw, x1, y1, y2):
     """Clockwise attachments, off-centroid and off-plane centre of mass, unequal cables."""
     t = offset_triangle
     pose = Pose.from_euler(np.array([0.3, -0.2, 2.0]), roll, pitch, yaw)
     sol = solve_normalized(t, pose.position, pose.rotation, x1, y1, y2)
-    res = about_origin_residual(sol.robots, sol.attachments, pose.position, t.payload.mass, t.gravity,
-                                sol.tensions)
+    res = about_origin_residual(
+        sol.robots, sol.attachments, pose.position, t.payload.mass, t.gravity, sol.tensions
+    )
     assert res < 1e-9
-    np.testing.assert_allclose(np.linalg.norm(sol.robots - sol.attachments, axis=-1), t.cable_lengths,
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(sol.robots - sol.attachments, axis=-1), t.cable_lengths, rtol=1e-12
+    )
     assert np.all(sol.tensions > 0)
     # least squares on the positions alone finds the same tensions (second route)
-    lam, rel = tensions_from_positions(sol.robots, sol.attachments, pose.position, t.payload.mass,
-                                       t.gravity)
+    lam, rel = tensions_from_positions(
+        sol.robots, sol.attachments, pose.position, t.payload.mass, t.gravity
+    )
     assert rel < 1e-9
     np.testing.assert_allclose(lam, sol.tensions, rtol=1e-8, atol=1e-10)
 
@@ -118,8 +137,9 @@ def test_paper_fig9_configurations_are_valid(team, level, name):
     free = FIG9[name]
     sol = solve_normalized(team, level.position, level.rotation, *free)
     z = equilibrium_by_root_finding(team, free)
-    np.testing.assert_allclose([sol.normalized[1, 0], sol.normalized[2, 0], sol.normalized[2, 1]], z[:3],
-                               atol=1e-10)
+    np.testing.assert_allclose(
+        [sol.normalized[1, 0], sol.normalized[2, 0], sol.normalized[2, 1]], z[:3], atol=1e-10
+    )
     np.testing.assert_allclose(sol.tensions, z[3:], atol=1e-10)
     # the paper's claim: lambda_i < m g / 2 and pairwise separations > 1 m
     assert np.all(sol.tensions < team.weight / 2)
@@ -163,5 +183,5 @@ def test_closed_form_needs_three_points(square):
 
 
 def test_nan_normalized_rejected(team):
-    with pytest.raises(AerotowError, match="normalized.y_hat1"):
+    with pytest.raises(AerotowError, match=r"normalized\.y_hat1"):
         solve_normalized(team, np.zeros(3), np.eye(3), 0, np.nan, 0)

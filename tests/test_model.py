@@ -76,7 +76,10 @@ def test_euler_convention_matches_scipy():
         (lambda: Payload.plate(np.eye(3), -1.0), "payload.mass"),
         (lambda: Payload.plate(np.eye(3), np.nan), "payload.mass"),
         (lambda: Payload.plate([[0, 0, 0], [1, 0, 0], [2, 0, 0]], 1.0), "collinear"),
-        (lambda: Payload.plate([[0, 0, 0], [1, 0, 0], [0, 1, 0]], 1.0, com=[2, 2, 0]), "payload.com"),
+        (
+            lambda: Payload.plate([[0, 0, 0], [1, 0, 0], [0, 1, 0]], 1.0, com=[2, 2, 0]),
+            "payload.com",
+        ),
         (lambda: Payload.plate([[0, 0, 0], [1, 0, 0], [0, np.inf, 0]], 1.0), "NaN or inf"),
         (lambda: Payload(np.eye(3), 1.0, [0.3, 0.3, 0.3], np.diag([1.0, 1.0, 3.0])), "triangle"),
         (lambda: Team(paper_payload(), np.array([1.0, -1.0, 1.0]), (Robot(),)), "cables.length"),
@@ -104,8 +107,7 @@ def test_yaml_team_and_errors(tmp_path, square):
         "payload:\n  mass: x\n  attachments: [[0,0,0],[1,0,0],[0,1,0]]\n": "payload.mass",
         "payload:\n  mass: 1\n  attachments: [[0,0,0],[1,0,0],[0,1,0]]\n  colour: red\n": "colour",
         "payload:\n  mass: 1\n  attachments: [[0,0,0],[1,0],[0,1,0]]\n": "payload.attachments.1",
-        "payload:\n  mass: 1\n  attachments: [[0,0,0],[1,0,0],[0,1,0]]\ncables:\n  length: [1, 1]\n":
-            "cables.length",
+        "payload:\n  mass: 1\n  attachments: [[0,0,0],[1,0,0],[0,1,0]]\ncables:\n  length: [1, 1]\n": "cables.length",
         "- 1\n- 2\n": "top level",
     }
     for text, needle in cases.items():
@@ -120,8 +122,16 @@ def test_yaml_team_and_errors(tmp_path, square):
 
 
 def test_team_from_dict_custom_com_and_inertia():
-    t = team_from_dict({"payload": {"mass": 0.3, "attachments": [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
-                                    "com": [0.3, 0.3, -0.1], "inertia": np.diag([1e-2, 1e-2, 2e-2]).tolist()},
-                        "cables": {"length": [1, 2, 3]}})
+    t = team_from_dict(
+        {
+            "payload": {
+                "mass": 0.3,
+                "attachments": [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                "com": [0.3, 0.3, -0.1],
+                "inertia": np.diag([1e-2, 1e-2, 2e-2]).tolist(),
+            },
+            "cables": {"length": [1, 2, 3]},
+        }
+    )
     np.testing.assert_allclose(t.cable_lengths, [1, 2, 3])
     np.testing.assert_allclose(t.payload.com, [0.3, 0.3, -0.1])

@@ -40,23 +40,45 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     table = Table(title="Paper's Fig. 9 configurations (level payload, lambda < m g/2, d > 1 m)")
-    for col in ("config", "x_hat1 y_hat1 y_hat2", "x_hat2 x_hat3 y_hat3", "tensions (N)",
-                "min sep (m)", "lstsq check (N)", "valid"):
+    for col in (
+        "config",
+        "x_hat1 y_hat1 y_hat2",
+        "x_hat2 x_hat3 y_hat3",
+        "tensions (N)",
+        "min sep (m)",
+        "lstsq check (N)",
+        "valid",
+    ):
         table.add_column(col)
     configs = {}
     for name, free in FIG9_CONFIGS.items():
         sol = solve_normalized(team, pose.position, pose.rotation, *free)
-        lam_ls, res = tensions_from_positions(sol.robots, sol.attachments, pose.position,
-                                              team.payload.mass, team.gravity)
-        viol = violations(sol.robots, sol.tensions, lambda_max=limits.lambda_max, d_min=limits.d_min)
+        lam_ls, res = tensions_from_positions(
+            sol.robots, sol.attachments, pose.position, team.payload.mass, team.gravity
+        )
+        viol = violations(
+            sol.robots, sol.tensions, lambda_max=limits.lambda_max, d_min=limits.d_min
+        )
         sep = float(min_separation(sol.robots))
         dep = (sol.normalized[1, 0], sol.normalized[2, 0], sol.normalized[2, 1])
-        table.add_row(name, " ".join(f"{v:+.4f}" for v in free), " ".join(f"{v:+.4f}" for v in dep),
-                      " ".join(f"{v:.4f}" for v in sol.tensions), f"{sep:.4f}",
-                      f"{np.abs(lam_ls - sol.tensions).max():.1e}", "yes" if not viol else "NO")
-        configs[name] = {"normalized": sol.normalized.tolist(), "robots": sol.robots.tolist(),
-                         "tensions": sol.tensions.tolist(), "min_separation_m": sep,
-                         "residual": float(res), "valid": not viol, "violations": viol}
+        table.add_row(
+            name,
+            " ".join(f"{v:+.4f}" for v in free),
+            " ".join(f"{v:+.4f}" for v in dep),
+            " ".join(f"{v:.4f}" for v in sol.tensions),
+            f"{sep:.4f}",
+            f"{np.abs(lam_ls - sol.tensions).max():.1e}",
+            "yes" if not viol else "NO",
+        )
+        configs[name] = {
+            "normalized": sol.normalized.tolist(),
+            "robots": sol.robots.tolist(),
+            "tensions": sol.tensions.tolist(),
+            "min_separation_m": sep,
+            "residual": float(res),
+            "valid": not viol,
+            "violations": viol,
+        }
     console.print(table)
     console.print(f"m g = {team.weight:.4f} N, bound m g/2 = {limits.lambda_max:.4f} N")
 
@@ -69,29 +91,49 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
         fig3 = []
         for label, roll, pitch in FIG3_POSES:
             p = Pose.from_euler(pose.position, roll, pitch, 0.0)
-            fig3.append((label, workspace_map(team, p, Limits(limits.lambda_max, d_min=0.0), grid=grid)))
+            fig3.append(
+                (label, workspace_map(team, p, Limits(limits.lambda_max, d_min=0.0), grid=grid))
+            )
             progress.advance(task)
     highlights = np.array(list(FIG9_CONFIGS.values()))
     files = [
         fig9.save(out / "workspace_fig9a.npz"),
-        plot_workspace([fig9], out / "fig9a.png", ["lambda_i < m g/2, |q_i - q_j| > 1 m"], highlights,
-                       "Fig. 9(a): valid configurations Q_M, level payload"),
-        plot_workspace([m for _, m in fig3], out / "fig3.png",
-                       [f"{label}, lambda_i <= m g/2" for label, _ in fig3],
-                       suptitle="Fig. 3: positive, bounded tensions (no collision limit)"),
+        plot_workspace(
+            [fig9],
+            out / "fig9a.png",
+            ["lambda_i < m g/2, |q_i - q_j| > 1 m"],
+            highlights,
+            "Fig. 9(a): valid configurations Q_M, level payload",
+        ),
+        plot_workspace(
+            [m for _, m in fig3],
+            out / "fig3.png",
+            [f"{label}, lambda_i <= m g/2" for label, _ in fig3],
+            suptitle="Fig. 3: positive, bounded tensions (no collision limit)",
+        ),
     ]
     summary = {
         "configs": configs,
         "workspace": {
-            "fig9a": {"grid": grid, "valid_fraction": fig9.valid_fraction,
-                      "valid_volume": fig9.valid_volume, "seconds": fig9.seconds},
-            "fig3": {label: {"valid_fraction": m.valid_fraction, "valid_volume": m.valid_volume}
-                     for label, m in fig3},
+            "fig9a": {
+                "grid": grid,
+                "valid_fraction": fig9.valid_fraction,
+                "valid_volume": fig9.valid_volume,
+                "seconds": fig9.seconds,
+            },
+            "fig3": {
+                label: {"valid_fraction": m.valid_fraction, "valid_volume": m.valid_volume}
+                for label, m in fig3
+            },
         },
     }
-    files.append(atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w"))
-    console.print(f"Fig. 9(a) map: {100 * fig9.valid_fraction:.2f}% of {fig9.points:,} points valid "
-                  f"({fig9.seconds * 1e3:.1f} ms)")
+    files.append(
+        atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
+    )
+    console.print(
+        f"Fig. 9(a) map: {100 * fig9.valid_fraction:.2f}% of {fig9.points:,} points valid "
+        f"({fig9.seconds * 1e3:.1f} ms)"
+    )
     for f in files:
         console.print(f"wrote {f}")
     return summary

@@ -29,13 +29,19 @@ app = typer.Typer(
 
 PoseOpt = Annotated[
     tuple[float, float, float, float, float, float],
-    typer.Option("--pose", help="Payload pose: centre of mass X Y Z (m) and ROLL PITCH YAW (rad, "
-                 "R = Rz(yaw) Ry(pitch) Rx(roll))."),
+    typer.Option(
+        "--pose",
+        help="Payload pose: centre of mass X Y Z (m) and ROLL PITCH YAW (rad, "
+        "R = Rz(yaw) Ry(pitch) Rx(roll)).",
+    ),
 ]
 PayloadOpt = Annotated[
     Path | None,
-    typer.Option("--payload", help="Team YAML file (payload, cables, robots); default: the paper's "
-                 "0.25 kg triangle on 1 m cables."),
+    typer.Option(
+        "--payload",
+        help="Team YAML file (payload, cables, robots); default: the paper's "
+        "0.25 kg triangle on 1 m cables.",
+    ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 
@@ -62,36 +68,71 @@ def inverse(
     pose: PoseOpt,
     normalized: Annotated[
         tuple[float, float, float] | None,
-        typer.Option("--normalized", help="Free normalized coordinates XH1 YH1 YH2 (three robots, "
-                     "closed form of the paper's (6))."),
+        typer.Option(
+            "--normalized",
+            help="Free normalized coordinates XH1 YH1 YH2 (three robots, "
+            "closed form of the paper's (6)).",
+        ),
     ] = None,
-    allocate: Annotated[bool, typer.Option("--allocate", help="Any n >= 3: choose tensions by a convex "
-                                           "program, then place the robots along the cables.")] = False,
-    lambda_max: Annotated[float | None, typer.Option("--lambda-max", help="Upper tension bound, N "
-                                                     "(default: none).")] = None,
-    lambda_min: Annotated[float | None, typer.Option("--lambda-min", help="Lower tension bound for "
-                                                     "--allocate, N (default: 1% of m g).")] = None,
-    max_angle: Annotated[float, typer.Option("--max-angle", help="Largest cable angle from the vertical "
-                                             "for --allocate, rad.", show_default="pi/3")] = float(np.pi / 3),
-    objective: Annotated[str, typer.Option("--objective", help="--allocate objective: sum_squares "
-                                           "(sum of squared tensions) or max_tension.")] = "sum_squares",
-    min_separation: Annotated[float | None, typer.Option("--min-separation", help="Robots must be more "
-                                                         "than this far apart, m (default: 2 R).")] = None,
+    allocate: Annotated[
+        bool,
+        typer.Option(
+            "--allocate",
+            help="Any n >= 3: choose tensions by a convex "
+            "program, then place the robots along the cables.",
+        ),
+    ] = False,
+    lambda_max: Annotated[
+        float | None, typer.Option("--lambda-max", help="Upper tension bound, N (default: none).")
+    ] = None,
+    lambda_min: Annotated[
+        float | None,
+        typer.Option(
+            "--lambda-min", help="Lower tension bound for --allocate, N (default: 1% of m g)."
+        ),
+    ] = None,
+    max_angle: Annotated[
+        float,
+        typer.Option(
+            "--max-angle",
+            help="Largest cable angle from the vertical for --allocate, rad.",
+            show_default="pi/3",
+        ),
+    ] = float(np.pi / 3),
+    objective: Annotated[
+        str,
+        typer.Option(
+            "--objective",
+            help="--allocate objective: sum_squares (sum of squared tensions) or max_tension.",
+        ),
+    ] = "sum_squares",
+    min_separation: Annotated[
+        float | None,
+        typer.Option(
+            "--min-separation", help="Robots must be more than this far apart, m (default: 2 R)."
+        ),
+    ] = None,
     payload: PayloadOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Problem 1: robot positions that hold the payload at a pose, with tensions and validity."""
     from aerotow.statics import allocate as run_allocation
-    from aerotow.statics import equilibrium_residual, min_separation as min_sep
-    from aerotow.statics import solve_normalized, violations
+    from aerotow.statics import equilibrium_residual, solve_normalized, violations
+    from aerotow.statics import min_separation as min_sep
 
     team = _team(payload)
     p = Pose.from_vector(np.array(pose))
     if allocate == (normalized is not None):
         raise AerotowError("inverse: give exactly one of --normalized XH1 YH1 YH2 or --allocate")
     if allocate:
-        sol = run_allocation(team, p, lambda_min=lambda_min, lambda_max=lambda_max,
-                             max_angle=max_angle, objective=objective)
+        sol = run_allocation(
+            team,
+            p,
+            lambda_min=lambda_min,
+            lambda_max=lambda_max,
+            max_angle=max_angle,
+            objective=objective,
+        )
         robots, att, tens = sol.robots, sol.attachments, sol.tensions
         method, extra = "allocation", {"objective": objective, "objective_value": sol.objective}
         qh = None
@@ -104,7 +145,9 @@ def inverse(
         robots, att, tens, qh = sol.robots, sol.attachments, sol.tensions, sol.normalized
         method, extra = "closed-form", {}
     d_min = 2 * float(team.radii.max()) if min_separation is None else min_separation
-    res = float(equilibrium_residual(robots, att, p.position, team.payload.mass, team.gravity, tens))
+    res = float(
+        equilibrium_residual(robots, att, p.position, team.payload.mass, team.gravity, tens)
+    )
     viol = violations(robots, tens, lambda_max=lambda_max, d_min=d_min)
     out = {
         "method": method,
@@ -129,27 +172,50 @@ def inverse(
         nh = ("-", "-") if qh is None else (f"{qh[i, 0]:.4f}", f"{qh[i, 1]:.4f}")
         table.add_row(str(i), *(f"{v:.4f}" for v in robots[i]), f"{tens[i]:.4f}", *nh)
     console.print(table)
-    console.print(f"residual {res:.2e} (relative to m g = {team.weight:.4g} N); "
-                  f"min separation {out['min_separation_m']:.4f} m")
+    console.print(
+        f"residual {res:.2e} (relative to m g = {team.weight:.4g} N); "
+        f"min separation {out['min_separation_m']:.4f} m"
+    )
     console.print("valid" if not viol else "not valid:\n  " + "\n  ".join(viol))
 
 
 @app.command()
 def workspace(
     pose: PoseOpt = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
-    grid: Annotated[int, typer.Option("--grid", help="Points per axis of the cube of normalized "
-                                      "coordinates (x_hat1, y_hat1, y_hat2).")] = 101,
-    range_: Annotated[tuple[float, float], typer.Option("--range", help="LO HI of each axis.")] = (-1.5, 1.5),
-    lambda_max_frac: Annotated[float, typer.Option("--lambda-max-frac", help="Tension bound as a "
-                                                   "fraction of m g.")] = 0.5,
-    min_separation: Annotated[float, typer.Option("--min-separation", help="Robots must be more than "
-                                                  "this far apart, m.")] = 1.0,
-    room: Annotated[bool, typer.Option("--room", help="Also keep every robot's sphere inside the "
-                                       "paper's 6.7 x 4.4 x 2.75 m room (floor z = 0).")] = False,
-    method: Annotated[str, typer.Option("--method", help="kernel (compiled) or numpy (plain "
-                                        "reference).")] = "kernel",
-    out: Annotated[Path | None, typer.Option("--out", help="Write the mask and axes (.npz).")] = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write a Fig. 9(a)-style figure (.png).")] = None,
+    grid: Annotated[
+        int,
+        typer.Option(
+            "--grid",
+            help="Points per axis of the cube of normalized coordinates (x_hat1, y_hat1, y_hat2).",
+        ),
+    ] = 101,
+    range_: Annotated[tuple[float, float], typer.Option("--range", help="LO HI of each axis.")] = (
+        -1.5,
+        1.5,
+    ),
+    lambda_max_frac: Annotated[
+        float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
+    ] = 0.5,
+    min_separation: Annotated[
+        float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
+    ] = 1.0,
+    room: Annotated[
+        bool,
+        typer.Option(
+            "--room",
+            help="Also keep every robot's sphere inside the "
+            "paper's 6.7 x 4.4 x 2.75 m room (floor z = 0).",
+        ),
+    ] = False,
+    method: Annotated[
+        str, typer.Option("--method", help="kernel (compiled) or numpy (plain reference).")
+    ] = "kernel",
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Write the mask and axes (.npz).")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a Fig. 9(a)-style figure (.png).")
+    ] = None,
     payload: PayloadOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
@@ -160,15 +226,20 @@ def workspace(
     p = Pose.from_vector(np.array(pose))
     if not lambda_max_frac > 0:
         raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
-    limits = Limits(lambda_max=lambda_max_frac * team.weight, d_min=min_separation,
-                    box=Box.paper_room() if room else None)
+    limits = Limits(
+        lambda_max=lambda_max_frac * team.weight,
+        d_min=min_separation,
+        box=Box.paper_room() if room else None,
+    )
     wmap = workspace_map(team, p, limits, grid=grid, lo=range_[0], hi=range_[1], method=method)
     if out is not None:
         wmap.save(out)
     if plot is not None:
         from aerotow.report import plot_workspace
 
-        plot_workspace([wmap], plot, [f"lambda <= {lambda_max_frac:g} m g, d > {min_separation:g} m"])
+        plot_workspace(
+            [wmap], plot, [f"lambda <= {lambda_max_frac:g} m g, d > {min_separation:g} m"]
+        )
     result = {
         "points": wmap.points,
         "valid_points": wmap.valid_points,
@@ -182,9 +253,11 @@ def workspace(
     if as_json:
         _emit_json(result)
         return
-    console.print(f"{wmap.valid_points:,} of {wmap.points:,} points valid "
-                  f"({100 * wmap.valid_fraction:.3f}%), volume {wmap.valid_volume:.4f} "
-                  f"(normalized units^3), {wmap.seconds * 1e3:.1f} ms")
+    console.print(
+        f"{wmap.valid_points:,} of {wmap.points:,} points valid "
+        f"({100 * wmap.valid_fraction:.3f}%), volume {wmap.valid_volume:.4f} "
+        f"(normalized units^3), {wmap.seconds * 1e3:.1f} ms"
+    )
     for f in (out, plot):
         if f is not None:
             console.print(f"wrote {f}")
@@ -192,8 +265,12 @@ def workspace(
 
 @app.command()
 def demo(
-    out: Annotated[Path, typer.Option("--out", help="Folder for figures, mask and summary.")] = Path("aerotow-demo"),
-    grid: Annotated[int, typer.Option("--grid", help="Points per axis of the workspace maps.")] = 151,
+    out: Annotated[
+        Path, typer.Option("--out", help="Folder for figures, mask and summary.")
+    ] = Path("aerotow-demo"),
+    grid: Annotated[
+        int, typer.Option("--grid", help="Points per axis of the workspace maps.")
+    ] = 151,
 ) -> None:
     """Solve and check the paper's Figure 9 configurations and draw its workspace figures 3 and 9(a)."""
     from aerotow.cli.demo import run_demo

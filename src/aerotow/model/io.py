@@ -84,8 +84,11 @@ def team_from_dict(data: object, source: str = "team") -> Team:
         if p.inertia is None:
             if att.shape[0] < 3:
                 raise AerotowError(
-                    f"{source}: payload.inertia is required for fewer than 3 attachment points")
-            payload = Payload.plate(att, p.mass, None if p.com is None else np.array(p.com), spec.name)
+                    f"{source}: payload.inertia is required for fewer than 3 attachment points"
+                )
+            payload = Payload.plate(
+                att, p.mass, None if p.com is None else np.array(p.com), spec.name
+            )
         else:
             com = att.mean(axis=0) if p.com is None else np.array(p.com, dtype=float)
             payload = Payload(att, p.mass, com, np.array(p.inertia, dtype=float), spec.name)

@@ -21,6 +21,7 @@ that physics engines accept.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,7 +52,9 @@ def attachment_plane(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]
     if normal[2] < 0:
         normal = -normal
     extent = max(s[0], 1e-300)
-    flatness = float(np.max(np.abs((points - centroid) @ normal)) / extent) if len(points) > 3 else 0.0
+    flatness = (
+        float(np.max(np.abs((points - centroid) @ normal)) / extent) if len(points) > 3 else 0.0
+    )
     return centroid, normal, flatness
 
 
@@ -77,12 +80,14 @@ def plate_mass_properties(outline: np.ndarray, mass: float) -> tuple[np.ndarray,
     area_total = 0.0
     first = np.zeros(3)
     second = np.zeros((3, 3))
-    for b, c in zip(ring[1:-1], ring[2:], strict=True):
+    for b, c in itertools.pairwise(ring[1:]):
         area = 0.5 * np.linalg.norm(np.cross(b - a0, c - a0))
         s = a0 + b + c
         area_total += area
         first += area * s / 3.0
-        second += area / 12.0 * (np.outer(a0, a0) + np.outer(b, b) + np.outer(c, c) + np.outer(s, s))
+        second += (
+            area / 12.0 * (np.outer(a0, a0) + np.outer(b, b) + np.outer(c, c) + np.outer(s, s))
+        )
     com = first / area_total
     cov = mass * (second / area_total - np.outer(com, com))
     inertia = np.trace(cov) * np.eye(3) - cov
@@ -126,7 +131,9 @@ class Payload:
         if eig[0] <= 0:
             fail("payload.inertia", eig, "principal moments must be positive")
         if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
-            fail("payload.inertia", eig, "principal moments break the triangle inequality A + B >= C")
+            fail(
+                "payload.inertia", eig, "principal moments break the triangle inequality A + B >= C"
+            )
         extent = np.ptp(att, axis=0).max()
         centered = att - att.mean(axis=0)
         sv = np.linalg.svd(centered, compute_uv=False)
@@ -176,8 +183,13 @@ class Payload:
         return self._normal
 
     @classmethod
-    def plate(cls, attachments: np.ndarray, mass: float, com: np.ndarray | None = None,
-              name: str = "plate") -> Payload:
+    def plate(
+        cls,
+        attachments: np.ndarray,
+        mass: float,
+        com: np.ndarray | None = None,
+        name: str = "plate",
+    ) -> Payload:
         """A uniform flat plate whose outline is the convex hull of coplanar ``attachments``.
 
         com defaults to the plate's area centroid; the inertia is always the uniform plate's about
@@ -194,7 +206,11 @@ class Payload:
             fail("payload.attachments", att, "points are collinear; they must span a plane")
         _, _, flatness = attachment_plane(att)
         if flatness > 1e-9:
-            fail("payload.attachments", att, "points are not coplanar, so they cannot outline a plate")
+            fail(
+                "payload.attachments",
+                att,
+                "points are not coplanar, so they cannot outline a plate",
+            )
         c0, inertia0 = plate_mass_properties(att, mass_f)
         if com is None:
             return cls(att, mass_f, c0, inertia0, name)

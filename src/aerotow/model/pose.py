@@ -20,7 +20,9 @@ def rotation_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) ->
 
     roll, pitch, yaw: (...) radians. Returns (..., 3, 3) body-to-world rotation matrices.
     """
-    roll, pitch, yaw = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (roll, pitch, yaw)))
+    roll, pitch, yaw = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (roll, pitch, yaw))
+    )
     cr, sr = np.cos(roll), np.sin(roll)
     cp, sp = np.cos(pitch), np.sin(pitch)
     cy, sy = np.cos(yaw), np.sin(yaw)
@@ -43,10 +45,18 @@ def check_no_flip(roll: np.ndarray, pitch: np.ndarray, field: str = "pose") -> N
     pitch = np.asarray(pitch, dtype=float)
     bad_r = np.abs(roll) >= np.pi / 2
     if np.any(bad_r):
-        fail(f"{field}.roll", roll[bad_r].flat[0], "|roll| must be < pi/2 (the payload must not flip)")
+        fail(
+            f"{field}.roll",
+            roll[bad_r].flat[0],
+            "|roll| must be < pi/2 (the payload must not flip)",
+        )
     bad_p = np.abs(pitch) >= np.pi / 2
     if np.any(bad_p):
-        fail(f"{field}.pitch", pitch[bad_p].flat[0], "|pitch| must be < pi/2 (the payload must not flip)")
+        fail(
+            f"{field}.pitch",
+            pitch[bad_p].flat[0],
+            "|pitch| must be < pi/2 (the payload must not flip)",
+        )
 
 
 @dataclass(frozen=True)
@@ -61,7 +71,11 @@ class Pose:
         if p.shape != (3,):
             fail("pose.position", p, "must be [x, y, z]")
         R = require_finite("pose.rotation", self.rotation)
-        if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
+        if (
+            R.shape != (3, 3)
+            or not np.allclose(R @ R.T, np.eye(3), atol=1e-9)
+            or np.linalg.det(R) <= 0
+        ):
             fail("pose.rotation", R, "must be a proper rotation matrix")
         p = p.copy()
         R = R.copy()

@@ -28,7 +28,11 @@ def boundary_points(wmap: WorkspaceMap, seed: int = 0, max_points: int = MAX_POI
     idx = np.argwhere(m & ~interior)
     if len(idx) > max_points:
         idx = idx[np.random.default_rng(seed).choice(len(idx), max_points, replace=False)]
-    return np.stack([wmap.axes[d][idx[:, d]] for d in range(3)], axis=1) if len(idx) else np.zeros((0, 3))
+    return (
+        np.stack([wmap.axes[d][idx[:, d]] for d in range(3)], axis=1)
+        if len(idx)
+        else np.zeros((0, 3))
+    )
 
 
 def plot_workspace(
@@ -48,8 +52,17 @@ def plot_workspace(
         ax = fig.add_subplot(1, n, p + 1, projection="3d")
         pts = boundary_points(wmap)
         if len(pts):
-            ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], c=pts[:, 2], cmap="viridis", s=3,
-                       alpha=0.6, linewidths=0, rasterized=True)
+            ax.scatter(
+                pts[:, 0],
+                pts[:, 1],
+                pts[:, 2],
+                c=pts[:, 2],
+                cmap="viridis",
+                s=3,
+                alpha=0.6,
+                linewidths=0,
+                rasterized=True,
+            )
         if highlights is not None:
             h = np.atleast_2d(highlights)
             ax.scatter(h[:, 0], h[:, 1], h[:, 2], c="black", s=40, depthshade=False)
@@ -60,8 +73,9 @@ def plot_workspace(
         ax.set_ylabel(r"$\hat{y}_1$")
         ax.set_zlabel(r"$\hat{y}_2$")
         title = titles[p] if titles else ""
-        ax.set_title(f"{title}\nvalid {100 * wmap.valid_fraction:.2f}% of {wmap.points:,} points",
-                     fontsize=9)
+        ax.set_title(
+            f"{title}\nvalid {100 * wmap.valid_fraction:.2f}% of {wmap.points:,} points", fontsize=9
+        )
         ax.view_init(elev=22, azim=-58)
     if suptitle:
         fig.suptitle(suptitle, fontsize=11)

@@ -9,7 +9,13 @@ from aerotow.statics.normalized import (
     solve_normalized,
 )
 from aerotow.statics.validity import Box, min_separation, violations
-from aerotow.statics.workspace import Limits, WorkspaceMap, classify_grid, classify_points, workspace_map
+from aerotow.statics.workspace import (
+    Limits,
+    WorkspaceMap,
+    classify_grid,
+    classify_points,
+    workspace_map,
+)
 from aerotow.statics.wrench import (
     cable_directions,
     equilibrium_residual,

@@ -14,8 +14,8 @@ from numba import njit, prange
 
 
 @njit(cache=True, inline="always")
-def _unit_robot(px, py, l, xh, yh, s):
-    inv = l / np.sqrt(s)
+def _unit_robot(px, py, length, xh, yh, s):
+    inv = length / np.sqrt(s)
     return px + xh * inv, py + yh * inv, inv
 
 

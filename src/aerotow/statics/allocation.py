@@ -59,7 +59,9 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
-def _check_bounds(team: Team, lambda_min: float, lambda_max: float | None, max_angle: float) -> None:
+def _check_bounds(
+    team: Team, lambda_min: float, lambda_max: float | None, max_angle: float
+) -> None:
     lmin = float(require_finite("lambda_min", lambda_min))
     if lmin <= 0:
         fail("lambda_min", lmin, "must be positive (N); a cable at zero tension is slack")
@@ -68,8 +70,12 @@ def _check_bounds(team: Team, lambda_min: float, lambda_max: float | None, max_a
         if lmax <= lmin:
             fail("lambda_max", lmax, f"must exceed lambda_min = {lmin:.6g} N")
         if team.n * lmax < team.weight:
-            fail("lambda_max", lmax, f"{team.n} cables at most this strong cannot carry the weight "
-                 f"m g = {team.weight:.6g} N")
+            fail(
+                "lambda_max",
+                lmax,
+                f"{team.n} cables at most this strong cannot carry the weight "
+                f"m g = {team.weight:.6g} N",
+            )
     ang = float(require_finite("max_angle", max_angle))
     if not 0 < ang < np.pi / 2:
         fail("max_angle", ang, "must be in (0, pi/2) rad from the vertical")
@@ -100,21 +106,25 @@ def allocate(
     normal_w = pose.rotation @ team.payload.normal
     flat = team.payload.n == 3 or _is_flat(team)
     u = np.tile([0.0, 0.0, 1.0], (team.n, 1))
-    forces, value = _solve(team, arms, u, normal_w if flat else None, lmin, lambda_max, max_angle,
-                           objective)
+    forces, value = _solve(
+        team, arms, u, normal_w if flat else None, lmin, lambda_max, max_angle, objective
+    )
     if forces is None:
         _diagnose(team, arms, u, normal_w if flat else None, lmin, lambda_max, max_angle)
     tens = np.linalg.norm(forces, axis=1)
     if np.any(np.einsum("ij,ij->i", forces, u) <= lmin * (1 + 1e-6)):
         # A lower bound is active: tighten the inner approximation along the actual cables.
         u2 = forces / tens[:, None]
-        f2, v2 = _solve(team, arms, u2, normal_w if flat else None, lmin, lambda_max, max_angle,
-                        objective)
+        f2, v2 = _solve(
+            team, arms, u2, normal_w if flat else None, lmin, lambda_max, max_angle, objective
+        )
         if f2 is not None and v2 <= value + 1e-9:
             forces, value = f2, v2
             tens = np.linalg.norm(forces, axis=1)
     robots = att + team.cable_lengths[:, None] * forces / tens[:, None]
-    res = float(equilibrium_residual(robots, att, pose.position, team.payload.mass, team.gravity, tens))
+    res = float(
+        equilibrium_residual(robots, att, pose.position, team.payload.mass, team.gravity, tens)
+    )
     return Allocation(forces, tens, robots, att, res, float(value))
 
 
@@ -128,8 +138,9 @@ def _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slack=None):
     """Constraint list; ``slack`` maps a bound family to an (n,) nonnegative slack variable."""
     slack = slack or {}
     zero = np.zeros(team.n)
-    s_min, s_max, s_ang, s_side = (slack.get(k, zero) for k in ("lambda_min", "lambda_max",
-                                                                "max_angle", "side"))
+    s_min, s_max, s_ang, s_side = (
+        slack.get(k, zero) for k in ("lambda_min", "lambda_max", "max_angle", "side")
+    )
     cons = [cp.sum(T, axis=0) == np.array([0.0, 0.0, team.weight])]
     cons.append(sum(_skew(arms[i]) @ T[i] for i in range(team.n)) == 0)
     tan = np.tan(max_angle)
@@ -163,17 +174,22 @@ def _solve(team, arms, u, normal_w, lmin, lmax, max_angle, objective):
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         return None, None
     forces = np.array(T.value)
-    net = np.concatenate([forces.sum(axis=0) - [0.0, 0.0, team.weight],
-                          np.cross(arms, forces).sum(axis=0)])
+    net = np.concatenate(
+        [forces.sum(axis=0) - [0.0, 0.0, team.weight], np.cross(arms, forces).sum(axis=0)]
+    )
     if np.linalg.norm(net) > 1e-9 * team.weight:
-        raise AerotowError(f"allocation: the conic solver stopped at an inaccurate point "
-                           f"(status {prob.status}, residual {np.linalg.norm(net) / team.weight:.1e})")
+        raise AerotowError(
+            f"allocation: the conic solver stopped at an inaccurate point "
+            f"(status {prob.status}, residual {np.linalg.norm(net) / team.weight:.1e})"
+        )
     return forces, float(prob.value)
 
 
 def _feasible(team, arms, u, normal_w, lmin, lmax, max_angle) -> bool:
     T = cp.Variable((team.n, 3))
-    prob = cp.Problem(cp.Minimize(0), _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle))
+    prob = cp.Problem(
+        cp.Minimize(0), _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle)
+    )
     prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
     return prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
 
@@ -190,10 +206,16 @@ def _diagnose(team, arms, u, normal_w, lmin, lmax, max_angle) -> None:
         "lambda_min": (1e-12 * team.weight, lmax, max_angle, normal_w),
         "side": (lmin, lmax, max_angle, None),
     }
-    families = [f for f in relaxed if not (f == "lambda_max" and lmax is None)
-                and not (f == "side" and normal_w is None)]
-    binding = [f for f in families
-               if _feasible(team, arms, u, relaxed[f][3], relaxed[f][0], relaxed[f][1], relaxed[f][2])]
+    families = [
+        f
+        for f in relaxed
+        if not (f == "lambda_max" and lmax is None) and not (f == "side" and normal_w is None)
+    ]
+    binding = [
+        f
+        for f in families
+        if _feasible(team, arms, u, relaxed[f][3], relaxed[f][0], relaxed[f][1], relaxed[f][2])
+    ]
     pick = binding or families
     n = team.n
     T = cp.Variable((n, 3))
@@ -202,8 +224,10 @@ def _diagnose(team, arms, u, normal_w, lmin, lmax, max_angle) -> None:
     prob = cp.Problem(cp.Minimize(sum(cp.sum(v) for v in slacks.values()) / team.weight), cons)
     prob.solve(solver=cp.CLARABEL, **_SOLVER_OPTS)
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-        raise InfeasibleError("allocation: equilibrium itself is infeasible at this pose "
-                              "(attachment points degenerate)")
+        raise InfeasibleError(
+            "allocation: equilibrium itself is infeasible at this pose "
+            "(attachment points degenerate)"
+        )
     values = {f: np.maximum(np.array(v.value), 0) for f, v in slacks.items()}
     name = max(values, key=lambda f: values[f].max())
     s = values[name]
@@ -217,19 +241,24 @@ def _diagnose(team, arms, u, normal_w, lmin, lmax, max_angle) -> None:
         if need <= 0:
             raise InfeasibleError(
                 f"lambda_min = {lmin:.6g} N cannot be met: at this pose cable {i} would have to push "
-                f"(no positive tensions hold the payload here){tail}")
+                f"(no positive tensions hold the payload here){tail}"
+            )
         raise InfeasibleError(
             f"lambda_min = {lmin:.6g} N cannot be met: the closest allocation leaves cable {i} with a "
             f"vertical load share of {need:.6g} N (the lower bound acts on the vertical component)"
-            f"{tail}")
+            f"{tail}"
+        )
     if name == "lambda_max":
         raise InfeasibleError(
             f"lambda_max = {lmax:.6g} N cannot be met: at this pose cable {i} needs at least "
-            f"{lmax + s[i]:.6g} N{tail}")
+            f"{lmax + s[i]:.6g} N{tail}"
+        )
     if name == "side":
         raise InfeasibleError(
             f"pose: cable {i} would have to pull from below the attachment plane (robots must stay on "
-            f"one side of the payload, assumption 4 of the paper); try a smaller tilt{tail}")
+            f"one side of the payload, assumption 4 of the paper); try a smaller tilt{tail}"
+        )
     raise InfeasibleError(
         f"max_angle = {max_angle:.6g} rad cannot be met: cable {i} would have to lean further from "
-        f"the vertical to hold the payload at this pose{tail}")
+        f"the vertical to hold the payload at this pose{tail}"
+    )

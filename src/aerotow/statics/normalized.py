@@ -63,7 +63,8 @@ def paper_frame(payload: Payload) -> PaperFrame:
     if payload.n != 3:
         raise AerotowError(
             f"payload.attachments: has {payload.n} points; the closed form (normalized coordinates) "
-            "needs exactly 3; use the tension allocation for other n")
+            "needs exactly 3; use the tension allocation for other n"
+        )
     P = payload.attachments
     x = P[1] - P[0]
     x /= np.linalg.norm(x)
@@ -110,12 +111,18 @@ def affine_normalized(team: Team, position: np.ndarray, rotation: np.ndarray) ->
     G = team.weight * R_WB[..., 2, :]  # m g R_WB^T e3, the cable force total in B
     if np.any(G[..., 2] <= 0):
         idx = np.unravel_index(np.argmin(G[..., 2]), G.shape[:-1])
-        fail("pose", np.asarray(rotation)[idx], "the attachment plane faces down (the payload is flipped)")
+        fail(
+            "pose",
+            np.asarray(rotation)[idx],
+            "the attachment plane faces down (the payload is flipped)",
+        )
     (a1, b1), (a2, _), (a3, b3) = frame.attachments[:, :2]
     c = frame.com
     M3 = np.array([[1.0, 1.0, 1.0], [a1, a2, a3], [b1, 0.0, b3]])
-    rhs = np.stack([G[..., 2], c[0] * G[..., 2] - c[2] * G[..., 0], c[1] * G[..., 2] - c[2] * G[..., 1]],
-                   axis=-1)
+    rhs = np.stack(
+        [G[..., 2], c[0] * G[..., 2] - c[2] * G[..., 0], c[1] * G[..., 2] - c[2] * G[..., 1]],
+        axis=-1,
+    )
     mu = np.linalg.solve(M3, rhs[..., None])[..., 0]
     if np.any(mu <= 0):
         idx = np.unravel_index(np.argmin(mu.min(axis=-1)), mu.shape[:-1])
@@ -123,7 +130,8 @@ def affine_normalized(team: Team, position: np.ndarray, rotation: np.ndarray) ->
         raise AerotowError(
             f"pose = {fmt(np.asarray(position)[idx])}: the line of gravity through the centre of mass "
             f"misses the attachment triangle (barycentric weights {fmt(w)}), so some cable would have "
-            "to push; no positive tensions exist at this orientation")
+            "to push; no positive tensions exist at this orientation"
+        )
     mu1, mu2, mu3 = mu[..., 0], mu[..., 1], mu[..., 2]
     Mz = c[0] * G[..., 1] - c[1] * G[..., 0]
     A = np.zeros(mu.shape[:-1] + (3, 3))
@@ -163,7 +171,9 @@ class NormalizedSolution:
     robots_B: np.ndarray
 
 
-def complete_normalized(aff: AffineNormalized, xh1: np.ndarray, yh1: np.ndarray, yh2: np.ndarray) -> np.ndarray:
+def complete_normalized(
+    aff: AffineNormalized, xh1: np.ndarray, yh1: np.ndarray, yh2: np.ndarray
+) -> np.ndarray:
     """All normalized coordinates from the three free ones. Returns (..., 3, 3) rows (x_hat, y_hat, 1)."""
     free = np.stack(np.broadcast_arrays(xh1, yh1, yh2), axis=-1)
     dep = np.einsum("...ij,...j->...i", aff.A, free) + aff.b
@@ -198,12 +208,18 @@ def solve_normalized(
     tensions = aff.mu * norm
     robots_B = frame.attachments + team.cable_lengths[:, None] * qh / norm[..., None]
     world = lambda x: aff.P1_world[..., None, :] + np.einsum("...ij,...nj->...ni", aff.R_WB, x)  # noqa: E731
-    return NormalizedSolution(world(robots_B), world(np.broadcast_to(frame.attachments, robots_B.shape)),
-                              tensions, qh, robots_B)
+    return NormalizedSolution(
+        world(robots_B),
+        world(np.broadcast_to(frame.attachments, robots_B.shape)),
+        tensions,
+        qh,
+        robots_B,
+    )
 
 
-def normalized_from_robots(team: Team, position: np.ndarray, rotation: np.ndarray,
-                           robots: np.ndarray) -> np.ndarray:
+def normalized_from_robots(
+    team: Team, position: np.ndarray, rotation: np.ndarray, robots: np.ndarray
+) -> np.ndarray:
     """Normalized coordinates of given robot positions at a pose (the map back from q_i to q_hat_i).
 
     robots: (..., 3, 3) world, m. Returns (..., 3, 3) rows (x_hat_i, y_hat_i, 1). Fails if a robot
@@ -215,5 +231,9 @@ def normalized_from_robots(team: Team, position: np.ndarray, rotation: np.ndarra
     q_B = np.einsum("...ji,...nj->...ni", R_WB, np.asarray(robots) - P1_world[..., None, :])
     d = q_B - frame.attachments
     if np.any(d[..., 2] <= 0):
-        fail("robots", robots, "a robot is not above the attachment plane (assumption 4 of the paper)")
+        fail(
+            "robots",
+            robots,
+            "a robot is not above the attachment plane (assumption 4 of the paper)",
+        )
     return d / d[..., 2:3]

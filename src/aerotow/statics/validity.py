@@ -20,7 +20,9 @@ class Box:
         lo = require_finite("box.lo", self.lo)
         hi = require_finite("box.hi", self.hi)
         if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
-            fail("box", np.concatenate([lo.ravel(), hi.ravel()]), "needs lo < hi on each of x, y, z")
+            fail(
+                "box", np.concatenate([lo.ravel(), hi.ravel()]), "needs lo < hi on each of x, y, z"
+            )
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
 
@@ -71,12 +73,16 @@ def violations(
         for i in range(len(q)):
             for j in range(i + 1, len(q)):
                 if not d[i, j] > d_min:
-                    out.append(f"robots {i} and {j} are {d[i, j]:.6g} m apart, not more than "
-                               f"d_min = {d_min:.6g} m")
+                    out.append(
+                        f"robots {i} and {j} are {d[i, j]:.6g} m apart, not more than "
+                        f"d_min = {d_min:.6g} m"
+                    )
     if box is not None:
         r = np.zeros(len(q)) if radii is None else np.asarray(radii, dtype=float)
         for i in range(len(q)):
             if np.any(q[i] - r[i] < box.lo) or np.any(q[i] + r[i] > box.hi):
-                out.append(f"robot {i} at {np.round(q[i], 4).tolist()} m (radius {r[i]:.3g} m) "
-                           "leaves the box")
+                out.append(
+                    f"robot {i} at {np.round(q[i], 4).tolist()} m (radius {r[i]:.3g} m) "
+                    "leaves the box"
+                )
     return out

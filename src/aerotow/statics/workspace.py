@@ -88,8 +88,9 @@ def _prepare(team: Team, pose: Pose, limits: Limits) -> _Prepared:
     return _Prepared(aff, frame.attachments, team.cable_lengths, smin, smax, lo, hi)
 
 
-def classify_points(team: Team, pose: Pose, points: np.ndarray, limits: Limits,
-                    chunk: int = CHUNK) -> np.ndarray:
+def classify_points(
+    team: Team, pose: Pose, points: np.ndarray, limits: Limits, chunk: int = CHUNK
+) -> np.ndarray:
     """Validity of arbitrary normalized coordinates (plain numpy reference).
 
     points: (..., 3) rows (x_hat1, y_hat1, y_hat2). Returns (...) bool.
@@ -101,7 +102,7 @@ def classify_points(team: Team, pose: Pose, points: np.ndarray, limits: Limits,
     flat = pts.reshape(-1, 3)
     out = np.empty(flat.shape[0], dtype=bool)
     for start in range(0, flat.shape[0], chunk):
-        out[start:start + chunk] = _classify_chunk(prep, flat[start:start + chunk], limits)
+        out[start : start + chunk] = _classify_chunk(prep, flat[start : start + chunk], limits)
     return out.reshape(pts.shape[:-1])
 
 
@@ -143,8 +144,9 @@ def _check_axis(name: str, axis: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a)
 
 
-def classify_grid(team: Team, pose: Pose, axes: tuple[np.ndarray, np.ndarray, np.ndarray],
-                  limits: Limits) -> np.ndarray:
+def classify_grid(
+    team: Team, pose: Pose, axes: tuple[np.ndarray, np.ndarray, np.ndarray], limits: Limits
+) -> np.ndarray:
     """Validity on the tensor grid axes[0] x axes[1] x axes[2] of (x_hat1, y_hat1, y_hat2).
 
     Returns (N1, N2, N3) bool with mask[i, j, k] for (axes[0][i], axes[1][j], axes[2][k]).
@@ -155,9 +157,24 @@ def classify_grid(team: Team, pose: Pose, axes: tuple[np.ndarray, np.ndarray, np
     ax = [_check_axis(f"axes[{i}]", a) for i, a in enumerate(axes)]
     prep = _prepare(team, pose, limits)
     out = np.empty((ax[0].size, ax[1].size, ax[2].size), dtype=np.bool_)
-    classify_grid_kernel(ax[0], ax[1], ax[2], prep.aff.A, prep.aff.b, prep.P, prep.L, prep.smin,
-                         prep.smax, limits.d_min ** 2, limits.box is not None, prep.aff.P1_world,
-                         prep.aff.R_WB, prep.box_lo, prep.box_hi, out)
+    classify_grid_kernel(
+        ax[0],
+        ax[1],
+        ax[2],
+        prep.aff.A,
+        prep.aff.b,
+        prep.P,
+        prep.L,
+        prep.smin,
+        prep.smax,
+        limits.d_min**2,
+        limits.box is not None,
+        prep.aff.P1_world,
+        prep.aff.R_WB,
+        prep.box_lo,
+        prep.box_hi,
+        out,
+    )
     return out
 
 
@@ -204,8 +221,14 @@ class WorkspaceMap:
         }
 
         def write(f):
-            np.savez_compressed(f, mask=self.mask, x_hat1=self.axes[0], y_hat1=self.axes[1],
-                                y_hat2=self.axes[2], info=json.dumps(info))
+            np.savez_compressed(
+                f,
+                mask=self.mask,
+                x_hat1=self.axes[0],
+                y_hat1=self.axes[1],
+                y_hat2=self.axes[2],
+                info=json.dumps(info),
+            )
 
         return atomic_write(path, write)
 
@@ -228,8 +251,15 @@ def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
     return path
 
 
-def workspace_map(team: Team, pose: Pose, limits: Limits, grid: int = 101,
-                  lo: float = -1.5, hi: float = 1.5, method: str = "kernel") -> WorkspaceMap:
+def workspace_map(
+    team: Team,
+    pose: Pose,
+    limits: Limits,
+    grid: int = 101,
+    lo: float = -1.5,
+    hi: float = 1.5,
+    method: str = "kernel",
+) -> WorkspaceMap:
     """Classify a grid^3 cube [lo, hi]^3 of normalized coordinates at ``pose``.
 
     method: "kernel" (compiled) or "numpy" (the plain reference, chunked).
@@ -240,6 +270,9 @@ def workspace_map(team: Team, pose: Pose, limits: Limits, grid: int = 101,
     if not hi_f > lo_f:
         fail("range", [lo_f, hi_f], "needs LO < HI")
     axis = np.linspace(lo_f, hi_f, int(grid))
+    if method == "kernel":
+        # load (or compile) the kernel outside the timed region: ``seconds`` measures the map
+        classify_grid(team, pose, (axis[:1], axis[:1], axis[:1]), limits)
     t0 = time.perf_counter()
     if method == "kernel":
         mask = classify_grid(team, pose, (axis, axis, axis), limits)

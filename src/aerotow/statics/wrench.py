@@ -34,7 +34,9 @@ def wrench_matrix(robots: np.ndarray, attachments: np.ndarray, com: np.ndarray) 
     return np.concatenate([u, np.cross(arm, u)], axis=-1).swapaxes(-1, -2)
 
 
-def gravity_wrench(mass: float | np.ndarray, gravity: float, batch_shape: tuple[int, ...] = ()) -> np.ndarray:
+def gravity_wrench(
+    mass: float | np.ndarray, gravity: float, batch_shape: tuple[int, ...] = ()
+) -> np.ndarray:
     """Gravity wrench about C: [-m g e3; 0]. mass: kg. Returns (..., 6), N and N m."""
     w = np.zeros(batch_shape + (6,))
     w[..., 2] = -np.asarray(mass, dtype=float) * gravity

@@ -1,0 +1,332 @@
+"""The command line: JSON contracts, physics of what it prints, and one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aerotow.cli.main import main
+from aerotow.statics import equilibrium_residual
+
+from .conftest import EXAMPLES
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_inverse_json_is_an_equilibrium(capsys, team):
+    code, out, _ = run(
+        capsys,
+        "inverse",
+        "--pose",
+        "0.5",
+        "-0.2",
+        "1.3",
+        "0.3",
+        "-0.2",
+        "0.8",
+        "--normalized",
+        "0.1",
+        "-0.2",
+        "-0.5",
+        "--json",
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert set(d) >= {
+        "robots",
+        "attachments",
+        "tensions",
+        "normalized",
+        "residual",
+        "valid",
+        "violations",
+    }
+    robots, att, lam = (np.array(d[k]) for k in ("robots", "attachments", "tensions"))
+    res = equilibrium_residual(
+        robots, att, np.array([0.5, -0.2, 1.3]), team.payload.mass, team.gravity, lam
+    )
+    assert res < 1e-9 and d["residual"] < 1e-9
+    np.testing.assert_allclose(np.linalg.norm(robots - att, axis=1), 1.0, rtol=1e-12)
+    assert np.array(d["normalized"]).shape == (3, 3)
+    assert d["valid"] is True and d["violations"] == []
+
+
+def test_inverse_reports_violations(capsys):
+    code, out, _ = run(
+        capsys,
+        "inverse",
+        "--pose",
+        "0",
+        "0",
+        "1",
+        "0",
+        "0",
+        "0",
+        "--normalized",
+        "0",
+        "0",
+        "-0.9",
+        "--lambda-max",
+        "1.0",
+        "--min-separation",
+        "1.6",
+        "--json",
+    )
+    d = json.loads(out)
+    assert code == 0 and d["valid"] is False
+    assert any("exceeds lambda_max" in v for v in d["violations"])
+    assert any("apart" in v for v in d["violations"])
+
+
+@pytest.mark.parametrize("yaml_name", ["square.yaml", "hexagon.yaml"])
+def test_inverse_allocate_general_n(capsys, yaml_name):
+    code, out, _ = run(
+        capsys,
+        "inverse",
+        "--pose",
+        "0",
+        "0",
+        "2",
+        "0.2",
+        "0.1",
+        "0",
+        "--allocate",
+        "--lambda-max",
+        "2.5",
+        "--payload",
+        str(EXAMPLES / yaml_name),
+        "--json",
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert d["residual"] < 1e-8 and max(d["tensions"]) <= 2.5 + 1e-9
+    assert len(d["robots"]) == (4 if yaml_name == "square.yaml" else 6)
+
+
+def test_workspace_json_and_files(capsys, tmp_path):
+    npz, png = tmp_path / "m.npz", tmp_path / "m.png"
+    code, out, _ = run(
+        capsys,
+        "workspace",
+        "--pose",
+        "0",
+        "0",
+        "1",
+        "0",
+        "0",
+        "0",
+        "--grid",
+        "41",
+        "--out",
+        str(npz),
+        "--plot",
+        str(png),
+        "--json",
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert set(d) >= {"points", "valid_points", "valid_fraction", "seconds"}
+    assert d["points"] == 41**3 and 0 < d["valid_fraction"] < 0.2
+    with np.load(npz) as z:
+        assert int(z["mask"].sum()) == d["valid_points"]
+    assert png.stat().st_size > 10_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.npz", "m.png"]
+
+
+def test_workspace_methods_agree(capsys):
+    outs = []
+    for method in ("kernel", "numpy"):
+        code, out, _ = run(
+            capsys,
+            "workspace",
+            "--grid",
+            "31",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0.1",
+            "0.2",
+            "0",
+            "--method",
+            method,
+            "--json",
+        )
+        assert code == 0
+        outs.append(json.loads(out)["valid_points"])
+    assert outs[0] == outs[1] > 0
+
+
+BAD = [
+    (
+        ["inverse", "--pose", "0", "0", "1", "1.7", "0", "0", "--normalized", "0", "0", "0"],
+        "pose.roll",
+    ),
+    (["inverse", "--pose", "0", "0", "1", "nan", "0", "0", "--normalized", "0", "0", "0"], "NaN"),
+    (["inverse", "--pose", "0", "0", "1", "0", "0", "--normalized", "0", "0", "0"], "error:"),
+    (["inverse", "--pose", "0", "0", "1", "0", "0", "0"], "exactly one of"),
+    (
+        [
+            "inverse",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0",
+            "0",
+            "0",
+            "--normalized",
+            "0",
+            "0",
+            "0",
+            "--payload",
+            "/no/such.yaml",
+        ],
+        "cannot read",
+    ),
+    (
+        [
+            "inverse",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0",
+            "0",
+            "0",
+            "--normalized",
+            "0",
+            "0",
+            "0",
+            "--payload",
+            str(EXAMPLES / "square.yaml"),
+        ],
+        "exactly 3",
+    ),
+    (
+        ["inverse", "--pose", "0", "0", "1", "0", "0", "0", "--allocate", "--lambda-max", "0.5"],
+        "lambda_max",
+    ),
+    (["workspace", "--grid", "1"], "grid"),
+    (["workspace", "--range", "1", "-1"], "range"),
+    (["workspace", "--lambda-max-frac", "-0.5"], "lambda-max-frac"),
+    (["nonsense"], "error:"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD)
+def test_bad_input_one_line(capsys, args, needle):
+    code, out, err = run(capsys, *args)
+    assert code != 0
+    assert out == ""  # nothing half-written on stdout
+    assert needle in err
+    assert err.count("\n") == 1 and err.startswith("error:")
+    assert "Traceback" not in err
+
+
+def test_bad_yaml_files(capsys, tmp_path):
+    for text, needle in [
+        ("payload: {mass: 1, attachments: [[0,0,0],[1,0,0],[2,0,0]]}", "collinear"),
+        ("payload: {mass: 1, attachments: [[0,0,0],[1,0,0],[0,1,0]], com: [3,3,0]}", "payload.com"),
+        (
+            "payload: {mass: 1, attachments: [[0,0,0],[1,0,0],[0,1,0]]}\ncables: {length: -1}",
+            "cables.length",
+        ),
+        ("payload: {mass: 1, attachments: [[0,0,0],[1,0,0]", "malformed YAML"),
+    ]:
+        f = tmp_path / "t.yaml"
+        f.write_text(text)
+        code, _, err = run(
+            capsys,
+            "inverse",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0",
+            "0",
+            "0",
+            "--normalized",
+            "0",
+            "0",
+            "0",
+            "--payload",
+            str(f),
+        )
+        assert code == 2 and needle in err and err.count("\n") == 1
+
+
+def test_console_script_entry_point(tmp_path):
+    """The installed interpreter path: a real subprocess, as a user runs it."""
+    ok = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "aerotow.cli.main",
+            "inverse",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0",
+            "0",
+            "0",
+            "--normalized",
+            "0",
+            "0",
+            "-0.9",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads(ok.stdout)["valid"] is True
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "aerotow.cli.main",
+            "inverse",
+            "--pose",
+            "0",
+            "0",
+            "1",
+            "0",
+            "2",
+            "0",
+            "--normalized",
+            "0",
+            "0",
+            "-0.9",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert (
+        bad.returncode == 2
+        and bad.stderr.startswith("error: pose.pitch")
+        and "Traceback" not in bad.stderr
+    )
+
+
+def test_demo_writes_everything(capsys, tmp_path):
+    code, out, _ = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
+    assert code == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["fig3.png", "fig9a.png", "summary.json", "workspace_fig9a.npz"]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert all(c["valid"] for c in summary["configs"].values())
+    assert "Fig. 9(b)" in out
+
+
+def test_help_everywhere(capsys):
+    for args in ([], ["inverse"], ["workspace"], ["demo"]):
+        code, out, _ = run(capsys, *args, "--help")
+        assert code == 0 and "Usage" in out
