@@ -46,10 +46,29 @@ PayloadOpt = Annotated[
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 
 console = Console(stderr=False)
+if not console.is_terminal:
+    console.width = 160  # tables printed into files or pipes keep their rows on one line
 
 
 def _team(payload: Path | None) -> Team:
     return paper_team() if payload is None else load_team(payload)
+
+
+def _read_points(path: Path) -> np.ndarray:
+    try:
+        rows = [
+            line.split("#")[0].replace(",", " ").split() for line in path.read_text().splitlines()
+        ]
+    except OSError as err:
+        raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
+    rows = [r for r in rows if r]
+    try:
+        q = np.array([[float(v) for v in r] for r in rows], dtype=float)
+    except ValueError:
+        raise AerotowError(f"{path}: every line must hold three numbers x y z (m)") from None
+    if q.ndim != 2 or q.shape[1] != 3:
+        raise AerotowError(f"{path}: every line must hold three numbers x y z (m)")
+    return q.ravel()
 
 
 def _emit_json(obj: dict) -> None:
@@ -261,6 +280,81 @@ def workspace(
     for f in (out, plot):
         if f is not None:
             console.print(f"wrote {f}")
+
+
+@app.command()
+def direct(
+    robots: Annotated[
+        tuple[float, float, float, float, float, float, float, float, float] | None,
+        typer.Option(
+            "--robots", help="Three robot positions X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3 (m, world)."
+        ),
+    ] = None,
+    robots_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--robots-file",
+            help="Any n: a text file with one robot position 'x y z' (m) per line, in cable order.",
+        ),
+    ] = None,
+    payload: PayloadOpt = None,
+    samples: Annotated[
+        int,
+        typer.Option(
+            "--samples", help="Sampled orientations per taut set (more: slower, more certain)."
+        ),
+    ] = 128,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the start set.")] = 0,
+    taut_only: Annotated[
+        bool, typer.Option("--taut-only", help="Only rests with every cable taut.")
+    ] = False,
+    design: Annotated[
+        tuple[float, float, float, float, float, float] | None,
+        typer.Option(
+            "--design",
+            help="Intended pose X Y Z ROLL PITCH YAW: say whether it is the only stable rest.",
+        ),
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a Fig. 4(b)-style figure (.png).")
+    ] = None,
+    table: Annotated[
+        Path | None, typer.Option("--table", help="Write a Table I-style table (.md).")
+    ] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Problem 2: every rest of the payload for robots held still, with stability and frequencies."""
+    from aerotow.cli.direct_output import direct_json, print_direct
+    from aerotow.statics.stability import rests as find_rests
+
+    team = _team(payload)
+    if (robots is None) == (robots_file is None):
+        raise AerotowError("direct: give exactly one of --robots (three robots) or --robots-file")
+    q = np.array(robots, dtype=float) if robots is not None else _read_points(robots_file)
+    if q.size != 3 * team.n:
+        raise AerotowError(
+            f"--robots: got {q.size} numbers; the payload has {team.n} cables, so give "
+            f"{3 * team.n} (X Y Z per robot)"
+        )
+    if samples < 8:
+        raise AerotowError(f"--samples = {samples}: must be at least 8")
+    q = q.reshape(team.n, 3)
+    found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
+    design_pose = None if design is None else Pose.from_vector(np.array(design))
+    out = direct_json(team, q, found, design_pose)
+    if plot is not None:
+        from aerotow.report import plot_equilibria
+
+        plot_equilibria(q, found, plot)
+    if table is not None:
+        from aerotow.report import table_markdown
+        from aerotow.statics.workspace import atomic_write
+
+        atomic_write(table, lambda f: f.write(table_markdown(found)), "w")
+    if as_json:
+        _emit_json(out)
+        return
+    print_direct(console, team, out)
 
 
 @app.command()

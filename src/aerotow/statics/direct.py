@@ -1,0 +1,490 @@
+"""The direct problem (Problem 2): every equilibrium of the payload for robots held still.
+
+Cables are rigid rods while taut and exert nothing while slack. For each set S of taut cables
+(all of them; for n = 3 also every pair and every single cable) the equilibria are the stationary
+points of the potential V = m g z_C on the configuration set {|p_i - q_i| = l_i, i in S}, i.e. the
+solutions of the square system of ``_direct_kernel`` (constraints plus force and moment balance
+with unknown tensions). An equilibrium is *valid* for cables when every taut tension is >= 0 and
+every slack cable is no longer than its length.
+
+Method (documented for completeness claims): a seeded set of orientations R is drawn uniformly on
+SO(3); for each, the centre of mass r is placed on the constraint set in closed form (three
+spheres: trilateration, two roots; two spheres: the lowest and highest points of their circle),
+tensions start from least squares, and a damped Newton iteration with the exact Jacobian is run
+from every start (compiled, parallel). Converged points are merged when their poses agree to 1e-7.
+A single taut cable gives a one-parameter family (free rotation about the vertical through the
+cable), reported once with its valid yaw intervals. ``bench/direct.py`` measures completeness
+against a 20x denser start set.
+
+``settle`` is the paper's energy-minimisation form: from an initial pose, minimise m g z_C subject
+to |p_i - q_i| <= l_i (SLSQP), then polish on the taut set with Newton.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.spatial.transform import Rotation
+
+from aerotow.errors import AerotowError, fail, require_finite
+from aerotow.model.pose import Pose
+from aerotow.model.team import Team
+from aerotow.statics import _direct_kernel as K
+
+#: Newton tolerance on the scaled residual (dimensionless / metres).
+TOL = 1e-13
+#: Poses closer than this (m, and rad through a length scale) are the same equilibrium.
+MERGE_TOL = 1e-7
+#: Twin search beside each solution: step sizes along the weakest Jacobian directions (m / rad
+#: per length scale), how many directions, and the Newton iterations allowed from there.
+TWIN_ALPHAS = (-0.3, -0.1, -0.03, 0.03, 0.1, 0.3)
+TWIN_DIRECTIONS = 2
+TWIN_MAXIT = 30
+#: Default number of sampled orientations per taut set.
+DEFAULT_SAMPLES = 256
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """One rest of the payload.
+
+    position: (3,) centre of mass, world, m. rotation: (3, 3) body to world. attachments: (n, 3)
+    world, m. tensions: (n,) N (negative = the rod would be in compression; 0 on slack cables).
+    taut: (n,) bool. valid: tensions >= 0 on taut cables and slack cables not over-long.
+    force_residual: |net force| / (m g); moment_residual: |net moment about C| / (m g), m;
+    constraint_error: largest | |p_i - q_i| - l_i | over taut cables, m.
+    family: for a single taut cable, the free yaw about the vertical and its valid intervals.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    attachments: np.ndarray
+    tensions: np.ndarray
+    taut: np.ndarray
+    valid: bool
+    force_residual: float
+    moment_residual: float
+    constraint_error: float
+    family: dict | None = field(default=None)
+
+    @property
+    def pose(self) -> Pose:
+        return Pose(self.position, self.rotation)
+
+
+def check_robots(team: Team, robots: np.ndarray) -> np.ndarray:
+    """Validate robot positions for the direct problem. robots: (n, 3) world, m."""
+    q = require_finite("robots", robots)
+    if q.ndim != 2 or q.shape != (team.n, 3):
+        fail(
+            "robots",
+            q.shape if q.ndim else q,
+            f"needs {team.n} positions of 3 coordinates each ({3 * team.n} numbers), one per cable",
+        )
+    att = team.payload.attachments
+    radii = team.radii
+    for i, j in itertools.combinations(range(team.n), 2):
+        dist = float(np.linalg.norm(q[i] - q[j]))
+        reach = (
+            team.cable_lengths[i] + team.cable_lengths[j] + float(np.linalg.norm(att[i] - att[j]))
+        )
+        if dist > reach:
+            fail(
+                f"robots[{i}], robots[{j}]",
+                dist,
+                f"the robots are further apart than cables "
+                f"{i} and {j} and the payload allow ({reach:.4g} m); both cables cannot reach it",
+            )
+        if dist < radii[i] + radii[j]:
+            fail(
+                f"robots[{i}], robots[{j}]",
+                dist,
+                f"the robots are closer than their radii allow "
+                f"({radii[i] + radii[j]:.4g} m): they would collide",
+            )
+    return q
+
+
+def _length_scale(team: Team) -> float:
+    a = team.payload.attachments - team.payload.com
+    return max(float(np.linalg.norm(a, axis=1).max()), 1e-3)
+
+
+def _rotations(samples: int, seed: int) -> np.ndarray:
+    return Rotation.random(samples, random_state=np.random.default_rng(seed)).as_matrix()
+
+
+def _seed_three(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Both intersection points of three spheres per row. centers: (N, 3, 3); radii: (3,).
+    Returns (M, 3) points (rows without a real intersection dropped)."""
+    c1, c2, c3 = centers[:, 0], centers[:, 1], centers[:, 2]
+    ex = c2 - c1
+    d = np.linalg.norm(ex, axis=1)
+    ex = ex / d[:, None]
+    i = np.einsum("ij,ij->i", ex, c3 - c1)
+    ey = c3 - c1 - i[:, None] * ex
+    j = np.linalg.norm(ey, axis=1)
+    ok = j > 1e-9
+    ey = ey / np.where(ok, j, 1.0)[:, None]
+    ez = np.cross(ex, ey)
+    r1, r2, r3 = radii
+    x = (r1**2 - r2**2 + d**2) / (2 * d)
+    y = (r1**2 - r3**2 + i**2 + j**2) / (2 * np.where(ok, j, 1.0)) - i / np.where(ok, j, 1.0) * x
+    z2 = r1**2 - x**2 - y**2
+    # Where the spheres miss each other the orientation is off the configuration set, but often
+    # only just (the set is thin in orientation space near some rests): seed there at the point
+    # of closest approach, once, and let Newton correct the orientation too.
+    real = z2 >= 0
+    z = np.sqrt(np.maximum(z2, 0))
+    base = c1 + x[:, None] * ex + y[:, None] * ey
+    pts = np.concatenate([base + z[:, None] * ez, base - z[:, None] * ez])
+    return pts, np.concatenate([ok, ok & real])
+
+
+def _seed_two(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Lowest and highest points of the circle where two spheres meet. centers: (N, 2, 3)."""
+    c1, c2 = centers[:, 0], centers[:, 1]
+    n = c2 - c1
+    d = np.linalg.norm(n, axis=1)
+    n = n / d[:, None]
+    r1, r2 = radii
+    x = (r1**2 - r2**2 + d**2) / (2 * d)
+    rho2 = r1**2 - x**2
+    real = rho2 >= 0
+    rho = np.sqrt(np.maximum(rho2, 0))
+    cc = c1 + x[:, None] * n
+    down = -np.array([0.0, 0.0, 1.0]) + n[:, 2:3] * n  # -e3 projected on the circle's plane
+    dn = np.linalg.norm(down, axis=1)
+    ok = dn > 1e-9
+    down = down / np.where(ok, dn, 1.0)[:, None]
+    pts = np.concatenate([cc + rho[:, None] * down, cc - rho[:, None] * down])
+    return pts, np.concatenate([ok, ok & real])
+
+
+def _starts(team: Team, q: np.ndarray, taut: np.ndarray, R: np.ndarray):
+    a = team.payload.attachments - team.payload.com
+    L = team.cable_lengths
+    centers = q[taut][None, :, :] - np.einsum("nij,kj->nki", R, a[taut])
+    if taut.size == 2:
+        r, ok = _seed_two(centers, L[taut])
+    else:
+        r, ok = _seed_three(centers[:, :3], L[taut[:3]])
+    R2 = np.concatenate([R, R])
+    r, R2 = r[ok], R2[ok]
+    # least-squares tensions of the taut cables at the seed pose
+    p = r[:, None, :] + np.einsum("nij,kj->nki", R2, a[taut])
+    u = (q[taut][None] - p) / L[taut][None, :, None]
+    Wt = np.concatenate([u, np.cross(p - r[:, None, :], u)], axis=-1)  # (N, k, 6)
+    g = np.zeros(6)
+    g[2] = team.weight
+    lam = np.einsum("nkj,j->nk", np.linalg.pinv(np.swapaxes(Wt, 1, 2)), g)
+    return np.ascontiguousarray(r), np.ascontiguousarray(R2), np.ascontiguousarray(lam)
+
+
+def _merge(r: np.ndarray, R: np.ndarray, lam: np.ndarray, Ls: float) -> list[int]:
+    feats = np.concatenate([r, Ls * R.reshape(len(R), 9)], axis=1)
+    remaining = np.arange(len(r))
+    keep = []
+    while remaining.size:
+        k = remaining[0]
+        dist = np.abs(feats[remaining] - feats[k]).max(axis=1)
+        keep.append(int(k))
+        remaining = remaining[dist > MERGE_TOL]
+    return keep
+
+
+def _make(team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family=None) -> Equilibrium:
+    n = team.n
+    a = team.payload.attachments - team.payload.com
+    p = r + a @ R.T
+    d = q - p
+    dist = np.linalg.norm(d, axis=1)
+    taut = np.zeros(n, dtype=bool)
+    taut[taut_idx] = True
+    tens = np.zeros(n)
+    tens[taut_idx] = lam_taut
+    u = d / team.cable_lengths[:, None]
+    net_f = (tens[:, None] * u).sum(axis=0) - [0.0, 0.0, team.weight]
+    net_m = np.cross(p - r, tens[:, None] * u).sum(axis=0)
+    cons = float(np.abs(dist[taut] - team.cable_lengths[taut]).max()) if taut.any() else 0.0
+    tol = 1e-9 * team.weight
+    valid = bool(
+        np.all(tens[taut] >= -tol) and np.all(dist[~taut] <= team.cable_lengths[~taut] + 1e-12)
+    )
+    return Equilibrium(
+        r.copy(),
+        R.copy(),
+        p,
+        tens,
+        taut,
+        valid,
+        float(np.linalg.norm(net_f) / team.weight),
+        float(np.linalg.norm(net_m) / team.weight),
+        cons,
+        family,
+    )
+
+
+def _features(r: np.ndarray, R: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.concatenate([r, R.reshape(len(R), 9)], axis=1))
+
+
+def _twin_starts(team, q, idx, r, R, lam, Ls):
+    """Starts beside each known solution along the Jacobian's two weakest directions.
+
+    Near a fold two equilibria lie close together along the near-null vector of the Jacobian,
+    where random starts rarely land between them; deflated Newton from here finds the twin.
+    """
+    if len(r) == 0:
+        return None
+    a = np.ascontiguousarray(team.payload.attachments - team.payload.com)
+    vs = []
+    for k in range(len(r)):
+        J = K.jacobian(r[k], R[k], lam[k], a, q, team.cable_lengths, idx, team.weight, Ls)
+        vt = np.linalg.svd(J)[2]
+        vs.append(vt[len(vt) - TWIN_DIRECTIONS :])
+    v = np.array(vs)  # (K, 2, m)
+    v = v / np.maximum(np.linalg.norm(v[..., :6], axis=-1, keepdims=True), 1e-12)
+    alpha = np.array(TWIN_ALPHAS)
+    step = alpha[None, None, :, None] * v[:, :, None, :]  # (K, directions, alphas, m)
+    nk = len(r)
+    step = step.reshape(-1, v.shape[-1])
+    rep = np.repeat(np.arange(nk), TWIN_DIRECTIONS * alpha.size)
+    rs = r[rep] + Ls * step[:, :3]
+    Rs = Rotation.from_rotvec(step[:, 3:6]).as_matrix() @ R[rep]
+    ls = lam[rep] + team.weight * step[:, 6:]
+    return rs, Rs, ls
+
+
+def solve_taut_set(
+    team: Team,
+    robots: np.ndarray,
+    taut: tuple[int, ...],
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+    rounds: int = 3,
+    restart: bool = True,
+) -> list[Equilibrium]:
+    """All equilibria with exactly the cables ``taut`` (2 or more of them) acting as rigid rods.
+
+    Round 1: Newton from ``samples`` seeded orientations (two starts each). Later rounds (up to
+    ``rounds``): deflated Newton from the same starts and from beside every solution found so far,
+    until a round finds nothing new.
+    """
+    q = check_robots(team, robots)
+    idx = np.array(sorted(taut), dtype=np.int64)
+    if idx.size < 2:
+        fail(
+            "taut",
+            list(taut),
+            "needs at least two cables; one taut cable is a family (see equilibria)",
+        )
+    if idx.size > 6:
+        fail("taut", list(taut), "at most 6 rigid cables can act at once on a rigid body")
+    R = _rotations(samples, seed)
+    r0, R0, lam0 = _starts(team, q, idx, R)
+    if len(r0) == 0:
+        return []
+    a = np.ascontiguousarray(team.payload.attachments - team.payload.com)
+    qc = np.ascontiguousarray(q)
+    L = team.cable_lengths.copy()
+    Ls = _length_scale(team)
+    found_r = np.zeros((0, 3))
+    found_R = np.zeros((0, 3, 3))
+    found_l = np.zeros((0, idx.size))
+    starts = (r0, R0, lam0)
+    for rnd in range(rounds):
+        known = _features(found_r, found_R)
+        # deflated rounds start next to a solution: Newton either gets there fast or not at all
+        maxit = 60 if rnd == 0 else TWIN_MAXIT
+        r, Rs, lam, res, ok = K.newton_batch(
+            *starts, a, qc, L, idx, team.weight, Ls, TOL, maxit, known
+        )
+        ok &= res < 1e-11
+        new = 0
+        for k in _merge(r[ok], Rs[ok], lam[ok], Ls):
+            rk, Rk, lk = r[ok][k], Rs[ok][k], lam[ok][k]
+            if (
+                len(found_r)
+                and np.abs(_features(found_r, found_R) - _features(rk[None], Rk[None]))
+                .max(axis=1)
+                .min()
+                < MERGE_TOL * 10
+            ):
+                continue
+            found_r = np.vstack([found_r, rk[None]])
+            found_R = np.concatenate([found_R, Rk[None]])
+            found_l = np.vstack([found_l, lk[None]])
+            new += 1
+        if rnd > 0 and new == 0:
+            break
+        twins = _twin_starts(team, qc, idx, found_r, found_R, found_l, Ls)
+        if twins is None:
+            break
+        if restart:
+            starts = tuple(
+                np.ascontiguousarray(np.concatenate([x, y]))
+                for x, y in zip(twins, (r0, R0, lam0), strict=True)
+            )
+        else:
+            starts = tuple(np.ascontiguousarray(x) for x in twins)
+    return [_make(team, q, found_r[k], found_R[k], found_l[k], idx) for k in range(len(found_r))]
+
+
+def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
+    """Payload hanging from one cable: CoM directly below (or above) the attachment, free yaw."""
+    out = []
+    a = team.payload.attachments - team.payload.com
+    e3 = np.array([0.0, 0.0, 1.0])
+    psi = np.linspace(0.0, 2 * np.pi, 721)[:-1]
+    for i in range(team.n):
+        na = float(np.linalg.norm(a[i]))
+        if na < 1e-9:
+            continue
+        p_i = q[i] - team.cable_lengths[i] * e3
+        for sign, label in ((1.0, "below"), (-1.0, "above")):
+            # a rotation taking a_i to sign * |a_i| e3, then any yaw psi about the vertical
+            base, _ = Rotation.align_vectors([sign * e3], [a[i] / na])
+            R0 = base.as_matrix()
+            r = p_i - sign * na * e3
+            Rz = Rotation.from_euler("z", psi[:, None]).as_matrix()
+            Rs = np.einsum("kij,jl->kil", Rz, R0)
+            p = r + np.einsum("kij,nj->kni", Rs, a)
+            dist = np.linalg.norm(q[None] - p, axis=2)
+            others = np.delete(np.arange(team.n), i)
+            slack_ok = np.all(dist[:, others] <= team.cable_lengths[others], axis=1)
+            intervals = _intervals(psi, slack_ok)
+            pick = (
+                0
+                if not intervals
+                else int(np.argmin(np.abs(psi - 0.5 * (intervals[0][0] + intervals[0][1]))))
+            )
+            fam = {
+                "kind": f"hanging from cable {i}, centre of mass {label} its attachment",
+                "free_yaw": True,
+                "valid_yaw_intervals_rad": intervals,
+                "yaw_rad": float(psi[pick]),
+            }
+            eq = _make(team, q, r, Rs[pick], np.array([team.weight]), np.array([i]), fam)
+            out.append(eq)
+    return out
+
+
+def _intervals(psi: np.ndarray, ok: np.ndarray) -> list[list[float]]:
+    if ok.all():
+        return [[0.0, float(2 * np.pi)]]
+    out = []
+    start = None
+    step = psi[1] - psi[0]
+    for k, flag in enumerate(ok):
+        if flag and start is None:
+            start = psi[k]
+        if not flag and start is not None:
+            out.append([float(start), float(psi[k - 1] + 0 * step)])
+            start = None
+    if start is not None:
+        out.append([float(start), float(psi[-1])])
+    return out
+
+
+def equilibria(
+    team: Team,
+    robots: np.ndarray,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+    include_slack: bool = True,
+) -> list[Equilibrium]:
+    """Every equilibrium of the payload for robots held at ``robots`` ((n, 3) world, m).
+
+    All-taut rests first, then (include_slack) rests on fewer cables. Sorted within each taut set
+    by height of the centre of mass, lowest first.
+    """
+    q = check_robots(team, robots)
+    n = team.n
+    sets = [tuple(range(n))] if n <= 6 else []
+    if include_slack or n > 6:
+        for k in range(min(n, 6) - (0 if n > 6 else 1), 1, -1):
+            sets += list(itertools.combinations(range(n), k))
+    out: list[Equilibrium] = []
+    for s in sets:
+        found = solve_taut_set(team, q, s, samples, seed)
+        # a rod at zero tension is a rest of a smaller taut set, reached at its boundary: skip
+        found = [e for e in found if np.all(np.abs(e.tensions[e.taut]) > 1e-7 * team.weight)]
+        if len(s) < n:
+            # a rest on fewer cables needs the others slack, else it is a different taut set's
+            found = [
+                e
+                for e in found
+                if np.all(
+                    np.linalg.norm(q[~e.taut] - e.attachments[~e.taut], axis=1)
+                    < team.cable_lengths[~e.taut] - 1e-9
+                )
+            ]
+        out += sorted(found, key=lambda e: e.position[2])
+    if include_slack and n >= 1:
+        out += _single_cable_families(team, q)
+    return out
+
+
+def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -> Equilibrium:
+    """Where the payload comes to rest from ``initial``: the paper's energy minimisation.
+
+    min m g z_C over the pose s.t. |p_i - q_i| <= l_i (rigid payload), by SLSQP from ``initial``,
+    then Newton on the cables found taut. The result is a local minimum (not necessarily valid
+    for cables if the optimiser stops at a saddle; check ``valid``).
+    """
+    q = check_robots(team, robots)
+    a = team.payload.attachments - team.payload.com
+    L = team.cable_lengths
+    R0 = initial.rotation
+    Ls = _length_scale(team)
+
+    def pose_of(x):
+        return x[:3], Rotation.from_rotvec(x[3:] / Ls).as_matrix() @ R0
+
+    def cons(x):
+        r, R = pose_of(x)
+        d = q - (r + a @ R.T)
+        return (L**2 - np.einsum("ij,ij->i", d, d)) / (2 * L)
+
+    x0 = np.concatenate([initial.position, np.zeros(3)])
+    res = minimize(
+        lambda x: x[2],
+        x0,
+        method="SLSQP",
+        constraints=[{"type": "ineq", "fun": cons}],
+        options={"maxiter": max_iter, "ftol": 1e-14},
+    )
+    if not res.success and res.status != 8:
+        raise AerotowError(f"settle: the energy minimisation did not converge ({res.message})")
+    r, R = pose_of(res.x)
+    slack = cons(res.x)
+    taut = np.flatnonzero(slack < 1e-6)
+    if taut.size >= 2:
+        # polish on the taut set: exact equilibrium of the active constraints
+        a_c = np.ascontiguousarray(a)
+        p = r + a @ R.T
+        u = (q[taut] - p[taut]) / L[taut, None]
+        Wt = np.concatenate([u, np.cross(p[taut] - r, u)], axis=1).T
+        lam0 = np.linalg.lstsq(Wt, np.array([0, 0, team.weight, 0, 0, 0.0]), rcond=None)[0]
+        rr, RR, lam, f, ok = K.newton_batch(
+            r[None].copy(),
+            R[None].copy(),
+            lam0[None].copy(),
+            a_c,
+            np.ascontiguousarray(q),
+            L.copy(),
+            taut.astype(np.int64),
+            team.weight,
+            Ls,
+            TOL,
+            60,
+            np.zeros((0, 12)),
+        )
+        if ok[0]:
+            return _make(team, q, rr[0], RR[0], lam[0], taut)
+    lam = np.array([team.weight]) if taut.size == 1 else np.zeros(taut.size)
+    return _make(team, q, r, R, lam, taut)
