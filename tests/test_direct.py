@@ -6,14 +6,14 @@ from scipy.spatial.transform import Rotation
 
 from aerotow.errors import AerotowError
 from aerotow.model import Pose
+from aerotow.statics import _direct_kernel as kernel
 from aerotow.statics import (
     equilibrium_residual,
     min_separation,
     solve_normalized,
 )
-from aerotow.statics import _direct_kernel as K
 from aerotow.statics.direct import check_robots, equilibria, settle, solve_taut_set
-from aerotow.statics.stability import analyze, lagrangian_hessian, rests, uniqueness
+from aerotow.statics.stability import analyze, rests, uniqueness
 
 from .rigid_rod import dominant_frequency, simulate
 
@@ -51,16 +51,16 @@ def test_jacobian_matches_finite_differences(team):
             R = Rotation.random(random_state=rng.integers(1 << 30)).as_matrix()
             lam = rng.normal(size=len(idx))
             args = (a, q, team.cable_lengths, idx, team.weight, 0.6)
-            J = K.jacobian(r, R, lam, *args)
+            J = kernel.jacobian(r, R, lam, *args)
             h = 1e-6
             Jn = np.zeros_like(J)
             for c in range(6 + len(idx)):
                 dx = np.zeros(6 + len(idx))
                 dx[c] = h
 
-                def f(s, dx=dx):
+                def f(s, dx=dx, r=r, R=R, lam=lam, args=args):
                     Rs = Rotation.from_rotvec(s * dx[3:6]).as_matrix() @ R
-                    return K.residual(r + s * dx[:3], Rs, lam + s * dx[6:], *args)
+                    return kernel.residual(r + s * dx[:3], Rs, lam + s * dx[6:], *args)
 
                 Jn[:, c] = (f(1.0) - f(-1.0)) / (2 * h)
             np.testing.assert_allclose(J, Jn, atol=1e-7, rtol=1e-6)
@@ -187,16 +187,19 @@ def test_paper_hessian_matches_finite_differences(team):
         x0 = np.array([phi1, th1, phi2])
         h = 1e-4
 
-        def V(x, e=e):
+        def potential(x, e=e):
             return paper_potential(team, q, *x, e.attachments)
 
-        assert V(x0) == pytest.approx(team.weight * e.position[2], abs=1e-10)
+        assert potential(x0) == pytest.approx(team.weight * e.position[2], abs=1e-10)
         Hn = np.zeros((3, 3))
         for a in range(3):
             for b in range(3):
                 ea, eb = np.eye(3)[a] * h, np.eye(3)[b] * h
                 Hn[a, b] = (
-                    V(x0 + ea + eb) - V(x0 + ea - eb) - V(x0 - ea + eb) + V(x0 - ea - eb)
+                    potential(x0 + ea + eb)
+                    - potential(x0 + ea - eb)
+                    - potential(x0 - ea + eb)
+                    + potential(x0 - ea - eb)
                 ) / (4 * h * h)
         np.testing.assert_allclose(
             r.stability.paper_hessian, Hn, atol=2e-5 * np.abs(Hn).max() + 1e-6
@@ -207,7 +210,7 @@ def test_frequencies_match_rigid_rod_integration(team):
     """Small oscillations of the nonlinear rigid-rod model, started along each mode, oscillate at
     the predicted natural frequencies (within 2%; measured here to ~0.1%)."""
     q = design(team, (-0.2724, -0.3054, -0.3054))
-    e = [r for r in equilibria(team, q, include_slack=False) if r.valid][0]
+    e = next(r for r in equilibria(team, q, include_slack=False) if r.valid)
     st = analyze(team, q, e)
     assert st.stable and len(st.frequencies_hz) == 3
     for k in range(3):
@@ -222,7 +225,6 @@ def test_frequencies_match_rigid_rod_integration(team):
         disp = np.concatenate(
             [r - e.position, Rotation.from_matrix(R @ e.rotation.T).as_rotvec()], axis=1
         )
-        H, _ = lagrangian_hessian(team, q, e)
         coord = disp @ (st.modes[k] / np.linalg.norm(st.modes[k]))
         f_sim = dominant_frequency(t, coord)
         assert f_sim == pytest.approx(st.frequencies_hz[k], rel=0.02)
@@ -234,13 +236,13 @@ def test_paper_frequencies_are_below_two_hz(team):
     the rigid-rod model gives 0.5-1.6 Hz (3.4-10 rad/s), so the paper's figure is likely rad/s."""
     for free in ((-0.2724, -0.3054, -0.3054), (0.0, 0.0, -0.9), (0.6, 0.45, -0.9)):
         q = design(team, free)
-        e = [
+        e = next(
             r
             for r in equilibria(team, q, include_slack=False)
             if np.abs(r.position - LEVEL.position).max() < 1e-8
-        ][0]
+        )
         f = analyze(team, q, e).frequencies_hz
-        assert 0.4 < f.min() and f.max() < 2.0
+        assert f.min() > 0.4 and f.max() < 2.0
 
 
 def test_settle_reaches_a_listed_stable_rest(team):

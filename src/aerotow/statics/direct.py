@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 from aerotow.errors import AerotowError, fail, require_finite
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
-from aerotow.statics import _direct_kernel as K
+from aerotow.statics import _direct_kernel as kernel
 
 #: Newton tolerance on the scaled residual (dimensionless / metres).
 TOL = 1e-13
@@ -243,7 +243,7 @@ def _twin_starts(team, q, idx, r, R, lam, Ls):
     a = np.ascontiguousarray(team.payload.attachments - team.payload.com)
     vs = []
     for k in range(len(r)):
-        J = K.jacobian(r[k], R[k], lam[k], a, q, team.cable_lengths, idx, team.weight, Ls)
+        J = kernel.jacobian(r[k], R[k], lam[k], a, q, team.cable_lengths, idx, team.weight, Ls)
         vt = np.linalg.svd(J)[2]
         vs.append(vt[len(vt) - TWIN_DIRECTIONS :])
     v = np.array(vs)  # (K, 2, m)
@@ -300,7 +300,7 @@ def solve_taut_set(
         known = _features(found_r, found_R)
         # deflated rounds start next to a solution: Newton either gets there fast or not at all
         maxit = 60 if rnd == 0 else TWIN_MAXIT
-        r, Rs, lam, res, ok = K.newton_batch(
+        r, Rs, lam, res, ok = kernel.newton_batch(
             *starts, a, qc, L, idx, team.weight, Ls, TOL, maxit, known
         )
         ok &= res < 1e-11
@@ -470,7 +470,7 @@ def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -
         u = (q[taut] - p[taut]) / L[taut, None]
         Wt = np.concatenate([u, np.cross(p[taut] - r, u)], axis=1).T
         lam0 = np.linalg.lstsq(Wt, np.array([0, 0, team.weight, 0, 0, 0.0]), rcond=None)[0]
-        rr, RR, lam, f, ok = K.newton_batch(
+        rr, RR, lam, _, ok = kernel.newton_batch(
             r[None].copy(),
             R[None].copy(),
             lam0[None].copy(),

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.direct import Equilibrium
 
