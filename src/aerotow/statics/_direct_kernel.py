@@ -22,7 +22,17 @@ with mu_i = lambda_i / l_i. Tests check it against finite differences of ``resid
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit as _njit
+from numba import prange
+
+#: Reassociation and contraction are harmless for Newton iterations; NaN/inf semantics are kept.
+_FAST = {"contract", "arcp", "reassoc", "nsz"}
+
+
+def njit(*args, **kw):
+    kw.setdefault("fastmath", _FAST)
+    kw.setdefault("error_model", "numpy")
+    return _njit(*args, **kw)
 
 
 @njit(cache=True)
@@ -347,9 +357,10 @@ def newton_batch(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
         R = R0[s].copy()
         lam = lam0[s].copy()
         f, c = _newton_one(r, R, lam, a, q, lengths, taut, mg, Ls, tol, maxit, known)
-        # re-orthonormalise: many small multiplicative updates drift off SO(3) by rounding
-        U, _, Vt = np.linalg.svd(R)
-        R = U @ Vt
+        # re-orthonormalise: many small multiplicative updates drift off SO(3) by rounding;
+        # two Newton-Schulz steps R <- R (3 - R^T R) / 2 take a 1e-12 drift to rounding level
+        for _ in range(2):
+            R = 0.5 * R @ (3.0 * np.eye(3) - R.T @ R)
         r_out[s] = r
         R_out[s] = R
         lam_out[s] = lam

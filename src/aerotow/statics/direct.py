@@ -42,9 +42,11 @@ MERGE_TOL = 1e-7
 #: per length scale), how many directions, and the Newton iterations allowed from there.
 TWIN_ALPHAS = (-0.3, -0.1, -0.03, 0.03, 0.1, 0.3)
 TWIN_DIRECTIONS = 2
-TWIN_MAXIT = 30
+TWIN_MAXIT = 20
+#: Newton iterations allowed from a sampled start.
+FIRST_MAXIT = 40
 #: Default number of sampled orientations per taut set.
-DEFAULT_SAMPLES = 256
+DEFAULT_SAMPLES = 128
 
 
 @dataclass(frozen=True)
@@ -299,7 +301,7 @@ def solve_taut_set(
     for rnd in range(rounds):
         known = _features(found_r, found_R)
         # deflated rounds start next to a solution: Newton either gets there fast or not at all
-        maxit = 60 if rnd == 0 else TWIN_MAXIT
+        maxit = FIRST_MAXIT if rnd == 0 else TWIN_MAXIT
         r, Rs, lam, res, ok = kernel.newton_batch(
             *starts, a, qc, L, idx, team.weight, Ls, TOL, maxit, known
         )
