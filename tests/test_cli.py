@@ -330,3 +330,111 @@ def test_help_everywhere(capsys):
     for args in ([], ["inverse"], ["workspace"], ["demo"]):
         code, out, _ = run(capsys, *args, "--help")
         assert code == 0 and "Usage" in out
+
+
+def test_direct_json(capsys, team, tmp_path):
+    from aerotow.statics import solve_normalized
+
+    q = solve_normalized(team, np.array([0, 0, 1.5]), np.eye(3), -0.04, -0.31, -0.48).robots
+    png, md = tmp_path / "f4.png", tmp_path / "t1.md"
+    code, out, _ = run(
+        capsys,
+        "direct",
+        "--robots",
+        *map(str, q.ravel()),
+        "--design",
+        "0",
+        "0",
+        "1.5",
+        "0",
+        "0",
+        "0",
+        "--taut-only",
+        "--plot",
+        str(png),
+        "--table",
+        str(md),
+        "--json",
+    )
+    assert code == 0
+    d = json.loads(out)
+    eqs = d["equilibria"]
+    assert len(eqs) >= 5 and d["stable_count"] == 1 and d["all_taut_count"] == len(eqs)
+    for e in eqs:
+        assert set(e) >= {
+            "position",
+            "rotation",
+            "attachments",
+            "tensions",
+            "taut",
+            "valid",
+            "signature",
+            "hessian_eigenvalues",
+            "natural_frequencies_hz",
+            "stable",
+        }
+        res = equilibrium_residual(
+            q,
+            np.array(e["attachments"]),
+            np.array(e["position"]),
+            team.payload.mass,
+            team.gravity,
+            np.array(e["tensions"]),
+        )
+        assert res < 1e-9
+        assert sum(e["signature"]) == 3
+    assert d["design"]["found"] and d["design"]["stable"] and d["design"]["unique"]
+    assert png.stat().st_size > 10_000 and md.read_text().count("\n") == len(eqs) + 2
+
+
+def test_direct_general_n_from_file(capsys, tmp_path):
+    """Four robots: splayed cables (determinate tensions) and vertical, parallel cables (statically
+    indeterminate, found through three-cable sets with the fourth at its length)."""
+    from aerotow.model import Pose, load_team
+
+    sq = load_team(EXAMPLES / "square.yaml")
+    pose = Pose.from_euler([0, 0, 1.5], 0.0, 0.0, 0.0)
+    att = pose.to_world(sq.payload.attachments, sq.payload.com)
+    radial = att - pose.position
+    splay = radial * 0.35 + [0, 0, 1.0]
+    splayed = att + splay / np.linalg.norm(splay, axis=1, keepdims=True) * sq.cable_lengths[:, None]
+    parallel = att + sq.cable_lengths[:, None] * np.array([0.0, 0.0, 1.0])
+    for robots, extra in ((splayed, ["--taut-only"]), (parallel, [])):
+        f = tmp_path / "robots.txt"
+        f.write_text("\n".join(" ".join(f"{v:.12f}" for v in row) for row in robots) + "\n")
+        code, out, _ = run(
+            capsys,
+            "direct",
+            "--robots-file",
+            str(f),
+            "--payload",
+            str(EXAMPLES / "square.yaml"),
+            "--samples",
+            "32",
+            "--json",
+            *extra,
+        )
+        assert code == 0
+        d = json.loads(out)
+        hit = [
+            e for e in d["equilibria"] if np.abs(np.array(e["position"]) - [0, 0, 1.5]).max() < 1e-6
+        ]
+        assert len(hit) == 1 and hit[0]["valid"] and all(hit[0]["taut"])
+        assert hit[0]["stable"]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["direct", "--robots", "0", "0", "1", "1", "0", "1", "0", "1", "nan"], "NaN"),
+        (["direct", "--robots", "0", "0", "1", "9", "0", "1", "0", "1", "1"], "further apart"),
+        (
+            ["direct", "--robots", "0", "0", "1", "1", "0", "1", "0", "1", "1", "--samples", "2"],
+            "samples",
+        ),
+        (["direct"], "exactly one of"),
+    ],
+)
+def test_direct_bad_input(capsys, args, needle):
+    code, out, err = run(capsys, *args)
+    assert code == 2 and out == "" and needle in err and err.count("\n") == 1

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from rich.console import Console
 from rich.table import Table
@@ -11,12 +13,19 @@ from aerotow.model import Pose, Team
 from aerotow.statics.stability import Rest
 
 
+def _euler_rpy(R: np.ndarray) -> np.ndarray:
+    with warnings.catch_warnings():
+        # a rest hanging from one cable can sit at pitch = +-pi/2, where yaw and roll merge
+        warnings.simplefilter("ignore", UserWarning)
+        return Rotation.from_matrix(R).as_euler("ZYX")[::-1]
+
+
 def _rest_json(rest: Rest) -> dict:
     e, st = rest.equilibrium, rest.stability
     return {
         "position": e.position,
         "rotation": e.rotation,
-        "euler_rpy_rad": Rotation.from_matrix(e.rotation).as_euler("ZYX")[::-1],
+        "euler_rpy_rad": _euler_rpy(e.rotation),
         "attachments": e.attachments,
         "tensions": e.tensions,
         "taut": e.taut,
@@ -33,6 +42,7 @@ def _rest_json(rest: Rest) -> dict:
         "moment_residual": e.moment_residual,
         "constraint_error_m": e.constraint_error,
         "family": e.family,
+        "indeterminate": e.indeterminate,
     }
 
 

@@ -235,6 +235,10 @@ def _rot_update(w, R, out):
 def _solve_inplace(J, F, x):
     """x = -J^{-1} F by Gaussian elimination with partial pivoting; J is overwritten."""
     m = F.size
+    big = 0.0
+    for i in range(m):
+        for j in range(m):
+            big = max(big, abs(J[i, j]))
     for j in range(m):
         x[j] = -F[j]
     for c in range(m):
@@ -244,7 +248,7 @@ def _solve_inplace(J, F, x):
             if abs(J[i, c]) > best:
                 best = abs(J[i, c])
                 p = i
-        if best < 1e-300:
+        if best <= 1e-12 * big:
             return False
         if p != c:
             for j in range(m):
@@ -263,6 +267,20 @@ def _solve_inplace(J, F, x):
             acc -= J[c, j] * x[j]
         x[c] = acc / J[c, c]
     return True
+
+
+@njit(cache=True)
+def _lstsq_step(J, F, x):
+    """x = -(J^T J + mu 1)^{-1} J^T F with a tiny mu (J unchanged)."""
+    m = F.size
+    A = J.T @ J
+    scale = 0.0
+    for i in range(m):
+        scale = max(scale, A[i, i])
+    for i in range(m):
+        A[i, i] += 1e-13 * scale + 1e-300
+    rhs = J.T @ F
+    _solve_inplace(A, rhs, x)
 
 
 @njit(cache=True)
@@ -288,8 +306,11 @@ def _newton_one(r, R, lam, a, q, lengths, taut, mg, Ls, tol, maxit, known):
         if fn < tol:
             return fn, dmin > 1e-6
         _fill(r, R, lam, a, q, lengths, taut, mg, Ls, F, J, True)
+        Jc = J.copy()
         if not _solve_inplace(J, F, step):
-            return fn, False
+            # singular: statically indeterminate tensions (e.g. concurrent or parallel cables of
+            # n > 3 robots); take the regularised least-squares step, minimal in the null space
+            _lstsq_step(Jc, F, step)
         if deflate:
             # deflated Newton step (Farrell et al.): the undeflated step scaled by 1/(1 - g.step)
             den = 1.0 - (

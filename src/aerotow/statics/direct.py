@@ -26,7 +26,7 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import minimize, nnls
 from scipy.spatial.transform import Rotation
 
 from aerotow.errors import AerotowError, fail, require_finite
@@ -59,6 +59,10 @@ class Equilibrium:
     force_residual: |net force| / (m g); moment_residual: |net moment about C| / (m g), m;
     constraint_error: largest | |p_i - q_i| - l_i | over taut cables, m.
     family: for a single taut cable, the free yaw about the vertical and its valid intervals.
+    indeterminate: the taut cables' wrenches are dependent (parallel or concurrent cables of
+    n > 3 robots), so rigid rods share the load in many ways; ``tensions`` is the least-squares
+    distribution when it is non-negative, else a non-negative one (NNLS) when one exists (then
+    ``valid``), else the least-squares one.
     """
 
     position: np.ndarray
@@ -71,6 +75,7 @@ class Equilibrium:
     moment_residual: float
     constraint_error: float
     family: dict | None = field(default=None)
+    indeterminate: bool = False
 
     @property
     def pose(self) -> Pose:
@@ -209,6 +214,20 @@ def _make(team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family=None) -> E
     tens = np.zeros(n)
     tens[taut_idx] = lam_taut
     u = d / team.cable_lengths[:, None]
+    indeterminate = False
+    if len(taut_idx) > 1:
+        Wt = np.concatenate([u[taut_idx], np.cross(p[taut_idx] - r, u[taut_idx])], axis=1).T
+        if np.linalg.matrix_rank(Wt, tol=1e-7 * max(np.abs(Wt).max(), 1e-300)) < len(taut_idx):
+            # rigid rods share the load in infinitely many ways: report a non-negative one if any
+            # (found by NNLS), else the least-squares one
+            indeterminate = True
+            w = np.array([0.0, 0.0, team.weight, 0.0, 0.0, 0.0])
+            lam_ls = np.linalg.lstsq(Wt, w, rcond=None)[0]
+            if np.all(lam_ls >= -1e-12 * team.weight):
+                tens[taut_idx] = lam_ls  # the least-squares (most even) distribution is admissible
+            else:
+                lam_nn, res_nn = nnls(Wt, w)
+                tens[taut_idx] = lam_nn if res_nn < 1e-10 * team.weight else lam_ls
     net_f = (tens[:, None] * u).sum(axis=0) - [0.0, 0.0, team.weight]
     net_m = np.cross(p - r, tens[:, None] * u).sum(axis=0)
     cons = float(np.abs(dist[taut] - team.cable_lengths[taut]).max()) if taut.any() else 0.0
@@ -227,6 +246,7 @@ def _make(team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family=None) -> E
         float(np.linalg.norm(net_m) / team.weight),
         cons,
         family,
+        indeterminate,
     )
 
 
@@ -392,6 +412,29 @@ def _intervals(psi: np.ndarray, ok: np.ndarray) -> list[list[float]]:
     return out
 
 
+def _with_cables_at_length(team: Team, q: np.ndarray, e: Equilibrium) -> Equilibrium | None:
+    """A rest on a subset of cables: None if another cable would be over-long; cables exactly at
+    their length are marked taut (with zero tension in this distribution)."""
+    d = np.linalg.norm(q - e.attachments, axis=1)
+    L = team.cable_lengths
+    slack = ~e.taut
+    if np.any(d[slack] > L[slack] + 1e-9):
+        return None
+    at = slack & (d >= L - 1e-9)
+    if not at.any():
+        return e
+    taut_idx = np.flatnonzero(e.taut | at)
+    return _make(team, q, e.position, e.rotation, e.tensions[taut_idx], taut_idx, e.family)
+
+
+def _listed(out: list[Equilibrium], e: Equilibrium) -> bool:
+    return any(
+        np.abs(o.position - e.position).max() < 1e-7
+        and np.abs(o.rotation - e.rotation).max() < 1e-7
+        for o in out
+    )
+
+
 def equilibria(
     team: Team,
     robots: np.ndarray,
@@ -407,24 +450,29 @@ def equilibria(
     q = check_robots(team, robots)
     n = team.n
     sets = [tuple(range(n))] if n <= 6 else []
-    if include_slack or n > 6:
-        for k in range(min(n, 6) - (0 if n > 6 else 1), 1, -1):
-            sets += list(itertools.combinations(range(n), k))
+    # With n > 3, rests whose taut cables have dependent wrenches (parallel or concurrent cables)
+    # make the full set's Newton system singular; they are found as rests of three-cable subsets
+    # with the other cables exactly at length, so subsets down to three are searched even when
+    # only all-taut rests are wanted.
+    smallest = 2 if include_slack else min(n, 3)
+    for k in range(min(n, 6) - (0 if n > 6 else 1), smallest - 1, -1):
+        sets += list(itertools.combinations(range(n), k))
     out: list[Equilibrium] = []
     for s in sets:
         found = solve_taut_set(team, q, s, samples, seed)
-        # a rod at zero tension is a rest of a smaller taut set, reached at its boundary: skip
-        found = [e for e in found if np.all(np.abs(e.tensions[e.taut]) > 1e-7 * team.weight)]
+        # A rod at zero tension makes this also a rest of a smaller taut set. Sets are searched
+        # from large to small and repeats dropped below; only two-cable rests at zero tension are
+        # skipped, as they are the ends of a single-cable family (reported once, as a family).
+        if len(s) == 2 and include_slack:
+            found = [e for e in found if np.all(np.abs(e.tensions[e.taut]) > 1e-7 * team.weight)]
+        if len(s) > 3:
+            found = [e for e in found if not e.indeterminate]
         if len(s) < n:
-            # a rest on fewer cables needs the others slack, else it is a different taut set's
-            found = [
-                e
-                for e in found
-                if np.all(
-                    np.linalg.norm(q[~e.taut] - e.attachments[~e.taut], axis=1)
-                    < team.cable_lengths[~e.taut] - 1e-9
-                )
-            ]
+            found = [_with_cables_at_length(team, q, e) for e in found]
+            found = [e for e in found if e is not None]
+            if not include_slack:
+                found = [e for e in found if e.taut.all()]
+        found = [e for e in found if not _listed(out, e)]
         out += sorted(found, key=lambda e: e.position[2])
     if include_slack and n >= 1:
         out += _single_cable_families(team, q)
