@@ -320,9 +320,13 @@ def test_demo_writes_everything(capsys, tmp_path):
     code, out, _ = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
     assert code == 0
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["fig3.png", "fig9a.png", "summary.json", "workspace_fig9a.npz"]
+    assert names == ["fig3.png", "fig4b.png", "fig9a.png", "summary.json", "table1.md", "workspace_fig9a.npz"]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
+    direct = summary["direct"]["configs"]
+    assert direct["Fig. 9(b)"]["design_unique"] and direct["Fig. 4 (ours)"]["design_unique"]
+    assert not direct["Fig. 9(c)"]["design_unique"]  # a flipped stable rest exists there
+    assert direct["Fig. 4 (ours)"]["all_taut_rests"] >= 5
     assert "Fig. 9(b)" in out
 
 

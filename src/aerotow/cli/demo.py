@@ -11,7 +11,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from aerotow.model import Pose, paper_team
-from aerotow.report import plot_workspace
+from aerotow.report import plot_equilibria, plot_workspace, table_markdown
 from aerotow.statics import (
     Limits,
     min_separation,
@@ -28,12 +28,16 @@ FIG9_CONFIGS = {
     "Fig. 9(c)": (0.0, 0.0, -0.9),
     "Fig. 9(d)": (0.6, 0.45, -0.9),
 }
+#: Normalized coordinates of our representative configuration for Fig. 4(b)/Table I (the paper
+#: does not publish its own): six all-taut rests, exactly one stable.
+FIG4_CONFIG = (-0.04, -0.31, -0.48)
 #: Payload poses of the Fig. 3-style panels: (label, roll, pitch), rad.
 FIG3_POSES = (("level", 0.0, 0.0), ("roll 0.3 rad", 0.3, 0.0), ("pitch -0.3 rad", 0.0, -0.3))
 
 
 def run_demo(out: Path, grid: int, console: Console) -> dict:
-    """Solve, check and draw; writes fig9a.png, fig3.png, workspace_fig9a.npz, summary.json in ``out``."""
+    """Solve, check and draw; writes fig9a.png, fig3.png, fig4b.png, table1.md, workspace_fig9a.npz
+    and summary.json in ``out``."""
     team = paper_team()
     pose = Pose.from_euler([0.0, 0.0, 1.5], 0.0, 0.0, 0.0)
     limits = Limits.fig9(team)
@@ -112,8 +116,11 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
             suptitle="Fig. 3: positive, bounded tensions (no collision limit)",
         ),
     ]
+    direct = _direct_part(team, pose, out, console, configs)
+    files += direct.pop("files")
     summary = {
         "configs": configs,
+        "direct": direct,
         "workspace": {
             "fig9a": {
                 "grid": grid,
@@ -137,3 +144,38 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     for f in files:
         console.print(f"wrote {f}")
     return summary
+
+
+def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict:
+    """Problem 2 for the Fig. 9 configurations (is the design the only stable rest?) and the
+    Fig. 4(b)/Table I picture for the representative configuration."""
+    from aerotow.statics.stability import rests
+
+    table = Table(title="Direct problem: every all-taut rest for the robots held at each configuration")
+    for col in ("config", "all-taut rests", "stable", "design unique?", "design f (Hz)", "design f (rad/s)"):
+        table.add_column(col)
+    result: dict = {"configs": {}}
+    for name, free in [*FIG9_CONFIGS.items(), ("Fig. 4 (ours)", FIG4_CONFIG)]:
+        q = solve_normalized(team, pose.position, pose.rotation, *free).robots
+        found = rests(team, q, include_slack=False)
+        stable = [r for r in found if r.stability.stable]
+        mine = [r for r in found if np.abs(r.equilibrium.position - pose.position).max() < 1e-8
+                and np.abs(r.equilibrium.rotation - pose.rotation).max() < 1e-8]
+        f = mine[0].stability.frequencies_hz if mine else np.array([])
+        unique = bool(mine and mine[0].stability.stable and len(stable) == 1)
+        others = [r for r in stable if not (mine and r is mine[0])]
+        note = "yes" if unique else "no: " + ", ".join(
+            f"{'flipped ' if r.flipped else ''}rest at z = {r.equilibrium.position[2]:.3f} m" for r in others)
+        table.add_row(name, str(len(found)), str(len(stable)), note, " ".join(f"{v:.3f}" for v in f),
+                      " ".join(f"{2 * np.pi * v:.2f}" for v in f))
+        result["configs"][name] = {"all_taut_rests": len(found), "stable": len(stable), "design_unique": unique,
+                                   "design_frequencies_hz": f.tolist()}
+        if name.startswith("Fig. 4"):
+            fig4 = plot_equilibria(q, found, out / "fig4b.png",
+                                   f"All-taut rests for normalized coordinates {FIG4_CONFIG} (stable: orange)")
+            md = atomic_write(out / "table1.md", lambda fh, found=found: fh.write(table_markdown(found)), "w")
+            console.print(table)
+            console.print("Table I (eigenvalues of the Hessian (9) in the paper's (phi1, theta1, phi2), J/rad^2):")
+            console.print(table_markdown(found))
+            result["files"] = [fig4, md]
+    return result
