@@ -320,7 +320,14 @@ def test_demo_writes_everything(capsys, tmp_path):
     code, out, _ = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
     assert code == 0
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["fig3.png", "fig4b.png", "fig9a.png", "summary.json", "table1.md", "workspace_fig9a.npz"]
+    assert names == [
+        "fig3.png",
+        "fig4b.png",
+        "fig9a.png",
+        "summary.json",
+        "table1.md",
+        "workspace_fig9a.npz",
+    ]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
     direct = summary["direct"]["configs"]

@@ -151,31 +151,69 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
     Fig. 4(b)/Table I picture for the representative configuration."""
     from aerotow.statics.stability import rests
 
-    table = Table(title="Direct problem: every all-taut rest for the robots held at each configuration")
-    for col in ("config", "all-taut rests", "stable", "design unique?", "design f (Hz)", "design f (rad/s)"):
+    table = Table(
+        title="Direct problem: every all-taut rest for the robots held at each configuration"
+    )
+    for col in (
+        "config",
+        "all-taut rests",
+        "stable",
+        "design unique?",
+        "design f (Hz)",
+        "design f (rad/s)",
+    ):
         table.add_column(col)
     result: dict = {"configs": {}}
     for name, free in [*FIG9_CONFIGS.items(), ("Fig. 4 (ours)", FIG4_CONFIG)]:
         q = solve_normalized(team, pose.position, pose.rotation, *free).robots
         found = rests(team, q, include_slack=False)
         stable = [r for r in found if r.stability.stable]
-        mine = [r for r in found if np.abs(r.equilibrium.position - pose.position).max() < 1e-8
-                and np.abs(r.equilibrium.rotation - pose.rotation).max() < 1e-8]
+        mine = [
+            r
+            for r in found
+            if np.abs(r.equilibrium.position - pose.position).max() < 1e-8
+            and np.abs(r.equilibrium.rotation - pose.rotation).max() < 1e-8
+        ]
         f = mine[0].stability.frequencies_hz if mine else np.array([])
         unique = bool(mine and mine[0].stability.stable and len(stable) == 1)
         others = [r for r in stable if not (mine and r is mine[0])]
-        note = "yes" if unique else "no: " + ", ".join(
-            f"{'flipped ' if r.flipped else ''}rest at z = {r.equilibrium.position[2]:.3f} m" for r in others)
-        table.add_row(name, str(len(found)), str(len(stable)), note, " ".join(f"{v:.3f}" for v in f),
-                      " ".join(f"{2 * np.pi * v:.2f}" for v in f))
-        result["configs"][name] = {"all_taut_rests": len(found), "stable": len(stable), "design_unique": unique,
-                                   "design_frequencies_hz": f.tolist()}
+        note = (
+            "yes"
+            if unique
+            else "no: "
+            + ", ".join(
+                f"{'flipped ' if r.flipped else ''}rest at z = {r.equilibrium.position[2]:.3f} m"
+                for r in others
+            )
+        )
+        table.add_row(
+            name,
+            str(len(found)),
+            str(len(stable)),
+            note,
+            " ".join(f"{v:.3f}" for v in f),
+            " ".join(f"{2 * np.pi * v:.2f}" for v in f),
+        )
+        result["configs"][name] = {
+            "all_taut_rests": len(found),
+            "stable": len(stable),
+            "design_unique": unique,
+            "design_frequencies_hz": f.tolist(),
+        }
         if name.startswith("Fig. 4"):
-            fig4 = plot_equilibria(q, found, out / "fig4b.png",
-                                   f"All-taut rests for normalized coordinates {FIG4_CONFIG} (stable: orange)")
-            md = atomic_write(out / "table1.md", lambda fh, found=found: fh.write(table_markdown(found)), "w")
+            fig4 = plot_equilibria(
+                q,
+                found,
+                out / "fig4b.png",
+                f"All-taut rests for normalized coordinates {FIG4_CONFIG} (stable: orange)",
+            )
+            md = atomic_write(
+                out / "table1.md", lambda fh, found=found: fh.write(table_markdown(found)), "w"
+            )
             console.print(table)
-            console.print("Table I (eigenvalues of the Hessian (9) in the paper's (phi1, theta1, phi2), J/rad^2):")
+            console.print(
+                "Table I (eigenvalues of the Hessian (9) in the paper's (phi1, theta1, phi2), J/rad^2):"
+            )
             console.print(table_markdown(found))
             result["files"] = [fig4, md]
     return result

@@ -46,7 +46,8 @@ class Stability:
     generalised eigenvalues (negative: divergence rate squared). frequencies_rad_s, frequencies_hz:
     natural frequencies of the oscillating modes (omega^2 > 0), ascending. modes: (d, 6) mode
     shapes (dr, dtheta). paper_hessian: (3, 3) J/rad^2 in (phi1, theta1, phi2) or None where that
-    chart is singular; paper_eigenvalues: its eigenvalues. stable: valid and positive definite."""
+    chart is singular; paper_eigenvalues: its eigenvalues. stable: valid and positive definite
+    (with six independent taut rods the payload cannot move at all: stable when valid)."""
 
     signature: tuple[int, int, int]
     omega_squared: np.ndarray
@@ -132,6 +133,12 @@ def analyze(team: Team, robots: np.ndarray, eq: Equilibrium, zero_tol: float = 1
     q = np.asarray(robots, dtype=float)
     H, A = lagrangian_hessian(team, q, eq)
     Z = tangent_basis(A)
+    if Z.shape[1] == 0:
+        # six independent rigid rods hold the payload immobile: nothing can move, nothing oscillates
+        empty = np.zeros(0)
+        return Stability(
+            (0, 0, 0), empty, empty, empty, np.zeros((0, 6)), None, None, bool(eq.valid)
+        )
     M = mass_matrix(team, eq)
     Hr = Z.T @ H @ Z
     Mr = Z.T @ M @ Z
