@@ -18,22 +18,14 @@ import time
 
 import numpy as np
 
-from aerotow.model import Pose, paper_team
-from aerotow.statics import min_separation, solve_normalized
+from aerotow.model import paper_team
 from aerotow.statics.direct import DEFAULT_SAMPLES, equilibria, solve_taut_set
+from aerotow.statics.normalized import sample_designs
 from aerotow.statics.stability import analyze
 
 
 def configurations(team, k, seed):
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < k:
-        ang = rng.uniform(-0.4, 0.4, 2)
-        pose = Pose.from_euler([0, 0, 1.5], ang[0], ang[1], rng.uniform(-3, 3))
-        sol = solve_normalized(team, pose.position, pose.rotation, *rng.uniform(-1, 1, 3))
-        if sol.tensions.max() < 0.6 * team.weight and min_separation(sol.robots) > 0.7:
-            out.append(sol.robots)
-    return out
+    return [sol.robots for _, sol in sample_designs(team, k, seed)]
 
 
 def features(eqs):

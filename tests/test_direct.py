@@ -9,10 +9,10 @@ from aerotow.model import Pose
 from aerotow.statics import _direct_kernel as kernel
 from aerotow.statics import (
     equilibrium_residual,
-    min_separation,
     solve_normalized,
 )
 from aerotow.statics.direct import check_robots, equilibria, settle, solve_taut_set
+from aerotow.statics.normalized import sample_designs
 from aerotow.statics.stability import analyze, rests, uniqueness
 
 from .rigid_rod import dominant_frequency, simulate
@@ -29,15 +29,7 @@ def design(team, free, pose=LEVEL):
 
 
 def random_designs(team, seed, k):
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < k:
-        ang = rng.uniform(-0.4, 0.4, 2)
-        pose = Pose.from_euler([0, 0, 1.5], ang[0], ang[1], rng.uniform(-3, 3))
-        sol = solve_normalized(team, pose.position, pose.rotation, *rng.uniform(-1, 1, 3))
-        if sol.tensions.max() < 0.6 * team.weight and min_separation(sol.robots) > 0.7:
-            out.append((pose, sol.robots))
-    return out
+    return [(pose, sol.robots) for pose, sol in sample_designs(team, k, seed)]
 
 
 def test_jacobian_matches_finite_differences(team):

@@ -41,6 +41,7 @@ import numpy as np
 
 from aerotow.errors import AerotowError, fail, fmt, require_finite
 from aerotow.model.payload import Payload
+from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 
 
@@ -237,3 +238,44 @@ def normalized_from_robots(
             "a robot is not above the attachment plane (assumption 4 of the paper)",
         )
     return d / d[..., 2:3]
+
+
+def sample_designs(
+    team: Team,
+    k: int,
+    seed: int,
+    *,
+    height: float = 1.5,
+    max_tilt: float = 0.4,
+    coord_range: float = 1.0,
+    max_tension_frac: float = 0.6,
+    min_separation: float = 0.7,
+) -> list[tuple[Pose, NormalizedSolution]]:
+    """Random valid three-robot configurations: inverse solutions at random poses.
+
+    Poses: centre of mass at (0, 0, height) m, |roll|, |pitch| < max_tilt rad, any yaw; free
+    normalized coordinates uniform in [-coord_range, coord_range]; kept when every tension is below
+    max_tension_frac * m g and the robots are more than min_separation m apart. Seeded.
+    """
+    from aerotow.statics.validity import min_separation as min_sep
+
+    rng = np.random.default_rng(seed)
+    out: list[tuple[Pose, NormalizedSolution]] = []
+    for _ in range(1000 * k):
+        if len(out) == k:
+            break
+        roll, pitch = rng.uniform(-max_tilt, max_tilt, 2)
+        pose = Pose.from_euler([0.0, 0.0, height], roll, pitch, rng.uniform(-np.pi, np.pi))
+        sol = solve_normalized(
+            team, pose.position, pose.rotation, *rng.uniform(-coord_range, coord_range, 3)
+        )
+        if (
+            sol.tensions.max() < max_tension_frac * team.weight
+            and min_sep(sol.robots) > min_separation
+        ):
+            out.append((pose, sol))
+    if len(out) < k:
+        raise AerotowError(
+            f"sample_designs: only {len(out)} of {k} samples met the limits; relax them"
+        )
+    return out
