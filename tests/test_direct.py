@@ -288,3 +288,27 @@ def test_uniqueness_reports_other_stable_rests(team):
 def test_bad_robot_input(team, robots, needle):
     with pytest.raises(AerotowError, match=needle):
         check_robots(team, robots)
+
+
+def test_morse_check_repairs_a_sparse_search(team):
+    """With very few starts rests are missed; the Morse count notices and fresh, denser deflated
+    searches add the missing ones (never spurious ones)."""
+    from aerotow.statics.direct import _morse_complete
+
+    repaired = 0
+    for _, q in random_designs(team, 5, 6):
+        full = solve_taut_set(team, q, (0, 1, 2))
+        sparse = solve_taut_set(team, q, (0, 1, 2), samples=12)
+        without = solve_taut_set(team, q, (0, 1, 2), samples=12, morse_retries=0)
+
+        def inside(small, big):
+            return all(
+                any(np.abs(e.position - f.position).max() < 1e-7 for f in big) for e in small
+            )
+
+        assert inside(without, sparse) and inside(sparse, full)
+        if not _morse_complete(team, q, without) and len(sparse) > len(without):
+            repaired += 1
+        if _morse_complete(team, q, sparse):
+            assert len(sparse) == len(full)
+    assert repaired >= 1

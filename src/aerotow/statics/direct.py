@@ -288,13 +288,18 @@ def solve_taut_set(
     samples: int = DEFAULT_SAMPLES,
     seed: int = 0,
     rounds: int = 3,
-    restart: bool = True,
+    restart: bool = False,
+    morse_retries: int = 3,
+    known: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> list[Equilibrium]:
     """All equilibria with exactly the cables ``taut`` (2 or more of them) acting as rigid rods.
 
     Round 1: Newton from ``samples`` seeded orientations (two starts each). Later rounds (up to
-    ``rounds``): deflated Newton from the same starts and from beside every solution found so far,
-    until a round finds nothing new.
+    ``rounds``): deflated Newton from beside every solution found so far (and, with ``restart``,
+    from the sampled starts again), until a round finds nothing new. For three rods the Morse
+    count (sum of (-1)^index = 0 on the closed configuration manifold) is checked, and up to
+    ``morse_retries`` fresh searches run while it fails. ``known``: (r, R, lambda) of solutions
+    to deflate from the start; only new ones are returned.
     """
     q = check_robots(team, robots)
     idx = np.array(sorted(taut), dtype=np.int64)
@@ -314,12 +319,19 @@ def solve_taut_set(
     qc = np.ascontiguousarray(q)
     L = team.cable_lengths.copy()
     Ls = _length_scale(team)
+    if known is None:
+        known_r, known_R = np.zeros((0, 3)), np.zeros((0, 3, 3))
+    else:
+        known_r, known_R = (
+            np.asarray(known[0]).reshape(-1, 3),
+            np.asarray(known[1]).reshape(-1, 3, 3),
+        )
     found_r = np.zeros((0, 3))
     found_R = np.zeros((0, 3, 3))
     found_l = np.zeros((0, idx.size))
     starts = (r0, R0, lam0)
     for rnd in range(rounds):
-        known = _features(found_r, found_R)
+        known = _features(np.concatenate([known_r, found_r]), np.concatenate([known_R, found_R]))
         # deflated rounds start next to a solution: Newton either gets there fast or not at all
         maxit = FIRST_MAXIT if rnd == 0 else TWIN_MAXIT
         r, Rs, lam, res, ok = kernel.newton_batch(
@@ -353,7 +365,58 @@ def solve_taut_set(
             )
         else:
             starts = tuple(np.ascontiguousarray(x) for x in twins)
-    return [_make(team, q, found_r[k], found_R[k], found_l[k], idx) for k in range(len(found_r))]
+    out = [_make(team, q, found_r[k], found_R[k], found_l[k], idx) for k in range(len(found_r))]
+    if idx.size == 3 and morse_retries > 0 and not _morse_complete(team, q, out):
+        # Three rods: the configuration set is a closed 3-manifold, Euler characteristic 0, so the
+        # alternating count of rests by Morse index must vanish. It does not: a rest is missing.
+        # Search again from fresh orientations, deflating everything found so far.
+        more = solve_taut_set(
+            team,
+            q,
+            taut,
+            2 * samples,
+            seed + 7919,
+            rounds,
+            morse_retries=0,
+            known=(found_r, found_R, found_l),
+        )
+        return _morse_retry(team, q, taut, samples, seed, rounds, morse_retries, out + more)
+    return out
+
+
+def _morse_complete(team: Team, q: np.ndarray, eqs: list[Equilibrium]) -> bool:
+    from aerotow.statics.hessian import morse_index
+
+    if len(eqs) < 2:
+        # a non-empty compact configuration set has at least a lowest and a highest rest; an empty
+        # one (robots that cannot all reach the payload) costs the retries, nothing else
+        return False
+    idx = [morse_index(team, q, e) for e in eqs]
+    if any(i is None for i in idx):
+        return True  # a degenerate rest: the count says nothing
+    return sum((-1) ** i for i in idx) == 0
+
+
+def _morse_retry(team, q, taut, samples, seed, rounds, retries, eqs):
+    """Repeat the fresh search, twice as dense each time, until the Morse count closes or
+    ``retries`` are spent."""
+    for attempt in range(1, retries):
+        if _morse_complete(team, q, eqs):
+            break
+        r = np.array([e.position for e in eqs])
+        R = np.array([e.rotation for e in eqs])
+        lam = np.array([e.tensions[e.taut] for e in eqs])
+        eqs = eqs + solve_taut_set(
+            team,
+            q,
+            taut,
+            samples * 2 ** (attempt + 1),
+            seed + 7919 * (attempt + 1),
+            rounds,
+            morse_retries=0,
+            known=(r, R, lam),
+        )
+    return eqs
 
 
 def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:

@@ -34,10 +34,7 @@ import scipy.linalg
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.direct import Equilibrium
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+from aerotow.statics.hessian import _skew, lagrangian_hessian, tangent_basis
 
 
 @dataclass(frozen=True)
@@ -59,39 +56,12 @@ class Stability:
     stable: bool
 
 
-def lagrangian_hessian(
-    team: Team, robots: np.ndarray, eq: Equilibrium
-) -> tuple[np.ndarray, np.ndarray]:
-    """(H (6, 6), A (k, 6)): Lagrangian Hessian and the taut-constraint Jacobian at ``eq``."""
-    r = eq.position
-    H = np.zeros((6, 6))
-    rows = []
-    for i in np.flatnonzero(eq.taut):
-        p = eq.attachments[i]
-        e = p - robots[i]
-        b = p - r
-        Ji = np.hstack([np.eye(3), -_skew(b)])
-        Hi = Ji.T @ Ji
-        Hi[3:, 3:] += 0.5 * (np.outer(e, b) + np.outer(b, e)) - (e @ b) * np.eye(3)
-        H += eq.tensions[i] / team.cable_lengths[i] * Hi
-        rows.append(np.concatenate([e, np.cross(b, e)]))
-    A = np.array(rows) if rows else np.zeros((0, 6))
-    return H, A
-
-
 def mass_matrix(team: Team, eq: Equilibrium) -> np.ndarray:
     """(6, 6) kinetic-energy metric in (dr, dtheta): diag(m 1, R I R^T)."""
     M = np.zeros((6, 6))
     M[:3, :3] = team.payload.mass * np.eye(3)
     M[3:, 3:] = eq.rotation @ team.payload.inertia @ eq.rotation.T
     return M
-
-
-def tangent_basis(A: np.ndarray) -> np.ndarray:
-    """(6, d) orthonormal basis of the null space of A (k, 6)."""
-    if A.shape[0] == 0:
-        return np.eye(6)
-    return scipy.linalg.null_space(A, rcond=1e-12)
 
 
 def paper_chart(team: Team, robots: np.ndarray, eq: Equilibrium) -> np.ndarray | None:
