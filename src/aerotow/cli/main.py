@@ -357,6 +357,71 @@ def direct(
     print_direct(console, team, out)
 
 
+scenarios_app = typer.Typer(help="Built-in simulation scenarios.", no_args_is_help=True)
+app.add_typer(scenarios_app, name="scenarios")
+
+
+@scenarios_app.command("list")
+def scenarios_list() -> None:
+    """List the built-in scenarios with their descriptions."""
+    from aerotow.sim.scenario import builtin_names, load_scenario
+
+    for name in builtin_names():
+        sc = load_scenario(name)
+        console.print(f"{name:18s} {' '.join(sc.description.split())}")
+
+
+@scenarios_app.command("show")
+def scenarios_show(name: Annotated[str, typer.Argument(help="Scenario name.")]) -> None:
+    """Print a built-in scenario's YAML (copy it to a file to change it)."""
+    from aerotow.sim.scenario import builtin_text
+
+    sys.stdout.write(builtin_text(name))
+
+
+@app.command()
+def simulate(
+    scenario: Annotated[
+        str, typer.Argument(help="A built-in scenario name or a scenario YAML file.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="Folder for log.parquet and summary.json.")],
+    duration: Annotated[
+        float | None,
+        typer.Option("--duration", help="Simulated seconds (default: the scenario's)."),
+    ] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", help="Seed of noise and gusts (default: the scenario's)."),
+    ] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
+    from aerotow.sim.runner import run as run_scenario
+    from aerotow.sim.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    if duration is not None and not duration > 0:
+        raise AerotowError(f"--duration = {duration:.6g}: must be positive (s)")
+    try:
+        result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"interrupted: the log so far is in {out / 'log.parquet'}\n")
+        raise typer.Exit(130) from None
+    if as_json:
+        _emit_json(result.summary)
+        return
+    sm = result.summary
+    console.print(
+        f"{sc.name}: {sm['sim_time_s']:.2f} s simulated in {sm['wall_time_s']:.2f} s "
+        f"({sm['real_time_factor']:.1f}x real time); payload error rms "
+        f"{1e3 * sm['payload_position_error_rms_m']:.1f} mm / "
+        f"{np.degrees(sm['payload_orientation_error_rms_rad']):.2f} deg; max tension "
+        f"{sm['max_tension_n']:.3f} N; min separation {sm['min_separation_m']:.3f} m; "
+        f"slack events {sm['slack_events']}"
+    )
+    console.print(f"wrote {out / 'log.parquet'} and {out / 'summary.json'}")
+
+
 @app.command()
 def demo(
     out: Annotated[

@@ -1,0 +1,68 @@
+"""Position control of the robots (Sect. IV-B): PID in the world frame plus feedforward (11).
+
+F_i = m_i (g e3 + Kp e_i + Kd de_i/dt + Ki int e_i) + F_ff,i, mapped to (alpha, beta, f_z) by the
+closed form of (13) at the current yaw, then to nu by (10), saturated; nu3 drives yaw to zero.
+F_ff,i is the force robot i must add to carry its cable at the target configuration (the cable
+pulls the robot toward the payload with lambda_i along -u_i). The controller is a pure function
+of its explicit state (integrators), vectorised over robots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aerotow.vehicle.mapping import force_to_attitude, inputs_from_attitude
+from aerotow.vehicle.params import QuadrotorParams
+
+
+@dataclass(frozen=True)
+class PIDGains:
+    """Per-axis gains (x, y, z): kp 1/s^2, kd 1/s, ki 1/s^3 (accelerations per metre of error).
+    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s."""
+
+    kp: tuple[float, float, float] = (3.0, 3.0, 4.0)
+    kd: tuple[float, float, float] = (3.0, 3.0, 3.5)
+    ki: tuple[float, float, float] = (0.6, 0.6, 1.0)
+    yaw: float = 1.5
+    i_limit: float = 0.5
+
+
+@dataclass(frozen=True)
+class ControllerState:
+    """integral: (n, 3) integrated position error, m s."""
+
+    integral: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+
+def position_control(
+    params: QuadrotorParams,
+    gains: PIDGains,
+    state: ControllerState,
+    position: np.ndarray,
+    velocity: np.ndarray,
+    yaw: np.ndarray,
+    target: np.ndarray,
+    feedforward: np.ndarray,
+    dt: float,
+    gravity: float,
+) -> tuple[np.ndarray, ControllerState, np.ndarray]:
+    """One control update for n robots.
+
+    position, velocity: (n, 3) estimates, m and m/s. yaw: (n,) rad. target: (n, 3) m.
+    feedforward: (n, 3) N. dt: s since the last update. Returns (nu (n, 4), new state, F (n, 3) N).
+    """
+    err = target - position
+    integral = state.integral if state.integral.shape == err.shape else np.zeros_like(err)
+    integral = np.clip(integral + err * dt, -gains.i_limit, gains.i_limit)
+    acc = (
+        np.asarray(gains.kp) * err
+        - np.asarray(gains.kd) * velocity
+        + np.asarray(gains.ki) * integral
+    )
+    F = params.mass * (acc + np.array([0.0, 0.0, gravity])) + feedforward
+    F[:, 2] = np.maximum(F[:, 2], 1e-3)  # thrust points up: (13) needs F_z > 0
+    alpha, beta, fz = force_to_attitude(F, yaw)
+    nu3 = np.clip(gains.yaw * yaw, -1.0, 1.0)
+    return inputs_from_attitude(alpha, beta, nu3, fz, params), ControllerState(integral), F

@@ -1,0 +1,14 @@
+# AscTec-Hummingbird-like quadrotor (Sect. IV-A of the paper). All values SI; every key overridable.
+# The paper identifies K_p, K_v, f_max, alpha_max, beta_max and gamma_inc by system identification but
+# does not publish them; these are plausible values for a 0.5 kg vehicle, chosen so the attitude
+# loop settles in about 0.15 s (omega ~ 20 rad/s, damping ~ 0.8).
+mass: 0.5              # kg, with battery
+inertia: [0.0035, 0.0035, 0.0065]   # kg m^2, principal, body axes
+f_max: 12.5            # N, thrust at nu4 = 1
+alpha_max: 0.6         # rad, roll at nu1 = 1
+beta_max: 0.6          # rad, pitch at nu2 = 1
+gamma_inc: 1.0         # rad per unit nu3 (yaw-rate command scale)
+kp_att: [1.4, 1.4, 0.05]     # N m / rad (x, y); z: N m per rad of gamma_inc * nu3
+kv_att: [0.112, 0.112, 0.05] # N m s / rad
+radius: 0.3            # m, bounding sphere of the vehicle (paper: R = 0.3 m)
+payload_capacity: 0.2  # kg (documentation only)

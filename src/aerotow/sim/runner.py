@@ -1,0 +1,376 @@
+"""Running a scenario: the event loop between MuJoCo steps, at the real rates, in simulated time.
+
+Physics steps at ``physics.timestep`` with the attitude loop inside it (MuJoCo actuators). Between
+steps, events happen at integer step counts: motion capture samples (100 Hz, Gaussian noise on
+position and yaw), the 20 Hz command link (controller on the latest estimate, zero-order hold,
+applied after the latency), faults (thrust scaled on one robot for an interval), pushes on the
+payload, wind on the robots (constant plus an Ornstein-Uhlenbeck gust, seeded), and logging.
+Wall-clock time is measured only to report the real-time factor.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from rich.progress import Progress
+from scipy.spatial.transform import Rotation
+
+from aerotow.control.position import ControllerState, PIDGains, position_control
+from aerotow.errors import AerotowError
+from aerotow.model import Pose, Team, load_team, paper_team
+from aerotow.model.payload import Payload
+from aerotow.sim.log import ParquetLog
+from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, cable_tensions, set_robot_state
+from aerotow.sim.scenario import Scenario
+from aerotow.statics import solve_normalized, tensions_from_positions
+from aerotow.statics.workspace import atomic_write
+from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything fixed for a run: team, vehicle, target configuration, feedforward, model."""
+
+    scenario: Scenario
+    team: Team
+    believed: Team
+    vehicle: QuadrotorParams
+    pose: Pose
+    targets: np.ndarray  # (n, 3) robot positions, m
+    tensions: np.ndarray  # (n,) statics tensions at the target, N
+    feedforward: np.ndarray  # (n, 3) N, from the believed team
+    model: mujoco.MjModel = field(repr=False)
+    index: ModelIndex = field(repr=False)
+
+
+def _believed(team: Team, mismatch) -> Team:
+    p = team.payload
+    payload = Payload(
+        p.attachments,
+        p.mass * mismatch.payload_mass_factor,
+        p.com,
+        p.inertia * mismatch.payload_mass_factor,
+        p.name,
+    )
+    return Team(
+        payload, team.cable_lengths * mismatch.cable_length_factor, team.robots, team.gravity
+    )
+
+
+def _configuration(team: Team, sc: Scenario) -> tuple[Pose, np.ndarray]:
+    pose = Pose.from_vector(np.array(sc.configuration.pose))
+    if sc.configuration.robots is not None:
+        q = np.array(sc.configuration.robots, dtype=float)
+        if q.shape != (team.n, 3):
+            raise AerotowError(f"configuration.robots: needs {team.n} positions, one per cable")
+        return pose, q
+    return pose, solve_normalized(
+        team, pose.position, pose.rotation, *sc.configuration.normalized
+    ).robots
+
+
+def project_onto_cables(team: Team, robots: np.ndarray, pose: Pose, iterations: int = 50) -> Pose:
+    """The pose nearest ``pose`` (minimum-norm Gauss-Newton in (dr, dtheta)) with every cable at its
+    length. robots: (n, 3) m."""
+    a = team.payload.attachments - team.payload.com
+    r, R = pose.position.copy(), pose.rotation.copy()
+    for _ in range(iterations):
+        b = a @ R.T
+        e = r + b - robots
+        dist = np.linalg.norm(e, axis=1)
+        g = dist - team.cable_lengths
+        if np.abs(g).max() < 1e-13:
+            break
+        u = e / dist[:, None]
+        J = np.concatenate([u, np.cross(b, u)], axis=1)
+        step = -np.linalg.pinv(J) @ g
+        r = r + step[:3]
+        R = Rotation.from_rotvec(step[3:]).as_matrix() @ R
+    return Pose(r, R)
+
+
+def setup(sc: Scenario) -> Setup:
+    team = paper_team() if sc.team is None else load_team(sc.team)
+    vehicle = load_quadrotor(**sc.vehicle)
+    pose, targets = _configuration(team, sc)
+    believed = _believed(team, sc.mismatch)
+    att = pose.to_world(team.payload.attachments, team.payload.com)
+    lam, res = tensions_from_positions(targets, att, pose.position, team.payload.mass, team.gravity)
+    if res > 1e-6 or np.any(lam < 0):
+        raise AerotowError(
+            "configuration: the robot positions do not hold the payload at the pose "
+            f"(relative residual {res:.1e}, tensions {np.round(lam, 4).tolist()} N)"
+        )
+    # feedforward from what the controller believes about the payload and cables
+    b_att = pose.to_world(believed.payload.attachments, believed.payload.com)
+    b_lam, _ = tensions_from_positions(
+        targets, b_att, pose.position, believed.payload.mass, believed.gravity
+    )
+    u = (targets - b_att) / np.linalg.norm(targets - b_att, axis=1, keepdims=True)
+    ff = b_lam[:, None] * u
+    offset = np.array(sc.payload_offset)
+    start = Pose(
+        pose.position + offset[:3],
+        Rotation.from_euler("ZYX", offset[3:][::-1]).as_matrix() @ pose.rotation,
+    )
+    if np.any(offset):
+        # an offset pose generally stretches some cable; move it the least distance back onto the
+        # set where every cable is at its length, so the release starts without a snap
+        start = project_onto_cables(team, targets, start)
+    model, index = build_model(
+        team,
+        vehicle,
+        targets,
+        start,
+        PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
+        sc.robots_fixed,
+    )
+    return Setup(sc, team, believed, vehicle, start, targets, lam, ff, model, index)
+
+
+def _robot_state(data, index, n):
+    if index.fixed:
+        pos = data.mocap_pos[index.robot_mocap].copy()
+        return pos, np.zeros((n, 3)), np.zeros((n, 3))
+    q = data.qpos[index.robot_qpos]  # (n, 6): x y z yaw pitch roll
+    return q[:, :3].copy(), q[:, 3:].copy(), data.qvel[index.robot_qvel][:, :3].copy()
+
+
+def columns(n: int) -> list[str]:
+    cols = ["t"] + [
+        f"payload_{k}"
+        for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")
+    ]
+    for i in range(n):
+        cols += [
+            f"robot{i}_{k}"
+            for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "nu1", "nu2", "nu3", "nu4")
+        ]
+        cols += [f"tension{i}", f"taut{i}"]
+    return cols
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    log_path: Path | None
+
+
+def run(
+    sc: Scenario,
+    out: Path | None,
+    progress: bool = True,
+    duration: float | None = None,
+    seed: int | None = None,
+) -> RunResult:
+    """Simulate ``sc``; write ``out/log.parquet`` and ``out/summary.json`` when ``out`` is given."""
+    s = setup(sc)
+    m, ix, n = s.model, s.index, s.team.n
+    d = mujoco.MjData(m)
+    set_robot_state(d, ix, s.targets)
+    mujoco.mj_forward(m, d)
+    dt = m.opt.timestep
+    T = sc.duration if duration is None else duration
+    rng = np.random.default_rng(sc.seed if seed is None else seed)
+    steps = round(T / dt)
+    k_log = max(1, round(1 / (sc.rates.log_hz * dt)))
+    k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
+    k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
+    k_lat = round(sc.rates.latency_s / dt)
+    gains = PIDGains(
+        tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
+    )
+    ctrl_state = ControllerState(np.zeros((n, 3)))
+    # hover inputs at the start: the feedforward alone
+    nu = np.zeros((n, 4))
+    if not ix.fixed:
+        nu, ctrl_state, _ = position_control(
+            s.vehicle,
+            gains,
+            ctrl_state,
+            s.targets,
+            np.zeros((n, 3)),
+            np.zeros(n),
+            s.targets,
+            s.feedforward,
+            0.0,
+            s.team.gravity,
+        )
+        d.ctrl[:] = nu.ravel()
+    pending: list[tuple[int, np.ndarray]] = []
+    est_pos = s.targets.copy()
+    est_vel = np.zeros((n, 3))
+    est_yaw = np.zeros(n)
+    last_meas = s.targets.copy()
+    gust = np.zeros((n, 3))
+    wind = np.array(sc.wind.force)
+    log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
+    rows_logged = 0
+    tension_max, sep_min, pos_err2, ang_err2 = 0.0, np.inf, 0.0, 0.0
+    slack_events = 0
+    prev_taut = np.ones(n, dtype=bool)
+    design = Pose.from_vector(np.array(sc.configuration.pose))
+    design_pos = design.position
+    design_quat = Rotation.from_matrix(design.rotation).as_quat()[[3, 0, 1, 2]]
+    iu0, iu1 = np.triu_indices(n, 1)
+    cols = columns(n)
+    robot_pos_cols = np.array([cols.index(f"robot{i}_{c}") for i in range(n) for c in "xyz"])
+    t_wall = time.perf_counter()
+    tau_v = 0.08  # velocity filter time constant, s: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
+    events = sorted(
+        {*range(0, steps + 1, k_mocap), *range(0, steps + 1, k_log), *range(0, steps + 1, k_cmd)}
+    )
+    for f in sc.faults:
+        events += [round(f.start / dt), round(f.end / dt)]
+    for dist in sc.disturbances:
+        events += [round(dist.time / dt), round((dist.time + dist.duration) / dt)]
+    events = sorted(e for e in set(events) if e <= steps)
+    prog = Progress(transient=True) if progress and T > 1.0 else None
+    task = prog.add_task(f"simulating {sc.name}", total=steps) if prog else None
+    interrupted = False
+    try:
+        if prog:
+            prog.start()
+        k = 0
+        for ev in events + [steps]:
+            extra = [p[0] for p in pending if k < p[0] < ev]
+            for stop in [*sorted(extra), ev]:
+                if stop > k:
+                    mujoco.mj_step(m, d, nstep=stop - k)
+                    k = stop
+                # commands whose latency has elapsed
+                while pending and pending[0][0] <= k:
+                    nu = pending.pop(0)[1]
+                    if not ix.fixed:
+                        d.ctrl[:] = _apply_faults(nu, sc.faults, k * dt).ravel()
+            t = k * dt
+            if not ix.fixed and sc.faults:
+                d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
+            # external forces: pushes on the payload, wind on the robots
+            d.xfrc_applied[:] = 0.0
+            for dist in sc.disturbances:
+                if dist.time <= t < dist.time + dist.duration:
+                    d.xfrc_applied[ix.payload_body, :3] += dist.force
+            if not ix.fixed and (np.any(wind) or sc.wind.gust_std > 0):
+                a = np.exp(-k_mocap * dt / sc.wind.gust_tau)
+                gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * rng.normal(size=(n, 3))
+                d.xfrc_applied[ix.robot_body, :3] += wind + gust
+            if k % k_mocap == 0:
+                pos, ang, _ = _robot_state(d, ix, n)
+                meas = pos + sc.noise.position_m * rng.normal(size=(n, 3))
+                yaw_meas = ang[:, 0] + sc.noise.attitude_rad * rng.normal(size=n)
+                a = np.exp(-k_mocap * dt / tau_v)
+                est_vel = a * est_vel + (1 - a) * (meas - last_meas) / (k_mocap * dt)
+                last_meas, est_pos, est_yaw = meas, meas, yaw_meas
+            if k % k_cmd == 0 and not ix.fixed and k > 0:
+                cmd, ctrl_state, _ = position_control(
+                    s.vehicle,
+                    gains,
+                    ctrl_state,
+                    est_pos,
+                    est_vel,
+                    est_yaw,
+                    s.targets,
+                    s.feedforward,
+                    k_cmd * dt,
+                    s.team.gravity,
+                )
+                pending.append((k + k_lat, cmd))
+                if k_lat == 0:
+                    nu = pending.pop()[1]
+                    d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
+            if k % k_log == 0:
+                row, tens, taut = _row(m, d, ix, n, t, nu)
+                rows_logged += 1
+                if log is not None:
+                    log.append(row)
+                if rows_logged > 1:
+                    slack_events += int(np.sum(prev_taut & ~taut))
+                prev_taut = taut
+                tension_max = max(tension_max, float(tens.max()))
+                pos = row[robot_pos_cols].reshape(n, 3)
+                diff = pos[iu0] - pos[iu1]
+                sep_min = min(sep_min, float(np.sqrt(np.min(np.einsum("ij,ij->i", diff, diff)))))
+                pos_err2 += float(np.sum((row[1:4] - design_pos) ** 2))
+                dq = abs(float(row[4:8] @ design_quat))
+                ang_err2 += (2.0 * np.arccos(min(dq, 1.0))) ** 2
+            if prog and k % 500 == 0:
+                prog.update(task, completed=k)
+            if k >= steps:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if prog:
+            prog.stop()
+        if log is not None:
+            log.close()
+    wall = time.perf_counter() - t_wall
+    sim_t = k * dt
+    summary = {
+        "scenario": sc.name,
+        "interrupted": interrupted,
+        "sim_time_s": sim_t,
+        "wall_time_s": wall,
+        "real_time_factor": sim_t / max(wall, 1e-12),
+        "payload_position_error_rms_m": float(np.sqrt(pos_err2 / max(rows_logged, 1))),
+        "payload_orientation_error_rms_rad": float(np.sqrt(ang_err2 / max(rows_logged, 1))),
+        "max_tension_n": tension_max,
+        "min_separation_m": float(sep_min),
+        "slack_events": slack_events,
+        "statics_tensions_n": s.tensions.tolist(),
+        "log_rows": rows_logged,
+    }
+    if out is not None:
+        atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
+    if interrupted:
+        raise KeyboardInterrupt
+    return RunResult(summary, None if out is None else out / "log.parquet")
+
+
+def _apply_faults(nu: np.ndarray, faults, t: float) -> np.ndarray:
+    out = nu.copy()
+    for f in faults:
+        if f.start <= t < f.end and f.robot < len(out):
+            out[f.robot, 3] *= f.thrust_scale
+    return out
+
+
+def _euler_to_quat(ang: np.ndarray) -> np.ndarray:
+    """(n, 3) yaw, pitch, roll -> (n, 4) w, x, y, z of Rz Ry Rx."""
+    cy, sy = np.cos(ang[:, 0] / 2), np.sin(ang[:, 0] / 2)
+    cp, sp = np.cos(ang[:, 1] / 2), np.sin(ang[:, 1] / 2)
+    cr, sr = np.cos(ang[:, 2] / 2), np.sin(ang[:, 2] / 2)
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=1,
+    )
+
+
+def _row(m, d, ix, n, t, nu):
+    """One log row (see ``columns``), the tensions (n,) and which cables are taut (n,)."""
+    tens = cable_tensions(m, d, ix)
+    taut = tens > 1e-9
+    pos, ang, _ = _robot_state(d, ix, n)
+    quats = np.tile([1.0, 0, 0, 0], (n, 1)) if ix.fixed else _euler_to_quat(ang)
+    applied = np.zeros((n, 4)) if ix.fixed else d.ctrl.reshape(n, 4)
+    robot = np.concatenate([pos, quats, applied, tens[:, None], taut[:, None]], axis=1)
+    row = np.concatenate(
+        [
+            [t],
+            d.qpos[ix.payload_qpos : ix.payload_qpos + 7],
+            d.qvel[ix.payload_qvel : ix.payload_qvel + 6],
+            robot.ravel(),
+        ]
+    )
+    return row, tens, taut

@@ -1,0 +1,167 @@
+"""Scenarios: YAML validated with pydantic; built-in ones ship in ``aerotow/data/scenarios``.
+
+Every field has a default, so a scenario file states only what differs. Times in s, forces in N,
+angles in rad, positions in m. See ``aerotow scenarios show hover`` for a complete example.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from aerotow.errors import AerotowError, fmt
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Configuration(_Strict):
+    pose: Vec6 = [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
+    normalized: Vec3 | None = [-0.2724, -0.3054, -0.3054]
+    robots: list[Vec3] | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.normalized is None) == (self.robots is None):
+            raise ValueError("give exactly one of normalized (three robots) or robots")
+        return self
+
+
+class Rates(_Strict):
+    mocap_hz: float = Field(100.0, gt=0)
+    command_hz: float = Field(20.0, gt=0)
+    latency_s: float = Field(0.0, ge=0)
+    log_hz: float = Field(100.0, gt=0)
+
+
+class Noise(_Strict):
+    position_m: float = Field(0.001, ge=0)
+    attitude_rad: float = Field(0.0087, ge=0)
+
+
+class Gains(_Strict):
+    kp: Vec3 = [3.0, 3.0, 4.0]
+    kd: Vec3 = [3.0, 3.0, 3.5]
+    ki: Vec3 = [0.6, 0.6, 1.0]
+    yaw: float = 1.5
+
+
+class Fault(_Strict):
+    robot: int = Field(ge=0)
+    start: float = Field(ge=0)
+    end: float
+    thrust_scale: float = Field(0.0, ge=0, le=1)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.end > self.start:
+            raise ValueError(f"end ({self.end}) must be after start ({self.start})")
+        return self
+
+
+class Disturbance(_Strict):
+    time: float = Field(ge=0)
+    duration: float = Field(0.05, gt=0)
+    force: Vec3
+    target: Literal["payload"] = "payload"
+
+
+class Wind(_Strict):
+    force: Vec3 = [0.0, 0.0, 0.0]
+    gust_std: float = Field(0.0, ge=0)
+    gust_tau: float = Field(1.0, gt=0)
+
+
+class Mismatch(_Strict):
+    payload_mass_factor: float = Field(1.0, gt=0)
+    cable_length_factor: float = Field(1.0, gt=0)
+
+
+class Physics(_Strict):
+    timestep: float = Field(0.001, gt=0, le=0.01)
+    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
+
+
+class Scenario(_Strict):
+    name: str = "scenario"
+    description: str = ""
+    duration: float = Field(10.0, gt=0)
+    seed: int = 0
+    team: str | None = None
+    vehicle: dict[str, float | list[float]] = {}
+    physics: Physics = Physics()
+    configuration: Configuration = Configuration()
+    robots_fixed: bool = False
+    payload_offset: Vec6 = [0.0] * 6
+    rates: Rates = Rates()
+    noise: Noise = Noise()
+    control: Gains = Gains()
+    faults: list[Fault] = []
+    disturbances: list[Disturbance] = []
+    wind: Wind = Wind()
+    mismatch: Mismatch = Mismatch()
+
+
+def _message(err: ValidationError, source: str) -> str:
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+    value = e.get("input")
+    shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
+    if len(shown) > 60:
+        shown = shown[:57] + "..."
+    return f"{source}: {loc} = {shown}: {e['msg']}"
+
+
+def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
+    if not isinstance(data, dict):
+        raise AerotowError(f"{source}: top level must be a mapping of scenario fields")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(_message(err, source)) from None
+
+
+def builtin_names() -> list[str]:
+    files = resources.files("aerotow.data").joinpath("scenarios")
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+
+
+def builtin_text(name: str) -> str:
+    if name not in builtin_names():
+        raise AerotowError(
+            f"scenario = {name!r}: not a built-in scenario (have: {', '.join(builtin_names())})"
+        )
+    return resources.files("aerotow.data").joinpath("scenarios", f"{name}.yaml").read_text()
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    """A built-in scenario by name, or a YAML file."""
+    path = Path(name_or_path)
+    if name_or_path in builtin_names() and not path.exists():
+        text, source = builtin_text(name_or_path), name_or_path
+    else:
+        try:
+            text, source = path.read_text(), str(path)
+        except OSError as err:
+            names = ", ".join(builtin_names())
+            raise AerotowError(
+                f"{name_or_path}: not a built-in scenario ({names}) and cannot read it as a file: "
+                f"{err.strerror}"
+            ) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise AerotowError(
+            f"{source}: malformed YAML{where}: {getattr(err, 'problem', None) or err}"
+        ) from None
+    return scenario_from_dict(data, source)

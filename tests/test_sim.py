@@ -1,0 +1,263 @@
+"""The MuJoCo simulator: statics against simulated tensions, linearisation against simulated
+oscillation, slack cables, the force-to-attitude mapping, single-robot step response, logs."""
+
+import json
+
+import mujoco
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aerotow.errors import AerotowError
+from aerotow.sim.mjcf import build_model, cable_tensions, set_robot_state
+from aerotow.sim.runner import run, setup
+from aerotow.sim.scenario import load_scenario, scenario_from_dict
+from aerotow.statics import tensions_from_positions
+from aerotow.statics.direct import equilibria
+from aerotow.statics.stability import analyze
+from aerotow.vehicle import (
+    force_to_attitude,
+    force_to_attitude_paper,
+    load_quadrotor,
+    thrust_vector,
+)
+
+
+def test_mapping_closed_form_and_paper_agree_on_random_forces():
+    rng = np.random.default_rng(0)
+    F = rng.normal(size=(10_000, 3)) * [3, 3, 1]
+    F[:, 2] = np.abs(F[:, 2]) + 0.05
+    yaw = rng.uniform(-np.pi, np.pi, 10_000)
+    a, b, f = force_to_attitude(F, yaw)
+    np.testing.assert_allclose(thrust_vector(a, b, yaw, f), F, atol=1e-12)
+    a2, b2, f2 = force_to_attitude_paper(F, yaw)
+    np.testing.assert_allclose(thrust_vector(a2, b2, yaw, f2), F, atol=1e-9)
+    np.testing.assert_allclose(a2, a, atol=1e-9)
+    np.testing.assert_allclose(b2, b, atol=1e-9)
+
+
+def test_paper_mapping_singularities_are_as_documented():
+    # F_x = 0 exactly: the paper's "otherwise" pitch branch has the wrong sign for this yaw
+    F, yaw = np.array([[0.0, 0.4, 5.0]]), np.array([-2.0])
+    a, b, f = force_to_attitude_paper(F, yaw)
+    assert np.linalg.norm(thrust_vector(a, b, yaw, f) - F) > 0.5
+    a, b, f = force_to_attitude(F, yaw)
+    assert np.linalg.norm(thrust_vector(a, b, yaw, f) - F) < 1e-12
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    fx=st.floats(-20, 20),
+    fy=st.floats(-20, 20),
+    fz=st.floats(0.01, 20),
+    yaw=st.floats(-np.pi, np.pi),
+)
+def test_closed_form_mapping_property(fx, fy, fz, yaw):
+    F = np.array([fx, fy, fz])
+    a, b, f = force_to_attitude(F, yaw)
+    assert abs(a) < np.pi / 2 and abs(b) < np.pi / 2
+    np.testing.assert_allclose(
+        thrust_vector(a, b, yaw, f), F, atol=1e-9 * max(1.0, np.abs(F).max())
+    )
+
+
+def test_static_tensions_match_statics_with_robots_held():
+    """Robots held at the Fig. 9(b) configuration: after settling, tensions equal the statics of
+    the simulated positions to 1e-4 relative and the pose is within 0.1 mm of the design."""
+    sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
+    s = setup(sc)
+    d = mujoco.MjData(s.model)
+    set_robot_state(d, s.index, s.targets)
+    mujoco.mj_forward(s.model, d)
+    mujoco.mj_step(s.model, d, nstep=3000)
+    tens = cable_tensions(s.model, d, s.index)
+    r = d.qpos[:3]
+    R = d.xmat[s.index.payload_body].reshape(3, 3)
+    att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
+    lam, _ = tensions_from_positions(s.targets, att, r, s.team.payload.mass, s.team.gravity)
+    np.testing.assert_allclose(tens, lam, rtol=1e-4)
+    np.testing.assert_allclose(tens, s.tensions, rtol=1e-3)
+    assert np.abs(r - s.pose.position).max() < 1e-4
+
+
+def test_hover_holds_the_design(tmp_path):
+    """The whole stack (noise, 20 Hz commands): after settling, the mean tensions are within 1% of
+    the statics of the mean simulated positions (instantaneous tensions also carry the small
+    accelerations that 1 mm motion-capture noise causes), payload within 1 cm / 1 degree."""
+    from scipy.spatial.transform import Rotation
+
+    sc = load_scenario("hover")
+    res = run(sc, tmp_path, progress=False, duration=8.0)
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    late = log[log.t > 5.0]
+    s = setup(sc)
+    mean = late.mean()
+    q = np.array([[mean[f"robot{i}_{c}"] for c in "xyz"] for i in range(3)])
+    r = np.array([mean.payload_x, mean.payload_y, mean.payload_z])
+    quat = late[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy()
+    R = Rotation.from_quat(quat).mean().as_matrix()
+    att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
+    lam, _ = tensions_from_positions(q, att, r, s.team.payload.mass, s.team.gravity)
+    sim = np.array([mean[f"tension{i}"] for i in range(3)])
+    np.testing.assert_allclose(sim, lam, rtol=0.01)
+    pos = late[["payload_x", "payload_y", "payload_z"]].to_numpy()
+    err = np.linalg.norm(pos - [0, 0, 1.5], axis=1)
+    assert np.linalg.norm(pos.mean(axis=0) - [0, 0, 1.5]) < 0.01 and np.sqrt(np.mean(err**2)) < 0.01
+    assert err.max() < 0.02
+    assert res.summary["payload_orientation_error_rms_rad"] < np.radians(1)
+    assert res.summary["slack_events"] == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "sim_time_s",
+        "wall_time_s",
+        "real_time_factor",
+        "payload_position_error_rms_m",
+        "payload_orientation_error_rms_rad",
+        "max_tension_n",
+        "min_separation_m",
+        "slack_events",
+    ):
+        assert key in summary
+
+
+def test_free_oscillation_frequencies_match_the_stability_analysis(tmp_path):
+    """Linearisation against simulation: modal coordinates of the logged pose oscillate at the
+    natural frequencies of ``aerotow.statics.stability`` within 2%."""
+    from scipy.spatial.transform import Rotation
+
+    sc = load_scenario("free-oscillation")
+    run(sc, tmp_path, progress=False)
+    s = setup(sc)
+    e = next(x for x in equilibria(s.team, s.targets, include_slack=False) if x.valid)
+    stab = analyze(s.team, s.targets, e)
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    r = log[["payload_x", "payload_y", "payload_z"]].to_numpy()
+    q = log[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy()
+    rot = Rotation.from_quat(q) * Rotation.from_matrix(e.rotation).inv()
+    disp = np.concatenate([r - e.position, rot.as_rotvec()], axis=1)
+    M = np.zeros((6, 6))
+    M[:3, :3] = s.team.payload.mass * np.eye(3)
+    M[3:, 3:] = e.rotation @ s.team.payload.inertia @ e.rotation.T
+    dt = log.t.iloc[1] - log.t.iloc[0]
+    for k, f_pred in enumerate(stab.frequencies_hz):
+        eta = disp @ M @ stab.modes[k]
+        eta = (eta - eta.mean()) * np.hanning(len(eta))
+        nfft = 64 * len(eta)
+        spec = np.abs(np.fft.rfft(eta, nfft))
+        freq = np.fft.rfftfreq(nfft, dt)
+        f_sim = freq[np.argmax(spec[1:]) + 1]
+        assert f_sim == pytest.approx(f_pred, rel=0.02), (k, f_sim, f_pred)
+
+
+def test_slack_cable_carries_no_tension_and_snap_is_finite():
+    """A cable released slack carries exactly zero force; when the payload falls onto it, the
+    snap is finite and logged."""
+    sc = scenario_from_dict(
+        {
+            "robots_fixed": True,
+            "payload_offset": [0, 0, 0.0, 0, 0, 0],
+            "noise": {"position_m": 0, "attitude_rad": 0},
+        }
+    )
+    s = setup(sc)
+    d = mujoco.MjData(s.model)
+    set_robot_state(d, s.index, s.targets)
+    d.qpos[2] += 0.2  # lift the payload 20 cm: every cable slack
+    mujoco.mj_forward(s.model, d)
+    peak, slack_seen = 0.0, False
+    for _ in range(800):
+        mujoco.mj_step(s.model, d)
+        tens = cable_tensions(s.model, d, s.index)
+        length = d.ten_length[s.index.tendon]
+        slack = length < s.team.cable_lengths - 1e-6
+        if slack.all():
+            slack_seen = True
+            assert np.all(tens[slack] == 0.0)
+        peak = max(peak, tens.max())
+    assert slack_seen
+    assert np.isfinite(peak) and peak > s.team.weight / 3  # the snap exceeds the static load
+    assert peak < 1e4
+
+
+def test_single_robot_step_time_constant():
+    """One robot, no cable: a 1 m step in x with the default gains (kp = 3 1/s^2, kd = 3 1/s,
+    20 Hz commands) reaches 63% of the step in about 0.7 s, the order of the paper's ~1 s."""
+    from aerotow.control import ControllerState, PIDGains, position_control
+    from aerotow.model import Pose, paper_team
+
+    team = paper_team()
+    v = load_quadrotor()
+    q = np.array([[0.0, 0.0, 1.0], [5.0, 0.0, 1.0], [0.0, 5.0, 1.0]])
+    model, ix = build_model(team, v, q, Pose.from_euler([0, 0, 0.05], 0, 0, 0))
+    # cut the cables: this robot flies alone
+    model.tendon_range[:, 1] = 100.0
+    d = mujoco.MjData(model)
+    set_robot_state(d, ix, q)
+    gains, state = PIDGains(), ControllerState(np.zeros((3, 3)))
+    target = q + [1.0, 0.0, 0.0]
+    xs, ts = [], []
+    for k in range(int(10.0 / 0.05)):
+        pos = d.qpos[ix.robot_qpos][:, :3]
+        vel = d.qvel[ix.robot_qvel][:, :3]
+        yaw = d.qpos[ix.robot_qpos][:, 3]
+        nu, state, _ = position_control(
+            v, gains, state, pos, vel, yaw, target, np.zeros((3, 3)), 0.05, team.gravity
+        )
+        d.ctrl[:] = nu.ravel()
+        mujoco.mj_step(model, d, nstep=50)
+        xs.append(d.qpos[ix.robot_qpos[0, 0]])
+        ts.append((k + 1) * 0.05)
+    xs = np.array(xs)
+    t63 = ts[int(np.argmax(xs >= 0.632))]
+    assert 0.4 < t63 < 1.5
+    assert xs.max() < 1.15  # overshoot below 15%
+    assert abs(xs[-1] - 1.0) < 0.02
+
+
+def test_runs_are_deterministic(tmp_path):
+    a = run(load_scenario("hover"), tmp_path / "a", progress=False, duration=1.0)
+    b = run(load_scenario("hover"), tmp_path / "b", progress=False, duration=1.0)
+    la = pq.read_table(a.log_path).to_pandas()
+    lb = pq.read_table(b.log_path).to_pandas()
+    assert la.equals(lb)
+    c = run(load_scenario("hover"), tmp_path / "c", progress=False, duration=1.0, seed=5)
+    assert not la.equals(pq.read_table(c.log_path).to_pandas())
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        ({"rates": {"mocap_hz": -1}}, "rates.mocap_hz"),
+        ({"faults": [{"robot": 0, "start": 2, "end": 1}]}, "faults.0"),
+        ({"duration": "long"}, "duration"),
+        ({"speed": 3}, "speed"),
+        ({"configuration": {"normalized": None}}, "configuration"),
+        ({"vehicle": {"f_max": -1}}, "vehicle.f_max"),
+    ],
+)
+def test_bad_scenarios_name_the_field(data, needle):
+    with pytest.raises(AerotowError, match=needle):
+        setup(scenario_from_dict(data))
+
+
+def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):
+    import aerotow.sim.runner as runner
+
+    calls = {"n": 0}
+    real = runner.mujoco.mj_step
+
+    def stop_after_a_while(m, d, nstep=1):
+        calls["n"] += 1
+        if calls["n"] > 300:
+            raise KeyboardInterrupt
+        return real(m, d, nstep=nstep)
+
+    monkeypatch.setattr(runner.mujoco, "mj_step", stop_after_a_while)
+    with pytest.raises(KeyboardInterrupt):
+        run(load_scenario("hover"), tmp_path, progress=False, duration=5.0)
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["interrupted"] and 0 < len(log) == summary["log_rows"] < 501
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
