@@ -65,7 +65,7 @@ def build_mjcf(
     out = [
         f'<mujoco model="aerotow-{p.name}">',
         f'  <option timestep="{physics.timestep}" integrator="{physics.integrator}" '
-        f'gravity="0 0 {-team.gravity}" jacobian="dense" iterations="20" ls_iterations="10"/>',
+        f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50"/>',
         "  <worldbody>",
     ]
     if physics.ground:

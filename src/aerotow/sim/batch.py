@@ -1,0 +1,117 @@
+"""Many environments stepped together with ``mujoco.rollout`` (threads in C), closed loop.
+
+Each environment is the scenario's team with its own seed for motion-capture noise. Physics runs
+in rollouts of one motion-capture period (open loop inside, the attitude loop being actuators);
+between them the estimates and, at the command rate, the controller are updated for all
+environments at once (one vectorised call over environments x robots). Faults, pushes and wind
+are not applied in batch mode (single runs have them); the rates, noise and latency-free
+zero-order hold are as in ``runner``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from aerotow.control.position import ControllerState, PIDGains, position_control
+from aerotow.sim.mjcf import set_robot_state
+from aerotow.sim.runner import setup
+from aerotow.sim.scenario import Scenario
+
+_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def _offsets(model):
+    """Offsets of qpos and qvel inside a full-physics state vector."""
+    off, out = 0, {}
+    for flag in (
+        mujoco.mjtState.mjSTATE_TIME,
+        mujoco.mjtState.mjSTATE_QPOS,
+        mujoco.mjtState.mjSTATE_QVEL,
+    ):
+        size = mujoco.mj_stateSize(model, flag)
+        out[flag] = (off, off + size)
+        off += size
+    return out[mujoco.mjtState.mjSTATE_QPOS], out[mujoco.mjtState.mjSTATE_QVEL]
+
+
+def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed: int = 0) -> dict:
+    """Simulate ``n_env`` copies of ``sc`` for ``duration`` s. Returns final payload positions
+    (n_env, 3), robot-steps per second and the wall time."""
+    s = setup(sc)
+    m, ix, n = s.model, s.index, s.team.n
+    if ix.fixed:
+        raise ValueError("batch mode needs flying robots (robots_fixed: false)")
+    d = mujoco.MjData(m)
+    set_robot_state(d, ix, s.targets)
+    mujoco.mj_forward(m, d)
+    state = np.empty(mujoco.mj_stateSize(m, _SPEC))
+    mujoco.mj_getState(m, d, state, _SPEC)
+    states = np.tile(state, (n_env, 1))
+    (q0, _), (v0, _) = _offsets(m)
+    dt = m.opt.timestep
+    k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
+    k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
+    per_cmd = max(1, k_cmd // k_mocap)
+    gains = PIDGains(
+        tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
+    )
+    rng = np.random.default_rng(seed)
+    targets = np.tile(s.targets, (n_env, 1))
+    ff = np.tile(s.feedforward, (n_env, 1))
+    cstate = ControllerState(np.zeros((n_env * n, 3)))
+    nu, cstate, _ = position_control(
+        s.vehicle,
+        gains,
+        cstate,
+        targets,
+        np.zeros_like(targets),
+        np.zeros(n_env * n),
+        targets,
+        ff,
+        0.0,
+        s.team.gravity,
+    )
+    est_vel = np.zeros_like(targets)
+    last = targets.copy()
+    datas = [mujoco.MjData(m) for _ in range(nthread)]
+    ticks = round(duration / (k_mocap * dt))
+    a = np.exp(-k_mocap * dt / 0.08)
+    qpos_cols = q0 + ix.robot_qpos
+    t0 = time.perf_counter()
+    for tick in range(ticks):
+        ctrl = np.repeat(nu.reshape(n_env, 1, n * 4), k_mocap, axis=1)
+        out, _ = rollout.rollout(m, datas, states, ctrl, nstep=k_mocap, persistent_pool=True)
+        states = out[:, -1, :]
+        robot = states[:, qpos_cols]  # (n_env, n, 6): x y z yaw pitch roll
+        meas = robot[..., :3].reshape(-1, 3) + sc.noise.position_m * rng.normal(size=(n_env * n, 3))
+        yaw = robot[..., 3].reshape(-1) + sc.noise.attitude_rad * rng.normal(size=n_env * n)
+        est_vel = a * est_vel + (1 - a) * (meas - last) / (k_mocap * dt)
+        last = meas
+        if (tick + 1) % per_cmd == 0:
+            nu, cstate, _ = position_control(
+                s.vehicle,
+                gains,
+                cstate,
+                meas,
+                est_vel,
+                yaw,
+                targets,
+                ff,
+                k_cmd * dt,
+                s.team.gravity,
+            )
+    wall = time.perf_counter() - t0
+    steps = ticks * k_mocap
+    return {
+        "n_env": n_env,
+        "sim_time_s": steps * dt,
+        "wall_time_s": wall,
+        "robot_steps_per_s": n_env * n * steps / wall,
+        "env_steps_per_s": n_env * steps / wall,
+        "payload_positions": states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
+        "v0": v0,
+    }
