@@ -216,6 +216,24 @@ def test_single_robot_step_time_constant():
     assert abs(xs[-1] - 1.0) < 0.02
 
 
+def test_slack_and_snap_events_are_logged(tmp_path):
+    """A payload dropped 20 cm onto its cables (robots held): the run logs the snap taut."""
+    sc = scenario_from_dict(
+        {
+            "name": "drop",
+            "robots_fixed": True,
+            "payload_offset": [0, 0, 0.2, 0, 0, 0],
+            "noise": {"position_m": 0, "attitude_rad": 0},
+            "duration": 1.5,
+        }
+    )
+    res = run(sc, tmp_path, progress=False)
+    assert res.summary["snap_events"] >= 3 and res.summary["snaps"][0]["t"] < 0.5
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    assert (log.loc[log.t < 0.1, ["tension0", "tension1", "tension2"]].to_numpy() == 0).all()
+    assert np.isfinite(res.summary["max_tension_n"]) and res.summary["max_tension_n"] < 1e4
+
+
 def test_runs_are_deterministic(tmp_path):
     a = run(load_scenario("hover"), tmp_path / "a", progress=False, duration=1.0)
     b = run(load_scenario("hover"), tmp_path / "b", progress=False, duration=1.0)

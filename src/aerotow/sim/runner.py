@@ -118,9 +118,11 @@ def setup(sc: Scenario) -> Setup:
         pose.position + offset[:3],
         Rotation.from_euler("ZYX", offset[3:][::-1]).as_matrix() @ pose.rotation,
     )
-    if np.any(offset):
-        # an offset pose generally stretches some cable; move it the least distance back onto the
-        # set where every cable is at its length, so the release starts without a snap
+    att0 = start.to_world(team.payload.attachments, team.payload.com)
+    if np.any(np.linalg.norm(targets - att0, axis=1) > team.cable_lengths + 1e-12):
+        # the offset stretches some cable: move the pose the least distance back onto the set where
+        # every cable is at its length, so the release starts without a snap (an offset that only
+        # slackens cables, such as a lift, is kept: the payload then falls onto them)
         start = project_onto_cables(team, targets, start)
     model, index = build_model(
         team,
@@ -212,7 +214,8 @@ def run(
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
     rows_logged = 0
     tension_max, sep_min, pos_err2, ang_err2 = 0.0, np.inf, 0.0, 0.0
-    slack_events = 0
+    slack_events = snap_events = 0
+    snap_log: list[dict] = []
     prev_taut = np.ones(n, dtype=bool)
     design = Pose.from_vector(np.array(sc.configuration.pose))
     design_pos = design.position
@@ -291,6 +294,10 @@ def run(
                     log.append(row)
                 if rows_logged > 1:
                     slack_events += int(np.sum(prev_taut & ~taut))
+                    snaps = ~prev_taut & taut
+                    snap_events += int(np.sum(snaps))
+                    if snaps.any():
+                        snap_log.append({"t": t, "cables": np.flatnonzero(snaps).tolist()})
                 prev_taut = taut
                 tension_max = max(tension_max, float(tens.max()))
                 pos = row[robot_pos_cols].reshape(n, 3)
@@ -323,6 +330,8 @@ def run(
         "max_tension_n": tension_max,
         "min_separation_m": float(sep_min),
         "slack_events": slack_events,
+        "snap_events": snap_events,
+        "snaps": snap_log[:1000],
         "statics_tensions_n": s.tensions.tolist(),
         "log_rows": rows_logged,
     }
