@@ -279,3 +279,50 @@ def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["interrupted"] and 0 < len(log) == summary["log_rows"] < 501
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def _late_payload_error(res_dir, after):
+    log = pq.read_table(res_dir / "log.parquet").to_pandas()
+    late = log[log.t > after]
+    pos = late[["payload_x", "payload_y", "payload_z"]].to_numpy()
+    return np.linalg.norm(pos.mean(axis=0) - [0, 0, 1.5]), log
+
+
+def test_push_on_the_payload_moves_it_and_the_team_recovers(tmp_path):
+    sc = scenario_from_dict(
+        {
+            "name": "push",
+            "duration": 12.0,
+            "disturbances": [{"time": 2.0, "duration": 0.1, "force": [3.0, 0.0, 0.0]}],
+        }
+    )
+    run(sc, tmp_path, progress=False)
+    err, log = _late_payload_error(tmp_path, 9.0)
+    before = log[(log.t > 1.5) & (log.t < 2.0)].payload_vx.abs().max()
+    after = log[(log.t > 2.05) & (log.t < 2.3)].payload_vx.max()
+    assert after > 0.5 and after > 10 * before  # impulse 0.3 N s on 0.25 kg: about 1 m/s at first
+    assert err < 0.01
+
+
+def test_wind_latency_mismatch_and_degraded_thrust_are_rejected(tmp_path):
+    """Constant wind on the robots, 50 ms command latency, a payload 20% heavier than the controller
+    believes and one robot at 70% thrust for 1 s: the integrators bring the payload back."""
+    sc = scenario_from_dict(
+        {
+            "name": "stress",
+            "duration": 20.0,
+            "wind": {"force": [0.3, -0.2, 0.0], "gust_std": 0.05, "gust_tau": 0.5},
+            "rates": {"latency_s": 0.05},
+            "mismatch": {"payload_mass_factor": 1 / 1.2},
+            "faults": [{"robot": 2, "start": 3.0, "end": 4.0, "thrust_scale": 0.7}],
+        }
+    )
+    res = run(sc, tmp_path, progress=False)
+    err, log = _late_payload_error(tmp_path, 15.0)
+    assert err < 0.02
+    dip = log[(log.t > 3.0) & (log.t < 5.0)].payload_z.min()
+    assert dip < 1.5 - 0.02  # the degraded robot sags first
+    assert res.summary["min_separation_m"] > 1.0
+    # the believed (lighter) feedforward is below what the cables really carry
+    s = setup(sc)
+    assert np.all(np.linalg.norm(s.feedforward, axis=1) < s.tensions)

@@ -20,13 +20,15 @@ from aerotow.vehicle.params import QuadrotorParams
 @dataclass(frozen=True)
 class PIDGains:
     """Per-axis gains (x, y, z): kp 1/s^2, kd 1/s, ki 1/s^3 (accelerations per metre of error).
-    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s."""
+    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s. i_zone: the integral only
+    accumulates while that axis's error is below this, m (no wind-up during large moves)."""
 
     kp: tuple[float, float, float] = (3.0, 3.0, 4.0)
     kd: tuple[float, float, float] = (3.0, 3.0, 3.5)
     ki: tuple[float, float, float] = (0.6, 0.6, 1.0)
     yaw: float = 1.5
-    i_limit: float = 0.5
+    i_limit: float = 1.5
+    i_zone: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -55,7 +57,8 @@ def position_control(
     """
     err = target - position
     integral = state.integral if state.integral.shape == err.shape else np.zeros_like(err)
-    integral = np.clip(integral + err * dt, -gains.i_limit, gains.i_limit)
+    near = np.abs(err) < gains.i_zone
+    integral = np.clip(integral + np.where(near, err, 0.0) * dt, -gains.i_limit, gains.i_limit)
     acc = (
         np.asarray(gains.kp) * err
         - np.asarray(gains.kd) * velocity
