@@ -183,7 +183,7 @@ def test_slack_cable_carries_no_tension_and_snap_is_finite():
 
 def test_single_robot_step_time_constant():
     """One robot, no cable: a 1 m step in x with the default gains (kp = 3 1/s^2, kd = 3 1/s,
-    20 Hz commands) reaches 63% of the step in about 0.7 s, the order of the paper's ~1 s."""
+    20 Hz commands) reaches 63% of the step in about 1.1 s, the paper's closed-loop ~1 s."""
     from aerotow.control import ControllerState, PIDGains, position_control
     from aerotow.model import Pose, paper_team
 
@@ -212,7 +212,7 @@ def test_single_robot_step_time_constant():
     xs = np.array(xs)
     t63 = ts[int(np.argmax(xs >= 0.632))]
     assert 0.4 < t63 < 1.5
-    assert xs.max() < 1.15  # overshoot below 15%
+    assert xs.max() < 1.05  # overshoot below 5% (the integral zone prevents wind-up)
     assert abs(xs[-1] - 1.0) < 0.02
 
 

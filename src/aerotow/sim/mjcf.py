@@ -95,10 +95,9 @@ def build_mjcf(
             out.append(f'    <body name="robot{i}" mocap="true" pos="{_f(robots[i])}">')
         else:
             out.append(f'    <body name="robot{i}" pos="0 0 0">')
+            # slide joints measured from the world origin: qpos holds the robot's position
             for ax, name in (("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z")):
-                ref = robots[i]["xyz".index(name)]
-                out.append(f'      <joint name="r{i}_{name}" type="slide" axis="{ax}" ref="0"/>')
-                _ = ref
+                out.append(f'      <joint name="r{i}_{name}" type="slide" axis="{ax}"/>')
             out.append(
                 f'      <joint name="r{i}_yaw" type="hinge" axis="0 0 1" damping="{vehicle.kv_att[2]:.12g}"/>'
             )
