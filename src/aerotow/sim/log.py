@@ -37,6 +37,18 @@ class ParquetLog:
         if len(self._rows) >= self.flush_rows:
             self.flush()
 
+    def append_block(self, block: np.ndarray) -> None:
+        """Append many rows at once, (k, ncols)."""
+        self.flush()
+        self._write(np.asarray(block, dtype=float))
+
+    def _write(self, block: np.ndarray) -> None:
+        table = pa.Table.from_arrays(
+            [pa.array(block[:, k]) for k in range(block.shape[1])], schema=self._schema
+        )
+        self._writer.write_table(table)
+        self.count += block.shape[0]
+
     def flush(self) -> None:
         if not self._rows:
             return

@@ -25,7 +25,8 @@ from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
 from aerotow.sim.log import ParquetLog
-from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, cable_tensions, set_robot_state
+from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
+from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
 from aerotow.statics import solve_normalized, tensions_from_positions
 from aerotow.statics.workspace import atomic_write
@@ -143,20 +144,6 @@ def _robot_state(data, index, n):
     return q[:, :3].copy(), q[:, 3:].copy(), data.qvel[index.robot_qvel][:, :3].copy()
 
 
-def columns(n: int) -> list[str]:
-    cols = ["t"] + [
-        f"payload_{k}"
-        for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")
-    ]
-    for i in range(n):
-        cols += [
-            f"robot{i}_{k}"
-            for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "nu1", "nu2", "nu3", "nu4")
-        ]
-        cols += [f"tension{i}", f"taut{i}"]
-    return cols
-
-
 @dataclass
 class RunResult:
     summary: dict
@@ -212,17 +199,7 @@ def run(
     gust = np.zeros((n, 3))
     wind = np.array(sc.wind.force)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
-    rows_logged = 0
-    tension_max, sep_min, pos_err2, ang_err2 = 0.0, np.inf, 0.0, 0.0
-    slack_events = snap_events = 0
-    snap_log: list[dict] = []
-    prev_taut = np.ones(n, dtype=bool)
-    design = Pose.from_vector(np.array(sc.configuration.pose))
-    design_pos = design.position
-    design_quat = Rotation.from_matrix(design.rotation).as_quat()[[3, 0, 1, 2]]
-    iu0, iu1 = np.triu_indices(n, 1)
-    cols = columns(n)
-    robot_pos_cols = np.array([cols.index(f"robot{i}_{c}") for i in range(n) for c in "xyz"])
+    recorder = Recorder(m, ix, n, Pose.from_vector(np.array(sc.configuration.pose)), log)
     t_wall = time.perf_counter()
     tau_v = 0.08  # velocity filter time constant, s: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
     events = sorted(
@@ -288,24 +265,7 @@ def run(
                     nu = pending.pop()[1]
                     d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
             if k % k_log == 0:
-                row, tens, taut = _row(m, d, ix, n, t, nu)
-                rows_logged += 1
-                if log is not None:
-                    log.append(row)
-                if rows_logged > 1:
-                    slack_events += int(np.sum(prev_taut & ~taut))
-                    snaps = ~prev_taut & taut
-                    snap_events += int(np.sum(snaps))
-                    if snaps.any():
-                        snap_log.append({"t": t, "cables": np.flatnonzero(snaps).tolist()})
-                prev_taut = taut
-                tension_max = max(tension_max, float(tens.max()))
-                pos = row[robot_pos_cols].reshape(n, 3)
-                diff = pos[iu0] - pos[iu1]
-                sep_min = min(sep_min, float(np.sqrt(np.min(np.einsum("ij,ij->i", diff, diff)))))
-                pos_err2 += float(np.sum((row[1:4] - design_pos) ** 2))
-                dq = abs(float(row[4:8] @ design_quat))
-                ang_err2 += (2.0 * np.arccos(min(dq, 1.0))) ** 2
+                recorder.record(t, d)
             if prog and k % 500 == 0:
                 prog.update(task, completed=k)
             if k >= steps:
@@ -315,6 +275,7 @@ def run(
     finally:
         if prog:
             prog.stop()
+        stats = recorder.stats()
         if log is not None:
             log.close()
     wall = time.perf_counter() - t_wall
@@ -325,15 +286,8 @@ def run(
         "sim_time_s": sim_t,
         "wall_time_s": wall,
         "real_time_factor": sim_t / max(wall, 1e-12),
-        "payload_position_error_rms_m": float(np.sqrt(pos_err2 / max(rows_logged, 1))),
-        "payload_orientation_error_rms_rad": float(np.sqrt(ang_err2 / max(rows_logged, 1))),
-        "max_tension_n": tension_max,
-        "min_separation_m": float(sep_min),
-        "slack_events": slack_events,
-        "snap_events": snap_events,
-        "snaps": snap_log[:1000],
+        **stats,
         "statics_tensions_n": s.tensions.tolist(),
-        "log_rows": rows_logged,
     }
     if out is not None:
         atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
@@ -348,38 +302,3 @@ def _apply_faults(nu: np.ndarray, faults, t: float) -> np.ndarray:
         if f.start <= t < f.end and f.robot < len(out):
             out[f.robot, 3] *= f.thrust_scale
     return out
-
-
-def _euler_to_quat(ang: np.ndarray) -> np.ndarray:
-    """(n, 3) yaw, pitch, roll -> (n, 4) w, x, y, z of Rz Ry Rx."""
-    cy, sy = np.cos(ang[:, 0] / 2), np.sin(ang[:, 0] / 2)
-    cp, sp = np.cos(ang[:, 1] / 2), np.sin(ang[:, 1] / 2)
-    cr, sr = np.cos(ang[:, 2] / 2), np.sin(ang[:, 2] / 2)
-    return np.stack(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ],
-        axis=1,
-    )
-
-
-def _row(m, d, ix, n, t, nu):
-    """One log row (see ``columns``), the tensions (n,) and which cables are taut (n,)."""
-    tens = cable_tensions(m, d, ix)
-    taut = tens > 1e-9
-    pos, ang, _ = _robot_state(d, ix, n)
-    quats = np.tile([1.0, 0, 0, 0], (n, 1)) if ix.fixed else _euler_to_quat(ang)
-    applied = np.zeros((n, 4)) if ix.fixed else d.ctrl.reshape(n, 4)
-    robot = np.concatenate([pos, quats, applied, tens[:, None], taut[:, None]], axis=1)
-    row = np.concatenate(
-        [
-            [t],
-            d.qpos[ix.payload_qpos : ix.payload_qpos + 7],
-            d.qvel[ix.payload_qvel : ix.payload_qvel + 6],
-            robot.ravel(),
-        ]
-    )
-    return row, tens, taut

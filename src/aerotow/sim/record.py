@@ -1,0 +1,139 @@
+"""Recording a run: raw samples at the logging rate, converted and summarised a chunk at a time.
+
+Capturing a sample copies a few arrays; turning samples into the log's columns (quaternions of
+the robots, taut flags) and updating the statistics (errors, separations, slack and snap events)
+happens vectorised per chunk, off the stepping loop's critical path.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from aerotow.model.pose import Pose
+from aerotow.sim.log import ParquetLog
+from aerotow.sim.mjcf import ModelIndex, cable_tensions
+
+
+def columns(n: int) -> list[str]:
+    """Log columns for n robots."""
+    cols = ["t"] + [
+        f"payload_{k}"
+        for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")
+    ]
+    for i in range(n):
+        cols += [
+            f"robot{i}_{k}"
+            for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "nu1", "nu2", "nu3", "nu4")
+        ]
+        cols += [f"tension{i}", f"taut{i}"]
+    return cols
+
+
+def euler_to_quat(ang: np.ndarray) -> np.ndarray:
+    """(..., 3) yaw, pitch, roll -> (..., 4) w, x, y, z of Rz Ry Rx."""
+    cy, sy = np.cos(ang[..., 0] / 2), np.sin(ang[..., 0] / 2)
+    cp, sp = np.cos(ang[..., 1] / 2), np.sin(ang[..., 1] / 2)
+    cr, sr = np.cos(ang[..., 2] / 2), np.sin(ang[..., 2] / 2)
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=-1,
+    )
+
+
+class Recorder:
+    """Samples (t, payload state, robot positions and angles, inputs, tensions) into a buffer."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        index: ModelIndex,
+        n: int,
+        design: Pose,
+        log: ParquetLog | None,
+        chunk: int = 500,
+    ):
+        self.m, self.ix, self.n, self.log, self.chunk = model, index, n, log, chunk
+        self.raw = np.empty((chunk, 1 + 13 + n * (6 + 4 + 1)))
+        self.j = 0
+        self.rows = 0
+        self.design_pos = design.position
+        from scipy.spatial.transform import Rotation
+
+        self.design_quat = Rotation.from_matrix(design.rotation).as_quat()[[3, 0, 1, 2]]
+        self.prev_taut: np.ndarray | None = None
+        self.tension_max, self.sep_min, self.pos_err2, self.ang_err2 = 0.0, np.inf, 0.0, 0.0
+        self.slack_events = self.snap_events = 0
+        self.snaps: list[dict] = []
+        self._iu = np.triu_indices(n, 1)
+
+    def record(self, t: float, d: mujoco.MjData) -> None:
+        row, ix, n = self.raw[self.j], self.ix, self.n
+        row[0] = t
+        row[1:8] = d.qpos[ix.payload_qpos : ix.payload_qpos + 7]
+        row[8:14] = d.qvel[ix.payload_qvel : ix.payload_qvel + 6]
+        o = 14
+        if ix.fixed:
+            row[o : o + 3 * n] = d.mocap_pos[ix.robot_mocap].ravel()
+            row[o + 3 * n : o + 10 * n] = 0.0
+        else:
+            q = d.qpos[ix.robot_qpos]
+            row[o : o + 3 * n] = q[:, :3].ravel()
+            row[o + 3 * n : o + 6 * n] = q[:, 3:].ravel()
+            row[o + 6 * n : o + 10 * n] = d.ctrl
+        row[o + 10 * n :] = cable_tensions(self.m, d, ix)
+        self.j += 1
+        if self.j == self.chunk:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.j == 0:
+            return
+        raw, n = self.raw[: self.j], self.n
+        self.j = 0
+        o = 14
+        pos = raw[:, o : o + 3 * n].reshape(-1, n, 3)
+        ang = raw[:, o + 3 * n : o + 6 * n].reshape(-1, n, 3)
+        nu = raw[:, o + 6 * n : o + 10 * n].reshape(-1, n, 4)
+        tens = raw[:, o + 10 * n :]
+        taut = tens > 1e-9
+        quat = np.tile([1.0, 0, 0, 0], (len(raw), n, 1)) if self.ix.fixed else euler_to_quat(ang)
+        robot = np.concatenate([pos, quat, nu, tens[..., None], taut[..., None]], axis=2)
+        table = np.concatenate([raw[:, :14], robot.reshape(len(raw), -1)], axis=1)
+        if self.log is not None:
+            self.log.append_block(table)
+        # statistics
+        prev = taut[:1] if self.prev_taut is None else self.prev_taut[None]
+        before = np.concatenate([prev, taut[:-1]])
+        self.slack_events += int(np.sum(before & ~taut))
+        snaps = ~before & taut
+        self.snap_events += int(np.sum(snaps))
+        for k in np.flatnonzero(snaps.any(axis=1))[: max(0, 1000 - len(self.snaps))]:
+            self.snaps.append({"t": float(raw[k, 0]), "cables": np.flatnonzero(snaps[k]).tolist()})
+        self.prev_taut = taut[-1]
+        self.tension_max = max(self.tension_max, float(tens.max()))
+        diff = pos[:, self._iu[0]] - pos[:, self._iu[1]]
+        self.sep_min = min(self.sep_min, float(np.sqrt(np.min(np.sum(diff * diff, axis=-1)))))
+        self.pos_err2 += float(np.sum((raw[:, 1:4] - self.design_pos) ** 2))
+        dq = np.minimum(np.abs(raw[:, 4:8] @ self.design_quat), 1.0)
+        self.ang_err2 += float(np.sum((2.0 * np.arccos(dq)) ** 2))
+        self.rows += len(raw)
+
+    def stats(self) -> dict:
+        self.flush()
+        rows = max(self.rows, 1)
+        return {
+            "payload_position_error_rms_m": float(np.sqrt(self.pos_err2 / rows)),
+            "payload_orientation_error_rms_rad": float(np.sqrt(self.ang_err2 / rows)),
+            "max_tension_n": self.tension_max,
+            "min_separation_m": float(self.sep_min),
+            "slack_events": self.slack_events,
+            "snap_events": self.snap_events,
+            "snaps": self.snaps,
+            "log_rows": self.rows,
+        }
