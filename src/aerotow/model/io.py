@@ -22,12 +22,12 @@ from pathlib import Path
 from typing import Annotated
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from aerotow.errors import AerotowError, fmt
+from aerotow.errors import AerotowError
 from aerotow.model.payload import Payload
 from aerotow.model.team import GRAVITY, Robot, Team
+from aerotow.yamlio import parse_yaml, pydantic_message
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
@@ -60,16 +60,6 @@ class TeamSpec(_Strict):
     gravity: float = GRAVITY
 
 
-def _pydantic_message(err: ValidationError, source: str) -> str:
-    first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
-    value = first.get("input")
-    shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
-    if len(shown) > 80:
-        shown = shown[:77] + "..."
-    return f"{source}: {loc} = {shown}: {first['msg']}"
-
-
 def team_from_dict(data: object, source: str = "team") -> Team:
     """Build a validated ``Team`` from parsed YAML/JSON data."""
     if not isinstance(data, dict):
@@ -77,7 +67,7 @@ def team_from_dict(data: object, source: str = "team") -> Team:
     try:
         spec = TeamSpec.model_validate(data)
     except ValidationError as err:
-        raise AerotowError(_pydantic_message(err, source)) from None
+        raise AerotowError(pydantic_message(err, source)) from None
     p = spec.payload
     att = np.array(p.attachments, dtype=float)
     try:
@@ -108,11 +98,5 @@ def load_team(path: str | Path) -> Team:
         text = path.read_text()
     except OSError as err:
         raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or "cannot parse"
-        raise AerotowError(f"{path}: malformed YAML{where}: {problem}") from None
+    data = parse_yaml(text, str(path))
     return team_from_dict(data, str(path))

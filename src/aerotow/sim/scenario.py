@@ -10,10 +10,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from aerotow.errors import AerotowError, fmt
+from aerotow.errors import AerotowError
+from aerotow.yamlio import parse_yaml, pydantic_message
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
@@ -110,23 +110,13 @@ class Scenario(_Strict):
     mismatch: Mismatch = Mismatch()
 
 
-def _message(err: ValidationError, source: str) -> str:
-    e = err.errors()[0]
-    loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
-    value = e.get("input")
-    shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
-    if len(shown) > 60:
-        shown = shown[:57] + "..."
-    return f"{source}: {loc} = {shown}: {e['msg']}"
-
-
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
     if not isinstance(data, dict):
         raise AerotowError(f"{source}: top level must be a mapping of scenario fields")
     try:
         return Scenario.model_validate(data)
     except ValidationError as err:
-        raise AerotowError(_message(err, source)) from None
+        raise AerotowError(pydantic_message(err, source)) from None
 
 
 def builtin_names() -> list[str]:
@@ -156,12 +146,5 @@ def load_scenario(name_or_path: str) -> Scenario:
                 f"{name_or_path}: not a built-in scenario ({names}) and cannot read it as a file: "
                 f"{err.strerror}"
             ) from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise AerotowError(
-            f"{source}: malformed YAML{where}: {getattr(err, 'problem', None) or err}"
-        ) from None
+    data = parse_yaml(text, source)
     return scenario_from_dict(data, source)

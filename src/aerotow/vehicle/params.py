@@ -7,9 +7,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from aerotow.errors import AerotowError, fail, require_finite
+from aerotow.yamlio import parse_yaml
 
 
 @dataclass(frozen=True)
@@ -63,10 +63,7 @@ def load_quadrotor(path: str | Path | None = None, **overrides) -> QuadrotorPara
         except OSError as err:
             raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
         source = str(path)
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise AerotowError(f"{source}: malformed YAML: {getattr(err, 'problem', err)}") from None
+    data = parse_yaml(text, source)
     if not isinstance(data, dict):
         raise AerotowError(f"{source}: must be a mapping of vehicle parameters")
     base = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
