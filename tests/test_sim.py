@@ -326,3 +326,17 @@ def test_wind_latency_mismatch_and_degraded_thrust_are_rejected(tmp_path):
     # the believed (lighter) feedforward is below what the cables really carry
     s = setup(sc)
     assert np.all(np.linalg.norm(s.feedforward, axis=1) < s.tensions)
+
+
+def test_lift_from_the_ground(tmp_path):
+    """Payload on the ground, robots landed, cables slack: the team lifts it without a jerk (peak
+    tension within 25% of the hover tension), each cable snaps taut once, and it holds at 1.5 m."""
+    res = run(load_scenario("lift-from-ground"), tmp_path, progress=False)
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    assert (
+        log.payload_z.iloc[0] < 0.05
+        and (log.loc[log.t < 1.0, ["tension0", "tension1", "tension2"]] == 0).all().all()
+    )
+    assert abs(log.payload_z.iloc[-100:].mean() - 1.5) < 0.03
+    assert res.summary["snap_events"] == 3 and res.summary["slack_events"] == 0
+    assert res.summary["max_tension_n"] < 1.25 * max(res.summary["statics_tensions_n"])

@@ -47,6 +47,7 @@ class Setup:
     feedforward: np.ndarray  # (n, 3) N, from the believed team
     model: mujoco.MjModel = field(repr=False)
     index: ModelIndex = field(repr=False)
+    initial_robots: np.ndarray = field(default=None, repr=False)  # (n, 3) m where the robots start
 
 
 def _believed(team: Team, mismatch) -> Team:
@@ -119,8 +120,32 @@ def setup(sc: Scenario) -> Setup:
         pose.position + offset[:3],
         Rotation.from_euler("ZYX", offset[3:][::-1]).as_matrix() @ pose.rotation,
     )
+    initial_robots = targets
+    if sc.start == "ground":
+        # payload resting level on the ground under its design position (its contact spheres of
+        # 15 mm radius touch the floor), robots landed under their targets, cables slack
+        level = Pose.from_euler(
+            [0.0, 0.0, 0.0], 0.0, 0.0, np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])
+        )
+        low = float(
+            np.min((team.payload.attachments - team.payload.com) @ level.rotation.T, axis=0)[2]
+        )
+        start = Pose(np.array([pose.position[0], pose.position[1], 0.015 - low]), level.rotation)
+        initial_robots = targets.copy()
+        initial_robots[:, 2] = 0.03
+        if sc.robots_fixed:
+            raise AerotowError("start = 'ground': needs flying robots (robots_fixed: false)")
     att0 = start.to_world(team.payload.attachments, team.payload.com)
-    if np.any(np.linalg.norm(targets - att0, axis=1) > team.cable_lengths + 1e-12):
+    if sc.start == "ground" and np.any(
+        np.linalg.norm(initial_robots - att0, axis=1) >= team.cable_lengths
+    ):
+        raise AerotowError(
+            "start = 'ground': a landed robot would stretch its cable; the configuration "
+            "needs cables leaning less from the vertical"
+        )
+    if sc.start != "ground" and np.any(
+        np.linalg.norm(targets - att0, axis=1) > team.cable_lengths + 1e-12
+    ):
         # the offset stretches some cable: move the pose the least distance back onto the set where
         # every cable is at its length, so the release starts without a snap (an offset that only
         # slackens cables, such as a lift, is kept: the payload then falls onto them)
@@ -133,7 +158,7 @@ def setup(sc: Scenario) -> Setup:
         PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
         sc.robots_fixed,
     )
-    return Setup(sc, team, believed, vehicle, start, targets, lam, ff, model, index)
+    return Setup(sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots)
 
 
 def _robot_state(data, index, n):
@@ -161,7 +186,7 @@ def run(
     s = setup(sc)
     m, ix, n = s.model, s.index, s.team.n
     d = mujoco.MjData(m)
-    set_robot_state(d, ix, s.targets)
+    set_robot_state(d, ix, s.initial_robots)
     mujoco.mj_forward(m, d)
     dt = m.opt.timestep
     T = sc.duration if duration is None else duration
@@ -175,9 +200,22 @@ def run(
         tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
     )
     ctrl_state = ControllerState(np.zeros((n, 3)))
-    # hover inputs at the start: the feedforward alone
+    # From the ground: the reference rises from the landed robots to the targets along a quintic
+    # smoothstep (rest to rest) and the cable feedforward fades in with it; otherwise it is fixed.
+    lift_time = 0.0
+    if sc.start == "ground":
+        lift_time = max(4.0, float(np.abs(s.targets - s.initial_robots).max()) / 0.4)
+
+    def reference(t: float) -> tuple[np.ndarray, np.ndarray]:
+        if lift_time == 0.0 or t >= lift_time:
+            return s.targets, s.feedforward
+        x = t / lift_time
+        w = x**3 * (10 - 15 * x + 6 * x * x)
+        return s.initial_robots + w * (s.targets - s.initial_robots), w * s.feedforward
+
+    # hover inputs at the start: the feedforward alone (nothing while landed)
     nu = np.zeros((n, 4))
-    if not ix.fixed:
+    if not ix.fixed and sc.start != "ground":
         nu, ctrl_state, _ = position_control(
             s.vehicle,
             gains,
@@ -192,10 +230,10 @@ def run(
         )
         d.ctrl[:] = nu.ravel()
     pending: list[tuple[int, np.ndarray]] = []
-    est_pos = s.targets.copy()
+    est_pos = s.initial_robots.copy()
     est_vel = np.zeros((n, 3))
     est_yaw = np.zeros(n)
-    last_meas = s.targets.copy()
+    last_meas = s.initial_robots.copy()
     gust = np.zeros((n, 3))
     wind = np.array(sc.wind.force)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
@@ -248,6 +286,7 @@ def run(
                 est_vel = a * est_vel + (1 - a) * (meas - last_meas) / (k_mocap * dt)
                 last_meas, est_pos, est_yaw = meas, meas, yaw_meas
             if k % k_cmd == 0 and not ix.fixed and k > 0:
+                ref, ff = reference(t)
                 cmd, ctrl_state, _ = position_control(
                     s.vehicle,
                     gains,
@@ -255,8 +294,8 @@ def run(
                     est_pos,
                     est_vel,
                     est_yaw,
-                    s.targets,
-                    s.feedforward,
+                    ref,
+                    ff,
                     k_cmd * dt,
                     s.team.gravity,
                 )

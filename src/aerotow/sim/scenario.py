@@ -100,6 +100,7 @@ class Scenario(_Strict):
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
     robots_fixed: bool = False
+    start: Literal["configuration", "ground"] = "configuration"
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()
     noise: Noise = Noise()
