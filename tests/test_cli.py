@@ -449,3 +449,30 @@ def test_direct_general_n_from_file(capsys, tmp_path):
 def test_direct_bad_input(capsys, args, needle):
     code, out, err = run(capsys, *args)
     assert code == 2 and out == "" and needle in err and err.count("\n") == 1
+
+
+def test_simulate_and_scenarios(capsys, tmp_path):
+    code, out, _ = run(capsys, "scenarios", "list")
+    assert code == 0 and "hover" in out and "free-oscillation" in out
+    code, out, _ = run(capsys, "scenarios", "show", "hover")
+    assert code == 0 and out.startswith("name: hover")
+    code, out, _ = run(
+        capsys, "simulate", "hover", "--out", str(tmp_path / "h"), "--duration", "1", "--json"
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert d["sim_time_s"] == pytest.approx(1.0) and d["log_rows"] == 101
+    import pyarrow.parquet as pq
+
+    log = pq.read_table(tmp_path / "h" / "log.parquet").to_pandas()
+    assert len(log) == 101 and {"t", "payload_qw", "robot2_nu4", "tension0", "taut2"} <= set(
+        log.columns
+    )
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nrates: {command_hz: 0}\n")
+    code, out, err = run(capsys, "simulate", str(bad), "--out", str(tmp_path / "b"))
+    assert code == 2 and "rates.command_hz" in err and err.count("\n") == 1 and out == ""
+    code, _, err = run(capsys, "simulate", "nosuch", "--out", str(tmp_path / "c"))
+    assert code == 2 and "not a built-in scenario" in err
+    code, _, err = run(capsys, "scenarios", "show", "nosuch")
+    assert code == 2 and "not a built-in scenario" in err
