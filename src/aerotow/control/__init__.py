@@ -1,5 +1,6 @@
-"""Control layer: point-model position control with feedforward, for each robot of a team."""
+"""Control layer: point-model position control with feedforward, collision avoidance."""
 
+from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, PIDGains, position_control
 
-__all__ = ["ControllerState", "PIDGains", "position_control"]
+__all__ = ["ControllerState", "PIDGains", "position_control", "repulsion"]

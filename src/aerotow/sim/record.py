@@ -10,9 +10,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from aerotow.model.pose import Pose
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, cable_tensions
+from aerotow.sim.schedule import Schedule
 
 
 def columns(n: int) -> list[str]:
@@ -54,7 +54,7 @@ class Recorder:
         model: mujoco.MjModel,
         index: ModelIndex,
         n: int,
-        design: Pose,
+        schedule: Schedule,
         log: ParquetLog | None,
         chunk: int = 500,
     ):
@@ -62,15 +62,16 @@ class Recorder:
         self.raw = np.empty((chunk, 1 + 13 + n * (6 + 4 + 1)))
         self.j = 0
         self.rows = 0
-        self.design_pos = design.position
-        from scipy.spatial.transform import Rotation
-
-        self.design_quat = Rotation.from_matrix(design.rotation).as_quat()[[3, 0, 1, 2]]
+        self.schedule = schedule
+        nh = 1 + max(s.hold for s in schedule.segments)
+        # per hold: samples, sums of position error, orientation error, worst robot error, max tension
+        self.hold_acc = np.zeros((nh, 5))
         self.prev_taut: np.ndarray | None = None
         self.tension_max, self.sep_min, self.pos_err2, self.ang_err2 = 0.0, np.inf, 0.0, 0.0
         self.slack_events = self.snap_events = 0
         self.snaps: list[dict] = []
         self._iu = np.triu_indices(n, 1)
+        self._series: list[np.ndarray] = []  # (k, 2): t, payload position error (m)
 
     def record(self, t: float, d: mujoco.MjData) -> None:
         row, ix, n = self.raw[self.j], self.ix, self.n
@@ -119,9 +120,22 @@ class Recorder:
         self.tension_max = max(self.tension_max, float(tens.max()))
         diff = pos[:, self._iu[0]] - pos[:, self._iu[1]]
         self.sep_min = min(self.sep_min, float(np.sqrt(np.min(np.sum(diff * diff, axis=-1)))))
-        self.pos_err2 += float(np.sum((raw[:, 1:4] - self.design_pos) ** 2))
-        dq = np.minimum(np.abs(raw[:, 4:8] @ self.design_quat), 1.0)
-        self.ang_err2 += float(np.sum((2.0 * np.arccos(dq)) ** 2))
+        want_pos, want_quat, want_robots, hold = self.schedule.commanded(raw[:, 0])
+        perr = np.linalg.norm(raw[:, 1:4] - want_pos, axis=1)
+        dq = np.minimum(np.abs(np.sum(raw[:, 4:8] * want_quat, axis=1)), 1.0)
+        aerr = 2.0 * np.arccos(dq)
+        self.pos_err2 += float(np.sum(perr**2))
+        self._series.append(np.stack([raw[:, 0], perr], axis=1))
+        self.ang_err2 += float(np.sum(aerr**2))
+        rerr = np.linalg.norm(pos - want_robots, axis=2).max(axis=1)
+        for h in np.unique(hold[hold >= 0]):
+            sel = hold == h
+            acc = self.hold_acc[h]
+            acc[0] += sel.sum()
+            acc[1] += perr[sel].sum()
+            acc[2] += aerr[sel].sum()
+            acc[3] += rerr[sel].sum()
+            acc[4] = max(acc[4], float(tens[sel].max()))
         self.rows += len(raw)
 
     def stats(self) -> dict:
@@ -136,4 +150,30 @@ class Recorder:
             "snap_events": self.snap_events,
             "snaps": self.snaps,
             "log_rows": self.rows,
+            "holds": self.holds(),
         }
+
+    def error_series(self) -> np.ndarray:
+        """(k, 2): time (s) and payload position error from the commanded pose (m), every row."""
+        self.flush()
+        return np.concatenate(self._series) if self._series else np.zeros((0, 2))
+
+    def holds(self) -> list[dict]:
+        """Mean errors over the second half of each hold (those the run reached)."""
+        out = []
+        poses = {s.hold: s.pose for s in self.schedule.segments if s.hold >= 0}
+        for h, (k, pe, ae, re, tmax) in enumerate(self.hold_acc):
+            if k == 0:
+                continue
+            p = poses[h]
+            out.append(
+                {
+                    "hold": h,
+                    "pose": [*p.position.tolist(), *p.euler().tolist()],
+                    "payload_position_error_m": pe / k,
+                    "payload_orientation_error_rad": ae / k,
+                    "robot_error_m": re / k,
+                    "max_tension_n": tmax,
+                }
+            )
+        return out

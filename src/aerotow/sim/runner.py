@@ -20,6 +20,7 @@ import numpy as np
 from rich.progress import Progress
 from scipy.spatial.transform import Rotation
 
+from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team, load_team, paper_team
@@ -28,6 +29,7 @@ from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
+from aerotow.sim.schedule import Schedule, Segment
 from aerotow.statics import solve_normalized, tensions_from_positions
 from aerotow.statics.workspace import atomic_write
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
@@ -48,6 +50,7 @@ class Setup:
     model: mujoco.MjModel = field(repr=False)
     index: ModelIndex = field(repr=False)
     initial_robots: np.ndarray = field(default=None, repr=False)  # (n, 3) m where the robots start
+    schedule: Schedule = field(default=None, repr=False)
 
 
 def _believed(team: Team, mismatch) -> Team:
@@ -94,6 +97,75 @@ def project_onto_cables(team: Team, robots: np.ndarray, pose: Pose, iterations: 
         r = r + step[:3]
         R = Rotation.from_rotvec(step[3:]).as_matrix() @ R
     return Pose(r, R)
+
+
+def _feedforward(team: Team, pose: Pose, robots: np.ndarray, field_name: str) -> np.ndarray:
+    """(n, 3) N: the cable forces the robots carry at a configuration, by the statics of ``team``."""
+    att = pose.to_world(team.payload.attachments, team.payload.com)
+    lam, res = tensions_from_positions(robots, att, pose.position, team.payload.mass, team.gravity)
+    if res > 1e-6 or np.any(lam < 0):
+        raise AerotowError(
+            f"{field_name}: the robot positions do not hold the payload at the pose "
+            f"(relative residual {res:.1e}, tensions {np.round(lam, 4).tolist()} N)"
+        )
+    u = (robots - att) / np.linalg.norm(robots - att, axis=1, keepdims=True)
+    return lam[:, None] * u
+
+
+def _ground_attachments(team: Team, pose: Pose) -> np.ndarray:
+    """World attachment points of the payload resting level on the ground under ``pose``
+    (the same placement as ``setup``'s ground start)."""
+    yaw = np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])
+    level = Pose.from_euler([0.0, 0.0, 0.0], 0.0, 0.0, yaw)
+    a = (team.payload.attachments - team.payload.com) @ level.rotation.T
+    return np.array([pose.position[0], pose.position[1], 0.015 - a[:, 2].min()]) + a
+
+
+def _schedule(
+    sc: Scenario,
+    team: Team,
+    believed: Team,
+    pose: Pose,
+    targets: np.ndarray,
+    ff: np.ndarray,
+    initial: np.ndarray,
+) -> Schedule:
+    segs: list[Segment] = []
+    t = 0.0
+    if sc.start == "ground":
+        # Take-off in two moves: up to just below the height where each cable becomes taut (cables
+        # slack, brisk), then a slow rest-to-rest rise during which the cables take the load
+        # gradually (peak speed 0.25 m/s) and the feedforward fades in: no jerk at pick-up.
+        att = _ground_attachments(team, pose)
+        horiz = np.linalg.norm(targets[:, :2] - att[:, :2], axis=1)
+        z_taut = att[:, 2] + np.sqrt(np.maximum(team.cable_lengths**2 - horiz**2, 0.0))
+        pre = targets.copy()
+        pre[:, 2] = np.maximum(z_taut - 0.015, initial[:, 2])
+        t1 = max(2.0, 1.875 * float(np.abs(pre - initial).max()) / 0.6)
+        segs.append(Segment(0.0, t1, initial, pre, 0.0 * ff, 0.0 * ff, pose, -1))
+        t2 = t1 + max(4.0, 1.875 * float(np.abs(targets - pre).max()) / 0.25)
+        # the payload leaves the ground after the first few centimetres: carry its weight by then
+        segs.append(Segment(t1, t2, pre, targets, 0.0 * ff, ff, pose, -1, ff_span=0.1))
+        t = t2
+    segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
+    t = segs[-1].t1
+    q_prev, ff_prev = targets, ff
+    for j, step in enumerate(sc.plan):
+        p = Pose.from_vector(np.array(step.pose))
+        if step.robots is not None:
+            q = np.array(step.robots, dtype=float)
+            if q.shape != (team.n, 3):
+                raise AerotowError(f"plan.{j}.robots: needs {team.n} positions, one per cable")
+        else:
+            q = solve_normalized(team, p.position, p.rotation, *step.normalized).robots
+        _feedforward(team, p, q, f"plan.{j}")  # the real team must be able to hold it
+        f = _feedforward(believed, p, q, f"plan.{j}")
+        segs.append(Segment(t, t + step.move_s, q_prev, q, ff_prev, f, p, -1))
+        t += step.move_s
+        segs.append(Segment(t, t + max(step.hold_s, 1e-9), q, q, f, f, p, j + 1))
+        t = segs[-1].t1
+        q_prev, ff_prev = q, f
+    return Schedule(tuple(segs))
 
 
 def setup(sc: Scenario) -> Setup:
@@ -158,7 +230,10 @@ def setup(sc: Scenario) -> Setup:
         PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
         sc.robots_fixed,
     )
-    return Setup(sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots)
+    schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots)
+    return Setup(
+        sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots, schedule
+    )
 
 
 def _robot_state(data, index, n):
@@ -200,19 +275,6 @@ def run(
         tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
     )
     ctrl_state = ControllerState(np.zeros((n, 3)))
-    # From the ground: the reference rises from the landed robots to the targets along a quintic
-    # smoothstep (rest to rest) and the cable feedforward fades in with it; otherwise it is fixed.
-    lift_time = 0.0
-    if sc.start == "ground":
-        lift_time = max(4.0, float(np.abs(s.targets - s.initial_robots).max()) / 0.4)
-
-    def reference(t: float) -> tuple[np.ndarray, np.ndarray]:
-        if lift_time == 0.0 or t >= lift_time:
-            return s.targets, s.feedforward
-        x = t / lift_time
-        w = x**3 * (10 - 15 * x + 6 * x * x)
-        return s.initial_robots + w * (s.targets - s.initial_robots), w * s.feedforward
-
     # hover inputs at the start: the feedforward alone (nothing while landed)
     nu = np.zeros((n, 4))
     if not ix.fixed and sc.start != "ground":
@@ -237,7 +299,7 @@ def run(
     gust = np.zeros((n, 3))
     wind = np.array(sc.wind.force)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
-    recorder = Recorder(m, ix, n, Pose.from_vector(np.array(sc.configuration.pose)), log)
+    recorder = Recorder(m, ix, n, s.schedule, log)
     t_wall = time.perf_counter()
     tau_v = 0.08  # velocity filter time constant, s: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
     events = sorted(
@@ -286,7 +348,12 @@ def run(
                 est_vel = a * est_vel + (1 - a) * (meas - last_meas) / (k_mocap * dt)
                 last_meas, est_pos, est_yaw = meas, meas, yaw_meas
             if k % k_cmd == 0 and not ix.fixed and k > 0:
-                ref, ff = reference(t)
+                ref, ref_v, ref_a, ff = s.schedule.reference(t)
+                extra = None
+                if sc.avoidance.enabled:
+                    extra = repulsion(
+                        est_pos, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain
+                    )
                 cmd, ctrl_state, _ = position_control(
                     s.vehicle,
                     gains,
@@ -298,6 +365,10 @@ def run(
                     ff,
                     k_cmd * dt,
                     s.team.gravity,
+                    extra,
+                    ref_v,
+                    ref_a,
+                    integrate=not np.any(ref_v),
                 )
                 pending.append((k + k_lat, cmd))
                 if k_lat == 0:
@@ -315,6 +386,7 @@ def run(
         if prog:
             prog.stop()
         stats = recorder.stats()
+        series = recorder.error_series()
         if log is not None:
             log.close()
     wall = time.perf_counter() - t_wall
@@ -326,6 +398,7 @@ def run(
         "wall_time_s": wall,
         "real_time_factor": sim_t / max(wall, 1e-12),
         **stats,
+        "recoveries": _recoveries(sc, series),
         "statics_tensions_n": s.tensions.tolist(),
     }
     if out is not None:
@@ -333,6 +406,55 @@ def run(
     if interrupted:
         raise KeyboardInterrupt
     return RunResult(summary, None if out is None else out / "log.parquet")
+
+
+def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0) -> dict:
+    """How the payload comes back after an event ending at ``t_event`` (s).
+
+    err: payload position error from the commanded pose (m) at times t. Reports the peak error in
+    the 3 s after the event, the time constant of the decay of its envelope (a least-squares fit of
+    log(envelope - baseline), the envelope being the running maximum over the next second, fitted
+    from the peak until it falls below 10% of the excursion), and when the error last left 5 cm.
+    """
+    base_sel = (t >= t_event - 2.0) & (t < t_event)
+    baseline = float(np.median(err[base_sel])) if base_sel.any() else 0.0
+    after = t >= t_event
+    if not after.any():
+        return {"t": t_event}
+    ta, ea = t[after], err[after]
+    early = ta <= t_event + 3.0
+    k = int(np.argmax(np.where(early, ea, -np.inf)))
+    peak, t_peak = float(ea[k]), float(ta[k])
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
+    span = max(1, round(1.0 / dt))
+    tail = ea[k:]
+    env = np.array([tail[j : j + span].max() for j in range(len(tail))]) - baseline
+    tt = ta[k:] - t_peak
+    fit = (tt <= window) & (env > 0.1 * (peak - baseline)) & (env > 0)
+    tau = None
+    if fit.sum() > 10:
+        slope = np.polyfit(tt[fit], np.log(env[fit]), 1)[0]
+        tau = float(-1.0 / slope) if slope < 0 else None
+    out_5cm = np.flatnonzero(ea > 0.05)
+    settle = float(ta[out_5cm[-1]] - t_event) if out_5cm.size else 0.0
+    return {
+        "t": t_event,
+        "baseline_error_m": baseline,
+        "peak_error_m": peak,
+        "peak_time_s": t_peak - t_event,
+        "time_constant_s": tau,
+        "within_5cm_after_s": settle,
+        "returned_within_5cm": bool(out_5cm.size == 0 or out_5cm[-1] < len(ea) - 1),
+    }
+
+
+def _recoveries(sc: Scenario, series: np.ndarray) -> list[dict]:
+    if len(series) == 0:
+        return []
+    t, err = series[:, 0], series[:, 1]
+    events = [(f"robot {f.robot} thrust x{f.thrust_scale:g}", f.end) for f in sc.faults]
+    events += [(f"push {d.force} N on the payload", d.time + d.duration) for d in sc.disturbances]
+    return [{"event": name, **recovery(t, err, te)} for name, te in events if te < t[-1]]
 
 
 def _apply_faults(nu: np.ndarray, faults, t: float) -> np.ndarray:

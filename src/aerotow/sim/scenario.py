@@ -85,6 +85,28 @@ class Mismatch(_Strict):
     cable_length_factor: float = Field(1.0, gt=0)
 
 
+class Step(_Strict):
+    """One stop of a pose sequence: move there in move_s, then hold it for hold_s."""
+
+    pose: Vec6
+    normalized: Vec3 | None = None
+    robots: list[Vec3] | None = None
+    move_s: float = Field(4.0, gt=0)
+    hold_s: float = Field(5.0, ge=0)
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.normalized is None) == (self.robots is None):
+            raise ValueError("give exactly one of normalized (three robots) or robots")
+        return self
+
+
+class Avoidance(_Strict):
+    enabled: bool = True
+    influence_m: float = Field(1.2, gt=0)
+    gain: float = Field(0.3, ge=0)
+
+
 class Physics(_Strict):
     timestep: float = Field(0.001, gt=0, le=0.01)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
@@ -101,6 +123,9 @@ class Scenario(_Strict):
     configuration: Configuration = Configuration()
     robots_fixed: bool = False
     start: Literal["configuration", "ground"] = "configuration"
+    hold_s: float = Field(0.0, ge=0)
+    plan: list[Step] = []
+    avoidance: Avoidance = Avoidance()
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()
     noise: Noise = Noise()

@@ -1,0 +1,92 @@
+"""The team's reference over time: configurations joined by rest-to-rest transitions, and holds.
+
+A schedule is a list of segments; in each the robots' reference moves from configuration A to B
+along a quintic smoothstep w(s) = s^3 (10 - 15 s + 6 s^2) (zero velocity and acceleration at both
+ends) and the cable feedforward blends with the same weight. Holds keep a configuration; metrics
+are taken over the second half of each hold, after the transition's transient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from aerotow.model.pose import Pose
+
+
+def smoothstep(s: np.ndarray) -> np.ndarray:
+    s = np.clip(s, 0.0, 1.0)
+    return s**3 * (10 - 15 * s + 6 * s * s)
+
+
+def smoothstep_rates(s: float) -> tuple[float, float]:
+    """dw/ds and d2w/ds2 of the quintic smoothstep (zero outside [0, 1])."""
+    if s <= 0.0 or s >= 1.0:
+        return 0.0, 0.0
+    return 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s)
+
+
+@dataclass(frozen=True)
+class Segment:
+    t0: float
+    t1: float
+    q_from: np.ndarray  # (n, 3) m
+    q_to: np.ndarray
+    ff_from: np.ndarray  # (n, 3) N
+    ff_to: np.ndarray
+    pose: Pose  # the payload pose commanded during this segment (its end pose)
+    hold: int  # index of the hold, or -1 for a transition
+    ff_span: float = 0.0  # m: if > 0, the feedforward is complete once the robots rose this much
+
+
+@dataclass(frozen=True)
+class Schedule:
+    segments: tuple[Segment, ...]
+
+    @property
+    def end(self) -> float:
+        return self.segments[-1].t1 if self.segments else 0.0
+
+    def _index(self, t: float) -> int:
+        for k, seg in enumerate(self.segments):
+            if t < seg.t1:
+                return k
+        return len(self.segments) - 1
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(targets (n, 3) m, velocities (n, 3) m/s, accelerations (n, 3) m/s^2, feedforward
+        (n, 3) N) at time t (s)."""
+        seg = self.segments[self._index(t)]
+        T = max(seg.t1 - seg.t0, 1e-12)
+        x = (t - seg.t0) / T
+        w = float(smoothstep(x))
+        dw, ddw = smoothstep_rates(x)
+        delta = seg.q_to - seg.q_from
+        wf = w if seg.ff_span <= 0 else min(1.0, w * float(np.abs(delta).max()) / seg.ff_span)
+        return (
+            seg.q_from + w * delta,
+            dw / T * delta,
+            ddw / T**2 * delta,
+            seg.ff_from + wf * (seg.ff_to - seg.ff_from),
+        )
+
+    def commanded(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """For sample times (k,): payload position (k, 3), quaternion w x y z (k, 4), robot
+        references (k, n, 3), and the hold index (k,) where the sample lies in the second half of a
+        hold (else -1)."""
+        ends = np.array([s.t1 for s in self.segments])
+        idx = np.minimum(np.searchsorted(ends, times, side="right"), len(self.segments) - 1)
+        pos = np.array([s.pose.position for s in self.segments])[idx]
+        quats = np.array(
+            [Rotation.from_matrix(s.pose.rotation).as_quat()[[3, 0, 1, 2]] for s in self.segments]
+        )
+        t0 = np.array([s.t0 for s in self.segments])[idx]
+        t1 = ends[idx]
+        w = smoothstep((times - t0) / np.maximum(t1 - t0, 1e-12))[:, None, None]
+        qa = np.array([s.q_from for s in self.segments])[idx]
+        qb = np.array([s.q_to for s in self.segments])[idx]
+        hold = np.array([s.hold for s in self.segments])[idx]
+        late = times >= 0.5 * (t0 + t1)
+        return pos, quats[idx], qa + w * (qb - qa), np.where(late & (hold >= 0), hold, -1)
