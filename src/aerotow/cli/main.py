@@ -393,6 +393,9 @@ def simulate(
         int | None,
         typer.Option("--seed", help="Seed of noise and gusts (default: the scenario's)."),
     ] = None,
+    plot: Annotated[
+        bool, typer.Option("--plot/--no-plot", help="Write DIR/run.png (Fig. 8 style).")
+    ] = True,
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
@@ -407,6 +410,10 @@ def simulate(
     except KeyboardInterrupt:
         sys.stderr.write(f"interrupted: the log so far is in {out / 'log.parquet'}\n")
         raise typer.Exit(130) from None
+    if plot:
+        from aerotow.report import plot_run
+
+        plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
     if as_json:
         _emit_json(result.summary)
         return
@@ -419,7 +426,10 @@ def simulate(
         f"{sm['max_tension_n']:.3f} N; min separation {sm['min_separation_m']:.3f} m; "
         f"slack events {sm['slack_events']}"
     )
-    console.print(f"wrote {out / 'log.parquet'} and {out / 'summary.json'}")
+    console.print(
+        f"wrote {out / 'log.parquet'}, {out / 'summary.json'}"
+        + (f", {out / 'run.png'}" if plot else "")
+    )
 
 
 @app.command()

@@ -27,6 +27,9 @@ def columns(n: int) -> list[str]:
             for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "nu1", "nu2", "nu3", "nu4")
         ]
         cols += [f"tension{i}", f"taut{i}"]
+    # the commanded payload pose and the robots' references (from the schedule)
+    cols += [f"payload_ref_{k}" for k in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    cols += [f"robot{i}_ref_{k}" for i in range(n) for k in ("x", "y", "z")]
     return cols
 
 
@@ -105,7 +108,17 @@ class Recorder:
         taut = tens > 1e-9
         quat = np.tile([1.0, 0, 0, 0], (len(raw), n, 1)) if self.ix.fixed else euler_to_quat(ang)
         robot = np.concatenate([pos, quat, nu, tens[..., None], taut[..., None]], axis=2)
-        table = np.concatenate([raw[:, :14], robot.reshape(len(raw), -1)], axis=1)
+        want_pos, want_quat, want_robots, hold = self.schedule.commanded(raw[:, 0])
+        table = np.concatenate(
+            [
+                raw[:, :14],
+                robot.reshape(len(raw), -1),
+                want_pos,
+                want_quat,
+                want_robots.reshape(len(raw), -1),
+            ],
+            axis=1,
+        )
         if self.log is not None:
             self.log.append_block(table)
         # statistics
@@ -120,7 +133,6 @@ class Recorder:
         self.tension_max = max(self.tension_max, float(tens.max()))
         diff = pos[:, self._iu[0]] - pos[:, self._iu[1]]
         self.sep_min = min(self.sep_min, float(np.sqrt(np.min(np.sum(diff * diff, axis=-1)))))
-        want_pos, want_quat, want_robots, hold = self.schedule.commanded(raw[:, 0])
         perr = np.linalg.norm(raw[:, 1:4] - want_pos, axis=1)
         dq = np.minimum(np.abs(np.sum(raw[:, 4:8] * want_quat, axis=1)), 1.0)
         aerr = 2.0 * np.arccos(dq)

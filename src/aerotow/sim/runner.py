@@ -129,6 +129,7 @@ def _schedule(
     targets: np.ndarray,
     ff: np.ndarray,
     initial: np.ndarray,
+    start_pose: Pose,
 ) -> Schedule:
     segs: list[Segment] = []
     t = 0.0
@@ -142,14 +143,17 @@ def _schedule(
         pre = targets.copy()
         pre[:, 2] = np.maximum(z_taut - 0.015, initial[:, 2])
         t1 = max(2.0, 1.875 * float(np.abs(pre - initial).max()) / 0.6)
-        segs.append(Segment(0.0, t1, initial, pre, 0.0 * ff, 0.0 * ff, pose, -1))
+        ground = start_pose  # the payload at rest on the ground
+        segs.append(Segment(0.0, t1, initial, pre, 0.0 * ff, 0.0 * ff, ground, -1))
         t2 = t1 + max(4.0, 1.875 * float(np.abs(targets - pre).max()) / 0.25)
         # the payload leaves the ground after the first few centimetres: carry its weight by then
-        segs.append(Segment(t1, t2, pre, targets, 0.0 * ff, ff, pose, -1, ff_span=0.1))
+        segs.append(
+            Segment(t1, t2, pre, targets, 0.0 * ff, ff, pose, -1, ff_span=0.1, pose_from=ground)
+        )
         t = t2
     segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
     t = segs[-1].t1
-    q_prev, ff_prev = targets, ff
+    q_prev, ff_prev, p_prev = targets, ff, pose
     for j, step in enumerate(sc.plan):
         p = Pose.from_vector(np.array(step.pose))
         if step.robots is not None:
@@ -160,11 +164,11 @@ def _schedule(
             q = solve_normalized(team, p.position, p.rotation, *step.normalized).robots
         _feedforward(team, p, q, f"plan.{j}")  # the real team must be able to hold it
         f = _feedforward(believed, p, q, f"plan.{j}")
-        segs.append(Segment(t, t + step.move_s, q_prev, q, ff_prev, f, p, -1))
+        segs.append(Segment(t, t + step.move_s, q_prev, q, ff_prev, f, p, -1, pose_from=p_prev))
         t += step.move_s
         segs.append(Segment(t, t + max(step.hold_s, 1e-9), q, q, f, f, p, j + 1))
         t = segs[-1].t1
-        q_prev, ff_prev = q, f
+        q_prev, ff_prev, p_prev = q, f, p
     return Schedule(tuple(segs))
 
 
@@ -230,7 +234,7 @@ def setup(sc: Scenario) -> Setup:
         PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
         sc.robots_fixed,
     )
-    schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots)
+    schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
     return Setup(
         sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots, schedule
     )

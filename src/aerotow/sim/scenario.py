@@ -161,7 +161,7 @@ def builtin_text(name: str) -> str:
 def load_scenario(name_or_path: str) -> Scenario:
     """A built-in scenario by name, or a YAML file."""
     path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.exists():
+    if name_or_path in builtin_names() and not path.is_file():
         text, source = builtin_text(name_or_path), name_or_path
     else:
         try:

@@ -39,6 +39,7 @@ class Segment:
     pose: Pose  # the payload pose commanded during this segment (its end pose)
     hold: int  # index of the hold, or -1 for a transition
     ff_span: float = 0.0  # m: if > 0, the feedforward is complete once the robots rose this much
+    pose_from: Pose | None = None  # payload pose at the start (moves): the command is interpolated
 
 
 @dataclass(frozen=True)
@@ -78,15 +79,32 @@ class Schedule:
         hold (else -1)."""
         ends = np.array([s.t1 for s in self.segments])
         idx = np.minimum(np.searchsorted(ends, times, side="right"), len(self.segments) - 1)
-        pos = np.array([s.pose.position for s in self.segments])[idx]
-        quats = np.array(
-            [Rotation.from_matrix(s.pose.rotation).as_quat()[[3, 0, 1, 2]] for s in self.segments]
-        )
         t0 = np.array([s.t0 for s in self.segments])[idx]
         t1 = ends[idx]
-        w = smoothstep((times - t0) / np.maximum(t1 - t0, 1e-12))[:, None, None]
+        wk = smoothstep((times - t0) / np.maximum(t1 - t0, 1e-12))
+        w = wk[:, None, None]
         qa = np.array([s.q_from for s in self.segments])[idx]
         qb = np.array([s.q_to for s in self.segments])[idx]
         hold = np.array([s.hold for s in self.segments])[idx]
         late = times >= 0.5 * (t0 + t1)
-        return pos, quats[idx], qa + w * (qb - qa), np.where(late & (hold >= 0), hold, -1)
+        # payload command: the segment's pose, interpolated (position by w, rotation by slerp) on moves
+        pos = np.empty((len(times), 3))
+        quats = np.empty((len(times), 4))
+        for k in np.unique(idx):
+            seg = self.segments[k]
+            sel = idx == k
+            end_q = Rotation.from_matrix(seg.pose.rotation)
+            if seg.pose_from is None:
+                pos[sel] = seg.pose.position
+                quats[sel] = end_q.as_quat()[[3, 0, 1, 2]]
+                continue
+            ws = wk[sel]
+            pos[sel] = seg.pose_from.position + ws[:, None] * (
+                seg.pose.position - seg.pose_from.position
+            )
+            start_q = Rotation.from_matrix(seg.pose_from.rotation)
+            rel = (end_q * start_q.inv()).as_rotvec()
+            quats[sel] = (Rotation.from_rotvec(ws[:, None] * rel) * start_q).as_quat()[
+                :, [3, 0, 1, 2]
+            ]
+        return pos, quats, qa + w * (qb - qa), np.where(late & (hold >= 0), hold, -1)
