@@ -428,3 +428,47 @@ def test_potential_field_keeps_crossing_robots_apart():
             assert np.linalg.norm(d.qpos[ix.robot_qpos][:2, :3] - goal[:2], axis=1).max() < 0.1
     assert seps[True] > 2 * 0.3
     assert seps[False] < 2 * 0.3
+
+
+def test_configuration_choice_maximises_the_smallest_frequency():
+    from aerotow.model import Pose, paper_team
+    from aerotow.plan import choose_configuration, design_frequencies
+    from aerotow.statics import Limits, classify_points
+
+    team = paper_team()
+    pose = Pose.from_euler([0, 0, 1.5], 0, 0, 0)
+    limits = Limits.fig9(team)
+    c = choose_configuration(team, pose, limits)
+    from aerotow.statics import min_separation
+
+    assert np.all(
+        c.tensions <= limits.lambda_max * (1 + 1e-9)
+    )  # the optimum sits on the tension bound
+    assert min_separation(c.robots) > limits.d_min
+    assert c.unique
+    base = design_frequencies(team, pose, np.array([-0.2724, -0.3054, -0.3054]))[0]
+    assert c.frequencies_hz.min() > 1.5 * base.min()
+    # no random valid configuration does better (independent route: random search)
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-1.5, 1.5, (4000, 3))
+    ok = pts[classify_points(team, pose, pts, limits)]
+    best_random = max(design_frequencies(team, pose, p)[0].min() for p in ok[:400])
+    assert c.frequencies_hz.min() >= best_random - 1e-6
+    # the built-in disturbance scenario uses this configuration
+    sc = load_scenario("disturbance-max-frequency")
+    np.testing.assert_allclose(sc.configuration.normalized, c.normalized, atol=2e-3)
+
+
+def test_disturbance_in_both_configurations(tmp_path):
+    """Fig. 10: the same push in the Fig. 9(b) and the maximum-frequency configurations. Both
+    recover within 5 cm; the stiffer configuration halves the peak error (measured: 0.16 vs 0.29 m)
+    but, unlike the paper's experiment, takes longer to settle within 1 cm (12.7 vs 6.7 s)."""
+    recs = {}
+    for name in ("disturbance-fig9b", "disturbance-max-frequency"):
+        res = run(load_scenario(name), tmp_path / name, progress=False)
+        (recs[name],) = res.summary["recoveries"]
+        assert recs[name]["returned_within_5cm"]
+    assert (
+        recs["disturbance-max-frequency"]["peak_error_m"]
+        < 0.7 * recs["disturbance-fig9b"]["peak_error_m"]
+    )

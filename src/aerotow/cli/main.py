@@ -433,6 +433,50 @@ def simulate(
 
 
 @app.command()
+def choose(
+    pose: PoseOpt = (0.0, 0.0, 1.5, 0.0, 0.0, 0.0),
+    lambda_max_frac: Annotated[
+        float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
+    ] = 0.5,
+    min_separation: Annotated[
+        float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
+    ] = 1.0,
+    grid: Annotated[int, typer.Option("--grid", help="Points per axis of the coarse search.")] = 21,
+    payload: PayloadOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Choose the configuration in Q_M whose smallest natural frequency is largest."""
+    from aerotow.plan import choose_configuration
+    from aerotow.statics import Limits
+
+    team = _team(payload)
+    p = Pose.from_vector(np.array(pose))
+    if not lambda_max_frac > 0:
+        raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
+    c = choose_configuration(
+        team, p, Limits(lambda_max_frac * team.weight, min_separation), grid=grid
+    )
+    out = {
+        "normalized": c.normalized,
+        "robots": c.robots,
+        "tensions": c.tensions,
+        "natural_frequencies_hz": c.frequencies_hz,
+        "natural_frequencies_rad_s": 2 * np.pi * c.frequencies_hz,
+        "paper_hessian_min_eigenvalue": c.paper_min_eigenvalue,
+        "unique_stable_rest": c.unique,
+        "evaluated": c.evaluated,
+    }
+    if as_json:
+        _emit_json(out)
+        return
+    console.print(
+        f"normalized (x_hat1, y_hat1, y_hat2) = {np.round(c.normalized, 4).tolist()}; natural "
+        f"frequencies {np.round(c.frequencies_hz, 4).tolist()} Hz; tensions "
+        f"{np.round(c.tensions, 4).tolist()} N; only stable rest: {'yes' if c.unique else 'no'}"
+    )
+
+
+@app.command()
 def demo(
     out: Annotated[
         Path, typer.Option("--out", help="Folder for figures, mask and summary.")

@@ -418,7 +418,8 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
     err: payload position error from the commanded pose (m) at times t. Reports the peak error in
     the 3 s after the event, the time constant of the decay of its envelope (a least-squares fit of
     log(envelope - baseline), the envelope being the running maximum over the next second, fitted
-    from the peak until it falls below 10% of the excursion), and when the error last left 5 cm.
+    from the peak until it falls below 10% of the excursion), and when the error last left 5 cm
+    and 1 cm (or twice the pre-event error, if larger).
     """
     base_sel = (t >= t_event - 2.0) & (t < t_event)
     baseline = float(np.median(err[base_sel])) if base_sel.any() else 0.0
@@ -441,6 +442,8 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
         tau = float(-1.0 / slope) if slope < 0 else None
     out_5cm = np.flatnonzero(ea > 0.05)
     settle = float(ta[out_5cm[-1]] - t_event) if out_5cm.size else 0.0
+    out_1cm = np.flatnonzero(ea > max(0.01, 2 * baseline))
+    settle_1cm = float(ta[out_1cm[-1]] - t_event) if out_1cm.size else 0.0
     return {
         "t": t_event,
         "baseline_error_m": baseline,
@@ -448,6 +451,7 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
         "peak_time_s": t_peak - t_event,
         "time_constant_s": tau,
         "within_5cm_after_s": settle,
+        "within_1cm_after_s": settle_1cm,
         "returned_within_5cm": bool(out_5cm.size == 0 or out_5cm[-1] < len(ea) - 1),
     }
 

@@ -1,0 +1,12 @@
+name: disturbance-max-frequency
+description: >
+  The paper's disturbance experiment (Fig. 10), max-frequency configuration: the team holds the level payload
+  at 1.5 m and a 0.25 N s push (2.5 N for 0.1 s along x) hits the payload at t = 5 s.
+duration: 25.0
+seed: 0
+hold_s: 25.0
+configuration:
+  pose: [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
+  normalized: [-0.9682, -0.559, -0.559]
+disturbances:
+  - {time: 5.0, duration: 0.1, force: [2.5, 0.0, 0.0]}

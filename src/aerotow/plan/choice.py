@@ -1,0 +1,113 @@
+"""Choosing a configuration in Q_M: maximise the smallest natural frequency of the payload.
+
+For a payload pose, every valid point of the normalized-coordinate space (tension bound,
+separations, optionally the room) is a configuration holding the payload there. The design pose
+is an equilibrium of its own robots with the closed-form tensions, so its stability and natural
+frequencies follow from ``aerotow.statics.stability.analyze`` without solving the direct problem.
+We maximise the smallest natural frequency of the generalised eigenproblem (mass and inertia
+included). The paper uses the smallest eigenvalue of the Hessian (9) in its (phi1, theta1, phi2)
+chart instead; that number depends on the chart and ignores the inertia, so we report it beside
+ours but do not optimise it.
+
+Search: the valid points of a coarse grid (compiled workspace kernel), scored; then Nelder-Mead
+from the best few, with invalid points rejected; the winner is checked to be the only stable rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from aerotow.errors import AerotowError
+from aerotow.model.pose import Pose
+from aerotow.model.team import Team
+from aerotow.statics.direct import Equilibrium
+from aerotow.statics.normalized import solve_normalized
+from aerotow.statics.stability import analyze, uniqueness
+from aerotow.statics.workspace import Limits, classify_grid, classify_points
+
+
+@dataclass(frozen=True)
+class Choice:
+    """normalized: (x_hat1, y_hat1, y_hat2). robots: (n, 3) m. frequencies_hz: ascending.
+    paper_min_eigenvalue: smallest eigenvalue of (9) (None where the chart is singular).
+    unique: the design pose is the only stable rest for these robots."""
+
+    normalized: np.ndarray
+    robots: np.ndarray
+    tensions: np.ndarray
+    frequencies_hz: np.ndarray
+    paper_min_eigenvalue: float | None
+    unique: bool
+    evaluated: int
+
+
+def design_frequencies(
+    team: Team, pose: Pose, free: np.ndarray
+) -> tuple[np.ndarray, float | None, bool]:
+    """(natural frequencies Hz, smallest eigenvalue of (9), stable) of the design pose held by the
+    robots of normalized coordinates ``free`` (x_hat1, y_hat1, y_hat2)."""
+    sol = solve_normalized(team, pose.position, pose.rotation, *free)
+    eq = Equilibrium(
+        pose.position,
+        pose.rotation,
+        sol.attachments,
+        sol.tensions,
+        np.ones(team.n, bool),
+        True,
+        0.0,
+        0.0,
+        0.0,
+    )
+    st = analyze(team, sol.robots, eq)
+    pe = None if st.paper_eigenvalues is None else float(st.paper_eigenvalues.min())
+    return st.frequencies_hz, pe, st.stable
+
+
+def choose_configuration(
+    team: Team,
+    pose: Pose,
+    limits: Limits,
+    grid: int = 21,
+    lo: float = -1.5,
+    hi: float = 1.5,
+    refine: int = 3,
+) -> Choice:
+    """The valid configuration whose smallest natural frequency is largest, at ``pose``."""
+    axis = np.linspace(lo, hi, grid)
+    mask = classify_grid(team, pose, (axis, axis, axis), limits)
+    pts = np.argwhere(mask)
+    if len(pts) == 0:
+        raise AerotowError("choose: no valid configuration at this pose under these limits")
+    cand = np.stack([axis[pts[:, 0]], axis[pts[:, 1]], axis[pts[:, 2]]], axis=1)
+    scores = np.array([_score(team, pose, c) for c in cand])
+    evaluated = len(cand)
+
+    def objective(x: np.ndarray) -> float:
+        nonlocal evaluated
+        evaluated += 1
+        if not classify_points(team, pose, x[None], limits)[0]:
+            return 1e3
+        return -_score(team, pose, x)
+
+    best_x, best_f = cand[int(np.argmax(scores))], -float(scores.max())
+    for k in np.argsort(-scores)[:refine]:
+        res = minimize(
+            objective,
+            cand[k],
+            method="Nelder-Mead",
+            options={"xatol": 1e-4, "fatol": 1e-6, "initial_simplex": None, "maxiter": 400},
+        )
+        if res.fun < best_f:
+            best_x, best_f = res.x, float(res.fun)
+    freqs, pe, _ = design_frequencies(team, pose, best_x)
+    sol = solve_normalized(team, pose.position, pose.rotation, *best_x)
+    uniq = uniqueness(team, sol.robots, pose, include_slack=False).unique
+    return Choice(np.asarray(best_x), sol.robots, sol.tensions, freqs, pe, uniq, evaluated)
+
+
+def _score(team: Team, pose: Pose, free: np.ndarray) -> float:
+    freqs, _, stable = design_frequencies(team, pose, free)
+    return float(freqs.min()) if stable and len(freqs) else -1.0
