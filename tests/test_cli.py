@@ -324,9 +324,15 @@ def test_demo_writes_everything(capsys, tmp_path):
         "fig3.png",
         "fig4b.png",
         "fig9a.png",
+        "pose-sequence",
         "summary.json",
         "table1.md",
         "workspace_fig9a.npz",
+    ]
+    assert sorted(p.name for p in (tmp_path / "pose-sequence").iterdir()) == [
+        "log.parquet",
+        "run.png",
+        "summary.json",
     ]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
@@ -334,6 +340,14 @@ def test_demo_writes_everything(capsys, tmp_path):
     assert direct["Fig. 9(b)"]["design_unique"] and direct["Fig. 4 (ours)"]["design_unique"]
     assert not direct["Fig. 9(c)"]["design_unique"]  # a flipped stable rest exists there
     assert direct["Fig. 4 (ours)"]["all_taut_rests"] >= 5
+    exp = summary["experiments"]
+    assert set(exp) == {
+        "lift-failure",
+        "disturbance-fig9b",
+        "disturbance-max-frequency",
+        "pose-sequence",
+    }
+    assert exp["pose-sequence"]["configuration_only"]["worst_hold_position_error_m"] < 0.05
     assert "Fig. 9(b)" in out
 
 

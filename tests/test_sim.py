@@ -472,3 +472,17 @@ def test_disturbance_in_both_configurations(tmp_path):
         recs["disturbance-max-frequency"]["peak_error_m"]
         < 0.7 * recs["disturbance-fig9b"]["peak_error_m"]
     )
+
+
+def test_payload_aware_mode_damps_the_swing():
+    """Beyond the paper: an outer loop on the measured payload velocity (relative to its commanded
+    motion) shifts the robots' setpoints; same push, same seed: it settles within 1 cm much sooner
+    (measured 2.9 s against 6.7 s) without raising the peak error or tension much."""
+    from aerotow.sim.experiments import compare_modes
+
+    cmp = compare_modes(load_scenario("disturbance-fig9b"))
+    paper, aware = cmp["configuration_only"], cmp["payload_aware"]
+    assert aware["within_1cm_after_s"] < 0.6 * paper["within_1cm_after_s"]
+    assert aware["time_constant_s"] < paper["time_constant_s"]
+    assert aware["peak_error_m"] < 1.1 * paper["peak_error_m"]
+    assert aware["max_tension_n"] < 1.1 * paper["max_tension_n"]

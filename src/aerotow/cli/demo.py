@@ -118,9 +118,12 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     ]
     direct = _direct_part(team, pose, out, console, configs)
     files += direct.pop("files")
+    experiments, sim_files = _simulation_part(out, console)
+    files += sim_files
     summary = {
         "configs": configs,
         "direct": direct,
+        "experiments": experiments,
         "workspace": {
             "fig9a": {
                 "grid": grid,
@@ -217,3 +220,64 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
             console.print(table_markdown(found))
             result["files"] = [fig4, md]
     return result
+
+
+#: The paper's experiments, each run with configuration-only control and in the payload-aware mode.
+EXPERIMENTS = ("lift-failure", "disturbance-fig9b", "disturbance-max-frequency", "pose-sequence")
+
+
+def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
+    """Run the pose sequence end to end (log, summary, figure) and compare both control modes on
+    the paper's experiments."""
+    from aerotow.report import plot_run
+    from aerotow.sim.experiments import compare_modes, with_mode
+    from aerotow.sim.runner import run as run_scenario
+    from aerotow.sim.scenario import load_scenario
+
+    folder = out / "pose-sequence"
+    res = run_scenario(
+        with_mode(load_scenario("pose-sequence"), "configuration_only"), folder, progress=True
+    )
+    fig = plot_run(folder / "log.parquet", folder / "run.png", "pose-sequence (dashed: commanded)")
+    table = Table(
+        title="The paper's experiments in simulation: configuration-only (paper) | payload-aware"
+    )
+    for col in (
+        "scenario",
+        "peak error (m)",
+        "within 1 cm after (s)",
+        "time constant (s)",
+        "worst hold (cm)",
+        "max tension (N)",
+    ):
+        table.add_column(col)
+    results = {}
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("experiments", total=len(EXPERIMENTS))
+        for name in EXPERIMENTS:
+            results[name] = compare_modes(load_scenario(name))
+            progress.advance(task)
+
+    def pair(name, key, scale=1.0, fmt="{:.2f}"):
+        vals = [results[name][m][key] for m in ("configuration_only", "payload_aware")]
+        return " | ".join("-" if v is None else fmt.format(v * scale) for v in vals)
+
+    for name in EXPERIMENTS:
+        table.add_row(
+            name,
+            pair(name, "peak_error_m"),
+            pair(name, "within_1cm_after_s", fmt="{:.1f}"),
+            pair(name, "time_constant_s"),
+            pair(name, "worst_hold_position_error_m", 100, "{:.1f}"),
+            pair(name, "max_tension_n"),
+        )
+    console.print(table)
+    sm = res.summary
+    worst_p = max(h["payload_position_error_m"] for h in sm["holds"])
+    worst_a = max(h["payload_orientation_error_rad"] for h in sm["holds"])
+    console.print(
+        f"pose-sequence: {len(sm['holds'])} holds, worst {100 * worst_p:.1f} cm / "
+        f"{np.degrees(worst_a):.2f} deg; robots at least {sm['min_separation_m']:.2f} m apart; "
+        f"{sm['real_time_factor']:.0f}x real time"
+    )
+    return results, [folder / "log.parquet", folder / "summary.json", fig]

@@ -296,6 +296,9 @@ def run(
         )
         d.ctrl[:] = nu.ravel()
     pending: list[tuple[int, np.ndarray]] = []
+    aware = sc.control.payload_aware
+    pay_last = d.qpos[ix.payload_qpos : ix.payload_qpos + 3].copy()
+    pay_vel = np.zeros(3)
     est_pos = s.initial_robots.copy()
     est_vel = np.zeros((n, 3))
     est_yaw = np.zeros(n)
@@ -351,8 +354,26 @@ def run(
                 a = np.exp(-k_mocap * dt / tau_v)
                 est_vel = a * est_vel + (1 - a) * (meas - last_meas) / (k_mocap * dt)
                 last_meas, est_pos, est_yaw = meas, meas, yaw_meas
+                if aware.enabled:
+                    pm = d.qpos[
+                        ix.payload_qpos : ix.payload_qpos + 3
+                    ] + sc.noise.position_m * rng.normal(size=3)
+                    pay_vel = a * pay_vel + (1 - a) * (pm - pay_last) / (k_mocap * dt)
+                    pay_last = pm
             if k % k_cmd == 0 and not ix.fixed and k > 0:
                 ref, ref_v, ref_a, ff = s.schedule.reference(t)
+                if aware.enabled:
+                    # payload-aware outer loop: shift every setpoint (horizontally) to correct the
+                    # payload's offset and to damp its swing
+                    cmd_pos = s.schedule.commanded(np.array([t - 0.01, t, t + 0.01]))[0]
+                    want, want_vel = cmd_pos[1], (cmd_pos[2] - cmd_pos[0]) / 0.02
+                    # the swing is the payload's motion relative to its commanded motion
+                    shift = -aware.kp * (pay_last - want) + aware.kd * (pay_vel - want_vel)
+                    shift[2] = 0.0
+                    norm = np.linalg.norm(shift)
+                    if norm > aware.limit_m:
+                        shift *= aware.limit_m / norm
+                    ref = ref + shift
                 extra = None
                 if sc.avoidance.enabled:
                     extra = repulsion(

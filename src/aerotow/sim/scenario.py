@@ -47,11 +47,22 @@ class Noise(_Strict):
     attitude_rad: float = Field(0.0087, ge=0)
 
 
+class PayloadAware(_Strict):
+    """Outer loop on the measured payload: every robot's setpoint moves by
+    kp * (payload position error) + kd * (payload velocity), horizontal components only."""
+
+    enabled: bool = False
+    kp: float = Field(0.0, ge=0)
+    kd: float = Field(0.2, ge=0)
+    limit_m: float = Field(0.3, gt=0)
+
+
 class Gains(_Strict):
     kp: Vec3 = [3.0, 3.0, 4.0]
     kd: Vec3 = [3.0, 3.0, 3.5]
     ki: Vec3 = [0.6, 0.6, 1.0]
     yaw: float = 1.5
+    payload_aware: PayloadAware = PayloadAware()
 
 
 class Fault(_Strict):

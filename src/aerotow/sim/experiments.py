@@ -1,0 +1,47 @@
+"""The paper's experiments run as pairs: configuration-only control (the paper's) against the
+payload-aware mode, same scenario and seed, with the numbers that compare them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from aerotow.sim.runner import run
+from aerotow.sim.scenario import Scenario
+
+MODES = ("configuration_only", "payload_aware")
+
+
+def with_mode(sc: Scenario, mode: str) -> Scenario:
+    """The scenario with the payload-aware outer loop switched on or off."""
+    aware = sc.control.payload_aware.model_copy(update={"enabled": mode == "payload_aware"})
+    control = sc.control.model_copy(update={"payload_aware": aware})
+    return sc.model_copy(
+        update={"control": control, "name": f"{sc.name} ({mode.replace('_', ' ')})"}
+    )
+
+
+def compare_modes(sc: Scenario, out: Path | None = None) -> dict:
+    """Run ``sc`` in both modes; returns per mode: peak error, settling (5 cm, 1 cm), time constant
+    of the first recovery, payload error rms, max tension, min separation, worst hold errors."""
+    result = {}
+    for mode in MODES:
+        res = run(with_mode(sc, mode), None if out is None else out / mode, progress=False)
+        sm = res.summary
+        rec = sm["recoveries"][0] if sm["recoveries"] else {}
+        holds = sm["holds"]
+        result[mode] = {
+            "peak_error_m": rec.get("peak_error_m"),
+            "within_5cm_after_s": rec.get("within_5cm_after_s"),
+            "within_1cm_after_s": rec.get("within_1cm_after_s"),
+            "time_constant_s": rec.get("time_constant_s"),
+            "payload_position_error_rms_m": sm["payload_position_error_rms_m"],
+            "max_tension_n": sm["max_tension_n"],
+            "min_separation_m": sm["min_separation_m"],
+            "worst_hold_position_error_m": max(
+                (h["payload_position_error_m"] for h in holds), default=None
+            ),
+            "worst_hold_orientation_error_rad": max(
+                (h["payload_orientation_error_rad"] for h in holds), default=None
+            ),
+        }
+    return result
