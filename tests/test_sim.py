@@ -486,3 +486,25 @@ def test_payload_aware_mode_damps_the_swing():
     assert aware["time_constant_s"] < paper["time_constant_s"]
     assert aware["peak_error_m"] < 1.1 * paper["peak_error_m"]
     assert aware["max_tension_n"] < 1.1 * paper["max_tension_n"]
+
+
+@pytest.mark.parametrize(
+    "name", __import__("aerotow.sim.scenario", fromlist=["builtin_names"]).builtin_names()
+)
+def test_every_builtin_scenario_is_deterministic(tmp_path, name):
+    """Two runs with the same seed give identical logs (shortened to 3 s)."""
+    a = run(load_scenario(name), tmp_path / "a", progress=False, duration=3.0)
+    b = run(load_scenario(name), tmp_path / "b", progress=False, duration=3.0)
+    assert pq.read_table(a.log_path).to_pandas().equals(pq.read_table(b.log_path).to_pandas())
+
+
+def test_pose_sequence_sets_the_payload_down_and_lands(tmp_path):
+    res = run(load_scenario("pose-sequence"), tmp_path, progress=False)
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    end = log[log.t > log.t.iloc[-1] - 1.0]
+    assert (end.payload_z < 0.03).all()
+    assert all(
+        (end[f"robot{i}_z"] < 0.05).all() and (end[f"robot{i}_nu4"] == 0).all() for i in range(3)
+    )
+    assert (end[["tension0", "tension1", "tension2"]] == 0).all().all()
+    assert res.summary["min_separation_m"] > 0.6

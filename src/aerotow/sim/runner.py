@@ -112,13 +112,20 @@ def _feedforward(team: Team, pose: Pose, robots: np.ndarray, field_name: str) ->
     return lam[:, None] * u
 
 
-def _ground_attachments(team: Team, pose: Pose) -> np.ndarray:
-    """World attachment points of the payload resting level on the ground under ``pose``
-    (the same placement as ``setup``'s ground start)."""
+def _ground_pose(team: Team, pose: Pose) -> Pose:
+    """The payload resting level on the ground under ``pose`` (same x, y, yaw): its lowest contact
+    sphere (15 mm radius, at an attachment point) touches the floor. Also ``setup``'s ground start."""
     yaw = np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])
     level = Pose.from_euler([0.0, 0.0, 0.0], 0.0, 0.0, yaw)
     a = (team.payload.attachments - team.payload.com) @ level.rotation.T
-    return np.array([pose.position[0], pose.position[1], 0.015 - a[:, 2].min()]) + a
+    return Pose(
+        np.array([pose.position[0], pose.position[1], 0.015 - a[:, 2].min()]), level.rotation
+    )
+
+
+def _ground_attachments(team: Team, pose: Pose) -> np.ndarray:
+    """World attachment points of the payload resting on the ground under ``pose``."""
+    return _ground_pose(team, pose).to_world(team.payload.attachments, team.payload.com)
 
 
 def _schedule(
@@ -169,7 +176,47 @@ def _schedule(
         segs.append(Segment(t, t + max(step.hold_s, 1e-9), q, q, f, f, p, j + 1))
         t = segs[-1].t1
         q_prev, ff_prev, p_prev = q, f, p
+    if sc.land:
+        segs += _landing(team, believed, p_prev, q_prev, ff_prev, t, sc.hold_s)
     return Schedule(tuple(segs))
+
+
+def _landing(
+    team: Team, believed: Team, pose: Pose, q: np.ndarray, ff: np.ndarray, t: float, rest_s: float
+) -> list[Segment]:
+    """Set the payload down and land: lower the configuration (level, same yaw, same cables) until
+    the payload is 1 cm above the ground, lower the robots 10 cm more while the feedforward fades
+    (the payload settles, the cables go slack), descend to the ground, cut the motors."""
+    ground = _ground_pose(team, pose)
+    above = Pose(ground.position + [0.0, 0.0, 0.01], ground.rotation)
+    # keep each cable's offset from its attachment point, over the lowered, level payload
+    offsets = q - pose.to_world(team.payload.attachments, team.payload.com)
+    q_above = above.to_world(team.payload.attachments, team.payload.com) + offsets
+    ff_above = _feedforward(believed, above, q_above, "land")
+    segs = []
+    t1 = t + max(4.0, 1.875 * float(np.abs(q_above - q).max()) / 0.3)
+    segs.append(Segment(t, t1, q, q_above, ff, ff_above, above, -1, pose_from=pose))
+    q_slack = q_above - [0.0, 0.0, 0.1]
+    t2 = t1 + 3.0
+    segs.append(Segment(t1, t2, q_above, q_slack, ff_above, 0.0 * ff, ground, -1, pose_from=above))
+    q_land = q_slack.copy()
+    q_land[:, 2] = 0.03
+    t3 = t2 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
+    segs.append(Segment(t2, t3, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
+    segs.append(
+        Segment(
+            t3,
+            t3 + max(rest_s, 1.0),
+            q_land,
+            q_land,
+            0.0 * ff,
+            0.0 * ff,
+            ground,
+            -1,
+            motors_off=True,
+        )
+    )
+    return segs
 
 
 def setup(sc: Scenario) -> Setup:
@@ -200,13 +247,7 @@ def setup(sc: Scenario) -> Setup:
     if sc.start == "ground":
         # payload resting level on the ground under its design position (its contact spheres of
         # 15 mm radius touch the floor), robots landed under their targets, cables slack
-        level = Pose.from_euler(
-            [0.0, 0.0, 0.0], 0.0, 0.0, np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])
-        )
-        low = float(
-            np.min((team.payload.attachments - team.payload.com) @ level.rotation.T, axis=0)[2]
-        )
-        start = Pose(np.array([pose.position[0], pose.position[1], 0.015 - low]), level.rotation)
+        start = _ground_pose(team, pose)
         initial_robots = targets.copy()
         initial_robots[:, 2] = 0.03
         if sc.robots_fixed:
@@ -360,7 +401,10 @@ def run(
                     ] + sc.noise.position_m * rng.normal(size=3)
                     pay_vel = a * pay_vel + (1 - a) * (pm - pay_last) / (k_mocap * dt)
                     pay_last = pm
-            if k % k_cmd == 0 and not ix.fixed and k > 0:
+            if k % k_cmd == 0 and not ix.fixed and k > 0 and s.schedule.motors_off(t):
+                nu = np.zeros((n, 4))
+                d.ctrl[:] = 0.0
+            elif k % k_cmd == 0 and not ix.fixed and k > 0:
                 ref, ref_v, ref_a, ff = s.schedule.reference(t)
                 if aware.enabled:
                     # payload-aware outer loop: shift every setpoint (horizontally) to correct the

@@ -136,6 +136,7 @@ class Scenario(_Strict):
     start: Literal["configuration", "ground"] = "configuration"
     hold_s: float = Field(0.0, ge=0)
     plan: list[Step] = []
+    land: bool = False
     avoidance: Avoidance = Avoidance()
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()

@@ -40,6 +40,7 @@ class Segment:
     hold: int  # index of the hold, or -1 for a transition
     ff_span: float = 0.0  # m: if > 0, the feedforward is complete once the robots rose this much
     pose_from: Pose | None = None  # payload pose at the start (moves): the command is interpolated
+    motors_off: bool = False  # landed: the robots' thrust is cut
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,10 @@ class Schedule:
             if t < seg.t1:
                 return k
         return len(self.segments) - 1
+
+    def motors_off(self, t: float) -> bool:
+        """True while the schedule has the robots landed with their motors off."""
+        return self.segments[self._index(t)].motors_off
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(targets (n, 3) m, velocities (n, 3) m/s, accelerations (n, 3) m/s^2, feedforward
