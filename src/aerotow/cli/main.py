@@ -44,6 +44,26 @@ PayloadOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+LambdaFracOpt = Annotated[
+    float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
+]
+MinSepOpt = Annotated[
+    float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
+]
+
+
+def _fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room: bool = False):
+    """Limits from the CLI's fraction-of-weight tension bound (defaults: the paper's Fig. 9(a))."""
+    from aerotow.statics import Box, Limits
+
+    if not lambda_max_frac > 0:
+        raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
+    return Limits(
+        lambda_max=lambda_max_frac * team.weight,
+        d_min=min_separation,
+        box=Box.paper_room() if room else None,
+    )
+
 
 console = Console(stderr=False)
 if not console.is_terminal:
@@ -212,12 +232,8 @@ def workspace(
         -1.5,
         1.5,
     ),
-    lambda_max_frac: Annotated[
-        float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
-    ] = 0.5,
-    min_separation: Annotated[
-        float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
-    ] = 1.0,
+    lambda_max_frac: LambdaFracOpt = 0.5,
+    min_separation: MinSepOpt = 1.0,
     room: Annotated[
         bool,
         typer.Option(
@@ -239,17 +255,11 @@ def workspace(
     as_json: JsonOpt = False,
 ) -> None:
     """Workspace map: valid normalized coordinates at a pose (tension bound, collisions, room)."""
-    from aerotow.statics import Box, Limits, workspace_map
+    from aerotow.statics import workspace_map
 
     team = _team(payload)
     p = Pose.from_vector(np.array(pose))
-    if not lambda_max_frac > 0:
-        raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
-    limits = Limits(
-        lambda_max=lambda_max_frac * team.weight,
-        d_min=min_separation,
-        box=Box.paper_room() if room else None,
-    )
+    limits = _fig9_limits(team, lambda_max_frac, min_separation, room)
     wmap = workspace_map(team, p, limits, grid=grid, lo=range_[0], hi=range_[1], method=method)
     if out is not None:
         wmap.save(out)
@@ -435,26 +445,19 @@ def simulate(
 @app.command()
 def choose(
     pose: PoseOpt = (0.0, 0.0, 1.5, 0.0, 0.0, 0.0),
-    lambda_max_frac: Annotated[
-        float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
-    ] = 0.5,
-    min_separation: Annotated[
-        float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
-    ] = 1.0,
+    lambda_max_frac: LambdaFracOpt = 0.5,
+    min_separation: MinSepOpt = 1.0,
     grid: Annotated[int, typer.Option("--grid", help="Points per axis of the coarse search.")] = 21,
     payload: PayloadOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Choose the configuration in Q_M whose smallest natural frequency is largest."""
     from aerotow.plan import choose_configuration
-    from aerotow.statics import Limits
 
     team = _team(payload)
     p = Pose.from_vector(np.array(pose))
-    if not lambda_max_frac > 0:
-        raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
     c = choose_configuration(
-        team, p, Limits(lambda_max_frac * team.weight, min_separation), grid=grid
+        team, p, _fig9_limits(team, lambda_max_frac, min_separation), grid=grid
     )
     out = {
         "normalized": c.normalized,
