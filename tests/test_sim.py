@@ -359,7 +359,7 @@ def test_pose_sequence_reaches_every_pose(tmp_path):
 
 def test_lift_failure_recovers_with_the_papers_time_constant(tmp_path):
     """Fig. 6: after robot 1's 0.3 s power loss the payload returns within 5 cm; the fitted time
-    constant is within the paper's 1-1.5 s (measured 1.37 s)."""
+    constant is within the paper's 1-1.5 s (measured 1.28 s)."""
     res = run(load_scenario("lift-failure"), tmp_path, progress=False)
     (rec,) = res.summary["recoveries"]
     assert rec["returned_within_5cm"] and rec["within_5cm_after_s"] < 5.0

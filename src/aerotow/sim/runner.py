@@ -345,7 +345,6 @@ def run(
     est_yaw = np.zeros(n)
     last_meas = s.initial_robots.copy()
     gust = np.zeros((n, 3))
-    wind = np.array(sc.wind.force)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
     recorder = Recorder(m, ix, n, s.schedule, log)
     t_wall = time.perf_counter()
@@ -379,15 +378,7 @@ def run(
             t = k * dt
             if not ix.fixed and sc.faults:
                 d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
-            # external forces: pushes on the payload, wind on the robots
-            d.xfrc_applied[:] = 0.0
-            for dist in sc.disturbances:
-                if dist.time <= t < dist.time + dist.duration:
-                    d.xfrc_applied[ix.payload_body, :3] += dist.force
-            if not ix.fixed and (np.any(wind) or sc.wind.gust_std > 0):
-                a = np.exp(-k_mocap * dt / sc.wind.gust_tau)
-                gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * rng.normal(size=(n, 3))
-                d.xfrc_applied[ix.robot_body, :3] += wind + gust
+            gust = _external_forces(d, ix, sc, t, gust, rng, k_mocap * dt)
             if k % k_mocap == 0:
                 pos, ang, _ = _robot_state(d, ix, n)
                 meas = pos + sc.noise.position_m * rng.normal(size=(n, 3))
@@ -405,39 +396,17 @@ def run(
                 nu = np.zeros((n, 4))
                 d.ctrl[:] = 0.0
             elif k % k_cmd == 0 and not ix.fixed and k > 0:
-                ref, ref_v, ref_a, ff = s.schedule.reference(t)
-                if aware.enabled:
-                    # payload-aware outer loop: shift every setpoint (horizontally) to correct the
-                    # payload's offset and to damp its swing
-                    cmd_pos = s.schedule.commanded(np.array([t - 0.01, t, t + 0.01]))[0]
-                    want, want_vel = cmd_pos[1], (cmd_pos[2] - cmd_pos[0]) / 0.02
-                    # the swing is the payload's motion relative to its commanded motion
-                    shift = -aware.kp * (pay_last - want) + aware.kd * (pay_vel - want_vel)
-                    shift[2] = 0.0
-                    norm = np.linalg.norm(shift)
-                    if norm > aware.limit_m:
-                        shift *= aware.limit_m / norm
-                    ref = ref + shift
-                extra = None
-                if sc.avoidance.enabled:
-                    extra = repulsion(
-                        est_pos, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain
-                    )
-                cmd, ctrl_state, _ = position_control(
-                    s.vehicle,
+                cmd, ctrl_state = _team_command(
+                    s,
                     gains,
                     ctrl_state,
+                    t,
+                    k_cmd * dt,
                     est_pos,
                     est_vel,
                     est_yaw,
-                    ref,
-                    ff,
-                    k_cmd * dt,
-                    s.team.gravity,
-                    extra,
-                    ref_v,
-                    ref_a,
-                    integrate=not np.any(ref_v),
+                    pay_last if aware.enabled else None,
+                    pay_vel,
                 )
                 pending.append((k + k_lat, cmd))
                 if k_lat == 0:
@@ -475,6 +444,74 @@ def run(
     if interrupted:
         raise KeyboardInterrupt
     return RunResult(summary, None if out is None else out / "log.parquet")
+
+
+def _external_forces(
+    d, ix, sc: Scenario, t: float, gust: np.ndarray, rng, block: float
+) -> np.ndarray:
+    """Pushes on the payload and wind (constant + Ornstein-Uhlenbeck gust) on the robots, held for
+    the next block of steps. Returns the new gust state (n, 3), N."""
+    d.xfrc_applied[:] = 0.0
+    for dist in sc.disturbances:
+        if dist.time <= t < dist.time + dist.duration:
+            d.xfrc_applied[ix.payload_body, :3] += dist.force
+    if not ix.fixed and (any(sc.wind.force) or sc.wind.gust_std > 0):
+        a = np.exp(-block / sc.wind.gust_tau)
+        gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * rng.normal(size=gust.shape)
+        d.xfrc_applied[ix.robot_body, :3] += np.asarray(sc.wind.force) + gust
+    return gust
+
+
+def _team_command(
+    s: Setup,
+    gains: PIDGains,
+    state: ControllerState,
+    t: float,
+    dt: float,
+    est_pos: np.ndarray,
+    est_vel: np.ndarray,
+    est_yaw: np.ndarray,
+    payload_pos: np.ndarray | None,
+    payload_vel: np.ndarray,
+) -> tuple[np.ndarray, ControllerState]:
+    """One 20 Hz update of every robot: schedule reference (+ payload-aware shift when
+    ``payload_pos`` is given), collision avoidance, PID with feedforward. Returns (nu, state)."""
+    sc = s.scenario
+    ref, ref_v, ref_a, ff = s.schedule.reference(t)
+    if payload_pos is not None:
+        # payload-aware outer loop: shift every setpoint horizontally against the payload's offset
+        # and with its swing (its motion relative to the commanded motion)
+        aware = sc.control.payload_aware
+        cmd_pos = s.schedule.commanded(np.array([t - 0.01, t, t + 0.01]))[0]
+        want, want_vel = cmd_pos[1], (cmd_pos[2] - cmd_pos[0]) / 0.02
+        shift = -aware.kp * (payload_pos - want) + aware.kd * (payload_vel - want_vel)
+        shift[2] = 0.0
+        norm = np.linalg.norm(shift)
+        if norm > aware.limit_m:
+            shift *= aware.limit_m / norm
+        ref = ref + shift
+    extra = None
+    if sc.avoidance.enabled:
+        extra = repulsion(
+            est_pos, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain, est_vel
+        )
+    cmd, state, _ = position_control(
+        s.vehicle,
+        gains,
+        state,
+        est_pos,
+        est_vel,
+        est_yaw,
+        ref,
+        ff,
+        dt,
+        s.team.gravity,
+        extra,
+        ref_v,
+        ref_a,
+        integrate=not np.any(ref_v),
+    )
+    return cmd, state
 
 
 def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0) -> dict:
