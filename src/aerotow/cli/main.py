@@ -488,7 +488,12 @@ def demo(
         int, typer.Option("--grid", help="Points per axis of the workspace maps.")
     ] = 151,
 ) -> None:
-    """Solve and check the paper's Figure 9 configurations and draw its workspace figures 3 and 9(a)."""
+    """The main job: the paper's statics, direct problem and experiments, reproduced and checked.
+
+    Inverse problem and validity of the Figure 9 configurations, workspace figures 3 and 9(a), every
+    rest of the payload with stability (Figure 4(b), Table I), the pose-sequence experiment in the
+    simulator, and both control modes on the paper's experiments.
+    """
     from aerotow.cli.demo import run_demo
 
     run_demo(out, grid, console)
