@@ -508,3 +508,18 @@ def test_pose_sequence_sets_the_payload_down_and_lands(tmp_path):
     )
     assert (end[["tension0", "tension1", "tension2"]] == 0).all().all()
     assert res.summary["min_separation_m"] > 0.6
+
+
+def test_four_robot_team_lifts_and_holds(tmp_path):
+    """General n: the square plate on four splayed cables, from the ground (examples/square-hover.yaml)."""
+    from .conftest import EXAMPLES
+
+    sc = load_scenario(str(EXAMPLES / "square-hover.yaml"))
+    res = run(sc, tmp_path, progress=False, duration=22.0)
+    (hold,) = res.summary["holds"]
+    assert hold["payload_position_error_m"] < 0.02 and hold[
+        "payload_orientation_error_rad"
+    ] < np.radians(2)
+    assert hold["max_tension_n"] < 1.15 * max(res.summary["statics_tensions_n"])
+    log = pq.read_table(tmp_path / "log.parquet").to_pandas()
+    assert {"tension3", "robot3_nu4"} <= set(log.columns)

@@ -59,9 +59,11 @@ def build_mjcf(
     p = team.payload
     a = p.attachments - p.com
     quat = Rotation.from_matrix(pose.rotation).as_quat()[[3, 0, 1, 2]]
-    inertia = p.inertia
-    # A handful of constraints: a dense Jacobian and a short Newton solve are exact enough (the
-    # static tensions still match the statics to 1e-5) and about twice as fast as the defaults.
+    # A flat plate sits exactly on MuJoCo's triangle inequality (I_zz = I_xx + I_yy) and rounding
+    # can break it; 1e-6 of the trace added to each moment restores it at no physical cost.
+    inertia = p.inertia + 1e-6 * np.trace(p.inertia) * np.eye(3)
+    # A handful of constraints: a dense Jacobian and the PGS solver are exact enough (the static
+    # tensions still match the statics to 1e-4) and about 1.6 times as fast as the defaults.
     out = [
         f'<mujoco model="aerotow-{p.name}">',
         f'  <option timestep="{physics.timestep}" integrator="{physics.integrator}" '

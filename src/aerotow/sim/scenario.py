@@ -185,4 +185,8 @@ def load_scenario(name_or_path: str) -> Scenario:
                 f"{err.strerror}"
             ) from None
     data = parse_yaml(text, source)
-    return scenario_from_dict(data, source)
+    sc = scenario_from_dict(data, source)
+    if sc.team is not None and path.is_file() and not Path(sc.team).is_absolute():
+        # a team file named in a scenario file is found beside it
+        sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
+    return sc
