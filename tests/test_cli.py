@@ -470,6 +470,8 @@ def test_simulate_and_scenarios(capsys, tmp_path):
     assert code == 0 and "hover" in out and "free-oscillation" in out
     code, out, _ = run(capsys, "scenarios", "show", "hover")
     assert code == 0 and out.startswith("name: hover")
+    code, out, _ = run(capsys, "scenarios", "show", "hover", "--full")
+    assert code == 0 and "payload_aware:" in out and "latency_s: 0.0" in out
     code, out, _ = run(
         capsys, "simulate", "hover", "--out", str(tmp_path / "h"), "--duration", "1", "--json"
     )

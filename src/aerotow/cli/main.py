@@ -382,11 +382,21 @@ def scenarios_list() -> None:
 
 
 @scenarios_app.command("show")
-def scenarios_show(name: Annotated[str, typer.Argument(help="Scenario name.")]) -> None:
+def scenarios_show(
+    name: Annotated[str, typer.Argument(help="Scenario name.")],
+    full: Annotated[bool, typer.Option("--full", help="Every field, defaults included.")] = False,
+) -> None:
     """Print a built-in scenario's YAML (copy it to a file to change it)."""
-    from aerotow.sim.scenario import builtin_text
+    from aerotow.sim.scenario import builtin_text, load_scenario
 
-    sys.stdout.write(builtin_text(name))
+    text = builtin_text(name)
+    if full:
+        import yaml
+
+        text = yaml.safe_dump(
+            load_scenario(name).model_dump(), sort_keys=False, default_flow_style=None
+        )
+    sys.stdout.write(text)
 
 
 @app.command()
