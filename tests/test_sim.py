@@ -523,3 +523,22 @@ def test_four_robot_team_lifts_and_holds(tmp_path):
     assert hold["max_tension_n"] < 1.15 * max(res.summary["statics_tensions_n"])
     log = pq.read_table(tmp_path / "log.parquet").to_pandas()
     assert {"tension3", "robot3_nu4"} <= set(log.columns)
+
+
+def test_motor_lag_delays_the_thrust():
+    """vehicle.motor_tau: the thrust follows a step of nu4 as 1 - exp(-t/tau)."""
+    from aerotow.model import Pose, paper_team
+
+    team = paper_team()
+    v = load_quadrotor(motor_tau=0.05)
+    q = np.array([[0.0, 0.0, 1.0], [5.0, 0.0, 1.0], [0.0, 5.0, 1.0]])
+    model, ix = build_model(team, v, q, Pose.from_euler([0, 0, 0.05], 0, 0, 0))
+    model.tendon_range[:, 1] = 100.0
+    d = mujoco.MjData(model)
+    set_robot_state(d, ix, q)
+    d.ctrl[3] = 0.5
+    mujoco.mj_step(model, d, nstep=50)  # t = 0.05 s = tau
+    thrust = d.actuator_force[3] * v.f_max  # the actuator's scalar force times its gear f_max
+    assert thrust == pytest.approx(0.5 * v.f_max * (1 - np.exp(-1)), rel=0.03)
+    with pytest.raises(AerotowError, match="motor_tau"):
+        load_quadrotor(motor_tau=-1)

@@ -12,3 +12,4 @@ kp_att: [1.4, 1.4, 0.05]     # N m / rad (x, y); z: N m per rad of gamma_inc * n
 kv_att: [0.112, 0.112, 0.05] # N m s / rad
 radius: 0.3            # m, bounding sphere of the vehicle (paper: R = 0.3 m)
 payload_capacity: 0.2  # kg (documentation only)
+motor_tau: 0.0         # s, first-order thrust lag behind nu4 (0: none; ~0.02-0.05 for small rotors)

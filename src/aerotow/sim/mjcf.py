@@ -144,9 +144,11 @@ def build_mjcf(
                 f'    <general name="r{i}_nu3" joint="r{i}_yaw" ctrllimited="true" ctrlrange="-1 1" '
                 f'gainprm="{-v.kp_att[2] * v.gamma_inc:.12g}"/>'
             )
+            # thrust; with motor_tau > 0 MuJoCo's filter dynamics lag it behind nu4 (first order)
+            lag = f'dyntype="filter" dynprm="{v.motor_tau:.12g}" ' if v.motor_tau > 0 else ""
             out.append(
                 f'    <general name="r{i}_nu4" site="thrust{i}" ctrllimited="true" ctrlrange="0 1" '
-                f'gear="0 0 {v.f_max:.12g} 0 0 0"/>'
+                f'{lag}gear="0 0 {v.f_max:.12g} 0 0 0"/>'
             )
         out.append("  </actuator>")
     out.append("</mujoco>")

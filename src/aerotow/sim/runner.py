@@ -336,6 +336,9 @@ def run(
             s.team.gravity,
         )
         d.ctrl[:] = nu.ravel()
+        # motors with lag start spun up to the hover inputs, not from rest
+        lagged = np.flatnonzero(m.actuator_actadr >= 0)
+        d.act[m.actuator_actadr[lagged]] = d.ctrl[lagged]
     pending: list[tuple[int, np.ndarray]] = []
     aware = sc.control.payload_aware
     pay_last = d.qpos[ix.payload_qpos : ix.payload_qpos + 3].copy()

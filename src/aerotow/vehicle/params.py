@@ -16,7 +16,8 @@ from aerotow.yamlio import parse_yaml
 class QuadrotorParams:
     """mass: kg. inertia: (3,) principal, kg m^2. f_max: N. alpha_max, beta_max: rad.
     gamma_inc: rad per unit nu3. kp_att, kv_att: (3,) attitude gains (N m/rad, N m s/rad).
-    radius: m."""
+    radius: m. motor_tau: first-order lag of the thrust behind nu4, s (0: none; a rotor-level
+    stand-in: the four motors' common spin-up time constant)."""
 
     mass: float
     inertia: tuple[float, float, float]
@@ -28,11 +29,15 @@ class QuadrotorParams:
     kv_att: tuple[float, float, float]
     radius: float
     payload_capacity: float = 0.2
+    motor_tau: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
             v = require_finite(f"vehicle.{f.name}", getattr(self, f.name))
-            if np.any(v <= 0):
+            if f.name == "motor_tau":
+                if v < 0:
+                    fail("vehicle.motor_tau", v, "must be non-negative (s; 0: no motor lag)")
+            elif np.any(v <= 0):
                 fail(f"vehicle.{f.name}", v, "must be positive")
         if not self.alpha_max < np.pi / 2 or not self.beta_max < np.pi / 2:
             fail(
