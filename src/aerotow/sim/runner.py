@@ -67,16 +67,16 @@ def _believed(team: Team, mismatch) -> Team:
     )
 
 
-def _configuration(team: Team, sc: Scenario) -> tuple[Pose, np.ndarray]:
-    pose = Pose.from_vector(np.array(sc.configuration.pose))
-    if sc.configuration.robots is not None:
-        q = np.array(sc.configuration.robots, dtype=float)
+def _configuration(team: Team, spec, field_name: str) -> tuple[Pose, np.ndarray]:
+    """Pose and robot positions of a configuration or plan step (``normalized`` for three robots
+    through the closed form, or explicit ``robots``)."""
+    pose = Pose.from_vector(np.array(spec.pose))
+    if spec.robots is not None:
+        q = np.array(spec.robots, dtype=float)
         if q.shape != (team.n, 3):
-            raise AerotowError(f"configuration.robots: needs {team.n} positions, one per cable")
+            raise AerotowError(f"{field_name}.robots: needs {team.n} positions, one per cable")
         return pose, q
-    return pose, solve_normalized(
-        team, pose.position, pose.rotation, *sc.configuration.normalized
-    ).robots
+    return pose, solve_normalized(team, pose.position, pose.rotation, *spec.normalized).robots
 
 
 def project_onto_cables(team: Team, robots: np.ndarray, pose: Pose, iterations: int = 50) -> Pose:
@@ -162,13 +162,7 @@ def _schedule(
     t = segs[-1].t1
     q_prev, ff_prev, p_prev = targets, ff, pose
     for j, step in enumerate(sc.plan):
-        p = Pose.from_vector(np.array(step.pose))
-        if step.robots is not None:
-            q = np.array(step.robots, dtype=float)
-            if q.shape != (team.n, 3):
-                raise AerotowError(f"plan.{j}.robots: needs {team.n} positions, one per cable")
-        else:
-            q = solve_normalized(team, p.position, p.rotation, *step.normalized).robots
+        p, q = _configuration(team, step, f"plan.{j}")
         _feedforward(team, p, q, f"plan.{j}")  # the real team must be able to hold it
         f = _feedforward(believed, p, q, f"plan.{j}")
         segs.append(Segment(t, t + step.move_s, q_prev, q, ff_prev, f, p, -1, pose_from=p_prev))
@@ -222,22 +216,13 @@ def _landing(
 def setup(sc: Scenario) -> Setup:
     team = paper_team() if sc.team is None else load_team(sc.team)
     vehicle = load_quadrotor(**sc.vehicle)
-    pose, targets = _configuration(team, sc)
+    pose, targets = _configuration(team, sc.configuration, "configuration")
     believed = _believed(team, sc.mismatch)
-    att = pose.to_world(team.payload.attachments, team.payload.com)
-    lam, res = tensions_from_positions(targets, att, pose.position, team.payload.mass, team.gravity)
-    if res > 1e-6 or np.any(lam < 0):
-        raise AerotowError(
-            "configuration: the robot positions do not hold the payload at the pose "
-            f"(relative residual {res:.1e}, tensions {np.round(lam, 4).tolist()} N)"
-        )
-    # feedforward from what the controller believes about the payload and cables
-    b_att = pose.to_world(believed.payload.attachments, believed.payload.com)
-    b_lam, _ = tensions_from_positions(
-        targets, b_att, pose.position, believed.payload.mass, believed.gravity
-    )
-    u = (targets - b_att) / np.linalg.norm(targets - b_att, axis=1, keepdims=True)
-    ff = b_lam[:, None] * u
+    # the real team must hold the payload there (statics tensions, also for the summary); the
+    # feedforward comes from what the controller believes about the payload and cables
+    true_ff = _feedforward(team, pose, targets, "configuration")
+    lam = np.linalg.norm(true_ff, axis=1)
+    ff = _feedforward(believed, pose, targets, "configuration")
     offset = np.array(sc.payload_offset)
     start = Pose(
         pose.position + offset[:3],

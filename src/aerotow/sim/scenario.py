@@ -23,16 +23,20 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class Configuration(_Strict):
-    pose: Vec6 = [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
-    normalized: Vec3 | None = [-0.2724, -0.3054, -0.3054]
-    robots: list[Vec3] | None = None
+class _RobotSource(_Strict):
+    """Robots given by normalized coordinates (three robots) or by their positions, not both."""
 
     @model_validator(mode="after")
     def _one_source(self):
         if (self.normalized is None) == (self.robots is None):
             raise ValueError("give exactly one of normalized (three robots) or robots")
         return self
+
+
+class Configuration(_RobotSource):
+    pose: Vec6 = [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
+    normalized: Vec3 | None = [-0.2724, -0.3054, -0.3054]
+    robots: list[Vec3] | None = None
 
 
 class Rates(_Strict):
@@ -96,7 +100,7 @@ class Mismatch(_Strict):
     cable_length_factor: float = Field(1.0, gt=0)
 
 
-class Step(_Strict):
+class Step(_RobotSource):
     """One stop of a pose sequence: move there in move_s, then hold it for hold_s."""
 
     pose: Vec6
@@ -104,12 +108,6 @@ class Step(_Strict):
     robots: list[Vec3] | None = None
     move_s: float = Field(4.0, gt=0)
     hold_s: float = Field(5.0, ge=0)
-
-    @model_validator(mode="after")
-    def _one_source(self):
-        if (self.normalized is None) == (self.robots is None):
-            raise ValueError("give exactly one of normalized (three robots) or robots")
-        return self
 
 
 class Avoidance(_Strict):
