@@ -11,7 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aerotow.errors import AerotowError
-from aerotow.sim.mjcf import build_model, cable_tensions, set_robot_state
+from aerotow.sim.mjcf import (
+    build_model,
+    cable_tensions,
+    cable_tensions_from_constraints,
+    set_robot_state,
+)
 from aerotow.sim.runner import run, setup
 from aerotow.sim.scenario import load_scenario, scenario_from_dict
 from aerotow.statics import tensions_from_positions
@@ -72,7 +77,11 @@ def test_static_tensions_match_statics_with_robots_held():
     set_robot_state(d, s.index, s.targets)
     mujoco.mj_forward(s.model, d)
     mujoco.mj_step(s.model, d, nstep=3000)
-    tens = cable_tensions(s.model, d, s.index)
+    tens = cable_tensions(d, s.index)
+    # the sensors and the constraint rows are two routes to the same forces
+    np.testing.assert_allclose(
+        tens, cable_tensions_from_constraints(s.model, d, s.index), atol=1e-12
+    )
     r = d.qpos[:3]
     R = d.xmat[s.index.payload_body].reshape(3, 3)
     att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
@@ -169,7 +178,10 @@ def test_slack_cable_carries_no_tension_and_snap_is_finite():
     peak, slack_seen = 0.0, False
     for _ in range(800):
         mujoco.mj_step(s.model, d)
-        tens = cable_tensions(s.model, d, s.index)
+        tens = cable_tensions(d, s.index)
+        np.testing.assert_allclose(
+            tens, cable_tensions_from_constraints(s.model, d, s.index), atol=1e-12
+        )
         length = d.ten_length[s.index.tendon]
         slack = length < s.team.cable_lengths - 1e-6
         if slack.all():

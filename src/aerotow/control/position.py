@@ -1,7 +1,8 @@
 """Position control of the robots (Sect. IV-B): PID in the world frame plus feedforward (11).
 
 F_i = m_i (g e3 + Kp e_i + Kd de_i/dt + Ki int e_i) + F_ff,i, mapped to (alpha, beta, f_z) by the
-closed form of (13) at the current yaw, then to nu by (10), saturated; nu3 drives yaw to zero.
+closed form of (13) at the current yaw, then to nu by (10), saturated; nu3 drives yaw to zero
+(compiled: ``_kernels.pid_to_inputs``; tests check it against ``aerotow.vehicle.mapping``).
 F_ff,i is the force robot i must add to carry its cable at the target configuration (the cable
 pulls the robot toward the payload with lambda_i along -u_i). The controller is a pure function
 of its explicit state (integrators), vectorised over robots.
@@ -10,10 +11,11 @@ of its explicit state (integrators), vectorised over robots.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from aerotow.vehicle.mapping import force_to_attitude, inputs_from_attitude
+from aerotow.control._kernels import pid_to_inputs
 from aerotow.vehicle.params import QuadrotorParams
 
 
@@ -32,6 +34,14 @@ class PIDGains:
     i_limit: float = 1.5
     i_zone: float = 0.25
     max_acc: float = 4.0
+
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """(13,) kp, kd, ki, yaw, i_limit, i_zone, max_acc: the compiled law's parameter vector."""
+        return np.array(
+            [*self.kp, *self.kd, *self.ki, self.yaw, self.i_limit, self.i_zone, self.max_acc],
+            dtype=float,
+        )
 
 
 @dataclass(frozen=True)
@@ -66,27 +76,31 @@ def position_control(
     acceleration is fed forward. integrate: False freezes the integrators (while the reference
     moves, so the lag during a move does not wind them up). Returns (nu (n, 4), new state, F (n, 3) N).
     """
-    err = target - position
-    integral = state.integral if state.integral.shape == err.shape else np.zeros_like(err)
-    near = (np.abs(err) < gains.i_zone) & integrate
-    integral = np.clip(integral + np.where(near, err, 0.0) * dt, -gains.i_limit, gains.i_limit)
-    v_ref = 0.0 if target_velocity is None else target_velocity
-    a_ref = 0.0 if target_acceleration is None else target_acceleration
-    acc = (
-        np.asarray(gains.kp) * err
-        + np.asarray(gains.kd) * (v_ref - velocity)
-        + np.asarray(gains.ki) * integral
+    position = np.asarray(position, dtype=float)
+    m = position.shape[0]
+    integral = state.integral if state.integral.shape == (m, 3) else np.zeros((m, 3))
+    zero = np.zeros((m, 3))
+
+    def rows(x):
+        if x is None:
+            return zero
+        x = np.asarray(x, dtype=float)
+        return x if x.shape == (m, 3) else np.broadcast_to(x, (m, 3))
+
+    yaw = np.asarray(yaw, dtype=float)
+    nu, integral, F = pid_to_inputs(
+        position,
+        rows(velocity),
+        yaw if yaw.shape == (m,) else np.broadcast_to(yaw, (m,)),
+        rows(target),
+        rows(target_velocity),
+        rows(target_acceleration),
+        rows(extra_acceleration),
+        rows(feedforward),
+        integral,
+        gains.packed,
+        bool(integrate),
+        float(dt),
+        np.array([params.mass, gravity, params.alpha_max, params.beta_max, params.f_max]),
     )
-    # bound the feedback part only: the reference and avoidance accelerations are added after
-    norm = np.linalg.norm(acc, axis=1, keepdims=True)
-    acc = (
-        np.where(norm > gains.max_acc, acc * (gains.max_acc / np.maximum(norm, 1e-300)), acc)
-        + a_ref
-    )
-    if extra_acceleration is not None:
-        acc = acc + extra_acceleration
-    F = params.mass * (acc + np.array([0.0, 0.0, gravity])) + feedforward
-    F[:, 2] = np.maximum(F[:, 2], 1e-3)  # thrust points up: (13) needs F_z > 0
-    alpha, beta, fz = force_to_attitude(F, yaw)
-    nu3 = np.clip(gains.yaw * yaw, -1.0, 1.0)
-    return inputs_from_attitude(alpha, beta, nu3, fz, params), ControllerState(integral), F
+    return nu, ControllerState(integral), F

@@ -16,7 +16,14 @@ and body rates, the same approximation the paper's model makes.
 
 Cables: ``limited`` spatial tendons from a site at the robot's centre of mass to the attachment
 site, range [0, l_i], no tendon damping (it would act while slack), with a stiff constraint
-(solref 0.005 s). The slack-to-taut snap is an impulse whose peak depends on that softness.
+(solref 0.005 s). The slack-to-taut snap is an impulse whose peak depends on that softness. Each
+cable has a ``tendonlimitfrc`` sensor: its tension is one read of ``sensordata``.
+
+Contact: only with the ground (the payload's contact spheres and the robots' frames), as explicit
+contact pairs, so MuJoCo runs no broad phase; robots do not collide with each other or with the
+payload (collision avoidance keeps them apart; runs report the minimum separation). Constraint
+island discovery is disabled: a team is one island. Both are about 10% of a step and change
+nothing in the dynamics.
 """
 
 from __future__ import annotations
@@ -67,12 +74,14 @@ def build_mjcf(
     out = [
         f'<mujoco model="aerotow-{p.name}">',
         f'  <option timestep="{physics.timestep}" integrator="{physics.integrator}" '
-        f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50"/>',
+        f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50">',
+        '    <flag island="disable"/>',
+        "  </option>",
         "  <worldbody>",
     ]
     if physics.ground:
         out.append(
-            '    <geom name="ground" type="plane" size="50 50 0.1" contype="1" conaffinity="1"/>'
+            '    <geom name="ground" type="plane" size="50 50 0.1" contype="0" conaffinity="0"/>'
         )
     out.append(f'    <body name="payload" pos="{_f(pose.position)}" quat="{_f(quat)}">')
     out.append('      <freejoint name="payload"/>')
@@ -89,7 +98,7 @@ def build_mjcf(
         out.append(f'      <site name="att{i}" pos="{_f(a[i])}" size="0.01"/>')
         out.append(
             f'      <geom name="payload_foot{i}" type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" '
-            'contype="2" conaffinity="1"/>'
+            'contype="0" conaffinity="0"/>'
         )
     out.append("    </body>")
     for i in range(team.n):
@@ -110,12 +119,19 @@ def build_mjcf(
             )
             out.append(
                 f'      <geom name="robot{i}_frame" type="box" size="0.17 0.17 0.03" mass="0" '
-                'contype="2" conaffinity="1"/>'
+                'contype="0" conaffinity="0"/>'
             )
             out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
         out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
         out.append("    </body>")
     out.append("  </worldbody>")
+    if physics.ground:
+        out.append("  <contact>")
+        for i in range(team.n):
+            out.append(f'    <pair geom1="ground" geom2="payload_foot{i}"/>')
+            if not robots_fixed:
+                out.append(f'    <pair geom1="ground" geom2="robot{i}_frame"/>')
+        out.append("  </contact>")
     out.append("  <tendon>")
     sr, si = _f(physics.cable_solref), _f(physics.cable_solimp)
     for i in range(team.n):
@@ -126,6 +142,10 @@ def build_mjcf(
         out.append(f'      <site site="cab{i}"/><site site="att{i}"/>')
         out.append("    </spatial>")
     out.append("  </tendon>")
+    out.append("  <sensor>")
+    for i in range(team.n):
+        out.append(f'    <tendonlimitfrc name="tension{i}" tendon="cable{i}"/>')
+    out.append("  </sensor>")
     if not robots_fixed:
         v = vehicle
         out.append("  <actuator>")
@@ -168,6 +188,7 @@ class ModelIndex:
     robot_mocap: np.ndarray
     tendon: np.ndarray
     fixed: bool
+    tension_sensor: np.ndarray  # (n,) addresses in sensordata of the cable tensions
 
 
 def build_model(
@@ -202,11 +223,20 @@ def build_model(
         mocap,
         np.array([model.tendon(f"cable{i}").id for i in range(n)]),
         robots_fixed,
+        np.array([model.sensor(f"tension{i}").adr[0] for i in range(n)]),
     )
 
 
-def cable_tensions(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex) -> np.ndarray:
-    """(n,) cable tensions, N: the tendon-limit constraint forces (zero while slack)."""
+def cable_tensions(data: mujoco.MjData, index: ModelIndex) -> np.ndarray:
+    """(n,) cable tensions, N, from the tension sensors (zero while slack)."""
+    return data.sensordata[index.tension_sensor]
+
+
+def cable_tensions_from_constraints(
+    model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex
+) -> np.ndarray:
+    """(n,) cable tensions, N: the sums of the tendon-limit rows of ``efc_force`` (the route the
+    sensors take inside MuJoCo, kept as an independent check)."""
     nefc = data.nefc
     rows = data.efc_type[:nefc] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON
     per_tendon = np.bincount(

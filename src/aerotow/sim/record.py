@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from aerotow.sim.log import ParquetLog
-from aerotow.sim.mjcf import ModelIndex, cable_tensions
+from aerotow.sim.mjcf import ModelIndex
 from aerotow.sim.schedule import Schedule
 
 
@@ -62,7 +62,22 @@ class Recorder:
         chunk: int = 500,
     ):
         self.m, self.ix, self.n, self.log, self.chunk = model, index, n, log, chunk
-        self.raw = np.empty((chunk, 1 + 13 + n * (6 + 4 + 1)))
+        # a sample is one mj_getState (time, qpos, qvel, ctrl and mocap positions, in MuJoCo's
+        # order) and a copy of sensordata: two calls; the columns are picked out per chunk
+        self._spec = int(
+            mujoco.mjtState.mjSTATE_TIME
+            | mujoco.mjtState.mjSTATE_QPOS
+            | mujoco.mjtState.mjSTATE_QVEL
+            | mujoco.mjtState.mjSTATE_CTRL
+            | mujoco.mjtState.mjSTATE_MOCAP_POS
+        )
+        self._nstate = mujoco.mj_stateSize(model, self._spec)
+        nq, nv, nu = model.nq, model.nv, model.nu
+        self._slices = np.cumsum(
+            [1, nq, nv, nu, 3 * model.nmocap]
+        )  # time | qpos | qvel | ctrl | mocap
+        self.raw = np.empty((chunk, self._nstate))
+        self.sens = np.empty((chunk, model.nsensordata))
         self.j = 0
         self.rows = 0
         self.schedule = schedule
@@ -77,41 +92,49 @@ class Recorder:
         self._series: list[np.ndarray] = []  # (k, 2): t, payload position error (m)
 
     def record(self, t: float, d: mujoco.MjData) -> None:
-        row, ix, n = self.raw[self.j], self.ix, self.n
+        """Capture a sample at simulated time t (s; the step count times the timestep, exact
+        where ``d.time`` carries the rounding of many additions)."""
+        row = self.raw[self.j]
+        mujoco.mj_getState(self.m, d, row, self._spec)
         row[0] = t
-        row[1:8] = d.qpos[ix.payload_qpos : ix.payload_qpos + 7]
-        row[8:14] = d.qvel[ix.payload_qvel : ix.payload_qvel + 6]
-        o = 14
-        if ix.fixed:
-            row[o : o + 3 * n] = d.mocap_pos[ix.robot_mocap].ravel()
-            row[o + 3 * n : o + 10 * n] = 0.0
-        else:
-            q = d.qpos[ix.robot_qpos]
-            row[o : o + 3 * n] = q[:, :3].ravel()
-            row[o + 3 * n : o + 6 * n] = q[:, 3:].ravel()
-            row[o + 6 * n : o + 10 * n] = d.ctrl
-        row[o + 10 * n :] = cable_tensions(self.m, d, ix)
+        self.sens[self.j] = d.sensordata
         self.j += 1
         if self.j == self.chunk:
             self.flush()
+
+    def _columns(self, raw: np.ndarray, sens: np.ndarray):
+        """Raw samples -> (t, payload qpos (k, 7), payload qvel (k, 6), robot positions (k, n, 3),
+        angles (k, n, 3) yaw pitch roll, inputs (k, n, 4), tensions (k, n))."""
+        ix, n, (a, b, c, e, f) = self.ix, self.n, self._slices
+        qpos, qvel, ctrl = raw[:, a:b], raw[:, b:c], raw[:, c:e]
+        pay_q = qpos[:, ix.payload_qpos : ix.payload_qpos + 7]
+        pay_v = qvel[:, ix.payload_qvel : ix.payload_qvel + 6]
+        tens = sens[:, ix.tension_sensor]
+        if ix.fixed:
+            pos = raw[:, e:f].reshape(len(raw), -1, 3)[:, ix.robot_mocap]
+            ang = np.zeros_like(pos)
+            nu = np.zeros((len(raw), n, 4))
+        else:
+            q = qpos[:, ix.robot_qpos]  # (k, n, 6): x y z yaw pitch roll
+            pos, ang = q[..., :3], q[..., 3:]
+            nu = ctrl.reshape(len(raw), n, 4)
+        return raw[:, 0], pay_q, pay_v, pos, ang, nu, tens
 
     def flush(self) -> None:
         if self.j == 0:
             return
         raw, n = self.raw[: self.j], self.n
+        t, pay_q, pay_v, pos, ang, nu, tens = self._columns(raw, self.sens[: self.j])
         self.j = 0
-        o = 14
-        pos = raw[:, o : o + 3 * n].reshape(-1, n, 3)
-        ang = raw[:, o + 3 * n : o + 6 * n].reshape(-1, n, 3)
-        nu = raw[:, o + 6 * n : o + 10 * n].reshape(-1, n, 4)
-        tens = raw[:, o + 10 * n :]
         taut = tens > 1e-9
         quat = np.tile([1.0, 0, 0, 0], (len(raw), n, 1)) if self.ix.fixed else euler_to_quat(ang)
         robot = np.concatenate([pos, quat, nu, tens[..., None], taut[..., None]], axis=2)
-        want_pos, want_quat, want_robots, hold = self.schedule.commanded(raw[:, 0])
+        want_pos, want_quat, want_robots, hold = self.schedule.commanded(t)
         table = np.concatenate(
             [
-                raw[:, :14],
+                t[:, None],
+                pay_q,
+                pay_v,
                 robot.reshape(len(raw), -1),
                 want_pos,
                 want_quat,
@@ -128,16 +151,16 @@ class Recorder:
         snaps = ~before & taut
         self.snap_events += int(np.sum(snaps))
         for k in np.flatnonzero(snaps.any(axis=1))[: max(0, 1000 - len(self.snaps))]:
-            self.snaps.append({"t": float(raw[k, 0]), "cables": np.flatnonzero(snaps[k]).tolist()})
+            self.snaps.append({"t": float(t[k]), "cables": np.flatnonzero(snaps[k]).tolist()})
         self.prev_taut = taut[-1]
         self.tension_max = max(self.tension_max, float(tens.max()))
         diff = pos[:, self._iu[0]] - pos[:, self._iu[1]]
         self.sep_min = min(self.sep_min, float(np.sqrt(np.min(np.sum(diff * diff, axis=-1)))))
-        perr = np.linalg.norm(raw[:, 1:4] - want_pos, axis=1)
-        dq = np.minimum(np.abs(np.sum(raw[:, 4:8] * want_quat, axis=1)), 1.0)
+        perr = np.linalg.norm(pay_q[:, :3] - want_pos, axis=1)
+        dq = np.minimum(np.abs(np.sum(pay_q[:, 3:] * want_quat, axis=1)), 1.0)
         aerr = 2.0 * np.arccos(dq)
         self.pos_err2 += float(np.sum(perr**2))
-        self._series.append(np.stack([raw[:, 0], perr], axis=1))
+        self._series.append(np.stack([t, perr], axis=1))
         self.ang_err2 += float(np.sum(aerr**2))
         rerr = np.linalg.norm(pos - want_robots, axis=2).max(axis=1)
         for h in np.unique(hold[hold >= 0]):

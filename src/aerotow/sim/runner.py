@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +26,7 @@ from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
+from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.record import Recorder, columns
@@ -266,12 +268,43 @@ def setup(sc: Scenario) -> Setup:
     )
 
 
-def _robot_state(data, index, n):
-    if index.fixed:
-        pos = data.mocap_pos[index.robot_mocap].copy()
-        return pos, np.zeros((n, 3)), np.zeros((n, 3))
-    q = data.qpos[index.robot_qpos]  # (n, 6): x y z yaw pitch roll
-    return q[:, :3].copy(), q[:, 3:].copy(), data.qvel[index.robot_qvel][:, :3].copy()
+_MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
+
+
+def _events(sc: Scenario, steps: int, k_mocap: int, k_log: int, k_cmd: int, dt: float):
+    """Step counts (sorted) at which something happens, and what (bit flags): motion capture, log,
+    command, the edge of a fault or a disturbance."""
+    flags = np.zeros(steps + 1, dtype=np.int64)
+    flags[::k_mocap] |= _MOCAP
+    flags[::k_log] |= _LOG
+    flags[::k_cmd] |= _CMD
+    for t in [x for f in sc.faults for x in (f.start, f.end)] + [
+        x for dist in sc.disturbances for x in (dist.time, dist.time + dist.duration)
+    ]:
+        if round(t / dt) <= steps:
+            flags[round(t / dt)] |= _EDGE
+    at = np.flatnonzero(flags)
+    if at[-1] != steps:
+        at = np.append(at, steps)
+    return at.tolist(), flags[at].tolist()
+
+
+class _Normals:
+    """Zero-mean normals of a fixed shape and standard deviation (``scale``, broadcast to it) from
+    one generator, drawn a chunk at a time (one call per chunk instead of one per sample; the
+    sequence depends only on the seed)."""
+
+    def __init__(self, rng: np.random.Generator, shape: tuple[int, ...], scale=1.0, chunk=1000):
+        self.rng, self.shape, self.chunk = rng, shape, chunk
+        self.scale = np.broadcast_to(np.asarray(scale, dtype=float), shape)
+        self.buf, self.i = np.empty((0, *shape)), 0
+
+    def next(self) -> np.ndarray:
+        if self.i == len(self.buf):
+            self.buf = self.rng.standard_normal((self.chunk, *self.shape)) * self.scale
+            self.i = 0
+        self.i += 1
+        return self.buf[self.i - 1]
 
 
 @dataclass
@@ -287,7 +320,12 @@ def run(
     duration: float | None = None,
     seed: int | None = None,
 ) -> RunResult:
-    """Simulate ``sc``; write ``out/log.parquet`` and ``out/summary.json`` when ``out`` is given."""
+    """Simulate ``sc``; write ``out/log.parquet`` and ``out/summary.json`` when ``out`` is given.
+
+    The loop visits only the steps where something happens (``_events``) and lets MuJoCo run the
+    steps between them in C; per visit it does a handful of array operations, so the physics
+    dominates the wall time (see bench/sim.py).
+    """
     s = setup(sc)
     m, ix, n = s.model, s.index, s.team.n
     d = mujoco.MjData(m)
@@ -295,7 +333,11 @@ def run(
     mujoco.mj_forward(m, d)
     dt = m.opt.timestep
     T = sc.duration if duration is None else duration
-    rng = np.random.default_rng(sc.seed if seed is None else seed)
+    streams = np.random.SeedSequence(sc.seed if seed is None else seed).spawn(3)
+    sig_p, sig_a = sc.noise.position_m, sc.noise.attitude_rad
+    mocap_noise = _Normals(np.random.default_rng(streams[0]), (n, 4), [sig_p] * 3 + [sig_a])
+    payload_noise = _Normals(np.random.default_rng(streams[1]), (1, 3), sig_p)
+    gust_noise = _Normals(np.random.default_rng(streams[2]), (n, 3))
     steps = round(T / dt)
     k_log = max(1, round(1 / (sc.rates.log_hz * dt)))
     k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
@@ -305,9 +347,10 @@ def run(
         tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
     )
     ctrl_state = ControllerState(np.zeros((n, 3)))
+    flying = not ix.fixed
     # hover inputs at the start: the feedforward alone (nothing while landed)
     nu = np.zeros((n, 4))
-    if not ix.fixed and sc.start != "ground":
+    if flying and sc.start != "ground":
         nu, ctrl_state, _ = position_control(
             s.vehicle,
             gains,
@@ -324,88 +367,97 @@ def run(
         # motors with lag start spun up to the hover inputs, not from rest
         lagged = np.flatnonzero(m.actuator_actadr >= 0)
         d.act[m.actuator_actadr[lagged]] = d.ctrl[lagged]
-    pending: list[tuple[int, np.ndarray]] = []
+    pending: deque[tuple[int, np.ndarray]] = deque()  # (step when it applies, nu) in flight
     aware = sc.control.payload_aware
-    pay_last = d.qpos[ix.payload_qpos : ix.payload_qpos + 3].copy()
-    pay_vel = np.zeros(3)
+    pq = ix.payload_qpos
+    payload_q = d.qpos[pq : pq + 3].reshape(1, 3)  # a view
+    pay_last = payload_q.copy()
+    pay_vel = np.zeros((1, 3))
+    no_yaw = np.zeros(0)
     est_pos = s.initial_robots.copy()
     est_vel = np.zeros((n, 3))
     est_yaw = np.zeros(n)
-    last_meas = s.initial_robots.copy()
     gust = np.zeros((n, 3))
+    has_faults, use_aware = bool(sc.faults), aware.enabled
+    external = bool(sc.disturbances) or (flying and (any(sc.wind.force) or sc.wind.gust_std > 0))
+    robots_q = _robot_qpos_view(d, ix) if flying else None  # (n, 6) view: x y z yaw pitch roll
+    block = k_mocap * dt
+    # velocity filter, 80 ms: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
+    a = float(np.exp(-block / 0.08))
+    c_v = (1 - a) / block
+
+    def apply(nu_now: np.ndarray, t_now: float) -> None:
+        if flying:
+            d.ctrl[:] = (_apply_faults(nu_now, sc.faults, t_now) if sc.faults else nu_now).ravel()
+
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
     recorder = Recorder(m, ix, n, s.schedule, log)
     t_wall = time.perf_counter()
-    tau_v = 0.08  # velocity filter time constant, s: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
-    events = sorted(
-        {*range(0, steps + 1, k_mocap), *range(0, steps + 1, k_log), *range(0, steps + 1, k_cmd)}
-    )
-    for f in sc.faults:
-        events += [round(f.start / dt), round(f.end / dt)]
-    for dist in sc.disturbances:
-        events += [round(dist.time / dt), round((dist.time + dist.duration) / dt)]
-    events = sorted(e for e in set(events) if e <= steps)
+    at, what = _events(sc, steps, k_mocap, k_log, k_cmd, dt)
     prog = Progress(transient=True) if progress and T > 1.0 else None
     task = prog.add_task(f"simulating {sc.name}", total=steps) if prog else None
+    next_update = 0
     interrupted = False
+    k = 0
     try:
         if prog:
             prog.start()
-        k = 0
-        for ev in events + [steps]:
-            extra = [p[0] for p in pending if k < p[0] < ev]
-            for stop in [*sorted(extra), ev]:
-                if stop > k:
-                    mujoco.mj_step(m, d, nstep=stop - k)
-                    k = stop
-                # commands whose latency has elapsed
-                while pending and pending[0][0] <= k:
-                    nu = pending.pop(0)[1]
-                    if not ix.fixed:
-                        d.ctrl[:] = _apply_faults(nu, sc.faults, k * dt).ravel()
+        for ev, flag in zip(at, what, strict=True):
+            # commands whose latency elapses before this event take effect at their own step
+            while pending and pending[0][0] <= ev:
+                due, cmd = pending.popleft()
+                if due > k:
+                    mujoco.mj_step(m, d, nstep=due - k)
+                    k = due
+                nu = cmd
+                apply(nu, k * dt)
+            if ev > k:
+                mujoco.mj_step(m, d, nstep=ev - k)
+                k = ev
             t = k * dt
-            if not ix.fixed and sc.faults:
-                d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
-            gust = _external_forces(d, ix, sc, t, gust, rng, k_mocap * dt)
-            if k % k_mocap == 0:
-                pos, ang, _ = _robot_state(d, ix, n)
-                meas = pos + sc.noise.position_m * rng.normal(size=(n, 3))
-                yaw_meas = ang[:, 0] + sc.noise.attitude_rad * rng.normal(size=n)
-                a = np.exp(-k_mocap * dt / tau_v)
-                est_vel = a * est_vel + (1 - a) * (meas - last_meas) / (k_mocap * dt)
-                last_meas, est_pos, est_yaw = meas, meas, yaw_meas
-                if aware.enabled:
-                    pm = d.qpos[
-                        ix.payload_qpos : ix.payload_qpos + 3
-                    ] + sc.noise.position_m * rng.normal(size=3)
-                    pay_vel = a * pay_vel + (1 - a) * (pm - pay_last) / (k_mocap * dt)
-                    pay_last = pm
-            if k % k_cmd == 0 and not ix.fixed and k > 0 and s.schedule.motors_off(t):
-                nu = np.zeros((n, 4))
-                d.ctrl[:] = 0.0
-            elif k % k_cmd == 0 and not ix.fixed and k > 0:
-                cmd, ctrl_state = _team_command(
-                    s,
-                    gains,
-                    ctrl_state,
-                    t,
-                    k_cmd * dt,
-                    est_pos,
-                    est_vel,
-                    est_yaw,
-                    pay_last if aware.enabled else None,
-                    pay_vel,
-                )
-                pending.append((k + k_lat, cmd))
-                if k_lat == 0:
-                    nu = pending.pop()[1]
-                    d.ctrl[:] = _apply_faults(nu, sc.faults, t).ravel()
-            if k % k_log == 0:
+            if flag & _EDGE and has_faults:
+                apply(nu, t)
+            if external and flag & (_MOCAP | _EDGE):
+                gust = _external_forces(d, ix, sc, t, gust, gust_noise, block, flag & _MOCAP)
+            if flag & _MOCAP:
+                # in place: the arrays handed to the controller are not kept by it
+                if flying:
+                    mocap_update(robots_q, mocap_noise.next(), est_pos, est_vel, est_yaw, a, c_v)
+                else:
+                    truth = d.mocap_pos[ix.robot_mocap]
+                    mocap_update(
+                        truth, mocap_noise.next()[:, :3], est_pos, est_vel, est_yaw, a, c_v
+                    )
+                if use_aware:
+                    mocap_update(payload_q, payload_noise.next(), pay_last, pay_vel, no_yaw, a, c_v)
+            if flag & _CMD and flying and k > 0:
+                if s.schedule.motors_off(t):
+                    nu = np.zeros((n, 4))
+                    pending.clear()
+                    d.ctrl[:] = 0.0
+                else:
+                    cmd, ctrl_state = _team_command(
+                        s,
+                        gains,
+                        ctrl_state,
+                        t,
+                        k_cmd * dt,
+                        est_pos,
+                        est_vel,
+                        est_yaw,
+                        pay_last[0] if use_aware else None,
+                        pay_vel[0],
+                    )
+                    if k_lat == 0:
+                        nu = cmd
+                        apply(nu, t)
+                    else:
+                        pending.append((k + k_lat, cmd))
+            if flag & _LOG:
                 recorder.record(t, d)
-            if prog and k % 500 == 0:
+            if prog and k >= next_update:
                 prog.update(task, completed=k)
-            if k >= steps:
-                break
+                next_update = k + 500
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -434,18 +486,32 @@ def run(
     return RunResult(summary, None if out is None else out / "log.parquet")
 
 
+def _robot_qpos_view(d: mujoco.MjData, ix: ModelIndex) -> np.ndarray:
+    """(n, 6) x y z yaw pitch roll of every robot: a view into ``d.qpos`` (the robots' joints are
+    laid out one after another, as ``build_mjcf`` writes them)."""
+    q0 = int(ix.robot_qpos[0, 0])
+    n = len(ix.robot_qpos)
+    if np.array_equal(ix.robot_qpos, q0 + np.arange(6 * n).reshape(n, 6)):
+        return d.qpos[q0 : q0 + 6 * n].reshape(n, 6)
+    raise AerotowError(
+        "robot joints are not contiguous in qpos; the model was not built by build_mjcf"
+    )
+
+
 def _external_forces(
-    d, ix, sc: Scenario, t: float, gust: np.ndarray, rng, block: float
+    d, ix, sc: Scenario, t: float, gust: np.ndarray, noise: _Normals, block: float, advance: bool
 ) -> np.ndarray:
-    """Pushes on the payload and wind (constant + Ornstein-Uhlenbeck gust) on the robots, held for
-    the next block of steps. Returns the new gust state (n, 3), N."""
+    """Pushes on the payload and wind (constant + Ornstein-Uhlenbeck gust, advanced by one
+    motion-capture period when ``advance``) on the robots, held until the next call. Returns the
+    gust state (n, 3), N."""
     d.xfrc_applied[:] = 0.0
     for dist in sc.disturbances:
         if dist.time <= t < dist.time + dist.duration:
             d.xfrc_applied[ix.payload_body, :3] += dist.force
     if not ix.fixed and (any(sc.wind.force) or sc.wind.gust_std > 0):
-        a = np.exp(-block / sc.wind.gust_tau)
-        gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * rng.normal(size=gust.shape)
+        if advance:
+            a = np.exp(-block / sc.wind.gust_tau)
+            gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * noise.next()
         d.xfrc_applied[ix.robot_body, :3] += np.asarray(sc.wind.force) + gust
     return gust
 
@@ -497,7 +563,7 @@ def _team_command(
         extra,
         ref_v,
         ref_a,
-        integrate=not np.any(ref_v),
+        integrate=not ref_v.any(),
     )
     return cmd, state
 

@@ -66,8 +66,11 @@ class Schedule:
         (n, 3) N) at time t (s)."""
         seg = self.segments[self._index(t)]
         T = max(seg.t1 - seg.t0, 1e-12)
-        x = (t - seg.t0) / T
-        w = float(smoothstep(x))
+        x = min(max((t - seg.t0) / T, 0.0), 1.0)
+        if seg.hold >= 0 or (x >= 1.0 and seg.ff_span <= 0):  # at rest: the end configuration
+            zero = np.zeros_like(seg.q_to)
+            return seg.q_to, zero, zero, seg.ff_to
+        w = x**3 * (10 - 15 * x + 6 * x * x)
         dw, ddw = smoothstep_rates(x)
         delta = seg.q_to - seg.q_from
         wf = w if seg.ff_span <= 0 else min(1.0, w * float(np.abs(delta).max()) / seg.ff_span)
