@@ -1,11 +1,14 @@
 """Benchmark: simulator speed with the whole control stack in the loop.
 
 1. Single environment, ``hover`` (10 s): real-time factor of ``aerotow.sim.runner.run`` (events at
-   the real rates, MuJoCo stepping ``nstep`` at a time, attitude loop as actuators, logging).
+   the real rates, MuJoCo stepping ``nstep`` at a time, attitude loop as actuators, recording).
 2. Batch: ``aerotow.sim.batch.run_batch`` over many environments with ``mujoco.rollout`` threads:
    robot-steps per second.
 Baseline for both, in the same run: one ``mj_step`` at a time from Python, with the motion
 capture, the controller and the attitude law computed per robot in Python at every step.
+Ceilings, in the same run: ``mj_step`` alone on the same model from the hover state (no control,
+no Python between steps), single and in open-loop rollouts on the same threads; the full stack
+can only approach them. Also: the full stack with a 2 ms step (``physics.timestep: 0.002``).
 
     python bench/sim.py [--duration 10] [--envs 256]
 """
@@ -72,46 +75,105 @@ def main() -> None:
         run(sc, None, progress=False, duration=args.duration).summary["real_time_factor"]
         for _ in range(3)
     )
+    physics = max(_physics_ceiling(sc) for _ in range(3))
     base = baseline(sc, min(args.duration, 5.0))
+    fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
+    run(fast, None, progress=False, duration=1.0)
+    best_2ms = max(
+        run(fast, None, progress=False, duration=args.duration).summary["real_time_factor"]
+        for _ in range(3)
+    )
     n = setup(sc).team.n
     batch = max(
         (run_batch(sc, args.envs, 2.0) for _ in range(2)), key=lambda r: r["robot_steps_per_s"]
     )
+    batch_physics = max(_rollout_ceiling(sc, args.envs) for _ in range(2))
     base_rsps = base * n / 1e-3  # robot-steps per second of the plain loop
-    physics = _physics_ceiling(sc)
     result = {
         "single_real_time_factor": best,
         "baseline_real_time_factor": base,
         "single_ratio": best / base,
         "physics_only_real_time_factor": physics,
+        "single_share_of_physics_only": best / physics,
+        "single_real_time_factor_2ms": best_2ms,
         "batch_envs": args.envs,
         "batch_robot_steps_per_s": batch["robot_steps_per_s"],
+        "batch_physics_only_robot_steps_per_s": batch_physics * n,
         "baseline_robot_steps_per_s": base_rsps,
         "batch_ratio": batch["robot_steps_per_s"] / base_rsps,
     }
     print("simulator, hover scenario (3 robots + payload, 1 ms implicitfast steps)")
     print(f"  single environment, full stack : {best:7.1f}x real time")
     print(f"  plain per-step Python baseline : {base:7.1f}x real time  (ratio {best / base:.1f}x)")
-    print(f"  mj_step alone (ceiling)        : {physics:7.1f}x real time")
     print(
-        f"  batch, {args.envs} environments      : {batch['robot_steps_per_s']:.3g} robot-steps/s "
-        f"(baseline {base_rsps:.3g}, ratio {batch['robot_steps_per_s'] / base_rsps:.1f}x)"
+        f"  mj_step alone (ceiling)        : {physics:7.1f}x real time  "
+        f"(full stack reaches {100 * best / physics:.0f}%)"
+    )
+    print(f"  full stack, 2 ms steps         : {best_2ms:7.1f}x real time")
+    rsps = batch["robot_steps_per_s"]
+    print(
+        f"  batch, {args.envs} environments      : {rsps:.3g} robot-steps/s "
+        f"(baseline {base_rsps:.3g}, ratio {rsps / base_rsps:.1f}x; open-loop rollouts alone "
+        f"{batch_physics * n:.3g})"
     )
     print(json.dumps(result))
 
 
-def _physics_ceiling(sc) -> float:
+def _hover_state(sc):
     s = setup(sc)
     d = mujoco.MjData(s.model)
     set_robot_state(d, s.index, s.targets)
-    d.ctrl[:] = 0.0
-    d.ctrl[3::4] = (
-        s.vehicle.mass * s.team.gravity + np.linalg.norm(s.feedforward, axis=1)
-    ) / s.vehicle.f_max
+    nu, _, _ = position_control(
+        s.vehicle,
+        PIDGains(),
+        ControllerState(np.zeros((s.team.n, 3))),
+        s.targets,
+        np.zeros((s.team.n, 3)),
+        np.zeros(s.team.n),
+        s.targets,
+        s.feedforward,
+        0.0,
+        s.team.gravity,
+    )
+    d.ctrl[:] = nu.ravel()
     mujoco.mj_forward(s.model, d)
+    return s.model, d
+
+
+def _rollout_ceiling(sc, n_env: int, ticks: int = 200) -> float:
+    """Environment-steps per second of open-loop rollouts from the hover state (hover inputs
+    held), in the batch mode's chunks of one motion-capture period, on its two threads."""
+    from mujoco import rollout
+
+    m, d = _hover_state(sc)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state, spec)
+    states = np.tile(state, (n_env, 1))
+    ctrl = np.tile(d.ctrl, (n_env, 10, 1))
+    datas = [mujoco.MjData(m) for _ in range(2)]
     t0 = time.perf_counter()
-    mujoco.mj_step(s.model, d, nstep=5000)
-    return 5.0 / (time.perf_counter() - t0)
+    for _ in range(ticks):
+        out, _ = rollout.rollout(m, datas, states, ctrl, nstep=10, persistent_pool=True)
+        states = out[:, -1, :]
+    return n_env * 10 * ticks / (time.perf_counter() - t0)
+
+
+def _physics_ceiling(sc) -> float:
+    """Real-time factor of mj_step alone from the hover state with the hover inputs held, in
+    bursts of 0.5 s (open loop drifts; the cables stay taut), restarted from the same state."""
+    m, d = _hover_state(sc)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state, spec)
+    wall = 0.0
+    for _ in range(10):
+        mujoco.mj_setState(m, d, state, spec)
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, nstep=500)
+        wall += time.perf_counter() - t0
+    return 5.0 / wall
 
 
 if __name__ == "__main__":

@@ -265,11 +265,30 @@ def test_runs_are_deterministic(tmp_path):
         ({"speed": 3}, "speed"),
         ({"configuration": {"normalized": None}}, "configuration"),
         ({"vehicle": {"f_max": -1}}, "vehicle.f_max"),
+        ({"physics": {"timestep": 0.003}}, "rates.mocap_hz: 0.01 s is not a whole number"),
+        ({"rates": {"latency_s": 0.0125}}, "rates.latency_s"),
     ],
 )
 def test_bad_scenarios_name_the_field(data, needle):
     with pytest.raises(AerotowError, match=needle):
         setup(scenario_from_dict(data))
+
+
+def test_two_millisecond_steps_give_the_same_hover():
+    """The faster setting documented in the README: with a 2 ms step (half the physics work) the
+    hover with the whole stack and the same seed ends where the 1 ms run does."""
+    res = {}
+    for dt in (0.001, 0.002):
+        sc = scenario_from_dict({"physics": {"timestep": dt}})
+        res[dt] = run(sc, None, progress=False, duration=4.0).summary
+    a, b = res[0.001], res[0.002]
+    assert b["payload_position_error_rms_m"] == pytest.approx(
+        a["payload_position_error_rms_m"], rel=0.02
+    )
+    assert b["payload_orientation_error_rms_rad"] == pytest.approx(
+        a["payload_orientation_error_rms_rad"], rel=0.02
+    )
+    assert b["max_tension_n"] == pytest.approx(a["max_tension_n"], rel=0.01)
 
 
 def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):

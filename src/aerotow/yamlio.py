@@ -22,9 +22,12 @@ def parse_yaml(text: str, source: str) -> object:
 def pydantic_message(err: ValidationError, source: str) -> str:
     """The first validation error as ``source: field.path = value: reason``."""
     first = err.errors()[0]
+    msg = first["msg"].removeprefix("Value error, ")
+    if not first["loc"] and first["type"] == "value_error":
+        return f"{source}: {msg}"  # a check across fields names its fields itself
     loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
     value = first.get("input")
     shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
     if len(shown) > 80:
         shown = shown[:77] + "..."
-    return f"{source}: {loc} = {shown}: {first['msg']}"
+    return f"{source}: {loc} = {shown}: {msg}"

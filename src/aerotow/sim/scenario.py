@@ -145,6 +145,25 @@ class Scenario(_Strict):
     wind: Wind = Wind()
     mismatch: Mismatch = Mismatch()
 
+    @model_validator(mode="after")
+    def _rates_fit_the_timestep(self):
+        # events happen at whole physics steps: a rate whose period is not a multiple of the
+        # timestep would silently run at another rate
+        dt = self.physics.timestep
+        for name, period in (
+            ("mocap_hz", 1 / self.rates.mocap_hz),
+            ("command_hz", 1 / self.rates.command_hz),
+            ("log_hz", 1 / self.rates.log_hz),
+            ("latency_s", self.rates.latency_s),
+        ):
+            k = period / dt
+            if abs(k - round(k)) > 1e-6 * max(1.0, k) or (name != "latency_s" and round(k) < 1):
+                raise ValueError(
+                    f"rates.{name}: {period:g} s is not a whole number of physics steps "
+                    f"(physics.timestep {dt:g} s)"
+                )
+        return self
+
 
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
     if not isinstance(data, dict):
