@@ -492,3 +492,33 @@ def test_simulate_and_scenarios(capsys, tmp_path):
     assert code == 2 and "not a built-in scenario" in err
     code, _, err = run(capsys, "scenarios", "show", "nosuch")
     assert code == 2 and "not a built-in scenario" in err
+
+
+def test_simulate_seeds_runs_in_parallel_and_matches_single_runs(capsys, tmp_path):
+    """--seeds: each seed's run in a worker process equals the same seed run in this process,
+    and seeds.json holds the statistics over the seeds."""
+    import pyarrow.parquet as pq
+
+    from aerotow.sim.runner import run as run_scenario
+    from aerotow.sim.scenario import load_scenario
+
+    out = tmp_path / "s"
+    code, text, _ = run(
+        capsys, "simulate", "hover", "--out", str(out), "--duration", "1", "--seeds", "3",
+        "--seed", "4", "--workers", "2", "--json",
+    )  # fmt: skip
+    assert code == 0
+    d = json.loads(text)
+    assert d["seeds"] == [4, 5, 6]
+    report = json.loads((out / "seeds.json").read_text())
+    errs = [report["runs"][str(k)]["payload_position_error_rms_m"] for k in (4, 5, 6)]
+    st = d["statistics"]["payload_position_error_rms_m"]
+    assert st["median"] == pytest.approx(np.median(errs)) and st["min"] == min(errs)
+    here = run_scenario(
+        load_scenario("hover"), tmp_path / "here", progress=False, duration=1.0, seed=5
+    )
+    assert here.summary["payload_position_error_rms_m"] == errs[1]
+    a = pq.read_table(out / "seed5" / "log.parquet").to_pandas()
+    assert a.equals(pq.read_table(here.log_path).to_pandas())
+    code, _, err = run(capsys, "simulate", "hover", "--out", str(out), "--seeds", "0")
+    assert code == 2 and "--seeds = 0" in err

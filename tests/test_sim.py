@@ -573,3 +573,13 @@ def test_motor_lag_delays_the_thrust():
     assert thrust == pytest.approx(0.5 * v.f_max * (1 - np.exp(-1)), rel=0.03)
     with pytest.raises(AerotowError, match="motor_tau"):
         load_quadrotor(motor_tau=-1)
+
+
+def test_run_many_rejects_bad_arguments():
+    from aerotow.sim.batch import run_many
+
+    sc = load_scenario("hover")
+    with pytest.raises(AerotowError, match="workers = 0"):
+        run_many([sc], workers=0)
+    with pytest.raises(AerotowError, match="outs: 1 folders for 2 scenarios"):
+        run_many([sc, sc], outs=[None])

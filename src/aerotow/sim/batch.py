@@ -1,24 +1,35 @@
-"""Many environments stepped together with ``mujoco.rollout`` (threads in C), closed loop.
+"""Many runs at once, two ways.
 
-Each environment is the scenario's team with its own seed for motion-capture noise. Physics runs
-in rollouts of one motion-capture period (open loop inside, the attitude loop being actuators);
-between them the estimates and, at the command rate, the controller are updated for all
-environments at once (one vectorised call over environments x robots). Faults, pushes and wind
-are not applied in batch mode (single runs have them); the rates, noise and latency-free
-zero-order hold are as in ``runner``.
+``run_batch``: many copies of one scenario stepped together with ``mujoco.rollout`` (threads in
+C), closed loop. Each environment has its own motion-capture noise. Physics runs in rollouts of one
+motion-capture period (open loop inside, the attitude loop being actuators); between them the
+estimates and, at the command rate, the controller are updated for all environments at once (one
+vectorised call over environments x robots). Faults, pushes and wind are not applied in this mode;
+the rates, noise and latency-free zero-order hold are as in ``runner``.
+
+``run_many``: any list of scenarios (seeds, parameters, other teams), each a full ``runner.run``
+with every feature and its own log and summary, spread over worker processes (each run at the
+single-run speed; a worker's start costs about a second).
 """
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from multiprocessing import get_context
+from pathlib import Path
 
 import mujoco
 import numpy as np
 from mujoco import rollout
+from rich.progress import Progress
 
 from aerotow.control.position import ControllerState, PIDGains, position_control
+from aerotow.errors import AerotowError
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import setup
+from aerotow.sim.runner import run, setup
 from aerotow.sim.scenario import Scenario
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -115,3 +126,57 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         "payload_positions": states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
         "v0": v0,
     }
+
+
+def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict:
+    return run(sc, out, progress=False, duration=duration).summary
+
+
+def run_many(
+    scenarios: Sequence[Scenario],
+    outs: Sequence[Path | None] | None = None,
+    workers: int | None = None,
+    duration: float | None = None,
+    progress: bool = True,
+) -> list[dict | None]:
+    """Run every scenario (in worker processes) and return their summaries in order.
+
+    outs: one folder per scenario for its log.parquet and summary.json (None: no files).
+    workers: processes (default: the CPU count). duration: s, overrides each scenario's. On
+    Ctrl-C the runs in flight are cancelled and the summaries finished so far are returned
+    (``None`` for the others).
+    """
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if workers < 1:
+        raise AerotowError(f"workers = {workers}: must be at least 1")
+    dirs = list(outs) if outs is not None else [None] * len(scenarios)
+    if len(dirs) != len(scenarios):
+        raise AerotowError(f"outs: {len(dirs)} folders for {len(scenarios)} scenarios")
+    results: list[dict | None] = [None] * len(scenarios)
+    prog = Progress(transient=True) if progress else None
+    task = prog.add_task("runs", total=len(scenarios)) if prog else None
+    # spawn, not fork: the parent may hold threads (numba, BLAS, rollout pools)
+    pool = ProcessPoolExecutor(
+        max(1, min(workers, len(scenarios))), mp_context=get_context("spawn")
+    )
+    try:
+        if prog:
+            prog.start()
+        pending = {
+            pool.submit(_run_one, sc, dirs[k], duration): k for k, sc in enumerate(scenarios)
+        }
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                results[pending.pop(fut)] = fut.result()
+                if prog:
+                    prog.advance(task)
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        return results
+    finally:
+        if prog:
+            prog.stop()
+        pool.shutdown(wait=True, cancel_futures=True)
+    return results

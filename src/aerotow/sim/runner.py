@@ -390,6 +390,9 @@ def run(
         if flying:
             d.ctrl[:] = (_apply_faults(nu_now, sc.faults, t_now) if sc.faults else nu_now).ravel()
 
+    _load_kernels(
+        s.vehicle
+    )  # compiled code loads from numba's cache on first use: not inside the timing
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
     recorder = Recorder(m, ix, n, s.schedule, log)
     t_wall = time.perf_counter()
@@ -484,6 +487,13 @@ def run(
     if interrupted:
         raise KeyboardInterrupt
     return RunResult(summary, None if out is None else out / "log.parquet")
+
+
+def _load_kernels(vehicle: QuadrotorParams) -> None:
+    z = np.zeros((2, 3))
+    mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
+    repulsion(z, np.ones(2), velocities=z)
+    position_control(vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), z, z, 0.05, 9.81)
 
 
 def _robot_qpos_view(d: mujoco.MjData, ix: ModelIndex) -> np.ndarray:

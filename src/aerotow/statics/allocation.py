@@ -26,7 +26,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 from aerotow.errors import AerotowError, InfeasibleError, fail, require_finite
@@ -136,6 +135,8 @@ def _is_flat(team: Team) -> bool:
 
 def _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slack=None):
     """Constraint list; ``slack`` maps a bound family to an (n,) nonnegative slack variable."""
+    import cvxpy as cp  # imported on use: it takes about a second
+
     slack = slack or {}
     zero = np.zeros(team.n)
     s_min, s_max, s_ang, s_side = (
@@ -155,6 +156,8 @@ def _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slack=None):
 
 
 def _solve(team, arms, u, normal_w, lmin, lmax, max_angle, objective):
+    import cvxpy as cp  # imported on use: it takes about a second
+
     T = cp.Variable((team.n, 3))
     cons = _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle)
     if objective == "sum_squares":
@@ -186,6 +189,8 @@ def _solve(team, arms, u, normal_w, lmin, lmax, max_angle, objective):
 
 
 def _feasible(team, arms, u, normal_w, lmin, lmax, max_angle) -> bool:
+    import cvxpy as cp  # imported on use: it takes about a second
+
     T = cp.Variable((team.n, 3))
     prob = cp.Problem(
         cp.Minimize(0), _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle)
@@ -200,6 +205,8 @@ def _diagnose(team, arms, u, normal_w, lmin, lmax, max_angle) -> None:
     A bound family binds when relaxing it alone makes the request feasible. Its smallest
     violation per cable (an elastic program with slack on that family only) gives the numbers.
     """
+    import cvxpy as cp  # imported on use: it takes about a second
+
     relaxed = {
         "lambda_max": (lmin, None, max_angle, normal_w),
         "max_angle": (lmin, lmax, 0.999 * np.pi / 2, normal_w),
