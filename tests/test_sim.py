@@ -160,6 +160,28 @@ def test_free_oscillation_frequencies_match_the_stability_analysis(tmp_path):
         assert f_sim == pytest.approx(f_pred, rel=0.02), (k, f_sim, f_pred)
 
 
+def test_mujoco_linearisation_agrees_with_the_stability_analysis():
+    """A third route to the natural frequencies: MuJoCo's own finite-difference linearisation of
+    one step (mjd_transitionFD) at the rest, robots held. The three slowest oscillatory
+    eigenvalues of the step map are the stability module's frequencies (the soft cable
+    constraints add faster modes)."""
+    sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
+    s = setup(sc)
+    m = s.model
+    d = mujoco.MjData(m)
+    set_robot_state(d, s.index, s.targets)
+    for _ in range(10):  # settle onto the rest of the simulated (slightly elastic) cables
+        mujoco.mj_step(m, d, nstep=1000)
+        d.qvel[:] = 0.0
+    A = np.zeros((2 * m.nv + m.na, 2 * m.nv + m.na))
+    mujoco.mjd_transitionFD(m, d, 1e-6, True, A, None, None, None)
+    rates = np.log(np.linalg.eigvals(A).astype(complex)) / m.opt.timestep
+    f = np.unique(np.round(np.abs(rates.imag) / (2 * np.pi), 9))
+    f = f[f > 1e-3][:3]
+    e = next(x for x in equilibria(s.team, s.targets, include_slack=False) if x.valid)
+    np.testing.assert_allclose(f, analyze(s.team, s.targets, e).frequencies_hz, rtol=1e-3)
+
+
 def test_slack_cable_carries_no_tension_and_snap_is_finite():
     """A cable released slack carries exactly zero force; when the payload falls onto it, the
     snap is finite and logged."""
