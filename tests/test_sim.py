@@ -605,3 +605,40 @@ def test_run_many_rejects_bad_arguments():
         run_many([sc], workers=0)
     with pytest.raises(AerotowError, match="outs: 1 folders for 2 scenarios"):
         run_many([sc, sc], outs=[None])
+
+
+def test_lockstep_batch_matches_a_single_run_and_keeps_environments_apart(tmp_path):
+    """run_batch against runner.run: without noise every environment ends where the single run
+    does (rollouts restart the solver without its warm start: agreement to 1e-8 m, not bits);
+    with noise the environments differ and all hold the design."""
+    from aerotow.sim.batch import run_batch
+
+    quiet = scenario_from_dict({"noise": {"position_m": 0, "attitude_rad": 0}})
+    b = run_batch(quiet, 3, 2.0)
+    run(quiet, tmp_path, progress=False, duration=2.0)
+    last = pq.read_table(tmp_path / "log.parquet").to_pandas().iloc[-1]
+    assert last.t == pytest.approx(2.0)
+    single = np.array([last.payload_x, last.payload_y, last.payload_z])
+    np.testing.assert_allclose(b["payload_positions"], np.tile(single, (3, 1)), atol=1e-8)
+    noisy = run_batch(load_scenario("hover"), 4, 2.0, seed=1)
+    p = noisy["payload_positions"]
+    assert len(np.unique(p[:, 0])) == 4
+    assert np.abs(p - [0.0, 0.0, 1.5]).max() < 0.02
+    assert noisy["robot_steps_per_s"] > 0 and noisy["sim_time_s"] == pytest.approx(2.0)
+
+
+def test_lockstep_batch_refuses_what_it_does_not_simulate():
+    from aerotow.sim.batch import run_batch
+
+    for data, field in (
+        ({"faults": [{"robot": 0, "start": 1, "end": 2}]}, "faults"),
+        ({"wind": {"gust_std": 0.1}}, "wind"),
+        ({"rates": {"latency_s": 0.02}}, "rates.latency_s"),
+        ({"rates": {"command_hz": 40}}, "rates.command_hz"),
+        ({"start": "ground"}, "start"),
+        ({"control": {"payload_aware": {"enabled": True}}}, "control.payload_aware"),
+    ):
+        with pytest.raises(AerotowError, match=f"^{field}.*run_many"):
+            run_batch(scenario_from_dict(data), 2, 1.0)
+    with pytest.raises(AerotowError, match="n_env = 0"):
+        run_batch(load_scenario("hover"), 0, 1.0)

@@ -26,6 +26,7 @@ import numpy as np
 from mujoco import rollout
 from rich.progress import Progress
 
+from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.errors import AerotowError
 from aerotow.sim.mjcf import set_robot_state
@@ -49,13 +50,41 @@ def _offsets(model):
     return out[mujoco.mjtState.mjSTATE_QPOS], out[mujoco.mjtState.mjSTATE_QVEL]
 
 
+def _lockstep_unsupported(sc: Scenario) -> list[str]:
+    """Fields of ``sc`` that lock-step batch mode does not simulate (``run_many`` does)."""
+    dt = sc.physics.timestep
+    k_mocap = round(1 / (sc.rates.mocap_hz * dt))
+    checks = {
+        "robots_fixed": sc.robots_fixed,
+        "start": sc.start != "configuration",
+        "plan": bool(sc.plan),
+        "land": sc.land,
+        "faults": bool(sc.faults),
+        "disturbances": bool(sc.disturbances),
+        "wind": any(sc.wind.force) or sc.wind.gust_std > 0,
+        "rates.latency_s": sc.rates.latency_s > 0,
+        "rates.command_hz": round(1 / (sc.rates.command_hz * dt)) % k_mocap != 0,
+        "control.payload_aware": sc.control.payload_aware.enabled,
+        "payload_offset": any(sc.payload_offset),
+    }
+    return [name for name, bad in checks.items() if bad]
+
+
 def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed: int = 0) -> dict:
-    """Simulate ``n_env`` copies of ``sc`` for ``duration`` s. Returns final payload positions
-    (n_env, 3), robot-steps per second and the wall time."""
+    """Simulate ``n_env`` copies of ``sc`` (the team holding its configuration, with motion-capture
+    noise, collision avoidance, the 20 Hz PID) for ``duration`` s. Returns final payload positions
+    (n_env, 3), robot-steps per second and the wall time. Scenarios that need more (schedules,
+    faults, pushes, wind, latency, the payload-aware loop) are refused: use ``run_many``."""
+    unsupported = _lockstep_unsupported(sc)
+    if unsupported:
+        raise AerotowError(
+            f"{', '.join(unsupported)}: not simulated in lock-step batch mode (run_batch); "
+            "run_many runs every feature"
+        )
+    if n_env < 1:
+        raise AerotowError(f"n_env = {n_env}: must be at least 1")
     s = setup(sc)
     m, ix, n = s.model, s.index, s.team.n
-    if ix.fixed:
-        raise ValueError("batch mode needs flying robots (robots_fixed: false)")
     d = mujoco.MjData(m)
     set_robot_state(d, ix, s.targets)
     mujoco.mj_forward(m, d)
@@ -103,6 +132,16 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         est_vel = a * est_vel + (1 - a) * (meas - last) / (k_mocap * dt)
         last = meas
         if (tick + 1) % per_cmd == 0:
+            extra = None
+            if sc.avoidance.enabled:
+                extra = np.concatenate(
+                    [
+                        repulsion(p, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain, v)
+                        for p, v in zip(
+                            meas.reshape(n_env, n, 3), est_vel.reshape(n_env, n, 3), strict=True
+                        )
+                    ]
+                )
             nu, cstate, _ = position_control(
                 s.vehicle,
                 gains,
@@ -114,6 +153,7 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
                 ff,
                 k_cmd * dt,
                 s.team.gravity,
+                extra,
             )
     wall = time.perf_counter() - t0
     steps = ticks * k_mocap
