@@ -522,3 +522,38 @@ def test_simulate_seeds_runs_in_parallel_and_matches_single_runs(capsys, tmp_pat
     assert a.equals(pq.read_table(here.log_path).to_pandas())
     code, _, err = run(capsys, "simulate", "hover", "--out", str(out), "--seeds", "0")
     assert code == 2 and "--seeds = 0" in err
+
+
+def test_interrupted_seed_campaign_keeps_what_is_done(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during --seeds: exit 130,
+    the runs in progress keep their logs (summaries marked interrupted), queued runs are
+    dropped, seeds.json lists the finished ones, and no temporary file is left behind."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "camp"
+    cmd = [sys.executable, "-m", "aerotow.cli.main", "simulate", "hover", "--out", str(out)]
+    cmd += ["--duration", "600", "--seeds", "4", "--workers", "2", "--no-plot"]
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.time() + 60
+    while not (out / "seed1").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)  # both workers are inside their runs
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()
+    report = json.loads((out / "seeds.json").read_text())
+    assert report["seeds"] == []
+    assert not (out / "seed3").exists()
+    for k in (0, 1):
+        summary = json.loads((out / f"seed{k}" / "summary.json").read_text())
+        assert summary["interrupted"] and 0 < summary["sim_time_s"] < 600
+        assert (out / f"seed{k}" / "log.parquet").exists()
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]

@@ -580,7 +580,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
     cmd = typer.main.get_command(app)
     try:
-        cmd.main(args=argv, prog_name="aerotow", standalone_mode=False)
+        # without standalone mode, an Exit raised in a command comes back as its exit code
+        code = cmd.main(args=argv, prog_name="aerotow", standalone_mode=False)
     except AerotowError as err:
         sys.stderr.write(f"error: {err}\n")
         return 2
@@ -594,7 +595,7 @@ def main(argv: list[str] | None = None) -> int:
     except (typer.Abort, KeyboardInterrupt):
         sys.stderr.write("interrupted\n")
         return 130
-    return 0
+    return code if isinstance(code, int) else 0
 
 
 def run() -> None:

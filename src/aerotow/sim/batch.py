@@ -15,10 +15,12 @@ single-run speed; a worker's start costs about a second).
 from __future__ import annotations
 
 import os
+import signal
 import time
 from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from multiprocessing import get_context
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import active_children, get_context
 from pathlib import Path
 
 import mujoco
@@ -168,8 +170,35 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     }
 
 
-def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict:
-    return run(sc, out, progress=False, duration=duration).summary
+# Per worker process (never in the parent): Ctrl-C interrupts the run in progress once (it keeps
+# its log, as a single run does) and the worker skips the runs queued after it.
+_stop = False
+_running = False
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, _on_interrupt)
+
+
+def _on_interrupt(signum, frame) -> None:
+    global _stop
+    first = not _stop
+    _stop = True
+    if _running and first:
+        raise KeyboardInterrupt
+
+
+def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict | None:
+    global _running
+    if _stop:
+        return None
+    _running = True
+    try:
+        return run(sc, out, progress=False, duration=duration).summary
+    except KeyboardInterrupt:
+        return None
+    finally:
+        _running = False
 
 
 def run_many(
@@ -183,8 +212,9 @@ def run_many(
 
     outs: one folder per scenario for its log.parquet and summary.json (None: no files).
     workers: processes (default: the CPU count). duration: s, overrides each scenario's. On
-    Ctrl-C the runs in flight are cancelled and the summaries finished so far are returned
-    (``None`` for the others).
+    Ctrl-C the runs in progress stop (keeping their logs so far, summaries marked interrupted),
+    queued runs are dropped, and the summaries of the runs that finished are returned (``None``
+    for the others).
     """
     if workers is None:
         workers = os.cpu_count() or 1
@@ -196,25 +226,37 @@ def run_many(
     results: list[dict | None] = [None] * len(scenarios)
     prog = Progress(transient=True) if progress else None
     task = prog.add_task("runs", total=len(scenarios)) if prog else None
-    # spawn, not fork: the parent may hold threads (numba, BLAS, rollout pools)
+    # spawn, not fork: the parent may hold threads (numba, BLAS, rollout pools); the workers are
+    # the parent's children, so an interrupt of the parent alone can be passed on to them
     pool = ProcessPoolExecutor(
-        max(1, min(workers, len(scenarios))), mp_context=get_context("spawn")
+        max(1, min(workers, len(scenarios))),
+        mp_context=get_context("spawn"),
+        initializer=_worker_init,
     )
+    futures = {pool.submit(_run_one, sc, dirs[k], duration): k for k, sc in enumerate(scenarios)}
     try:
         if prog:
             prog.start()
-        pending = {
-            pool.submit(_run_one, sc, dirs[k], duration): k for k, sc in enumerate(scenarios)
-        }
+        pending = set(futures)
         while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
-                results[pending.pop(fut)] = fut.result()
+                results[futures[fut]] = fut.result()
                 if prog:
                     prog.advance(task)
     except KeyboardInterrupt:
-        pool.shutdown(wait=False, cancel_futures=True)
-        return results
+        for fut in futures:
+            fut.cancel()
+        for child in active_children():  # a Ctrl-C at a terminal reached them already
+            if child.pid is not None:
+                os.kill(child.pid, signal.SIGINT)
+        # the runs in progress close their logs; what finished before the interrupt is kept
+        for fut, k in futures.items():
+            if not fut.cancelled():
+                try:
+                    results[k] = fut.result()
+                except (KeyboardInterrupt, BrokenProcessPool):
+                    results[k] = None
     finally:
         if prog:
             prog.stop()
