@@ -421,7 +421,8 @@ def simulate(
         typer.Option(
             "--seeds",
             help="Run N seeds (from --seed or the scenario's) in parallel into DIR/seed<k>/ and "
-            "write DIR/seeds.json: every summary and the median, min and max of each number.",
+            "write DIR/seeds.json: every summary and the median, min and max of each number "
+            "(no run.png).",
         ),
     ] = None,
     workers: Annotated[
