@@ -642,3 +642,19 @@ def test_lockstep_batch_refuses_what_it_does_not_simulate():
             run_batch(scenario_from_dict(data), 2, 1.0)
     with pytest.raises(AerotowError, match="n_env = 0"):
         run_batch(load_scenario("hover"), 0, 1.0)
+
+
+def test_skipping_far_ground_contacts_changes_nothing(tmp_path):
+    """physics.skip_far_contacts (default) against MuJoCo's contact work at every step, over a
+    run that takes off from the ground, flies and lands: the logs are identical to the bit."""
+    base = load_scenario("pose-sequence")
+    logs = []
+    for skip in (True, False):
+        physics = base.physics.model_copy(update={"skip_far_contacts": skip})
+        res = run(
+            base.model_copy(update={"physics": physics}), tmp_path / str(skip), progress=False
+        )
+        logs.append(pq.read_table(res.log_path).to_pandas())
+    assert logs[0].equals(logs[1])
+    z = logs[0][[f"robot{i}_z" for i in range(3)]].to_numpy()
+    assert z[0].max() < 0.05 and z[-1].max() < 0.05 and z.max() > 1.5  # landed at both ends

@@ -26,7 +26,7 @@ from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
-from aerotow.sim._estimate_kernel import mocap_update
+from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.record import Recorder, columns
@@ -390,9 +390,16 @@ def run(
         if flying:
             d.ctrl[:] = (_apply_faults(nu_now, sc.faults, t_now) if sc.faults else nu_now).ravel()
 
-    _load_kernels(
-        s.vehicle
-    )  # compiled code loads from numba's cache on first use: not inside the timing
+    # ground contact: MuJoCo's contact work is skipped while nothing can reach the floor before
+    # the next motion-capture sample (decided there; 10 cm margin): identical results (test)
+    gate = sc.physics.skip_far_contacts and m.npair > 0
+    contact_ids = np.unique(m.pair_geom2) if gate else np.zeros(0, dtype=int)
+    contact_rb = m.geom_rbound[contact_ids]
+    contact_arm = float(np.linalg.norm(m.geom_pos[contact_ids], axis=1).max()) if gate else 0.0
+    geom_xpos, qvel = d.geom_xpos, d.qvel
+    contacts_on = True
+    # compiled code loads from numba's cache on first use: not inside the timing
+    _load_kernels(s.vehicle)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
     recorder = Recorder(m, ix, n, s.schedule, log)
     t_wall = time.perf_counter()
@@ -422,6 +429,13 @@ def run(
                 apply(nu, t)
             if external and flag & (_MOCAP | _EDGE):
                 gust = _external_forces(d, ix, sc, t, gust, gust_noise, block, flag & _MOCAP)
+            if gate and flag & _MOCAP:
+                need = floor_contact_possible(
+                    geom_xpos, contact_ids, contact_rb, qvel, block, contact_arm, 0.1
+                )
+                if need != contacts_on:
+                    m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+                    contacts_on = need
             if flag & _MOCAP:
                 # in place: the arrays handed to the controller are not kept by it
                 if flying:
@@ -492,6 +506,7 @@ def run(
 def _load_kernels(vehicle: QuadrotorParams) -> None:
     z = np.zeros((2, 3))
     mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
+    floor_contact_possible(z, np.zeros(1, dtype=np.int64), np.ones(1), np.zeros(3), 0.01, 1.0, 0.1)
     repulsion(z, np.ones(2), velocities=z)
     position_control(vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), z, z, 0.05, 9.81)
 

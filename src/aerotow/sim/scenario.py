@@ -117,8 +117,12 @@ class Avoidance(_Strict):
 
 
 class Physics(_Strict):
+    """skip_far_contacts: skip MuJoCo's ground-contact work while nothing can reach the ground
+    before the next motion-capture sample (same results, fewer operations per step)."""
+
     timestep: float = Field(0.001, gt=0, le=0.01)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
+    skip_far_contacts: bool = True
 
 
 class Scenario(_Strict):
