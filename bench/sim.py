@@ -7,8 +7,9 @@
 Baseline for both, in the same run: one ``mj_step`` at a time from Python, with the motion
 capture, the controller and the attitude law computed per robot in Python at every step.
 Ceilings, in the same run: ``mj_step`` alone on the same model from the hover state (no control,
-no Python between steps), single and in open-loop rollouts on the same threads; the full stack
-can only approach them. Also: the full stack with a 2 ms step (``physics.timestep: 0.002``).
+no Python between steps, ground contact off as in the air), single and in open-loop rollouts on
+the same threads; the full stack can only approach them. Also: the full stack with a 2 ms step
+(``physics.timestep: 0.002``).
 
     python bench/sim.py [--duration 10] [--envs 256]
 """
@@ -161,8 +162,10 @@ def _rollout_ceiling(sc, n_env: int, ticks: int = 200) -> float:
 
 def _physics_ceiling(sc) -> float:
     """Real-time factor of mj_step alone from the hover state with the hover inputs held, in
-    bursts of 0.5 s (open loop drifts; the cables stay taut), restarted from the same state."""
+    bursts of 0.5 s (open loop drifts; the cables stay taut), restarted from the same state.
+    Ground contact is off, as the full stack has it while everything is in the air."""
     m, d = _hover_state(sc)
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state, spec)
