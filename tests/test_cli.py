@@ -542,18 +542,19 @@ def test_interrupted_seed_campaign_keeps_what_is_done(tmp_path):
         start_new_session=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    deadline = time.time() + 60
-    while not (out / "seed1").exists() and time.time() < deadline:
+    deadline = time.time() + 90
+    while time.time() < deadline and not all((out / f"seed{k}").exists() for k in (0, 1)):
         time.sleep(0.2)
-    time.sleep(1.0)  # both workers are inside their runs
+    time.sleep(2.0)  # both workers are inside their runs
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err.decode()
+    _, err = proc.communicate(timeout=90)
+    why = err.decode()[-2000:]
+    assert proc.returncode == 130, why
     report = json.loads((out / "seeds.json").read_text())
-    assert report["seeds"] == []
-    assert not (out / "seed3").exists()
+    assert report["seeds"] == [], why
+    assert not (out / "seed3").exists(), why
     for k in (0, 1):
         summary = json.loads((out / f"seed{k}" / "summary.json").read_text())
-        assert summary["interrupted"] and 0 < summary["sim_time_s"] < 600
-        assert (out / f"seed{k}" / "log.parquet").exists()
-    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
+        assert summary["interrupted"] and 0 < summary["sim_time_s"] < 600, (summary, why)
+        assert (out / f"seed{k}" / "log.parquet").exists(), why
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")], why

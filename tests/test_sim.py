@@ -137,7 +137,7 @@ def test_free_oscillation_frequencies_match_the_stability_analysis(tmp_path):
     from scipy.spatial.transform import Rotation
 
     sc = load_scenario("free-oscillation")
-    run(sc, tmp_path, progress=False)
+    res = run(sc, tmp_path, progress=False)
     s = setup(sc)
     e = next(x for x in equilibria(s.team, s.targets, include_slack=False) if x.valid)
     stab = analyze(s.team, s.targets, e)
@@ -158,6 +158,10 @@ def test_free_oscillation_frequencies_match_the_stability_analysis(tmp_path):
         freq = np.fft.rfftfreq(nfft, dt)
         f_sim = freq[np.argmax(spec[1:]) + 1]
         assert f_sim == pytest.approx(f_pred, rel=0.02), (k, f_sim, f_pred)
+        # the run's own report (aerotow.sim.modes) finds the same numbers
+        report = res.summary["natural_frequencies_hz"]
+        assert report["measured"][k] == pytest.approx(f_sim, rel=1e-9)
+        assert report["predicted"][k] == pytest.approx(f_pred, rel=1e-12)
 
 
 def test_mujoco_linearisation_agrees_with_the_stability_analysis():

@@ -463,6 +463,15 @@ def simulate(
         f"{sm['max_tension_n']:.3f} N; min separation {sm['min_separation_m']:.3f} m; "
         f"slack events {sm['slack_events']}"
     )
+    if "natural_frequencies_hz" in sm:
+        nf = sm["natural_frequencies_hz"]
+        console.print(
+            "natural frequencies (robots held): measured "
+            + " / ".join(f"{f:.4f}" for f in nf["measured"])
+            + " Hz, predicted by the stability analysis "
+            + " / ".join(f"{f:.4f}" for f in nf["predicted"])
+            + f" Hz (spectral resolution {nf['spectral_resolution_hz']:.2g} Hz before zero padding)"
+        )
     console.print(
         f"wrote {out / 'log.parquet'}, {out / 'summary.json'}"
         + (f", {out / 'run.png'}" if plot else "")

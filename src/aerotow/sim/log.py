@@ -1,12 +1,16 @@
 """Run logs: Parquet written incrementally (row groups), atomically renamed when closed.
 
-An interrupted run closes the writer and still renames, so the log keeps every row written.
+Row groups are encoded and compressed by a background thread (pyarrow releases the GIL while it
+works, so writing overlaps the simulation on the other core); at most one block is in flight, so
+memory stays bounded and a write error surfaces at the next block. An interrupted run closes the
+writer and still renames, so the log keeps every row written.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +19,9 @@ import pyarrow.parquet as pq
 
 
 class ParquetLog:
-    """Collects rows as dict-of-column chunks; flushes a row group every ``flush_rows`` rows."""
+    """Blocks of rows (k, len(columns)) appended as row groups of float64 columns."""
 
-    def __init__(self, path: str | Path, columns: list[str], flush_rows: int = 1000):
+    def __init__(self, path: str | Path, columns: list[str]):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(
@@ -28,41 +32,36 @@ class ParquetLog:
         self.columns = columns
         self._schema = pa.schema([(c, pa.float64()) for c in columns])
         self._writer = pq.ParquetWriter(self._tmp, self._schema, compression="zstd")
-        self._rows: list[np.ndarray] = []
-        self.flush_rows = flush_rows
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="aerotow-log")
+        self._pending: Future | None = None
         self.count = 0
 
-    def append(self, row: np.ndarray) -> None:
-        self._rows.append(np.asarray(row, dtype=float))
-        if len(self._rows) >= self.flush_rows:
-            self.flush()
-
     def append_block(self, block: np.ndarray) -> None:
-        """Append many rows at once, (k, ncols)."""
-        self.flush()
-        self._write(np.asarray(block, dtype=float))
+        """Append rows, (k, ncols); the block is copied (the caller may reuse its buffer)."""
+        block = np.array(block, dtype=float, copy=True)
+        if block.ndim != 2 or block.shape[1] != len(self.columns):
+            raise ValueError(f"block of shape {block.shape}: needs (k, {len(self.columns)})")
+        self._wait()
+        self._pending = self._pool.submit(self._write, block)
+        self.count += block.shape[0]
 
     def _write(self, block: np.ndarray) -> None:
         table = pa.Table.from_arrays(
             [pa.array(block[:, k]) for k in range(block.shape[1])], schema=self._schema
         )
         self._writer.write_table(table)
-        self.count += block.shape[0]
 
-    def flush(self) -> None:
-        if not self._rows:
-            return
-        block = np.vstack(self._rows)
-        self._rows = []
-        table = pa.Table.from_arrays(
-            [pa.array(block[:, k]) for k in range(block.shape[1])], schema=self._schema
-        )
-        self._writer.write_table(table)
-        self.count += block.shape[0]
+    def _wait(self) -> None:
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            pending.result()
 
     def close(self) -> Path:
-        self.flush()
-        self._writer.close()
+        try:
+            self._wait()
+        finally:
+            self._pool.shutdown(wait=True)
+            self._writer.close()
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(self._tmp, 0o666 & ~umask)

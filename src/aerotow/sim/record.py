@@ -90,6 +90,7 @@ class Recorder:
         self.snaps: list[dict] = []
         self._iu = np.triu_indices(n, 1)
         self._series: list[np.ndarray] = []  # (k, 2): t, payload position error (m)
+        self._poses: list[np.ndarray] = []  # robots held: (k, 8) t, payload x y z qw qx qy qz
 
     def record(self, t: float, d: mujoco.MjData) -> None:
         """Capture a sample at simulated time t (s; the step count times the timestep, exact
@@ -161,6 +162,8 @@ class Recorder:
         aerr = 2.0 * np.arccos(dq)
         self.pos_err2 += float(np.sum(perr**2))
         self._series.append(np.stack([t, perr], axis=1))
+        if self.ix.fixed:
+            self._poses.append(np.concatenate([t[:, None], pay_q], axis=1))
         self.ang_err2 += float(np.sum(aerr**2))
         rerr = np.linalg.norm(pos - want_robots, axis=2).max(axis=1)
         for h in np.unique(hold[hold >= 0]):
@@ -192,6 +195,12 @@ class Recorder:
         """(k, 2): time (s) and payload position error from the commanded pose (m), every row."""
         self.flush()
         return np.concatenate(self._series) if self._series else np.zeros((0, 2))
+
+    def pose_series(self) -> np.ndarray:
+        """(k, 8): t (s), payload position (m) and quaternion (w x y z), every row of a run with
+        the robots held (empty otherwise)."""
+        self.flush()
+        return np.concatenate(self._poses) if self._poses else np.zeros((0, 8))
 
     def holds(self) -> list[dict]:
         """Mean errors over the second half of each hold (those the run reached)."""

@@ -29,6 +29,7 @@ from aerotow.model.payload import Payload
 from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
+from aerotow.sim.modes import free_oscillation_report
 from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
 from aerotow.sim.schedule import Schedule, Segment
@@ -482,6 +483,7 @@ def run(
             prog.stop()
         stats = recorder.stats()
         series = recorder.error_series()
+        poses = recorder.pose_series()
         if log is not None:
             log.close()
     wall = time.perf_counter() - t_wall
@@ -496,6 +498,13 @@ def run(
         "recoveries": _recoveries(sc, series),
         "statics_tensions_n": s.tensions.tolist(),
     }
+    if ix.fixed and not interrupted:
+        # robots held: the payload swings freely; its measured frequencies against the analysis
+        report = free_oscillation_report(
+            s.team, s.targets, poses[:, 0], poses[:, 1:4], poses[:, 4:8]
+        )
+        if report is not None:
+            summary["natural_frequencies_hz"] = report
     if out is not None:
         atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
     if interrupted:
