@@ -4,8 +4,9 @@
 C), closed loop. Each environment has its own motion-capture noise. Physics runs in rollouts of one
 motion-capture period (open loop inside, the attitude loop being actuators); between them the
 estimates and, at the command rate, the controller are updated for all environments at once (one
-vectorised call over environments x robots). Faults, pushes and wind are not applied in this mode;
-the rates, noise and latency-free zero-order hold are as in ``runner``.
+vectorised call over environments x robots), with collision avoidance per team. The rates, noise
+and zero-order hold are as in ``runner``; scenarios with what this mode does not simulate
+(schedules, faults, pushes, wind, latency, the payload-aware loop) are refused, naming the fields.
 
 ``run_many``: any list of scenarios (seeds, parameters, other teams), each a full ``runner.run``
 with every feature and its own log and summary, spread over worker processes (each run at the
