@@ -26,7 +26,7 @@ import numpy as np
 from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.sim.batch import run_batch
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import run, setup
+from aerotow.sim.runner import hover_inputs, pid_gains, run, setup
 from aerotow.sim.scenario import load_scenario
 
 
@@ -124,18 +124,7 @@ def _hover_state(sc):
     s = setup(sc)
     d = mujoco.MjData(s.model)
     set_robot_state(d, s.index, s.targets)
-    nu, _, _ = position_control(
-        s.vehicle,
-        PIDGains(),
-        ControllerState(np.zeros((s.team.n, 3))),
-        s.targets,
-        np.zeros((s.team.n, 3)),
-        np.zeros(s.team.n),
-        s.targets,
-        s.feedforward,
-        0.0,
-        s.team.gravity,
-    )
+    nu, _ = hover_inputs(s, pid_gains(sc))
     d.ctrl[:] = nu.ravel()
     mujoco.mj_forward(s.model, d)
     return s.model, d

@@ -30,10 +30,11 @@ from mujoco import rollout
 from rich.progress import Progress
 
 from aerotow.control.avoidance import repulsion
-from aerotow.control.position import ControllerState, PIDGains, position_control
+from aerotow.control.position import ControllerState, position_control
 from aerotow.errors import AerotowError
+from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import run, setup
+from aerotow.sim.runner import hover_inputs, pid_gains, run, setup, velocity_filter
 from aerotow.sim.scenario import Scenario
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -99,41 +100,28 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
     k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
     per_cmd = max(1, k_cmd // k_mocap)
-    gains = PIDGains(
-        tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
-    )
+    gains = pid_gains(sc)
     rng = np.random.default_rng(seed)
+    sigma = np.array([sc.noise.position_m] * 3 + [sc.noise.attitude_rad])
     targets = np.tile(s.targets, (n_env, 1))
     ff = np.tile(s.feedforward, (n_env, 1))
-    cstate = ControllerState(np.zeros((n_env * n, 3)))
-    nu, cstate, _ = position_control(
-        s.vehicle,
-        gains,
-        cstate,
-        targets,
-        np.zeros_like(targets),
-        np.zeros(n_env * n),
-        targets,
-        ff,
-        0.0,
-        s.team.gravity,
-    )
-    est_vel = np.zeros_like(targets)
-    last = targets.copy()
+    nu0, cstate = hover_inputs(s, gains)
+    nu = np.tile(nu0, (n_env, 1))
+    cstate = ControllerState(np.tile(cstate.integral, (n_env, 1)))
+    # the motion-capture estimate of every robot of every environment, filtered as in ``run``
+    meas, est_vel, yaw = targets.copy(), np.zeros_like(targets), np.zeros(n_env * n)
+    a, c_v = velocity_filter(k_mocap * dt)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     ticks = round(duration / (k_mocap * dt))
-    a = np.exp(-k_mocap * dt / 0.08)
     qpos_cols = q0 + ix.robot_qpos
     t0 = time.perf_counter()
     for tick in range(ticks):
         ctrl = np.repeat(nu.reshape(n_env, 1, n * 4), k_mocap, axis=1)
         out, _ = rollout.rollout(m, datas, states, ctrl, nstep=k_mocap, persistent_pool=True)
         states = out[:, -1, :]
-        robot = states[:, qpos_cols]  # (n_env, n, 6): x y z yaw pitch roll
-        meas = robot[..., :3].reshape(-1, 3) + sc.noise.position_m * rng.normal(size=(n_env * n, 3))
-        yaw = robot[..., 3].reshape(-1) + sc.noise.attitude_rad * rng.normal(size=n_env * n)
-        est_vel = a * est_vel + (1 - a) * (meas - last) / (k_mocap * dt)
-        last = meas
+        robot = states[:, qpos_cols].reshape(-1, 6)  # (n_env n, 6): x y z yaw pitch roll
+        noise = rng.standard_normal((n_env * n, 4)) * sigma
+        mocap_update(robot, noise, meas, est_vel, yaw, a, c_v)
         if (tick + 1) % per_cmd == 0:
             extra = None
             if sc.avoidance.enabled:

@@ -272,6 +272,39 @@ def setup(sc: Scenario) -> Setup:
 _MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
 
 
+def pid_gains(sc: Scenario) -> PIDGains:
+    """The scenario's position-controller gains."""
+    c = sc.control
+    return PIDGains(tuple(c.kp), tuple(c.kd), tuple(c.ki), c.yaw)
+
+
+def hover_inputs(s: Setup, gains: PIDGains) -> tuple[np.ndarray, ControllerState]:
+    """Inputs nu (n, 4) and controller state for robots at rest at their targets: gravity and the
+    cable feedforward alone (what a run starting in equilibrium applies before its first command)."""
+    n = s.team.n
+    nu, state, _ = position_control(
+        s.vehicle,
+        gains,
+        ControllerState(np.zeros((n, 3))),
+        s.targets,
+        np.zeros((n, 3)),
+        np.zeros(n),
+        s.targets,
+        s.feedforward,
+        0.0,
+        s.team.gravity,
+    )
+    return nu, state
+
+
+def velocity_filter(period: float, tau: float = 0.08) -> tuple[float, float]:
+    """(a, c) of the motion-capture velocity estimate v <- a v + c (x_k - x_{k-1}), a first-order
+    filter (time constant tau, s) of finite differences at the sample period (s): with 1 mm noise
+    at 100 Hz raw differences are 0.1 m/s."""
+    a = float(np.exp(-period / tau))
+    return a, (1.0 - a) / period
+
+
 def _events(sc: Scenario, steps: int, k_mocap: int, k_log: int, k_cmd: int, dt: float):
     """Step counts (sorted) at which something happens, and what (bit flags): motion capture, log,
     command, the edge of a fault or a disturbance."""
@@ -344,26 +377,13 @@ def run(
     k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
     k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
     k_lat = round(sc.rates.latency_s / dt)
-    gains = PIDGains(
-        tuple(sc.control.kp), tuple(sc.control.kd), tuple(sc.control.ki), sc.control.yaw
-    )
+    gains = pid_gains(sc)
     ctrl_state = ControllerState(np.zeros((n, 3)))
     flying = not ix.fixed
     # hover inputs at the start: the feedforward alone (nothing while landed)
     nu = np.zeros((n, 4))
     if flying and sc.start != "ground":
-        nu, ctrl_state, _ = position_control(
-            s.vehicle,
-            gains,
-            ctrl_state,
-            s.targets,
-            np.zeros((n, 3)),
-            np.zeros(n),
-            s.targets,
-            s.feedforward,
-            0.0,
-            s.team.gravity,
-        )
+        nu, ctrl_state = hover_inputs(s, gains)
         d.ctrl[:] = nu.ravel()
         # motors with lag start spun up to the hover inputs, not from rest
         lagged = np.flatnonzero(m.actuator_actadr >= 0)
@@ -383,9 +403,7 @@ def run(
     external = bool(sc.disturbances) or (flying and (any(sc.wind.force) or sc.wind.gust_std > 0))
     robots_q = _robot_qpos_view(d, ix) if flying else None  # (n, 6) view: x y z yaw pitch roll
     block = k_mocap * dt
-    # velocity filter, 80 ms: finite differences of 1 mm noise at 100 Hz are 0.1 m/s
-    a = float(np.exp(-block / 0.08))
-    c_v = (1 - a) / block
+    a, c_v = velocity_filter(block)
 
     def apply(nu_now: np.ndarray, t_now: float) -> None:
         if flying:

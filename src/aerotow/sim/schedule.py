@@ -16,8 +16,9 @@ from scipy.spatial.transform import Rotation
 from aerotow.model.pose import Pose
 
 
-def smoothstep(s: np.ndarray) -> np.ndarray:
-    s = np.clip(s, 0.0, 1.0)
+def smoothstep(s: np.ndarray | float) -> np.ndarray | float:
+    """w(s) clipped to [0, 1]; arrays or Python floats (the 20 Hz reference: no numpy overhead)."""
+    s = np.clip(s, 0.0, 1.0) if isinstance(s, np.ndarray) else min(max(s, 0.0), 1.0)
     return s**3 * (10 - 15 * s + 6 * s * s)
 
 
@@ -66,11 +67,8 @@ class Schedule:
         (n, 3) N) at time t (s)."""
         seg = self.segments[self._index(t)]
         T = max(seg.t1 - seg.t0, 1e-12)
-        x = min(max((t - seg.t0) / T, 0.0), 1.0)
-        if seg.hold >= 0 or (x >= 1.0 and seg.ff_span <= 0):  # at rest: the end configuration
-            zero = np.zeros_like(seg.q_to)
-            return seg.q_to, zero, zero, seg.ff_to
-        w = x**3 * (10 - 15 * x + 6 * x * x)
+        x = float((t - seg.t0) / T)
+        w = smoothstep(x)
         dw, ddw = smoothstep_rates(x)
         delta = seg.q_to - seg.q_from
         wf = w if seg.ff_span <= 0 else min(1.0, w * float(np.abs(delta).max()) / seg.ff_span)
