@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from aerotow.io import atomic_write
 from aerotow.model import Pose, paper_team
 from aerotow.report import plot_equilibria, plot_workspace, table_markdown
 from aerotow.statics import (
@@ -20,7 +21,6 @@ from aerotow.statics import (
     violations,
     workspace_map,
 )
-from aerotow.statics.workspace import atomic_write
 
 #: Normalized coordinates (x_hat1, y_hat1, y_hat2) of the paper's Fig. 9(b)-(d).
 FIG9_CONFIGS = {

@@ -357,8 +357,8 @@ def direct(
 
         plot_equilibria(q, found, plot)
     if table is not None:
+        from aerotow.io import atomic_write
         from aerotow.report import table_markdown
-        from aerotow.statics.workspace import atomic_write
 
         atomic_write(table, lambda f: f.write(table_markdown(found)), "w")
     if as_json:
@@ -495,8 +495,8 @@ def _summary_numbers(sm: dict) -> dict[str, float]:
 def _simulate_seeds(
     sc, out: Path, duration, first: int, count: int, workers, as_json: bool
 ) -> None:
+    from aerotow.io import atomic_write
     from aerotow.sim.batch import run_many
-    from aerotow.statics.workspace import atomic_write
 
     if count < 1:
         raise AerotowError(f"--seeds = {count}: must be at least 1")

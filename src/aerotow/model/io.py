@@ -19,40 +19,33 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 
 from aerotow.errors import AerotowError
+from aerotow.io import Strict, Vec3, parse_yaml, pydantic_message
 from aerotow.model.payload import Payload
 from aerotow.model.team import GRAVITY, Robot, Team
-from aerotow.yamlio import parse_yaml, pydantic_message
-
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-class PayloadSpec(_Strict):
+class PayloadSpec(Strict):
     mass: float
     attachments: list[Vec3] = Field(min_length=2)
     com: Vec3 | None = None
     inertia: list[Vec3] | None = Field(default=None, min_length=3, max_length=3)
 
 
-class CableSpec(_Strict):
+class CableSpec(Strict):
     length: float | list[float] = 1.0
 
 
-class RobotSpec(_Strict):
+class RobotSpec(Strict):
     mass: float = 0.5
     radius: float = 0.3
 
 
-class TeamSpec(_Strict):
+class TeamSpec(Strict):
     name: str = "team"
     payload: PayloadSpec
     cables: CableSpec = CableSpec()

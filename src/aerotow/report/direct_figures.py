@@ -9,8 +9,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.spatial import ConvexHull
 
+from aerotow.io import atomic_write
 from aerotow.statics.stability import Rest
-from aerotow.statics.workspace import atomic_write
 
 
 def _outline(points: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
-from aerotow.statics.workspace import atomic_write
+from aerotow.io import atomic_write
 
 
 def _euler(q: np.ndarray) -> np.ndarray:

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from aerotow.statics.workspace import WorkspaceMap, atomic_write
+from aerotow.io import atomic_write
+from aerotow.statics.workspace import WorkspaceMap
 
 #: Most boundary points drawn per panel; more would only slow the PNG down.
 MAX_POINTS = 25_000

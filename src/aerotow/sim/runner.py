@@ -24,6 +24,7 @@ from scipy.spatial.transform import Rotation
 from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, PIDGains, position_control
 from aerotow.errors import AerotowError
+from aerotow.io import atomic_write
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
 from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
@@ -34,7 +35,6 @@ from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
 from aerotow.sim.schedule import Schedule, Segment
 from aerotow.statics import solve_normalized, tensions_from_positions
-from aerotow.statics.workspace import atomic_write
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
 

@@ -8,22 +8,15 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.yamlio import parse_yaml, pydantic_message
-
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
+from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-
-class _RobotSource(_Strict):
+class _RobotSource(Strict):
     """Robots given by normalized coordinates (three robots) or by their positions, not both."""
 
     @model_validator(mode="after")
@@ -39,19 +32,19 @@ class Configuration(_RobotSource):
     robots: list[Vec3] | None = None
 
 
-class Rates(_Strict):
+class Rates(Strict):
     mocap_hz: float = Field(100.0, gt=0)
     command_hz: float = Field(20.0, gt=0)
     latency_s: float = Field(0.0, ge=0)
     log_hz: float = Field(100.0, gt=0)
 
 
-class Noise(_Strict):
+class Noise(Strict):
     position_m: float = Field(0.001, ge=0)
     attitude_rad: float = Field(0.0087, ge=0)
 
 
-class PayloadAware(_Strict):
+class PayloadAware(Strict):
     """Outer loop on the measured payload: every robot's setpoint moves by
     kp * (payload position error) + kd * (payload velocity), horizontal components only."""
 
@@ -61,7 +54,7 @@ class PayloadAware(_Strict):
     limit_m: float = Field(0.3, gt=0)
 
 
-class Gains(_Strict):
+class Gains(Strict):
     kp: Vec3 = [3.0, 3.0, 4.0]
     kd: Vec3 = [3.0, 3.0, 3.5]
     ki: Vec3 = [0.6, 0.6, 1.0]
@@ -69,7 +62,7 @@ class Gains(_Strict):
     payload_aware: PayloadAware = PayloadAware()
 
 
-class Fault(_Strict):
+class Fault(Strict):
     robot: int = Field(ge=0)
     start: float = Field(ge=0)
     end: float
@@ -82,20 +75,20 @@ class Fault(_Strict):
         return self
 
 
-class Disturbance(_Strict):
+class Disturbance(Strict):
     time: float = Field(ge=0)
     duration: float = Field(0.05, gt=0)
     force: Vec3
     target: Literal["payload"] = "payload"
 
 
-class Wind(_Strict):
+class Wind(Strict):
     force: Vec3 = [0.0, 0.0, 0.0]
     gust_std: float = Field(0.0, ge=0)
     gust_tau: float = Field(1.0, gt=0)
 
 
-class Mismatch(_Strict):
+class Mismatch(Strict):
     payload_mass_factor: float = Field(1.0, gt=0)
     cable_length_factor: float = Field(1.0, gt=0)
 
@@ -110,13 +103,13 @@ class Step(_RobotSource):
     hold_s: float = Field(5.0, ge=0)
 
 
-class Avoidance(_Strict):
+class Avoidance(Strict):
     enabled: bool = True
     influence_m: float = Field(1.2, gt=0)
     gain: float = Field(0.3, ge=0)
 
 
-class Physics(_Strict):
+class Physics(Strict):
     """skip_far_contacts: skip MuJoCo's ground-contact work while nothing can reach the ground
     before the next motion-capture sample (same results, fewer operations per step)."""
 
@@ -125,7 +118,7 @@ class Physics(_Strict):
     skip_far_contacts: bool = True
 
 
-class Scenario(_Strict):
+class Scenario(Strict):
     name: str = "scenario"
     description: str = ""
     duration: float = Field(10.0, gt=0)

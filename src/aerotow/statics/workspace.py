@@ -15,16 +15,14 @@ the same answers; tests compare the two.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from aerotow.errors import fail, require_finite
+from aerotow.io import atomic_write
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.normalized import AffineNormalized, affine_normalized, paper_frame
@@ -231,24 +229,6 @@ class WorkspaceMap:
             )
 
         return atomic_write(path, write)
-
-
-def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
-    """Run ``writer(file)`` on a temporary file beside ``path``, then rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            writer(f)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def workspace_map(

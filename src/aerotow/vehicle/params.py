@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from aerotow.errors import AerotowError, fail, require_finite
-from aerotow.yamlio import parse_yaml
+from aerotow.io import parse_yaml
 
 
 @dataclass(frozen=True)
