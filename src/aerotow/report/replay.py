@@ -1,0 +1,356 @@
+"""The 3D replay: one self-contained HTML file (three.js viewer + the run's data, no network).
+
+The viewer is bundled once with esbuild (``viewer/build.sh``) into ``assets/replay.min.js``; this
+module only reads a run or plan folder, resamples the motion on a uniform time grid, quantises each
+channel to 16 bits over its own range (positions to about 0.05 mm over a few metres) and inlines it.
+The log stays the source of truth; the replay is a view of it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+from scipy.spatial.transform import Rotation
+
+from aerotow.errors import AerotowError
+from aerotow.io import atomic_write
+from aerotow.model import Team, load_team, paper_team
+
+#: Bytes of base64 data the replay may hold; longer logs are decimated to stay under it, so a
+#: replay stays below 2 MB with the 0.58 MB viewer (a 70 s, 100 Hz, 3-robot log needs 0.8 MB).
+DATA_BUDGET = 1_200_000
+
+COLORS = {"payload": 0x1F5FBF, "robot": 0xF08020}
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """What the viewer draws of the team: attachments (n, 3) relative to the centre of mass in the
+    body frame, m; the plate's outline (k, 3), same frame, ordered around it; radius (n,), m."""
+
+    attachments: np.ndarray
+    outline: np.ndarray
+    radius: np.ndarray
+
+    @classmethod
+    def of(cls, team: Team) -> Geometry:
+        att = team.payload.attachments - team.payload.com
+        # order the points around their centroid in the plate's plane (the outline of the plate)
+        centered = team.payload.attachments - team.payload.attachments.mean(axis=0)
+        basis = np.linalg.svd(centered)[2][:2]
+        uv = centered @ basis.T
+        order = np.argsort(np.arctan2(uv[:, 1], uv[:, 0]))
+        return cls(att, att[order], team.radii)
+
+
+def viewer_script() -> str:
+    """The bundled viewer (three.js r187 + OrbitControls + viewer.js), about 0.58 MB."""
+    return resources.files("aerotow.report").joinpath("assets/replay.min.js").read_text()
+
+
+def _uniform(t: np.ndarray, columns: dict[str, np.ndarray], dt: float) -> tuple[float, dict]:
+    """Resample columns (k,) on t0 + j dt by linear interpolation (identity when t is uniform)."""
+    grid = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+    if len(grid) == len(t) and np.allclose(grid, t, atol=1e-9):
+        return float(t[0]), columns
+    return float(t[0]), {k: np.interp(grid, t, v) for k, v in columns.items()}
+
+
+def _quantise(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frames, channels) float -> uint16 codes, lo (channels,), scale (channels,)."""
+    lo = values.min(axis=0)
+    hi = values.max(axis=0)
+    scale = np.where(hi > lo, (hi - lo) / 65535.0, 1.0)
+    codes = np.rint((values - lo) / scale).clip(0, 65535).astype("<u2")
+    return codes, lo, scale
+
+
+def replay_data(
+    t: np.ndarray,
+    columns: dict[str, np.ndarray],
+    geometry: Geometry,
+    *,
+    kind: str,
+    title: str,
+    phases: list[dict] | None = None,
+    events: list[dict] | None = None,
+    room: dict | None = None,
+    obstacles: list[dict] | None = None,
+    tension_scale: float | None = None,
+    budget: int = DATA_BUDGET,
+) -> dict:
+    """The viewer's data block.
+
+    t: (k,) s, increasing; columns: name -> (k,) values in the log's names (payload_x..z,
+    payload_qw..qz, robot{i}_x..z, optionally robot{i}_qw..qz, tension{i} (N), taut{i},
+    payload_ref_*, position_error (m), orientation_error (rad)). The motion is put on a uniform grid
+    at the log's median step, then decimated by a whole factor until the data fits ``budget`` bytes.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
+        raise AerotowError("replay: t must hold at least two increasing times")
+    names = list(columns)
+    dt = float(np.median(np.diff(t)))
+    step = 1
+    while True:
+        frames = int(np.floor((t[-1] - t[0]) / (dt * step) + 1e-9)) + 1
+        if frames * len(names) * 2 * 4 / 3 <= budget or frames <= 2:
+            break
+        step += 1
+    t0, cols = _uniform(t, columns, dt)
+    if step > 1:
+        cols = {k: v[::step] for k, v in cols.items()}
+    values = np.stack([np.asarray(cols[k], dtype=float) for k in names], axis=1)
+    if not np.all(np.isfinite(values)):
+        bad = names[int(np.argwhere(~np.isfinite(values))[0, 1])]
+        raise AerotowError(f"replay: column {bad} holds NaN or infinite values")
+    codes, lo, scale = _quantise(values)
+    n = geometry.attachments.shape[0]
+    tensions = np.stack([cols[f"tension{i}"] for i in range(n)])
+    if tension_scale is None:
+        tension_scale = float(np.percentile(tensions, 99.5)) if tensions.size else 1.0
+    return {
+        "version": 1,
+        "kind": kind,
+        "title": title,
+        "n": n,
+        "t0": t0,
+        "dt": dt * step,
+        "frames": int(values.shape[0]),
+        "channels": names,
+        "lo": lo.tolist(),
+        "scale": scale.tolist(),
+        "values": base64.b64encode(codes.tobytes()).decode("ascii"),
+        "attachments": geometry.attachments.tolist(),
+        "outline": geometry.outline.tolist(),
+        "radius": geometry.radius.tolist(),
+        "has_ref": "payload_ref_x" in cols,
+        "tension_scale": max(float(tension_scale), 1e-6),
+        "phases": phases or [],
+        "events": events or [],
+        "room": room,
+        "obstacles": obstacles or [],
+        "colors": COLORS,
+    }
+
+
+def decode(data: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Inverse of the packing in :func:`replay_data`: times (frames,) s and name -> (frames,)."""
+    codes = np.frombuffer(base64.b64decode(data["values"]), dtype="<u2")
+    v = codes.reshape(data["frames"], len(data["channels"])) * np.asarray(
+        data["scale"]
+    ) + np.asarray(data["lo"])
+    t = data["t0"] + data["dt"] * np.arange(data["frames"])
+    return t, {k: v[:, j] for j, k in enumerate(data["channels"])}
+
+
+def _errors(frame: pd.DataFrame) -> dict[str, np.ndarray]:
+    p = frame[["payload_x", "payload_y", "payload_z"]].to_numpy()
+    r = frame[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
+    q = frame[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy()
+    qr = frame[["payload_ref_qx", "payload_ref_qy", "payload_ref_qz", "payload_ref_qw"]].to_numpy()
+    ang = (Rotation.from_quat(q) * Rotation.from_quat(qr).inv()).magnitude()
+    return {"position_error": np.linalg.norm(p - r, axis=1), "orientation_error": ang}
+
+
+def _robot_count(columns) -> int:
+    return sum(1 for c in columns if c.startswith("tension"))
+
+
+def _load_team(spec: str | None, base: Path, n: int, where: str) -> Team:
+    if spec is None:
+        team = paper_team()
+    else:
+        path = Path(spec)
+        if not path.is_file() and (base / path).is_file():
+            path = base / path
+        team = load_team(str(path))
+    if team.n != n:
+        raise AerotowError(f"{where}: team has {team.n} robots but the log has {n}")
+    return team
+
+
+def _require(frame: pd.DataFrame, names: list[str], where: Path) -> None:
+    missing = [c for c in names if c not in frame.columns]
+    if missing:
+        raise AerotowError(f"{where}: column {missing[0]} is missing ({len(missing)} missing)")
+
+
+def _read_parquet(path: Path) -> pd.DataFrame:
+    try:
+        return pq.read_table(path).to_pandas()
+    except Exception as err:  # pyarrow raises several types for unreadable files
+        raise AerotowError(f"{path}: not a readable Parquet file ({err})") from None
+
+
+def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
+    """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present)."""
+    from aerotow.report.timeline import events, phases, run_scenario
+
+    run_dir = Path(run_dir)
+    frame = _read_parquet(run_dir / "log.parquet")
+    n = _robot_count(frame.columns)
+    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    for i in range(n):
+        need += [f"robot{i}_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+        need += [f"tension{i}", f"taut{i}"]
+    _require(frame, need, run_dir / "log.parquet")
+    summary = {}
+    if (run_dir / "summary.json").is_file():
+        summary = json.loads((run_dir / "summary.json").read_text())
+    sc = run_scenario(run_dir, summary)
+    team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
+    cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
+    has_ref = all(
+        f"payload_ref_{a}" in frame.columns for a in ("x", "y", "z", "qw", "qx", "qy", "qz")
+    )
+    if has_ref:
+        for a in ("x", "y", "z", "qw", "qx", "qy", "qz"):
+            cols[f"payload_ref_{a}"] = frame[f"payload_ref_{a}"].to_numpy(dtype=float)
+        cols.update(_errors(frame))
+    ph = [] if sc is None else [p.__dict__ for p in phases(sc)]
+    ev = [{k: v for k, v in e.__dict__.items() if v is not None} for e in events(sc, summary)]
+    name = sc.name if sc is not None else str(summary.get("scenario", run_dir.name))
+    return replay_data(
+        frame["t"].to_numpy(dtype=float),
+        cols,
+        Geometry.of(team),
+        kind="run",
+        title=f"{name} ({run_dir.name})",
+        phases=ph,
+        events=ev,
+        budget=budget,
+    )
+
+
+def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
+    """The replay data of a plan folder (plan.parquet, plan.json: room, obstacles, radius, team)."""
+    plan_dir = Path(plan_dir)
+    frame = _read_parquet(plan_dir / "plan.parquet")
+    meta = {}
+    if (plan_dir / "plan.json").is_file():
+        meta = json.loads((plan_dir / "plan.json").read_text())
+    n = _robot_count(frame.columns)
+    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    for i in range(n):
+        need += [f"robot{i}_{a}" for a in ("x", "y", "z")] + [f"tension{i}"]
+    _require(frame, need, plan_dir / "plan.parquet")
+    team = _load_team(meta.get("team"), plan_dir, n, str(plan_dir / "plan.json"))
+    geo = Geometry.of(team)
+    radius = meta.get("radius", meta.get("robot_radius"))
+    if radius is not None:
+        geo = Geometry(
+            geo.attachments, geo.outline, np.broadcast_to(np.asarray(radius, float), (n,))
+        )
+    cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
+    for i in range(n):
+        cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
+    room = meta.get("room")
+    obstacles = [
+        {"center": list(map(float, o["center"])), "size": list(map(float, o["size"]))}
+        for o in meta.get("obstacles", [])
+    ]
+    return replay_data(
+        frame["t"].to_numpy(dtype=float),
+        cols,
+        geo,
+        kind="plan",
+        title=f"plan ({plan_dir.name})",
+        room=None if room is None else {"min": room["min"], "max": room["max"]},
+        obstacles=obstacles,
+        budget=budget,
+    )
+
+
+def folder_kind(folder: str | Path) -> str:
+    """'run' (log.parquet), 'plan' (plan.parquet) or 'campaign' (results.parquet)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise AerotowError(f"DIR = {folder}: not a folder")
+    for name, kind in (
+        ("log.parquet", "run"),
+        ("plan.parquet", "plan"),
+        ("results.parquet", "campaign"),
+    ):
+        if (folder / name).is_file():
+            return kind
+    raise AerotowError(
+        f"DIR = {folder}: holds no log.parquet (run), plan.parquet (plan) or results.parquet (campaign)"
+    )
+
+
+def replay_data_of(folder: str | Path, budget: int = DATA_BUDGET) -> dict:
+    """The replay data of a run or plan folder."""
+    kind = folder_kind(folder)
+    if kind == "campaign":
+        raise AerotowError(f"DIR = {folder}: a campaign has no single motion to replay")
+    return run_data(folder, budget) if kind == "run" else plan_data(folder, budget)
+
+
+_STYLE = """
+html, body { margin: 0; height: 100%; font: 13px system-ui, sans-serif; color: #222; }
+#replay { position: relative; width: 100%; height: 100%; display: flex; flex-direction: column; }
+#replay .viewport { position: relative; flex: 1; min-height: 0; overflow: hidden; }
+#replay canvas { display: block; }
+#replay .overlay { position: absolute; left: 8px; top: 8px; background: rgba(255,255,255,.85);
+  padding: 6px 8px; border-radius: 4px; line-height: 1.4; pointer-events: none; font-size: 12px; }
+#replay .title { position: absolute; right: 8px; top: 8px; background: rgba(255,255,255,.85);
+  padding: 4px 8px; border-radius: 4px; font-size: 12px; pointer-events: none; }
+#replay .controls { display: flex; gap: 6px; align-items: center; padding: 4px 8px; background: #e8ecf0; }
+#replay .track { position: relative; flex: 1; }
+#replay .slider { width: 100%; margin: 0; }
+#replay .marks { position: relative; height: 10px; }
+#replay .marks div { position: absolute; top: 0; height: 10px; }
+#replay .phase { opacity: .35; }
+#replay .phase.hold { background: #3a8; } #replay .phase.move { background: #8ad; }
+#replay .phase.take-off, #replay .phase.set-down, #replay .phase.landing { background: #cb8; }
+#replay .mark { width: 3px; cursor: pointer; }
+#replay .mark.fault { background: #d22; } #replay .mark.push { background: #a3c; }
+#replay .mark.snap { background: #f90; width: 2px; }
+#replay .cbar { display: inline-block; width: 60px; height: 8px; vertical-align: middle;
+  background: linear-gradient(to right, hsl(238,90%,45%), hsl(119,90%,45%), hsl(0,90%,45%)); }
+"""
+
+_BODY = """<div id="replay">
+<div class="viewport"><div class="overlay"></div><div class="title">{title}</div></div>
+<div class="controls"><button class="play">play</button>
+<div class="track"><input class="slider" type="range"><div class="marks"></div></div>
+<select class="speed" title="speed"></select><select class="camera" title="camera"></select></div>
+</div>"""
+
+
+def _json_for_script(data: dict) -> str:
+    # inside <script> nothing may close the element: escape "</" (and "<!--")
+    return json.dumps(data, separators=(",", ":")).replace("</", "<\\/").replace("<!--", "<\\!--")
+
+
+def replay_html(data: dict) -> str:
+    """One self-contained page: the viewer, the data, no external resource."""
+    script = viewer_script()
+    if "</script" in script.lower():  # the bundle must not end its own element
+        raise AerotowError("assets/replay.min.js contains '</script': rebuild it")
+    title = html.escape(data["title"])
+    return (
+        "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<title>aerotow replay: {title}</title><style>{_STYLE}</style></head><body>"
+        + _BODY.format(title=title)
+        + f"<script id='aerotow-data' type='application/json'>{_json_for_script(data)}</script>"
+        + f"<script>{script}</script></body></html>\n"
+    )
+
+
+def write_replay(folder: str | Path, out: str | Path | None = None) -> Path:
+    """Write FOLDER/replay.html (or ``out``) for a run or plan folder; returns the path."""
+    folder = Path(folder)
+    page = replay_html(replay_data_of(folder))
+    target = Path(out) if out is not None else folder / "replay.html"
+    return atomic_write(target, lambda f: f.write(page.encode("utf-8")))

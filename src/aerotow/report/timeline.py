@@ -1,0 +1,105 @@
+"""What happens when in a run: its phases (from the scenario's schedule) and its events (faults,
+pushes from the scenario; snaps and recoveries from the summary), for the replay and run.png."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from aerotow.sim.scenario import Scenario, builtin_names, load_scenario, scenario_from_dict
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One stretch of the schedule: kind in {take-off, move, hold, set-down, landing}; t0, t1 in s."""
+
+    t0: float
+    t1: float
+    kind: str
+    label: str
+
+
+@dataclass(frozen=True)
+class Event:
+    """A mark on the timeline: kind in {fault, push, snap}; t (s), t_end (s) for spans, a label."""
+
+    t: float
+    kind: str
+    label: str
+    t_end: float | None = None
+
+
+def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
+    """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
+    built-in scenario named in summary['scenario'] (None when neither is available)."""
+    run_dir = Path(run_dir)
+    f = run_dir / "scenario.yaml"
+    if f.is_file():
+        return scenario_from_dict(yaml.safe_load(f.read_text()), str(f))
+    if summary is None and (run_dir / "summary.json").is_file():
+        summary = json.loads((run_dir / "summary.json").read_text())
+    name = (summary or {}).get("scenario")
+    if isinstance(name, dict):
+        return scenario_from_dict(name, "summary.json: scenario")
+    if isinstance(name, str) and name in builtin_names():
+        return load_scenario(name)
+    return None
+
+
+def phases(sc: Scenario) -> list[Phase]:
+    """The schedule's segments named: take-off before the first hold, moves and holds, then set-down
+    (lowering the payload, releasing the cables) and landing (descent, motors off)."""
+    from aerotow.sim.runner import setup
+
+    segs = setup(sc).schedule.segments
+    first_hold = next((k for k, s in enumerate(segs) if s.hold >= 0), len(segs))
+    last_hold = max((k for k, s in enumerate(segs) if s.hold >= 0), default=-1)
+    out = []
+    for k, s in enumerate(segs):
+        if s.hold >= 0:
+            kind, label = "hold", f"hold {s.hold}"
+        elif k < first_hold:
+            kind, label = "take-off", "take-off"
+        elif k > last_hold:
+            landing_k = k - last_hold - 1
+            kind = "set-down" if landing_k < 2 else "landing"
+            label = kind
+        else:
+            kind, label = "move", f"move to pose {segs[k + 1].hold if k + 1 < len(segs) else ''}"
+        t1 = min(s.t1, sc.duration)
+        if s.t0 < t1:
+            out.append(Phase(float(s.t0), float(t1), kind, label))
+    # merge neighbours of the same kind (take-off and set-down are two segments each)
+    merged: list[Phase] = []
+    for p in out:
+        if merged and merged[-1].kind == p.kind and p.kind in ("take-off", "set-down", "landing"):
+            merged[-1] = Phase(merged[-1].t0, p.t1, p.kind, p.label)
+        else:
+            merged.append(p)
+    return merged
+
+
+def events(sc: Scenario | None, summary: dict | None) -> list[Event]:
+    """Faults and pushes of the scenario, snaps of the summary, sorted by time."""
+    out: list[Event] = []
+    if sc is not None:
+        for f in sc.faults:
+            out.append(
+                Event(f.start, "fault", f"fault: robot {f.robot} thrust x{f.thrust_scale:g}", f.end)
+            )
+        for d in sc.disturbances:
+            force = ", ".join(f"{v:g}" for v in d.force)
+            out.append(
+                Event(
+                    d.time,
+                    "push",
+                    f"push ({force}) N for {d.duration:g} s on the payload",
+                    d.time + d.duration,
+                )
+            )
+    for s in (summary or {}).get("snaps", []):
+        out.append(Event(float(s["t"]), "snap", f"snap: cable {', '.join(map(str, s['cables']))}"))
+    return sorted(out, key=lambda e: e.t)
