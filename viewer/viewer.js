@@ -24,6 +24,10 @@ function decode(data) {
   return out;
 }
 
+function escapeHtml(s) {
+  return String(s).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
+}
+
 function params() {
   const p = new URLSearchParams(window.location.search);
   const num = (k) => (p.has(k) && Number.isFinite(parseFloat(p.get(k))) ? parseFloat(p.get(k)) : null);
@@ -245,6 +249,7 @@ function main() {
   const speedSel = root.querySelector(".speed");
   const camSel = root.querySelector(".camera");
   const overlay = root.querySelector(".overlay");
+  const status = root.querySelector(".title");
   for (const s of SPEEDS) speedSel.add(new Option(`${s}x`, String(s), false, s === S.speed));
   for (const c of CAMERAS) camSel.add(new Option(c, c, false, c === S.camera));
   const marks = root.querySelector(".marks");
@@ -338,12 +343,10 @@ function main() {
       err = `<br>payload error ${(1000 * value("position_error", f0, f1, a)).toFixed(1)} mm, ${((180 / Math.PI) * value("orientation_error", f0, f1, a)).toFixed(2)} deg`;
     }
     const ph = currentPhase(S.t);
-    overlay.innerHTML =
-      `<b>t = ${S.t.toFixed(2)} s</b> / ${tEnd.toFixed(2)} s${ph ? ` &middot; ${ph}` : ""}<br>` +
-      rows.join("<br>") +
-      err +
-      `<br>cable colour: 0 N <span class="cbar"></span> ${D.tension_scale.toFixed(2)} N, dashed: slack` +
-      `<br><span class="fps">${S.fps.toFixed(0)} fps</span>${soft ? " (software WebGL)" : ""}`;
+    overlay.innerHTML = `<b>t = ${S.t.toFixed(2)} s</b> / ${tEnd.toFixed(2)} s${ph ? ` &middot; ${ph}` : ""}<br>` + rows.join("<br>") + err;
+    status.innerHTML =
+      `${escapeHtml(D.title)}<br>cable colour: 0 N <span class="cbar"></span> ${D.tension_scale.toFixed(2)} N; dashed: slack<br>` +
+      `<span class="fps">${S.playing ? `${S.fps.toFixed(0)} fps` : "paused"}</span>${soft ? " (software WebGL)" : ""}`;
     slider.value = String(S.t);
   }
 

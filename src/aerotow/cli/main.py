@@ -586,6 +586,12 @@ def demo(
     run_demo(out, grid, console)
 
 
+# the 3D replay and HTML reports (aerotow/cli/replay_cmd.py)
+from aerotow.cli import replay_cmd  # noqa: E402
+
+replay_cmd.register(app)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
     cmd = typer.main.get_command(app)

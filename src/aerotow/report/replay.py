@@ -301,9 +301,10 @@ html, body { margin: 0; height: 100%; font: 13px system-ui, sans-serif; color: #
 #replay .viewport { position: relative; flex: 1; min-height: 0; overflow: hidden; }
 #replay canvas { display: block; }
 #replay .overlay { position: absolute; left: 8px; top: 8px; background: rgba(255,255,255,.85);
-  padding: 6px 8px; border-radius: 4px; line-height: 1.4; pointer-events: none; font-size: 12px; }
+  padding: 4px 6px; border-radius: 4px; line-height: 1.3; pointer-events: none; font-size: 11px; }
 #replay .title { position: absolute; right: 8px; top: 8px; background: rgba(255,255,255,.85);
-  padding: 4px 8px; border-radius: 4px; font-size: 12px; pointer-events: none; }
+  padding: 4px 6px; border-radius: 4px; font-size: 11px; pointer-events: none;
+  text-align: right; line-height: 1.3; }
 #replay .controls { display: flex; gap: 6px; align-items: center; padding: 4px 8px; background: #e8ecf0; }
 #replay .track { position: relative; flex: 1; }
 #replay .slider { width: 100%; margin: 0; }
@@ -320,7 +321,7 @@ html, body { margin: 0; height: 100%; font: 13px system-ui, sans-serif; color: #
 """
 
 _BODY = """<div id="replay">
-<div class="viewport"><div class="overlay"></div><div class="title">{title}</div></div>
+<div class="viewport"><div class="overlay"></div><div class="title"></div></div>
 <div class="controls"><button class="play">play</button>
 <div class="track"><input class="slider" type="range"><div class="marks"></div></div>
 <select class="speed" title="speed"></select><select class="camera" title="camera"></select></div>
@@ -342,7 +343,7 @@ def replay_html(data: dict) -> str:
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<meta name='viewport' content='width=device-width, initial-scale=1'>"
         f"<title>aerotow replay: {title}</title><style>{_STYLE}</style></head><body>"
-        + _BODY.format(title=title)
+        + _BODY
         + f"<script id='aerotow-data' type='application/json'>{_json_for_script(data)}</script>"
         + f"<script>{script}</script></body></html>\n"
     )
