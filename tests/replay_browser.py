@@ -90,10 +90,15 @@ def project(matrices: dict, points: np.ndarray) -> np.ndarray:
 
 
 def hue_share(
-    img: np.ndarray, xy: np.ndarray, hue_deg: float, radius: int = 3, tol: float = 18.0
+    img: np.ndarray,
+    xy: np.ndarray,
+    hue_deg: float,
+    radius: int = 3,
+    tol: float = 18.0,
+    min_saturation: float = 0.3,
 ) -> float:
     """Share of the pixels in a (2 radius + 1)^2 window at xy whose hue is within tol degrees of
-    hue_deg and whose saturation is above 0.3 (coloured, not the grey floor or background)."""
+    hue_deg and whose saturation is above min_saturation (coloured, not the grey floor or background)."""
     x, y = int(np.rint(xy[0])), int(np.rint(xy[1]))
     win = img[max(y - radius, 0) : y + radius + 1, max(x - radius, 0) : x + radius + 1].reshape(
         -1, 3
@@ -102,5 +107,5 @@ def hue_share(
     for r, g, b in win / 255.0:
         h, s, _ = colorsys.rgb_to_hsv(r, g, b)
         d = abs(360 * h - hue_deg)
-        hits += s > 0.3 and min(d, 360 - d) < tol
+        hits += s > min_saturation and min(d, 360 - d) < tol
     return hits / max(len(win), 1)

@@ -159,7 +159,7 @@ function main() {
   for (const ob of D.obstacles || []) {
     const m = new THREE.Mesh(
       new THREE.BoxGeometry(...ob.size),
-      new THREE.MeshLambertMaterial({ color: 0xb05050, transparent: true, opacity: 0.45 }),
+      new THREE.MeshLambertMaterial({ color: 0xc04040, transparent: true, opacity: 0.7 }),
     );
     m.position.set(...ob.center);
     scene.add(m);
@@ -345,7 +345,7 @@ function main() {
     const ph = currentPhase(S.t);
     overlay.innerHTML = `<b>t = ${S.t.toFixed(2)} s</b> / ${tEnd.toFixed(2)} s${ph ? ` &middot; ${ph}` : ""}<br>` + rows.join("<br>") + err;
     status.innerHTML =
-      `${escapeHtml(D.title)}<br>cable colour: 0 N <span class="cbar"></span> ${D.tension_scale.toFixed(2)} N; dashed: slack<br>` +
+      `${escapeHtml(D.title)}<br>cable colour: 0 N <span class="cbar"></span> ${D.tension_scale.toFixed(2)} N (m g); dashed: slack<br>` +
       `<span class="fps">${S.playing ? `${S.fps.toFixed(0)} fps` : "paused"}</span>${soft ? " (software WebGL)" : ""}`;
     slider.value = String(S.t);
   }

@@ -92,13 +92,18 @@ def replay_data(
     t: (k,) s, increasing; columns: name -> (k,) values in the log's names (payload_x..z,
     payload_qw..qz, robot{i}_x..z, optionally robot{i}_qw..qz, tension{i} (N), taut{i},
     payload_ref_*, position_error (m), orientation_error (rad)). The motion is put on a uniform grid
-    at the log's median step, then decimated by a whole factor until the data fits ``budget`` bytes.
+    at the input's finest step (at most 200 Hz), then decimated by a whole factor until the data fits ``budget`` bytes.
     """
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
         raise AerotowError("replay: t must hold at least two increasing times")
     names = list(columns)
-    dt = float(np.median(np.diff(t)))
+    # the finest step of the input (a time-scaled plan is sampled unevenly), at most 200 Hz; the
+    # budget below decimates what does not fit
+    steps = np.diff(t)
+    dt = max(float(steps.min()), 0.005)
+    if np.allclose(steps, np.median(steps), rtol=1e-6, atol=1e-9):
+        dt = float(np.median(steps))
     step = 1
     while True:
         frames = int(np.floor((t[-1] - t[0]) / (dt * step) + 1e-9)) + 1
@@ -224,6 +229,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         cols,
         Geometry.of(team),
         kind="run",
+        tension_scale=team.weight,
         title=f"{name} ({run_dir.name})",
         phases=ph,
         events=ev,
@@ -263,6 +269,7 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         cols,
         geo,
         kind="plan",
+        tension_scale=team.weight,
         title=f"plan ({plan_dir.name})",
         room=None if room is None else {"min": room["min"], "max": room["max"]},
         obstacles=obstacles,
