@@ -325,6 +325,7 @@ def test_demo_writes_everything(capsys, tmp_path):
         "fig4b.png",
         "fig9a.png",
         "pose-sequence",
+        "report.html",
         "summary.json",
         "table1.md",
         "workspace_fig9a.npz",
@@ -334,6 +335,8 @@ def test_demo_writes_everything(capsys, tmp_path):
         "run.png",
         "summary.json",
     ]
+    report = (tmp_path / "report.html").read_text()
+    assert report.count("<iframe class='replay'") == 1 and "fig9a.png" in report
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
     direct = summary["direct"]["configs"]

@@ -140,6 +140,10 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     files.append(
         atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
     )
+    # one page with everything above, the pose sequence's 3D replay included
+    from aerotow.report.html import write_report
+
+    files.append(write_report(out, title="aerotow demo: the paper reproduced and checked"))
     console.print(
         f"Fig. 9(a) map: {100 * fig9.valid_fraction:.2f}% of {fig9.points:,} points valid "
         f"({fig9.seconds * 1e3:.1f} ms)"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,76 @@ def _euler(q: np.ndarray) -> np.ndarray:
     return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_euler("ZYX")[:, ::-1]
 
 
-def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
-    """Payload pose against its command, payload errors, robot control errors and tensions."""
+#: Face colours of the phases drawn behind every panel of run.png.
+PHASE_COLORS = {
+    "take-off": "#e8d9b0",
+    "move": "#cfe0f2",
+    "hold": "#d4eedd",
+    "set-down": "#ead0c0",
+    "landing": "#e0d0e8",
+}
+EVENT_COLORS = {"fault": "#d62728", "push": "#9467bd"}
+
+
+def _spectrum_panel(ax, time: np.ndarray, pos: np.ndarray, quat: np.ndarray, summary: dict) -> None:
+    """The swing's spectrum (robots held): Hann-windowed amplitude spectra of the payload's position
+    and rotation vector about their means, with the frequencies the stability analysis predicts."""
+    dt = float(np.median(np.diff(time)))
+    rot = Rotation.from_quat(quat[:, [1, 2, 3, 0]])
+    rv = (rot * Rotation.from_quat(quat[len(quat) // 2, [1, 2, 3, 0]]).inv()).as_rotvec()
+    nfft = 8 * len(time)
+    freq = np.fft.rfftfreq(nfft, dt)
+    keep = (freq > 0) & (freq <= 3.0)
+    window = np.hanning(len(time))
+    for k, (series, name) in enumerate(
+        [(pos[:, j], f"{a} (m)") for j, a in enumerate("xyz")]
+        + [(rv[:, j], f"rot {a} (rad)") for j, a in enumerate("xyz")]
+    ):
+        spec = np.abs(np.fft.rfft((series - series.mean()) * window, nfft)) * 2 / window.sum()
+        ax.semilogy(
+            freq[keep], np.maximum(spec[keep], 1e-9), lw=0.9, label=name, ls="-" if k < 3 else ":"
+        )
+    nf = summary.get("natural_frequencies_hz") or {}
+    for j, f in enumerate(nf.get("predicted", [])):
+        ax.axvline(f, color="black", ls="--", lw=0.8, label="predicted" if j == 0 else None)
+    for j, f in enumerate(nf.get("measured", [])):
+        ax.axvline(f, color="#d62728", ls=":", lw=1.0, label="measured peak" if j == 0 else None)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("swing amplitude spectrum")
+    ax.set_title("robots held: spectrum of the swing", fontsize=9)
+    ax.legend(fontsize=7, ncol=3)
+
+
+def _title(title: str, sc, summary: dict) -> str:
+    if sc is None:
+        return title or "simulated run (dashed: commanded)"
+    mode = "payload-aware" if sc.control.payload_aware.enabled else "configuration-only (paper)"
+    seed = summary.get("seed", sc.seed)
+    return f"{title or sc.name + ' (dashed: commanded)'}\n{mode} control, seed {seed}"
+
+
+def plot_run(
+    log_path: str | Path,
+    path: str | Path,
+    title: str = "",
+    scenario=None,
+    summary: dict | None = None,
+) -> Path:
+    """Payload pose against its command, payload errors, robot control errors and tensions.
+
+    Phases (take-off, moves, holds, set-down, landing) shade every panel and faults and pushes are
+    vertical lines, from ``scenario`` (default: the run folder's scenario.yaml, else the built-in
+    scenario its summary names); the tension axis spans the hold tensions, with the snaps marked
+    (their peaks named when clipped). With the robots held the robot-error panel, flat there, shows
+    the spectrum of the swing against the predicted natural frequencies instead.
+    """
+    from aerotow.report.timeline import events, phases, run_scenario
+
+    log_path = Path(log_path)
+    if summary is None:
+        f = log_path.parent / "summary.json"
+        summary = json.loads(f.read_text()) if f.is_file() else {}
+    sc = scenario if scenario is not None else run_scenario(log_path.parent, summary)
     t = pq.read_table(log_path).to_pandas()
     n = sum(1 for c in t.columns if c.startswith("tension"))
     time = t.t.to_numpy()
@@ -50,19 +119,89 @@ def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     ).magnitude()
     axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
     axes[1, 1].set_ylabel("payload orientation error (rad)")
+    held = (sc is not None and sc.robots_fixed) or all(
+        np.ptp(t[f"robot{i}_{a}"].to_numpy()) < 1e-9 for i in range(n) for a in "xyz"
+    )
+    tension = np.stack([t[f"tension{i}"].to_numpy() for i in range(n)], axis=1)
     for i in range(n):
-        q = t[[f"robot{i}_x", f"robot{i}_y", f"robot{i}_z"]].to_numpy()
-        qr = t[[f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z"]].to_numpy()
-        axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
-        axes[2, 1].plot(time, t[f"tension{i}"], lw=1.0, label=f"cable {i}")
-    axes[2, 0].set_ylabel("robot control error (m)")
-    axes[2, 0].legend(fontsize=8)
+        if not held:
+            q = t[[f"robot{i}_x", f"robot{i}_y", f"robot{i}_z"]].to_numpy()
+            qr = t[[f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z"]].to_numpy()
+            axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
+        axes[2, 1].plot(time, tension[:, i], lw=1.0, label=f"cable {i}")
+    if held:
+        axes[2, 0].remove()
+        axes[1, 0].tick_params(labelbottom=True)
+        axes[1, 0].set_xlabel("t (s)")
+        spec_ax = fig.add_subplot(3, 2, 5)
+        quat = t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
+        _spectrum_panel(spec_ax, time, pos, quat, summary)
+    else:
+        axes[2, 0].set_ylabel("robot control error (m)")
+        axes[2, 0].legend(fontsize=8)
+        axes[2, 0].set_xlabel("t (s)")
+    ph = phases(sc) if sc is not None else []
+    # the tension axis: the range held in the holds (snaps would squash it), snaps marked on top
+    in_hold = np.zeros(len(time), bool)
+    for p in ph:
+        if p.kind == "hold":
+            in_hold |= (time >= p.t0) & (time < p.t1)
+    ref = tension[in_hold] if in_hold.any() else tension
+    top = 1.35 * float(np.max(ref)) if ref.size else 1.0
+    axes[2, 1].set_ylim(0.0, max(top, 1e-3))
+    snaps = summary.get("snaps", [])
+    if snaps:
+        ts = np.array([s["t"] for s in snaps])
+        axes[2, 1].plot(ts, np.full(len(ts), 0.97 * top), "v", color="#ff7f0e", ms=5, label="snap")
+        peak = float(tension.max())
+        if peak > top:
+            axes[2, 1].text(
+                0.01,
+                0.9,
+                f"snap peaks up to {peak:.2f} N (clipped)",
+                fontsize=7,
+                transform=axes[2, 1].transAxes,
+            )
     axes[2, 1].set_ylabel("tension (N)")
-    axes[2, 1].legend(fontsize=8)
-    for ax in axes[2]:
-        ax.set_xlabel("t (s)")
-    for ax in axes.ravel():
+    axes[2, 1].legend(fontsize=8, ncol=2)
+    axes[2, 1].set_xlabel("t (s)")
+    time_axes = [ax for ax in axes.ravel() if ax.figure is fig and ax.get_subplotspec() is not None]
+    if held:
+        time_axes = [ax for ax in time_axes if ax is not axes[2, 0]]
+    for ax in time_axes:
         ax.grid(alpha=0.3)
-    fig.suptitle(title or "simulated run (dashed: commanded)", fontsize=11)
+        for p in ph:
+            ax.axvspan(
+                p.t0, p.t1, color=PHASE_COLORS.get(p.kind, "#eeeeee"), alpha=0.5, lw=0, zorder=0
+            )
+        for e in events(sc, None):
+            ax.axvline(e.t, color=EVENT_COLORS.get(e.kind, "grey"), lw=1.0, ls="--", zorder=1)
+    # phase names along the top panel (each kind once where it first appears, holds numbered)
+    ax0 = axes[0, 0]
+    for p in ph:
+        if p.t1 - p.t0 > 0.03 * (time[-1] - time[0]):
+            label = p.label.replace("move to pose ", "move ")
+            ax0.text(
+                (p.t0 + p.t1) / 2,
+                1.01,
+                label,
+                transform=ax0.get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=6,
+                rotation=90 if p.t1 - p.t0 < 6 else 0,
+            )
+    for e in events(sc, None):
+        axes[0, 1].text(
+            e.t,
+            1.01,
+            e.kind,
+            transform=axes[0, 1].get_xaxis_transform(),
+            color=EVENT_COLORS[e.kind],
+            ha="center",
+            va="bottom",
+            fontsize=7,
+        )
+    fig.suptitle(_title(title, sc, summary), fontsize=11)
     fig.tight_layout()
     return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
