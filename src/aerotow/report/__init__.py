@@ -1,7 +1,8 @@
-"""Report layer: figures and tables from statics results (matplotlib, no pyplot state)."""
+"""Report layer: figures and tables (matplotlib, no pyplot state), the 3D replay (replay.py) and the
+HTML reports (html.py)."""
 
 from aerotow.report.direct_figures import plot_equilibria, table_markdown, table_rows
-from aerotow.report.run_figures import plot_run
+from aerotow.report.run_figures import plot_run, run_figure, swing_spectrum
 from aerotow.report.workspace_figures import boundary_points, plot_workspace
 
 __all__ = [
@@ -9,6 +10,8 @@ __all__ = [
     "plot_equilibria",
     "plot_run",
     "plot_workspace",
+    "run_figure",
+    "swing_spectrum",
     "table_markdown",
     "table_rows",
 ]

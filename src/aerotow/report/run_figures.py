@@ -29,24 +29,33 @@ PHASE_COLORS = {
 EVENT_COLORS = {"fault": "#d62728", "push": "#9467bd"}
 
 
-def _spectrum_panel(ax, time: np.ndarray, pos: np.ndarray, quat: np.ndarray, summary: dict) -> None:
-    """The swing's spectrum (robots held): Hann-windowed amplitude spectra of the payload's position
-    and rotation vector about their means, with the frequencies the stability analysis predicts."""
+def swing_spectrum(
+    time: np.ndarray, pos: np.ndarray, quat_wxyz: np.ndarray, f_max: float = 3.0
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Hann-windowed amplitude spectra of the payload's position (m) and rotation vector (rad, about
+    the mid-run attitude), each about its mean. time: (k,) s, evenly spaced; pos: (k, 3) m;
+    quat_wxyz: (k, 4). Returns frequencies (f,) Hz in (0, f_max] and name -> (f,) amplitudes."""
     dt = float(np.median(np.diff(time)))
-    rot = Rotation.from_quat(quat[:, [1, 2, 3, 0]])
-    rv = (rot * Rotation.from_quat(quat[len(quat) // 2, [1, 2, 3, 0]]).inv()).as_rotvec()
+    rot = Rotation.from_quat(quat_wxyz[:, [1, 2, 3, 0]])
+    rv = (rot * Rotation.from_quat(quat_wxyz[len(quat_wxyz) // 2, [1, 2, 3, 0]]).inv()).as_rotvec()
     nfft = 8 * len(time)
     freq = np.fft.rfftfreq(nfft, dt)
-    keep = (freq > 0) & (freq <= 3.0)
+    keep = (freq > 0) & (freq <= f_max)
     window = np.hanning(len(time))
-    for k, (series, name) in enumerate(
-        [(pos[:, j], f"{a} (m)") for j, a in enumerate("xyz")]
-        + [(rv[:, j], f"rot {a} (rad)") for j, a in enumerate("xyz")]
-    ):
+    spectra = {}
+    for series, name in [(pos[:, j], f"{a} (m)") for j, a in enumerate("xyz")] + [
+        (rv[:, j], f"rot {a} (rad)") for j, a in enumerate("xyz")
+    ]:
         spec = np.abs(np.fft.rfft((series - series.mean()) * window, nfft)) * 2 / window.sum()
-        ax.semilogy(
-            freq[keep], np.maximum(spec[keep], 1e-9), lw=0.9, label=name, ls="-" if k < 3 else ":"
-        )
+        spectra[name] = spec[keep]
+    return freq[keep], spectra
+
+
+def _spectrum_panel(ax, time: np.ndarray, pos: np.ndarray, quat: np.ndarray, summary: dict) -> None:
+    """The swing's spectrum (robots held) with the frequencies the stability analysis predicts."""
+    freq, spectra = swing_spectrum(time, pos, quat)
+    for k, (name, spec) in enumerate(spectra.items()):
+        ax.semilogy(freq, np.maximum(spec, 1e-9), lw=0.9, label=name, ls="-" if k < 3 else ":")
     nf = summary.get("natural_frequencies_hz") or {}
     for j, f in enumerate(nf.get("predicted", [])):
         ax.axvline(f, color="black", ls="--", lw=0.8, label="predicted" if j == 0 else None)
@@ -73,6 +82,17 @@ def plot_run(
     scenario=None,
     summary: dict | None = None,
 ) -> Path:
+    """Write :func:`run_figure` of a run's log to ``path`` (PNG)."""
+    fig = run_figure(log_path, title, scenario, summary)
+    return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
+
+
+def run_figure(
+    log_path: str | Path,
+    title: str = "",
+    scenario=None,
+    summary: dict | None = None,
+) -> Figure:
     """Payload pose against its command, payload errors, robot control errors and tensions.
 
     Phases (take-off, moves, holds, set-down, landing) shade every panel and faults and pushes are
@@ -204,4 +224,4 @@ def plot_run(
         )
     fig.suptitle(_title(title, sc, summary), fontsize=11)
     fig.tight_layout()
-    return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
+    return fig

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from aerotow.io import atomic_write
 from aerotow.statics.workspace import WorkspaceMap
@@ -36,24 +37,48 @@ def boundary_points(wmap: WorkspaceMap, seed: int = 0, max_points: int = MAX_POI
     )
 
 
+def _pose_text(wmap: WorkspaceMap) -> str:
+    r = wmap.pose.position
+    roll, pitch, yaw = wmap.pose.euler()
+    return (
+        f"pose: C = ({r[0]:.3g}, {r[1]:.3g}, {r[2]:.3g}) m, roll {roll:.3g}, pitch {pitch:.3g}, "
+        f"yaw {yaw:.3g} rad"
+    )
+
+
+def _inner_ticks(lo: float, hi: float) -> np.ndarray:
+    """Round ticks strictly inside (lo, hi): a tick at an end sits on a corner of the 3-D box, where
+    the labels of two axes collide."""
+    ticks = MaxNLocator(nbins=4).tick_values(lo, hi)
+    span = hi - lo
+    return ticks[(ticks > lo + 0.08 * span) & (ticks < hi - 0.08 * span)]
+
+
 def plot_workspace(
     maps: Sequence[WorkspaceMap],
     path: str | Path,
     titles: Sequence[str] | None = None,
-    highlights: np.ndarray | None = None,
+    highlights: np.ndarray | Mapping[str, Sequence[float]] | None = None,
     suptitle: str | None = None,
 ) -> Path:
     """Draw one 3-D panel per map (valid region's boundary in (x_hat1, y_hat1, y_hat2)); write PNG.
 
-    highlights: optional (k, 3) normalized coordinates drawn as black points (Fig. 9(a)).
+    highlights: optional (k, 3) normalized coordinates drawn as labelled black points (Fig. 9(a)),
+    or a mapping label -> coordinates; the dots are numbered, with a key of labels and coordinates
+    below the panel. Each panel states
+    the payload pose of its map; a colour bar gives y_hat2, the colour of the boundary points.
     """
     n = len(maps)
-    fig = Figure(figsize=(5.2 * n, 5.0), dpi=110)
+    if highlights is not None and not isinstance(highlights, Mapping):
+        h = np.atleast_2d(np.asarray(highlights, dtype=float))
+        highlights = {f"({v[0]:+.2f}, {v[1]:+.2f}, {v[2]:+.2f})": v for v in h}
+    fig = Figure(figsize=(5.6 * n, 5.4), dpi=110)
     for p, wmap in enumerate(maps):
         ax = fig.add_subplot(1, n, p + 1, projection="3d")
         pts = boundary_points(wmap)
+        lo, hi = wmap.axes[0][0], wmap.axes[0][-1]
         if len(pts):
-            ax.scatter(
+            sc = ax.scatter(
                 pts[:, 0],
                 pts[:, 1],
                 pts[:, 2],
@@ -63,19 +88,37 @@ def plot_workspace(
                 alpha=0.6,
                 linewidths=0,
                 rasterized=True,
+                vmin=wmap.axes[2][0],
+                vmax=wmap.axes[2][-1],
             )
-        if highlights is not None:
-            h = np.atleast_2d(highlights)
-            ax.scatter(h[:, 0], h[:, 1], h[:, 2], c="black", s=40, depthshade=False)
-        lo, hi = wmap.axes[0][0], wmap.axes[0][-1]
-        for setter in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
-            setter(lo, hi)
+            cbar = fig.colorbar(sc, ax=ax, shrink=0.55, pad=0.12)
+            cbar.set_label(r"$\hat{y}_2$ (colour of the boundary)", fontsize=8)
+            cbar.ax.tick_params(labelsize=7)
+        if highlights:
+            # numbers on the dots (close dots would make long labels collide), the key below
+            key = []
+            for j, (label, v) in enumerate(highlights.items(), start=1):
+                v = np.asarray(v, dtype=float)
+                ax.scatter([v[0]], [v[1]], [v[2]], c="black", s=40, depthshade=False)
+                ax.text(v[0], v[1], v[2] + 0.05 * (hi - lo), str(j), fontsize=8, weight="bold")
+                coords = f"({v[0]:+.2f}, {v[1]:+.2f}, {v[2]:+.2f})"
+                key.append(f"{j}: {label}" + ("" if label == coords else f" {coords}"))
+            ax.text2D(0.0, -0.02, "\n".join(key), transform=ax.transAxes, fontsize=7, va="top")
+        for k, (setter, axis) in enumerate(
+            ((ax.set_xlim, ax.xaxis), (ax.set_ylim, ax.yaxis), (ax.set_zlim, ax.zaxis))
+        ):
+            a_lo, a_hi = wmap.axes[k][0], wmap.axes[k][-1]
+            setter(a_lo, a_hi)
+            axis.set_ticks(_inner_ticks(a_lo, a_hi))
+        ax.tick_params(labelsize=7, pad=1)
         ax.set_xlabel(r"$\hat{x}_1$")
         ax.set_ylabel(r"$\hat{y}_1$")
         ax.set_zlabel(r"$\hat{y}_2$")
         title = titles[p] if titles else ""
         ax.set_title(
-            f"{title}\nvalid {100 * wmap.valid_fraction:.2f}% of {wmap.points:,} points", fontsize=9
+            f"{title}\n{_pose_text(wmap)}\nvalid {100 * wmap.valid_fraction:.2f}% of "
+            f"{wmap.points:,} points",
+            fontsize=8,
         )
         ax.view_init(elev=22, azim=-58)
     if suptitle:

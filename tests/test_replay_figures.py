@@ -1,0 +1,95 @@
+"""run.png as a new user reads it: phases, events, mode and seed, the tension axis, and the swing's
+spectrum when the robots are held (checked against the stability analysis' frequencies)."""
+
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from matplotlib.patches import Polygon, Rectangle
+
+from aerotow.report import plot_run, run_figure, swing_spectrum
+from aerotow.report.timeline import phases
+from aerotow.sim.runner import run as run_scenario
+from aerotow.sim.scenario import Disturbance, Fault, load_scenario
+
+
+@pytest.fixture(scope="module")
+def pose_run(tmp_path_factory):
+    """25 s of the pose sequence (take-off, hold 0, move, hold 1) at seed 3, with a fault and a push."""
+    out = tmp_path_factory.mktemp("fig") / "pose"
+    sc = load_scenario("pose-sequence").model_copy(
+        update={
+            "seed": 3,
+            "duration": 25.0,
+            "faults": [Fault(robot=0, start=14.0, end=14.2, thrust_scale=0.3)],
+            "disturbances": [Disturbance(time=22.0, force=[2.0, 0.0, 0.0])],
+        }
+    )
+    run_scenario(sc, out, progress=False)
+    (out / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump(), sort_keys=False))
+    return sc, out
+
+
+def _spans(ax):
+    # axvspan gives a Rectangle (matplotlib >= 3.9) or a Polygon
+    return [p for p in ax.patches if isinstance(p, Rectangle | Polygon)]
+
+
+def test_run_figure_phases_events_and_tension_axis(pose_run):
+    sc, out = pose_run
+    summary = json.loads((out / "summary.json").read_text())
+    fig = run_figure(out / "log.parquet", "pose-sequence (dashed: commanded)")
+    assert "configuration-only" in fig._suptitle.get_text() and "seed 3" in fig._suptitle.get_text()
+    ph = phases(sc)
+    assert [p.kind for p in ph] == ["take-off", "hold", "move", "hold"]
+    time_axes = [ax for ax in fig.axes if ax.get_xlabel() in ("t (s)", "")]
+    assert len(time_axes) == 6
+    for ax in time_axes:
+        assert len(_spans(ax)) == len(ph)
+        xs = {
+            round(float(line.get_xdata()[0]), 6) for line in ax.lines if len(line.get_xdata()) == 2
+        }
+        assert {14.0, 22.0} <= xs  # the fault and the push
+    tension_ax = next(ax for ax in fig.axes if ax.get_ylabel() == "tension (N)")
+    log = pq.read_table(out / "log.parquet").to_pandas()
+    hold = np.zeros(len(log), bool)
+    for p in ph:
+        if p.kind == "hold":
+            hold |= (log.t >= p.t0) & (log.t < p.t1)
+    tensions = log[[f"tension{i}" for i in range(3)]].to_numpy()
+    top = tension_ax.get_ylim()[1]
+    # the axis spans every hold tension, the pick-up snaps go past it and are marked
+    assert tensions[hold].max() <= top < tensions.max()
+    marks = [line for line in tension_ax.lines if line.get_marker() == "v"]
+    assert len(marks) == 1 and len(marks[0].get_xdata()) == len(summary["snaps"])
+    assert plot_run(out / "log.parquet", out / "run.png").stat().st_size > 10_000
+
+
+def test_held_robots_show_the_swing_spectrum(tmp_path):
+    """With the robots held, the spectrum of the logged swing peaks at the natural frequencies the
+    stability analysis predicts (within the spectral resolution), and the figure shows it."""
+    out = tmp_path / "free"
+    res = run_scenario(load_scenario("free-oscillation"), out, progress=False)
+    predicted = np.array(res.summary["natural_frequencies_hz"]["predicted"])
+    log = pq.read_table(out / "log.parquet").to_pandas()
+    t = log.t.to_numpy()
+    pos = log[["payload_x", "payload_y", "payload_z"]].to_numpy()
+    quat = log[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
+    freq, spectra = swing_spectrum(t, pos, quat)
+    resolution = 1.0 / (t[-1] - t[0])
+    # the released offset (x and yaw) excites two modes: x's and yaw's spectra peak at one each
+    peaks = [freq[np.argmax(spectra[k])] for k in ("x (m)", "rot z (rad)")]
+    for f in peaks:
+        assert np.min(np.abs(predicted - f)) < 1.5 * resolution, (f, predicted)
+    fig = run_figure(out / "log.parquet")
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert "robot control error (m)" not in labels and "swing amplitude spectrum" in labels
+    spec_ax = fig.axes[labels.index("swing amplitude spectrum")]
+    drawn = sorted(
+        float(line.get_xdata()[0])
+        for line in spec_ax.lines
+        if line.get_linestyle() == "--" and len(line.get_xdata()) == 2
+    )
+    assert drawn == pytest.approx(sorted(predicted))
