@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import colorsys
 import io
+import os
 from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 CHROMIUM = "/usr/bin/chromium"
@@ -15,6 +17,12 @@ ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"
 
 
 def launch(playwright):
+    """Debian's chromium; without it the tests skip, except in CI (AEROTOW_REQUIRE_BROWSER=1)."""
+    if not Path(CHROMIUM).is_file():
+        message = f"{CHROMIUM} is missing: apt-get install chromium (.ci/run does)"
+        if os.environ.get("AEROTOW_REQUIRE_BROWSER"):
+            pytest.fail(message)
+        pytest.skip(message)
     return playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
 
 
