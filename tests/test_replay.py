@@ -227,3 +227,29 @@ def test_cli_replay_json_and_errors(capsys, run_dir, tmp_path):
     _, err = capsys.readouterr()
     assert code == 2 and "taut2" in err and err.count("\n") == 1
     assert not (bad / "replay.html").exists()
+
+
+def test_overlay_tensions_slack_and_errors(page, run_dir, log):
+    """The overlay's tensions, taut/slack states and payload errors are the log's at that moment
+    (errors recomputed here from the logged and commanded poses)."""
+    from scipy.spatial.transform import Rotation
+
+    taut = log[[f"taut{i}" for i in range(3)]].to_numpy() > 0.5
+    mixed = float(log.t[np.flatnonzero(taut.any(axis=1) & ~taut.all(axis=1))[0]])
+    slack = float(log.t[np.flatnonzero(~taut.any(axis=1))[50]])
+    for t in (slack, mixed, 31.15, 40.0):
+        page.open(run_dir / "replay.html", f"?t={t:.2f}&paused=1")
+        text = page.page.locator(".overlay").inner_text()
+        row = _at(log, round(t, 2))
+        for i in range(3):
+            m = re.search(rf"cable {i}: ([0-9.]+) N (taut|slack)", text)
+            assert m, text
+            assert float(m.group(1)) == pytest.approx(row[f"tension{i}"], abs=2e-3)
+            assert (m.group(2) == "taut") == bool(row[f"taut{i}"] > 0.5)
+        m = re.search(r"payload error ([0-9.]+) mm, ([0-9.]+) deg", text)
+        err = np.linalg.norm([row[f"payload_{a}"] - row[f"payload_ref_{a}"] for a in "xyz"])
+        q = Rotation.from_quat([row[f"payload_q{a}"] for a in "xyzw"])
+        qr = Rotation.from_quat([row[f"payload_ref_q{a}"] for a in "xyzw"])
+        ang = np.degrees((q * qr.inv()).magnitude())
+        assert float(m.group(1)) == pytest.approx(1e3 * err, abs=0.11)
+        assert float(m.group(2)) == pytest.approx(ang, abs=0.011)

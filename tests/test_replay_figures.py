@@ -93,3 +93,19 @@ def test_held_robots_show_the_swing_spectrum(tmp_path):
         if line.get_linestyle() == "--" and len(line.get_xdata()) == 2
     )
     assert drawn == pytest.approx(sorted(predicted))
+
+
+def test_scenario_of_a_run_folder(tmp_path):
+    """scenario.yaml first; else the built-in scenario the summary names, in the control mode that
+    aerotow.sim.experiments.with_mode put in the name (as the demo's runs are named)."""
+    from aerotow.report.timeline import run_scenario
+
+    assert run_scenario(tmp_path, {"scenario": "hover"}).name == "hover"
+    aware = run_scenario(tmp_path, {"scenario": "pose-sequence (payload aware)"})
+    assert aware.control.payload_aware.enabled and aware.plan == load_scenario("pose-sequence").plan
+    only = run_scenario(tmp_path, {"scenario": "lift-failure (configuration only)"})
+    assert not only.control.payload_aware.enabled and len(only.faults) == 1
+    assert run_scenario(tmp_path, {"scenario": "no-such (payload aware)"}) is None
+    sc = load_scenario("hover").model_copy(update={"seed": 7})
+    (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump()))
+    assert run_scenario(tmp_path, {"scenario": "pose-sequence"}).seed == 7

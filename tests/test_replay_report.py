@@ -138,6 +138,9 @@ def test_run_report_with_embedded_replay(page, run_dir, capsys):
     frame = page.page.frame_locator("iframe.replay")
     frame.locator("body[data-ready='1']").wait_for(timeout=30_000)
     assert frame.locator("canvas").count() == 1
+    # embedded replays start paused (a report may hold several)
+    iframe = page.page.frames[1]
+    assert iframe.evaluate("() => window.aerotowReplay.state.playing") is False
     text = page.page.locator("body").inner_text()
     assert "resolved for the test" in text and "the resolved scenario of the run" in text
     assert "configuration-only" in text and "payload_position_error_rms_m" in text

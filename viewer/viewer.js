@@ -33,7 +33,7 @@ function params() {
   const num = (k) => (p.has(k) && Number.isFinite(parseFloat(p.get(k))) ? parseFloat(p.get(k)) : null);
   return {
     t: num("t"),
-    paused: p.get("paused") === "1" || p.get("paused") === "true",
+    paused: p.has("paused") ? p.get("paused") === "1" || p.get("paused") === "true" : null,
     camera: CAMERAS.includes(p.get("camera")) ? p.get("camera") : "orbit",
     speed: SPEEDS.includes(num("speed")) ? num("speed") : 1,
   };
@@ -232,7 +232,7 @@ function main() {
   // state
   const S = {
     t: P.t === null ? D.t0 : Math.min(Math.max(P.t, D.t0), tEnd),
-    playing: !P.paused,
+    playing: P.paused === null ? D.autoplay !== false : !P.paused,
     speed: P.speed,
     camera: P.camera,
     frames: 0,

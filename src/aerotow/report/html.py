@@ -24,7 +24,7 @@ body { font: 14px/1.45 system-ui, sans-serif; color: #222; max-width: 1200px; ma
   padding: 16px 24px; }
 h1 { font-size: 22px; } h2 { font-size: 18px; margin-top: 28px; border-bottom: 1px solid #ccd; }
 h3 { font-size: 15px; }
-pre { background: #f4f6f8; padding: 8px 10px; overflow: auto; max-height: 420px; font-size: 12px; }
+pre { background: #f4f6f8; padding: 8px 10px; overflow: auto; max-height: 520px; font-size: 12px; }
 table { border-collapse: collapse; font-size: 12px; margin: 6px 0; }
 th, td { border: 1px solid #ccd; padding: 3px 7px; text-align: right; }
 th { background: #e8ecf0; } td.k, th.k { text-align: left; }
@@ -113,7 +113,7 @@ def _records_table(records: list[dict], sortable: bool = False) -> str:
 
 
 def _replay_frame(folder: Path) -> str:
-    page = replay_html(replay_data_of(folder))
+    page = replay_html(replay_data_of(folder), autoplay=False)
     return (
         "<iframe class='replay' title='3D replay' "
         f'srcdoc="{html.escape(page, quote=True)}"></iframe>'
@@ -226,9 +226,40 @@ def _page(title: str, body: str) -> str:
     )
 
 
+def _compact(obj: object, indent: int = 0) -> str:
+    """JSON with dicts one key a line and lists of numbers on one line, floats to 6 digits."""
+    pad = "  " * indent
+    if isinstance(obj, dict):
+        if not obj:
+            return "{}"
+        items = [f"{pad}  {json.dumps(str(k))}: {_compact(v, indent + 1)}" for k, v in obj.items()]
+        return "{\n" + ",\n".join(items) + f"\n{pad}}}"
+    if isinstance(obj, list | tuple):
+        if all(not isinstance(v, dict | list | tuple) for v in obj) or all(
+            isinstance(v, list | tuple) and all(not isinstance(x, dict | list) for x in v)
+            for v in obj
+        ):
+            return "[" + ", ".join(_compact(v, indent + 1) for v in obj) + "]"
+        return "[\n" + ",\n".join(f"{pad}  {_compact(v, indent + 1)}" for v in obj) + f"\n{pad}]"
+    if isinstance(obj, float):
+        return json.dumps(float(f"{obj:.6g}")) if math.isfinite(obj) else json.dumps(str(obj))
+    return json.dumps(obj, default=str)
+
+
+def _markdown_table(text: str) -> str:
+    """A Markdown pipe table as an HTML table (other text as preformatted)."""
+    lines = [ln.strip() for ln in text.strip().splitlines()]
+    if len(lines) < 2 or not all(ln.startswith("|") for ln in lines):
+        return f"<pre>{_esc(text)}</pre>"
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in lines]
+    head = "".join(f"<th>{_esc(c)}</th>" for c in rows[0])
+    body = "".join("<tr>" + "".join(f"<td>{_esc(c)}</td>" for c in r) + "</tr>" for r in rows[2:])
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
 def collection_section(folder: Path) -> str:
-    """A folder of results (the demo's): its summary.json, tables (*.md), figures, then a section for
-    every sub-folder that is a run, plan or campaign."""
+    """A folder of results (the demo's): its figures and tables (*.md), a section for every
+    sub-folder that is a run, plan or campaign, then its summary.json."""
     parts = []
     subs = []
     for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
@@ -236,21 +267,26 @@ def collection_section(folder: Path) -> str:
             subs.append((sub, folder_kind(sub)))
         except AerotowError:
             continue
-    if subs:
+    pngs = sorted(folder.glob("*.png"))
+    links = [(p.stem, p.stem) for p in pngs] + [(s.name, f"{s.name} ({k})") for s, k in subs]
+    if links:
         parts.append(
-            "<nav>"
-            + "".join(f"<a href='#{_esc(s.name)}'>{_esc(s.name)} ({k})</a>" for s, k in subs)
-            + "</nav>"
+            "<nav>" + "".join(f"<a href='#{_esc(a)}'>{_esc(t)}</a>" for a, t in links) + "</nav>"
+        )
+    for png in pngs:
+        parts.append(f"<h2 id='{_esc(png.stem)}'>{_esc(png.stem)}</h2>" + _image(png))
+    for md in sorted(folder.glob("*.md")):
+        parts.append(f"<h2>{_esc(md.name)}</h2>" + _markdown_table(md.read_text()))
+    for sub, kind in subs:
+        parts.append(
+            f"<h2 id='{_esc(sub.name)}'>{_esc(sub.name)} ({kind})</h2>" + _SECTIONS[kind](sub, 3)
         )
     if (folder / "summary.json").is_file():
         summary = _json(folder / "summary.json")
         parts.append(
-            f"<h2>summary.json</h2><pre>{_esc(json.dumps(summary, indent=1, default=str))}</pre>"
+            "<h2>summary.json</h2><details open><summary>every number the run wrote</summary>"
+            f"<pre>{_esc(_compact(summary))}</pre></details>"
         )
-    for md in sorted(folder.glob("*.md")):
-        parts.append(f"<h2>{_esc(md.name)}</h2><pre>{_esc(md.read_text())}</pre>")
-    for png in sorted(folder.glob("*.png")):
-        parts.append(f"<h2>{_esc(png.stem)}</h2>" + _image(png))
     others = sorted(
         p.name
         for p in folder.iterdir()
@@ -259,10 +295,6 @@ def collection_section(folder: Path) -> str:
     if others:
         parts.append(
             "<h2>Other files</h2><ul>" + "".join(f"<li>{_esc(o)}</li>" for o in others) + "</ul>"
-        )
-    for sub, kind in subs:
-        parts.append(
-            f"<h2 id='{_esc(sub.name)}'>{_esc(sub.name)} ({kind})</h2>" + _SECTIONS[kind](sub, 3)
         )
     return "".join(parts)
 

@@ -340,8 +340,10 @@ def _json_for_script(data: dict) -> str:
     return json.dumps(data, separators=(",", ":")).replace("</", "<\\/").replace("<!--", "<\\!--")
 
 
-def replay_html(data: dict) -> str:
-    """One self-contained page: the viewer, the data, no external resource."""
+def replay_html(data: dict, autoplay: bool = True) -> str:
+    """One self-contained page: the viewer, the data, no external resource. autoplay: whether it
+    starts playing (``?paused=1`` or ``?paused=0`` in the URL override it); reports embed it paused."""
+    data = {**data, "autoplay": autoplay}
     script = viewer_script()
     if "</script" in script.lower():  # the bundle must not end its own element
         raise AerotowError("assets/replay.min.js contains '</script': rebuild it")

@@ -34,7 +34,8 @@ class Event:
 
 def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
-    built-in scenario named in summary['scenario'] (None when neither is available)."""
+    built-in scenario named in summary['scenario'], in the control mode the name gives if it came
+    from ``with_mode`` (None when neither is available)."""
     run_dir = Path(run_dir)
     f = run_dir / "scenario.yaml"
     if f.is_file():
@@ -46,6 +47,15 @@ def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario |
         return scenario_from_dict(name, "summary.json: scenario")
     if isinstance(name, str) and name in builtin_names():
         return load_scenario(name)
+    if isinstance(name, str) and name.endswith(")") and " (" in name:
+        # aerotow.sim.experiments.with_mode names a built-in scenario run in one control mode
+        # "NAME (configuration only)" or "NAME (payload aware)"
+        from aerotow.sim.experiments import MODES, with_mode
+
+        base, mode = name[:-1].split(" (", 1)
+        mode = mode.replace(" ", "_")
+        if base in builtin_names() and mode in MODES:
+            return with_mode(load_scenario(base), mode)
     return None
 
 
