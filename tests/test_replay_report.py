@@ -230,3 +230,27 @@ def test_report_bad_input(capsys, tmp_path):
     _, err = capsys.readouterr()
     assert code == 2 and "results.parquet" in err and err.count("\n") == 1
     assert not (tmp_path / "report.html").exists()
+
+
+@pytest.mark.parametrize(
+    ("meta", "needle"),
+    [
+        ({"room": {"min": [0, 0, 0], "max": [1, 1]}}, "room.max"),
+        ({"room": {"min": [0, 0, 3], "max": [1, 1, 2]}}, "room"),
+        ({"obstacles": [{"center": [0, 0, 1], "size": [1, -1, 1]}]}, "obstacles.0.size"),
+        ({"obstacles": [{"size": [1, 1, 1]}]}, "obstacles.0.center"),
+        ({"radius": "big"}, "radius"),
+        ("[1, 2]", "JSON object"),
+        ("{not json", "not readable JSON"),
+    ],
+)
+def test_plan_bad_input(capsys, tmp_path, plan_dir, meta, needle):
+    """A bad plan.json gives one error line naming the field; nothing is written."""
+    import shutil
+
+    shutil.copy(plan_dir / "plan.parquet", tmp_path / "plan.parquet")
+    (tmp_path / "plan.json").write_text(meta if isinstance(meta, str) else json.dumps(meta))
+    code = main(["replay", str(tmp_path)])
+    _, err = capsys.readouterr()
+    assert code == 2 and err.startswith("error: ") and needle in err and err.count("\n") == 1
+    assert not (tmp_path / "replay.html").exists()

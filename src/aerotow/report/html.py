@@ -17,7 +17,7 @@ import yaml
 
 from aerotow.errors import AerotowError
 from aerotow.io import atomic_write
-from aerotow.report.replay import folder_kind, replay_data_of, replay_html
+from aerotow.report.replay import folder_kind, read_json, replay_data_of, replay_html
 
 _STYLE = """
 body { font: 14px/1.45 system-ui, sans-serif; color: #222; max-width: 1200px; margin: 0 auto;
@@ -122,11 +122,7 @@ def _replay_frame(folder: Path) -> str:
     )
 
 
-def _json(path: Path) -> dict:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise AerotowError(f"{path}: not readable JSON ({err})") from None
+_json = read_json
 
 
 def run_section(folder: Path, level: int = 2) -> str:

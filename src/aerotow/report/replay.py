@@ -20,7 +20,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 from scipy.spatial.transform import Rotation
 
-from aerotow.errors import AerotowError
+from aerotow.errors import AerotowError, fail
 from aerotow.io import atomic_write
 from aerotow.model import Team, load_team, paper_team
 
@@ -166,6 +166,21 @@ def _errors(frame: pd.DataFrame) -> dict[str, np.ndarray]:
     return {"position_error": np.linalg.norm(p - r, axis=1), "orientation_error": ang}
 
 
+def _vec3(value: object, field: str) -> list[float]:
+    """Three finite numbers, or one error line naming the field."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        v = np.zeros(0)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        fail(
+            field,
+            value if value is not None else "missing",
+            "must be three finite numbers [x, y, z] (m)",
+        )
+    return v.tolist()
+
+
 def _robot_count(columns) -> int:
     return sum(1 for c in columns if c.startswith("tension"))
 
@@ -189,11 +204,24 @@ def _require(frame: pd.DataFrame, names: list[str], where: Path) -> None:
         raise AerotowError(f"{where}: column {missing[0]} is missing ({len(missing)} missing)")
 
 
+def read_json(path: Path) -> dict:
+    """A JSON object from a file, or one error line naming the file."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise AerotowError(f"{path}: not readable JSON ({' '.join(str(err).split())})") from None
+    if not isinstance(data, dict):
+        raise AerotowError(f"{path}: must hold a JSON object, not {type(data).__name__}")
+    return data
+
+
 def _read_parquet(path: Path) -> pd.DataFrame:
     try:
         return pq.read_table(path).to_pandas()
     except Exception as err:  # pyarrow raises several types for unreadable files
-        raise AerotowError(f"{path}: not a readable Parquet file ({err})") from None
+        raise AerotowError(
+            f"{path}: not a readable Parquet file ({' '.join(str(err).split())})"
+        ) from None
 
 
 def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
@@ -208,9 +236,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         need += [f"robot{i}_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
         need += [f"tension{i}", f"taut{i}"]
     _require(frame, need, run_dir / "log.parquet")
-    summary = {}
-    if (run_dir / "summary.json").is_file():
-        summary = json.loads((run_dir / "summary.json").read_text())
+    summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else {}
     sc = run_scenario(run_dir, summary)
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
@@ -241,9 +267,7 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     """The replay data of a plan folder (plan.parquet, plan.json: room, obstacles, radius, team)."""
     plan_dir = Path(plan_dir)
     frame = _read_parquet(plan_dir / "plan.parquet")
-    meta = {}
-    if (plan_dir / "plan.json").is_file():
-        meta = json.loads((plan_dir / "plan.json").read_text())
+    meta = read_json(plan_dir / "plan.json") if (plan_dir / "plan.json").is_file() else {}
     n = _robot_count(frame.columns)
     need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
     for i in range(n):
@@ -253,6 +277,9 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     geo = Geometry.of(team)
     radius = meta.get("radius", meta.get("robot_radius"))
     if radius is not None:
+        r = np.asarray(radius, dtype=float) if isinstance(radius, int | float | list) else None
+        if r is None or r.shape not in ((), (n,)) or not np.all(np.isfinite(r)) or np.any(r < 0):
+            fail("plan.json: radius", radius, f"must be one non-negative number or {n} (m)")
         geo = Geometry(
             geo.attachments, geo.outline, np.broadcast_to(np.asarray(radius, float), (n,))
         )
@@ -260,10 +287,26 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     for i in range(n):
         cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
     room = meta.get("room")
-    obstacles = [
-        {"center": list(map(float, o["center"])), "size": list(map(float, o["size"]))}
-        for o in meta.get("obstacles", [])
-    ]
+    if room is not None:
+        room = {
+            k: _vec3(room.get(k) if isinstance(room, dict) else None, f"plan.json: room.{k}")
+            for k in ("min", "max")
+        }
+        if not all(a < b for a, b in zip(room["min"], room["max"], strict=True)):
+            fail(
+                "plan.json: room",
+                [room["min"], room["max"]],
+                "min must lie below max on every axis",
+            )
+    obstacles = []
+    for k, o in enumerate(meta.get("obstacles") or []):
+        o = o if isinstance(o, dict) else {}
+        size = _vec3(o.get("size"), f"plan.json: obstacles.{k}.size")
+        if min(size) <= 0:
+            fail(f"plan.json: obstacles.{k}.size", size, "must be positive (m)")
+        obstacles.append(
+            {"center": _vec3(o.get("center"), f"plan.json: obstacles.{k}.center"), "size": size}
+        )
     return replay_data(
         frame["t"].to_numpy(dtype=float),
         cols,
@@ -271,7 +314,7 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         kind="plan",
         tension_scale=team.weight,
         title=f"plan ({plan_dir.name})",
-        room=None if room is None else {"min": room["min"], "max": room["max"]},
+        room=room,
         obstacles=obstacles,
         budget=budget,
     )

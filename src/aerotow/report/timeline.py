@@ -7,8 +7,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from aerotow.errors import AerotowError
+from aerotow.io import parse_yaml
 from aerotow.sim.scenario import Scenario, builtin_names, load_scenario, scenario_from_dict
 
 
@@ -39,9 +39,12 @@ def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario |
     run_dir = Path(run_dir)
     f = run_dir / "scenario.yaml"
     if f.is_file():
-        return scenario_from_dict(yaml.safe_load(f.read_text()), str(f))
+        return scenario_from_dict(parse_yaml(f.read_text(), str(f)), str(f))
     if summary is None and (run_dir / "summary.json").is_file():
-        summary = json.loads((run_dir / "summary.json").read_text())
+        try:
+            summary = json.loads((run_dir / "summary.json").read_text())
+        except (OSError, json.JSONDecodeError) as err:
+            raise AerotowError(f"{run_dir / 'summary.json'}: not readable JSON ({err})") from None
     name = (summary or {}).get("scenario")
     if isinstance(name, dict):
         return scenario_from_dict(name, "summary.json: scenario")
