@@ -253,3 +253,18 @@ def test_overlay_tensions_slack_and_errors(page, run_dir, log):
         ang = np.degrees((q * qr.inv()).magnitude())
         assert float(m.group(1)) == pytest.approx(1e3 * err, abs=0.11)
         assert float(m.group(2)) == pytest.approx(ang, abs=0.011)
+        # the scene's objects: payload, ghost (the command) and robots at the logged poses, the
+        # robots turned by their logged quaternions (robot 1 tumbles in the fault at 31 s)
+        drawn = page.page.evaluate("() => window.aerotowReplay.drawn()")
+
+        def same(got, prefix, row=row):
+            want = [row[f"{prefix}{a}"] for a in ("x", "y", "z", "qx", "qy", "qz", "qw")]
+            sign = np.sign(np.dot(got[3:], want[3:]))
+            assert np.allclose(got[:3], want[:3], atol=1e-4)
+            assert np.allclose(np.array(got[3:]) * sign, want[3:], atol=2e-4)
+
+        same(drawn["payload"], "payload_")
+        same(drawn["ghost"], "payload_ref_")
+        for i in range(3):
+            same(drawn["robots"][i], f"robot{i}_")
+            assert drawn["slack"][i] == (row[f"taut{i}"] < 0.5)

@@ -357,7 +357,7 @@ function main() {
     const d = 2.0 * span;
     if (mode === "side") camera.position.set(target.x, target.y - d, target.z + 0.1 * d);
     else if (mode === "top") camera.position.set(target.x, target.y - 0.01 * d, target.z + 1.3 * d);
-    else if (mode === "follow") camera.position.set(target.x + 0.5 * span, target.y - 0.9 * span, target.z + 0.5 * span);
+    else if (mode === "follow") camera.position.set(target.x + 0.8 * span, target.y - 1.3 * span, target.z + 0.7 * span);
     else camera.position.set(target.x + 0.9 * d * 0.6, target.y - 0.9 * d * 0.8, target.z + 0.55 * d);
     controls.target.copy(target);
     controls.update();
@@ -440,6 +440,17 @@ function main() {
         projection: camera.projectionMatrix.toArray(),
         view: camera.matrixWorldInverse.toArray(),
         canvas: renderer.domElement.getBoundingClientRect().toJSON(),
+      };
+    },
+    drawn() {
+      // what the scene shows now: positions (m) and quaternions (x, y, z, w) of the objects
+      const pose = (o) => [...o.position.toArray(), ...o.quaternion.toArray()];
+      return {
+        t: S.t,
+        payload: pose(payload),
+        ghost: ghost ? pose(ghost) : null,
+        robots: robots.map(pose),
+        slack: cables.map((c) => c.dashed.visible),
       };
     },
     project(x, y, z) {
