@@ -109,3 +109,27 @@ def test_scenario_of_a_run_folder(tmp_path):
     sc = load_scenario("hover").model_copy(update={"seed": 7})
     (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump()))
     assert run_scenario(tmp_path, {"scenario": "pose-sequence"}).seed == 7
+
+
+def test_workspace_figure_states_pose_labels_dots_and_clears_corners(team):
+    from aerotow.model import Pose
+    from aerotow.report import workspace_figure
+    from aerotow.statics import Limits, workspace_map
+
+    pose = Pose.from_euler([0.2, 0.0, 1.4], 0.1, 0.0, 0.0)
+    wmap = workspace_map(team, pose, Limits.fig9(team), grid=31)
+    configs = {"Fig. 9(b)": (-0.2724, -0.3054, -0.3054), "Fig. 9(c)": (0.0, 0.0, -0.9)}
+    fig = workspace_figure([wmap], ["fig9"], configs)
+    panel, cbar = fig.axes  # the 3-D panel and its colour bar
+    assert "pose: C = (0.2, 0, 1.4) m, roll 0.1, pitch 0, yaw 0 rad" in panel.get_title()
+    assert "y}_2" in cbar.get_ylabel()
+    texts = [t.get_text() for t in panel.texts]
+    assert "1" in texts and "2" in texts
+    assert any("1: Fig. 9(b) (-0.27, -0.31, -0.31)" in t for t in texts)
+    # no tick at an end of an axis, where the box's corners put two axes' labels together
+    for axis, k in ((panel.xaxis, 0), (panel.yaxis, 1), (panel.zaxis, 2)):
+        ticks = axis.get_ticklocs()
+        lo, hi = wmap.axes[k][0], wmap.axes[k][-1]
+        assert len(ticks) >= 2 and np.all(
+            (ticks > lo + 0.05 * (hi - lo)) & (ticks < hi - 0.05 * (hi - lo))
+        )

@@ -3,7 +3,7 @@ HTML reports (html.py)."""
 
 from aerotow.report.direct_figures import plot_equilibria, table_markdown, table_rows
 from aerotow.report.run_figures import plot_run, run_figure, swing_spectrum
-from aerotow.report.workspace_figures import boundary_points, plot_workspace
+from aerotow.report.workspace_figures import boundary_points, plot_workspace, workspace_figure
 
 __all__ = [
     "boundary_points",
@@ -14,4 +14,5 @@ __all__ = [
     "swing_spectrum",
     "table_markdown",
     "table_rows",
+    "workspace_figure",
 ]

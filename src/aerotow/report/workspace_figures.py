@@ -61,12 +61,24 @@ def plot_workspace(
     highlights: np.ndarray | Mapping[str, Sequence[float]] | None = None,
     suptitle: str | None = None,
 ) -> Path:
-    """Draw one 3-D panel per map (valid region's boundary in (x_hat1, y_hat1, y_hat2)); write PNG.
+    """Write :func:`workspace_figure` to ``path`` (PNG)."""
+    fig = workspace_figure(maps, titles, highlights, suptitle)
+    return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
+
+
+def workspace_figure(
+    maps: Sequence[WorkspaceMap],
+    titles: Sequence[str] | None = None,
+    highlights: np.ndarray | Mapping[str, Sequence[float]] | None = None,
+    suptitle: str | None = None,
+) -> Figure:
+    """One 3-D panel per map (valid region's boundary in (x_hat1, y_hat1, y_hat2)); write PNG.
 
     highlights: optional (k, 3) normalized coordinates drawn as labelled black points (Fig. 9(a)),
     or a mapping label -> coordinates; the dots are numbered, with a key of labels and coordinates
     below the panel. Each panel states
     the payload pose of its map; a colour bar gives y_hat2, the colour of the boundary points.
+    (The paper's Fig. 3 and Fig. 9(a).)
     """
     n = len(maps)
     if highlights is not None and not isinstance(highlights, Mapping):
@@ -75,6 +87,7 @@ def plot_workspace(
     fig = Figure(figsize=(5.6 * n, 5.4), dpi=110)
     for p, wmap in enumerate(maps):
         ax = fig.add_subplot(1, n, p + 1, projection="3d")
+        ax.computed_zorder = False  # draw the configuration dots over the cloud, in call order
         pts = boundary_points(wmap)
         lo, hi = wmap.axes[0][0], wmap.axes[0][-1]
         if len(pts):
@@ -99,8 +112,18 @@ def plot_workspace(
             key = []
             for j, (label, v) in enumerate(highlights.items(), start=1):
                 v = np.asarray(v, dtype=float)
-                ax.scatter([v[0]], [v[1]], [v[2]], c="black", s=40, depthshade=False)
-                ax.text(v[0], v[1], v[2] + 0.05 * (hi - lo), str(j), fontsize=8, weight="bold")
+                ax.scatter(
+                    [v[0]], [v[1]], [v[2]], c="black", s=40, depthshade=False, edgecolors="white"
+                )
+                ax.text(
+                    v[0],
+                    v[1],
+                    v[2] + 0.06 * (hi - lo),
+                    str(j),
+                    fontsize=8,
+                    weight="bold",
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
+                )
                 coords = f"({v[0]:+.2f}, {v[1]:+.2f}, {v[2]:+.2f})"
                 key.append(f"{j}: {label}" + ("" if label == coords else f" {coords}"))
             ax.text2D(0.0, -0.02, "\n".join(key), transform=ax.transAxes, fontsize=7, va="top")
@@ -124,4 +147,4 @@ def plot_workspace(
     if suptitle:
         fig.suptitle(suptitle, fontsize=11)
     fig.tight_layout()
-    return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
+    return fig
