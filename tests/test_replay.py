@@ -12,7 +12,7 @@ import yaml
 from aerotow.cli.main import main
 from aerotow.report.replay import decode, run_data, write_replay
 from aerotow.sim.runner import run as run_scenario
-from aerotow.sim.scenario import Fault, load_scenario
+from aerotow.sim.scenario import Disturbance, Fault, load_scenario
 
 from .replay_browser import Page, hue_share, launch, project
 
@@ -23,10 +23,14 @@ ROBOT_HUE, PAYLOAD_HUE = 27.7, 216.0  # report.replay.COLORS, degrees
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    """The full 70 s pose sequence at 100 Hz, with a 0.3 s thrust fault of robot 1 in hold 2."""
+    """The full 70 s pose sequence at 100 Hz, with a 0.3 s thrust fault of robot 1 in hold 2 and a
+    push on the payload in hold 3."""
     out = tmp_path_factory.mktemp("replay") / "pose"
     sc = load_scenario("pose-sequence").model_copy(
-        update={"faults": [Fault(robot=1, start=31.0, end=31.3, thrust_scale=0.0)]}
+        update={
+            "faults": [Fault(robot=1, start=31.0, end=31.3, thrust_scale=0.0)],
+            "disturbances": [Disturbance(time=41.0, force=[0.0, 3.0, 0.0])],
+        }
     )
     run_scenario(sc, out, progress=False)
     if not (out / "scenario.yaml").is_file():
@@ -93,7 +97,7 @@ def test_size_and_packing(run_dir, log):
     assert small["dt"] > 0.01 and round(small["dt"] / 0.01) * 0.01 == pytest.approx(small["dt"])
     assert len(small["values"]) <= 200_000
     kinds = {e["kind"] for e in data["events"]}
-    assert kinds == {"fault", "snap"}
+    assert kinds == {"fault", "push", "snap"}
     assert [p["kind"] for p in data["phases"]][:3] == ["take-off", "hold", "move"]
     assert data["phases"][-1]["kind"] == "landing"
 
@@ -186,12 +190,14 @@ def test_slider_play_speed_and_fps(page, run_dir):
 
 
 def test_timeline_marks_and_camera_select(page, run_dir, log):
-    """The fault and the snaps are marks on the timeline; clicking the fault's mark jumps to it; the
+    """The fault, the push and the snaps are marks on the timeline; clicking the fault's mark jumps to it; the
     follow camera keeps the payload at the same place on the screen."""
     page.open(run_dir / "replay.html", "?paused=1&camera=follow&t=20")
     summary = json.loads((run_dir / "summary.json").read_text())
     assert page.page.locator(".mark.snap").count() == len(summary["snaps"])
     assert page.page.locator(".mark.fault").count() == 1
+    assert page.page.locator(".mark.push").count() == 1
+    assert "push (0, 3, 0) N" in page.page.locator(".mark.push").get_attribute("title")
     assert page.page.locator(".phase.hold").count() == 5
     page.page.locator(".mark.fault").click()
     page.page.evaluate(
