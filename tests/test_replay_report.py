@@ -254,3 +254,35 @@ def test_plan_bad_input(capsys, tmp_path, plan_dir, meta, needle):
     _, err = capsys.readouterr()
     assert code == 2 and err.startswith("error: ") and needle in err and err.count("\n") == 1
     assert not (tmp_path / "replay.html").exists()
+
+
+def test_four_robot_team_replay(page, tmp_path):
+    """Another team (examples/square-hover.yaml: four robots, a square plate from its own team
+    file): the plate's outline is the square's, and the four robots are drawn where the log puts
+    them."""
+    from aerotow.report.replay import run_data
+
+    from .conftest import EXAMPLES
+
+    sc = load_scenario(str(EXAMPLES / "square-hover.yaml"))
+    out = tmp_path / "square"
+    run_scenario(sc, out, progress=False, duration=8.0)
+    (out / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump(), sort_keys=False))
+    data = run_data(out)
+    assert data["n"] == 4 and len(data["outline"]) == 4
+    # the outline goes around the plate: consecutive corners are its 1 m edges, not a diagonal
+    o = np.array(data["outline"])
+    assert np.allclose(np.linalg.norm(o - np.roll(o, 1, axis=0), axis=1), 1.0)
+    path = write_replay(out)
+    t = 7.5
+    page.open(path, f"?t={t}&paused=1&camera=top")
+    img = page.screenshot()
+    log = pq.read_table(out / "log.parquet").to_pandas()
+    row = log.iloc[int(np.argmin(np.abs(log.t.to_numpy() - t)))]
+    robots = np.array([[row[f"robot{i}_{a}"] for a in "xyz"] for i in range(4)])
+    m = page.matrices()
+    seen = [xy for xy in project(m, robots) if not page.covered(xy)]
+    assert len(seen) >= 3
+    assert all(hue_share(img, xy, ROBOT_HUE) > 0.5 for xy in seen)
+    payload = np.array([[row.payload_x, row.payload_y, row.payload_z]])
+    assert hue_share(img, project(m, payload)[0], PAYLOAD_HUE) > 0.5
