@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -11,6 +12,9 @@ from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
 from aerotow.io import atomic_write
+
+if TYPE_CHECKING:
+    from aerotow.sim.scenario import Scenario
 
 
 def _euler(q: np.ndarray) -> np.ndarray:
@@ -67,7 +71,7 @@ def _spectrum_panel(ax, time: np.ndarray, pos: np.ndarray, quat: np.ndarray, sum
     ax.legend(fontsize=7, ncol=3)
 
 
-def _title(title: str, sc, summary: dict) -> str:
+def _title(title: str, sc: Scenario | None, summary: dict) -> str:
     if sc is None:
         return title or "simulated run (dashed: commanded)"
     mode = "payload-aware" if sc.control.payload_aware.enabled else "configuration-only (paper)"
@@ -79,7 +83,7 @@ def plot_run(
     log_path: str | Path,
     path: str | Path,
     title: str = "",
-    scenario=None,
+    scenario: Scenario | None = None,
     summary: dict | None = None,
 ) -> Path:
     """Write :func:`run_figure` of a run's log to ``path`` (PNG)."""
@@ -90,7 +94,7 @@ def plot_run(
 def run_figure(
     log_path: str | Path,
     title: str = "",
-    scenario=None,
+    scenario: Scenario | None = None,
     summary: dict | None = None,
 ) -> Figure:
     """Payload pose against its command, payload errors, robot control errors and tensions.
