@@ -1,0 +1,347 @@
+"""The campaign engine: every run of a campaign as a Dask task, results on disk, one table.
+
+Each run's folder is ``OUT/runs/<run_id>`` (the hash of its resolved scenario). A task first looks
+there: a run whose summary exists is done and is read, never recomputed. Otherwise it simulates
+into a temporary folder beside it (``.<run_id>.<random>.tmp``), adds the modal fit, and renames
+the folder into place, so a partial run never counts as done. So a campaign resumes after
+Ctrl-C, after its client is killed, and after seeds or values are added; a worker killed
+mid-run has its run re-done elsewhere by Dask (``distributed.scheduler.allowed-failures``
+times), and results already written are never recomputed. A run that raises is recorded as
+``failed`` with its one-line error and the campaign goes on (it is tried again on resume).
+
+Local by default: a ``LocalCluster`` of worker processes with one thread each; or any running
+``dask scheduler`` by address (workers there need the same aerotow and a shared ``OUT``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import sys
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from aerotow.campaign.compare import crossover
+from aerotow.campaign.expand import ResolvedRun, expand
+from aerotow.campaign.spec import CampaignSpec, load_campaign, spec_from_dict
+from aerotow.campaign.table import make_table, metric_column, row, write_table
+from aerotow.errors import AerotowError
+from aerotow.io import atomic_write
+
+
+def _json_write(path: Path, obj: Any) -> None:
+    atomic_write(path, lambda f: f.write(json.dumps(obj, indent=2, default=str)), "w")
+
+
+def _one_line(err: BaseException) -> str:
+    text = " ".join(str(err).split()) or type(err).__name__
+    return text if isinstance(err, AerotowError) else f"{type(err).__name__}: {text}"
+
+
+def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
+    summary = json.loads((final / "summary.json").read_text())
+    out = {"status": "ok", "error": "", "summary": summary, "executed": False}
+    if modal:
+        out["modal"] = _modal(final, scenario)
+    return out
+
+
+def _modal(folder: Path, scenario: dict) -> dict | None:
+    """The modal fit of a run, read from modal.json or computed from its log and written."""
+    f = folder / "modal.json"
+    if f.is_file():
+        return json.loads(f.read_text())
+    from aerotow.campaign.modal_fit import run_modal_decay
+    from aerotow.sim.scenario import Scenario
+
+    log = pd.read_parquet(folder / "log.parquet")
+    fit = run_modal_decay(Scenario.model_validate(scenario), log) or {}
+    _json_write(f, fit)
+    return fit
+
+
+def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
+    """One run, as a task: skipped when ``out/runs/run_id/summary.json`` exists; otherwise run
+    into a temporary folder renamed into place. Returns {status, error, summary, modal,
+    executed, worker_pid}; an exception in the run is returned as ``failed`` with one line."""
+    from aerotow.sim.runner import run as run_scenario
+    from aerotow.sim.scenario import Scenario
+
+    runs = Path(out) / "runs"
+    final = runs / run_id
+    if (final / "summary.json").is_file():
+        return {**_read_done(final, scenario, modal), "worker_pid": os.getpid()}
+    tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
+    tmp.mkdir(parents=True)
+    try:
+        res = run_scenario(Scenario.model_validate(scenario), tmp, progress=False)
+        fit = _modal(tmp, scenario) if modal else None
+        try:
+            os.rename(tmp, final)
+        except OSError:
+            if not (final / "summary.json").is_file():
+                raise
+            shutil.rmtree(tmp, ignore_errors=True)  # a twin of this task finished first
+        return {
+            "status": "ok",
+            "error": "",
+            "summary": res.summary,
+            "modal": fit,
+            "executed": True,
+            "worker_pid": os.getpid(),
+        }
+    except Exception as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return {
+            "status": "failed",
+            "error": _one_line(err),
+            "executed": True,
+            "worker_pid": os.getpid(),
+        }
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+@contextlib.contextmanager
+def _main_hidden_from_spawn() -> Iterator[None]:
+    """Worker processes are spawned, and spawn re-runs the parent's main script by its path in
+    each: a script without an ``if __name__ == "__main__"`` guard would start its campaign again
+    there, and one read from stdin (``python -``, path '<stdin>') cannot be found at all. The
+    tasks live in aerotow, not in the script: hide its path while the cluster lives (restarted
+    workers spawn too). Modules run with ``-m`` are re-imported by name, as usual."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hide = path is not None and getattr(main, "__spec__", None) is None
+    if hide:
+        del main.__file__
+    try:
+        yield
+    finally:
+        if hide:
+            main.__file__ = path
+
+
+def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
+    if isinstance(spec, CampaignSpec):
+        return spec
+    if isinstance(spec, dict):
+        return spec_from_dict(spec)
+    return load_campaign(spec)
+
+
+def _unique(runs: list[ResolvedRun]) -> list[ResolvedRun]:
+    seen, out = set(), []
+    for r in runs:
+        if r.run_id not in seen:
+            seen.add(r.run_id)
+            out.append(r)
+    return out
+
+
+def _progress(enabled: bool) -> Progress | None:
+    if not enabled:
+        return None
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[detail]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        transient=True,
+    )
+
+
+def run(
+    spec: CampaignSpec | dict | str | Path,
+    out: str | Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = False,
+) -> pd.DataFrame:
+    """Run a campaign; returns the results table (also ``out/results.parquet``).
+
+    spec: a CampaignSpec, its dict, a campaign file or a built-in name. scheduler: the address of
+    a running ``dask scheduler`` (``tcp://host:port``); None: a local cluster of ``workers``
+    processes (default: the CPU count, at most one per run to do). progress: a rich bar on
+    stderr. Writes ``out/campaign.json`` (spec, counts, wall time) and ``out/plots/``. On
+    KeyboardInterrupt the table of what finished is written, then the interrupt is re-raised.
+    """
+    t0 = time.perf_counter()
+    spec = _as_spec(spec)
+    if workers is not None and workers < 1:
+        raise AerotowError(f"workers = {workers}: must be at least 1")
+    out = Path(out)
+    runs = expand(spec)
+    unique = _unique(runs)
+    results: dict[str, dict] = {}
+    for r in unique:
+        final = out / "runs" / r.run_id
+        if (final / "summary.json").is_file() and (
+            not spec.modal_fit or (final / "modal.json").is_file()
+        ):
+            results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
+    todo = [r for r in unique if r.run_id not in results]
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(
+        out / "campaign.yaml",
+        lambda f: f.write(yaml.safe_dump(spec.model_dump(), sort_keys=False)),
+        "w",
+    )
+    info: dict[str, Any] = {"scheduler": scheduler or "local", "workers": 0}
+    interrupted = False
+    try:
+        if todo:
+            _compute(todo, out, spec.modal_fit, scheduler, workers, progress, results, info)
+    except KeyboardInterrupt:
+        interrupted = True
+    df = make_table(
+        [row(r.run_id, r.seed, r.values, results[r.run_id]) for r in runs if r.run_id in results],
+        spec.varied,
+    )
+    write_table(df, out / "results.parquet")
+    wall = time.perf_counter() - t0
+    executed = sum(1 for r in unique if results.get(r.run_id, {}).get("executed"))
+    report: dict[str, Any] = {
+        "name": spec.name,
+        "spec": spec.model_dump(),
+        "runs": len(runs),
+        "unique_runs": len(unique),
+        "ok": int((df["status"] == "ok").sum()),
+        "failed": int((df["status"] == "failed").sum()),
+        "missing": len(runs) - len(df),
+        "executed": executed,
+        "already_done": len(unique) - len(todo),
+        "interrupted": interrupted,
+        "wall_time_s": wall,
+        "runs_per_s": executed / wall if wall > 0 else None,
+        **info,
+    }
+    missing_metrics = [m for m in spec.metrics if metric_column(m) not in df]
+    if missing_metrics and not df.empty:
+        report["missing_metrics"] = missing_metrics
+    if not interrupted and not df.empty:
+        from aerotow.campaign.plots import plot_campaign, plot_crossover
+
+        figures = plot_campaign(df, spec, out / "plots")
+        if spec.compare is not None:
+            report["crossover"] = crossover(df, spec.compare)
+            figures.append(plot_crossover(report["crossover"], out / "plots" / "crossover.png"))
+        report["plots"] = [str(p.relative_to(out)) for p in figures]
+    _json_write(out / "campaign.json", report)
+    if interrupted:
+        raise KeyboardInterrupt
+    return df
+
+
+def _compute(
+    todo: list[ResolvedRun],
+    out: Path,
+    modal: bool,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    results: dict[str, dict],
+    info: dict,
+) -> None:
+    from distributed import Client, LocalCluster, wait
+    from distributed.client import FutureCancelledError
+
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_main_hidden_from_spawn())
+        if scheduler is None:
+            n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=40,
+                )
+            )
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout="10s"))
+            except (OSError, TimeoutError) as err:
+                raise AerotowError(
+                    f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
+                ) from None
+        threads = sum(client.nthreads().values())
+        info["workers"] = len(client.nthreads())
+        info["threads"] = threads
+        futures = {
+            client.submit(
+                execute_run,
+                r.run_id,
+                r.scenario,
+                str(out.resolve()),
+                modal,
+                key=f"aerotow-run-{r.run_id}",
+                pure=False,
+            ): r.run_id
+            for r in todo
+        }
+        prog = _progress(progress)
+        task = prog.add_task("runs", total=len(futures), detail="") if prog else None
+        t_start = time.perf_counter()
+        ok = failed = 0
+        pending = set(futures)
+        try:
+            if prog:
+                prog.start()
+            while pending:
+                try:
+                    done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()  # nothing finished in the last half second: refresh the bar
+                for fut in done:
+                    rid = futures[fut]
+                    try:
+                        res = fut.result()
+                    except FutureCancelledError:
+                        continue
+                    except Exception as err:  # KilledWorker after the allowed failures
+                        res = {"status": "failed", "error": _one_line(err), "executed": True}
+                    results[rid] = res
+                    ok += res["status"] == "ok"
+                    failed += res["status"] == "failed"
+                if prog:
+                    running = min(len(pending), threads)
+                    rate = (ok + failed) / max(time.perf_counter() - t_start, 1e-9)
+                    prog.update(
+                        task,
+                        completed=ok + failed,
+                        detail=f"{ok} ok, {failed} failed, {running} running, {rate:.2f} runs/s",
+                    )
+        except KeyboardInterrupt:
+            client.cancel(list(pending))
+            raise
+        finally:
+            if prog:
+                prog.stop()
+            if scheduler is None:
+                # our workers are gone with the cluster: their unfinished temporary folders too
+                stack.close()
+                for r in todo:
+                    for tmp in (out / "runs").glob(f".{r.run_id}.*.tmp"):
+                        shutil.rmtree(tmp, ignore_errors=True)

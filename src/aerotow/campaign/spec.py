@@ -1,0 +1,254 @@
+"""Campaign files: a base scenario, the values to vary (grid, zip, random), seeds, metrics.
+
+A *path* names one scenario field in dots: ``rates.latency_s``, ``noise.position_m``,
+``vehicle.kp_att`` (a field of the vehicle, ``aerotow/data/hummingbird.yaml``), a list element
+``vehicle.kp_att.0`` or ``disturbances.0.force``. Two paths are special: ``scenario`` (the base
+scenario itself, by name or file) and ``tag.NAME`` (a label column, e.g. the bandwidth a zipped
+pair of gains stands for; it does not change the scenario). Every path is checked against the
+scenario schema when the file is read, before anything runs.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import fields as dc_fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
+
+from aerotow.errors import AerotowError
+from aerotow.io import Strict, parse_yaml, pydantic_message
+from aerotow.sim.scenario import Scenario, load_scenario
+from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
+
+
+class Uniform(Strict):
+    uniform: tuple[float, float]
+
+
+class LogUniform(Strict):
+    loguniform: tuple[float, float]
+
+    @field_validator("loguniform")
+    @classmethod
+    def _positive(cls, v):
+        if not (v[0] > 0 and v[1] > 0):
+            raise ValueError("loguniform bounds must be positive")
+        return v
+
+
+class Choice(Strict):
+    choice: list[Any] = Field(min_length=1)
+
+
+class RandomSpec(Strict):
+    """n points drawn with numpy's generator from ``seed``, each field independently."""
+
+    n: int = Field(0, ge=0)
+    seed: int = 0
+    fields: dict[str, Uniform | LogUniform | Choice] = {}
+
+
+class Compare(Strict):
+    """A crossover study: ``metric`` (median over seeds) of ``path = values[0]`` minus that of
+    ``path = values[1]``, against ``x``, one curve per value of ``series``; where it changes sign
+    is the crossover (linear interpolation), written to campaign.json and plots/crossover.png."""
+
+    path: str
+    values: tuple[Any, Any]
+    metric: str
+    x: str
+    series: str | None = None
+
+
+class CampaignSpec(Strict):
+    name: str = "campaign"
+    description: str = ""
+    scenario: str = "hover"
+    seeds: int | list[int] = 1
+    set: dict[str, Any] = {}
+    grid: dict[str, list[Any]] = {}
+    zip: dict[str, list[Any]] = {}
+    random: RandomSpec = RandomSpec()
+    metrics: list[str] = ["payload_position_error_rms_m"]
+    modal_fit: bool = False
+    compare: Compare | None = None
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, v):
+        if isinstance(v, int) and v < 1:
+            raise ValueError("a count of seeds must be at least 1")
+        if isinstance(v, list) and (not v or len(set(v)) != len(v)):
+            raise ValueError("a list of seeds must be non-empty, without repeats")
+        return v
+
+    @field_validator("grid", "zip")
+    @classmethod
+    def _non_empty(cls, v):
+        for path, values in v.items():
+            if not values:
+                raise ValueError(f"{path}: needs at least one value")
+        return v
+
+    @model_validator(mode="after")
+    def _zip_lengths(self):
+        lengths = {len(v) for v in self.zip.values()}
+        if len(lengths) > 1:
+            shown = ", ".join(f"{p} has {len(v)}" for p, v in self.zip.items())
+            raise ValueError(f"zip: every path needs the same number of values ({shown})")
+        return self
+
+    @property
+    def seed_list(self) -> list[int]:
+        return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+    @property
+    def varied(self) -> list[str]:
+        """Varied paths in table order: grid, zip, random."""
+        return [*self.grid, *self.zip, *self.random.fields]
+
+
+def _vehicle_fields() -> dict[str, Any]:
+    base = load_quadrotor()
+    return {f.name: getattr(base, f.name) for f in dc_fields(QuadrotorParams)}
+
+
+def _nearest(word: str, options: list[str]) -> str:
+    close = difflib.get_close_matches(word, options, n=1, cutoff=0.5)
+    return close[0] if close else ", ".join(options[:12])
+
+
+def check_path(path: str, base: Scenario, where: str) -> None:
+    """Raise a one-line error unless ``path`` names a field of ``base``'s schema (see module
+    docstring), naming the nearest valid path."""
+    if path == "scenario" or (path.startswith("tag.") and len(path) > 4):
+        return
+    parts = path.split(".")
+    node: Any = base
+    done: list[str] = []
+
+    def bad(reason: str, options: list[str]) -> AerotowError:
+        near = ".".join([*done, _nearest(parts[len(done)], options)])
+        return AerotowError(f"{where}: path {path!r}: {reason}; nearest valid: {near!r}")
+
+    for part in parts:
+        if isinstance(node, BaseModel):
+            names = list(type(node).model_fields)
+            if part not in names:
+                raise bad(f"{part!r} is not a field of {'.'.join(done) or 'the scenario'}", names)
+            if part == "vehicle" and isinstance(node, Scenario):
+                node = {**_vehicle_fields(), **node.vehicle}
+            else:
+                node = getattr(node, part)
+        elif isinstance(node, dict):
+            names = sorted(node)
+            if part not in node:
+                raise bad(f"{part!r} is not a vehicle parameter", names)
+            node = node[part]
+        elif isinstance(node, (list, tuple)):
+            if not (part.isdigit() and int(part) < len(node)):
+                raise AerotowError(
+                    f"{where}: path {path!r}: {'.'.join(done)} has {len(node)} elements "
+                    f"(indices 0-{len(node) - 1}), not {part!r}"
+                )
+            node = node[int(part)]
+        else:
+            raise AerotowError(
+                f"{where}: path {path!r}: {'.'.join(done)} is a single value; "
+                f"nearest valid: {'.'.join(done)!r}"
+            )
+        done.append(part)
+
+
+def _check_compare(spec: CampaignSpec) -> None:
+    c = spec.compare
+    if c is None:
+        return
+    for label, p in (("path", c.path), ("x", c.x), ("series", c.series)):
+        if p is not None and p not in spec.varied:
+            raise AerotowError(
+                f"compare.{label} = {p!r}: not a varied path (varied: {', '.join(spec.varied)})"
+            )
+
+
+def check_spec(spec: CampaignSpec, source: str = "campaign") -> Scenario:
+    """Check every path of ``spec`` against its base scenario; returns the base scenario."""
+    base = load_scenario(spec.scenario)
+    for block, paths in (
+        ("set", spec.set),
+        ("grid", spec.grid),
+        ("zip", spec.zip),
+        ("random.fields", spec.random.fields),
+    ):
+        for p in paths:
+            check_path(p, base, f"{source}: {block}")
+    seen: dict[str, str] = {}
+    for block, paths in (("set", spec.set), ("grid", spec.grid), ("zip", spec.zip)):
+        for p in paths:
+            if p in seen:
+                raise AerotowError(f"{source}: path {p!r} is in both {seen[p]} and {block}")
+            seen[p] = block
+    for p in spec.random.fields:
+        if p in seen:
+            raise AerotowError(f"{source}: path {p!r} is in both {seen[p]} and random.fields")
+    if spec.random.fields and spec.random.n == 0:
+        raise AerotowError(f"{source}: random.n = 0 with random.fields given: draw at least one")
+    _check_compare(spec)
+    return base
+
+
+def builtin_names() -> list[str]:
+    files = resources.files("aerotow.data").joinpath("campaigns")
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+
+
+def spec_from_dict(data: object, source: str = "campaign") -> CampaignSpec:
+    if not isinstance(data, dict):
+        raise AerotowError(f"{source}: top level must be a mapping of campaign fields")
+    try:
+        spec = CampaignSpec.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(pydantic_message(err, source)) from None
+    check_spec(spec, source)
+    return spec
+
+
+def load_campaign(name_or_path: str | Path) -> CampaignSpec:
+    """A built-in campaign by name (``aerotow/data/campaigns``) or a YAML file. A scenario file
+    named in a campaign file is found beside it."""
+    path = Path(name_or_path)
+    if str(name_or_path) in builtin_names() and not path.is_file():
+        text = resources.files("aerotow.data").joinpath("campaigns", f"{name_or_path}.yaml")
+        text, source, here = text.read_text(), str(name_or_path), None
+    else:
+        try:
+            text, source, here = path.read_text(), str(path), path.parent
+        except OSError as err:
+            raise AerotowError(
+                f"{name_or_path}: not a built-in campaign ({', '.join(builtin_names())}) and "
+                f"cannot read it as a file: {err.strerror}"
+            ) from None
+    data = parse_yaml(text, source)
+    if here is not None and isinstance(data, dict):
+        data = {**data, **_beside(data, here)}
+    return spec_from_dict(data, source)
+
+
+def _beside(data: dict, here: Path) -> dict:
+    """Scenario files named relative to the campaign file, made absolute."""
+    out: dict = {}
+
+    def fix(v):
+        if isinstance(v, str) and v.endswith((".yaml", ".yml")) and not Path(v).is_absolute():
+            return str((here / v).resolve())
+        return v
+
+    if "scenario" in data:
+        out["scenario"] = fix(data["scenario"])
+    for block in ("grid", "zip"):
+        if isinstance(data.get(block), dict) and isinstance(data[block].get("scenario"), list):
+            out[block] = {**data[block], "scenario": [fix(v) for v in data[block]["scenario"]]}
+    return out

@@ -1,0 +1,115 @@
+"""The results table: one row per run, the varied values and every number of its summary.
+
+Columns: run_id, status (``ok`` or ``failed``), error (one line, empty when ok), seed, one column
+per varied path (named by the path; lists and mappings as JSON text), then the summary's numbers
+(recoveries and holds flattened: ``recovery0_peak_error_m``, ``hold0_robot_error_m``) and, with
+``modal_fit``, the modal fit's (``modal_decay_rate_dominant_1_s``, ...).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from aerotow.io import atomic_write
+
+#: Columns that differ between two runs of the same scenario (not results).
+TIMING_COLUMNS = ("wall_time_s", "real_time_factor")
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def summary_numbers(sm: dict) -> dict[str, float]:
+    """The numbers of a run summary, recoveries and holds flattened (recovery0_peak_error_m...)."""
+    out = {k: v for k, v in sm.items() if _number(v)}
+    for j, rec in enumerate(sm.get("recoveries", [])):
+        out.update({f"recovery{j}_{k}": v for k, v in rec.items() if _number(v) and k != "t"})
+    for h in sm.get("holds", []):
+        out.update({f"hold{h['hold']}_{k}": v for k, v in h.items() if _number(v) and k != "hold"})
+    return out
+
+
+def metric_column(name: str) -> str:
+    """A metric as a column name: ``recoveries.0.x`` -> ``recovery0_x``, ``holds.0.x`` ->
+    ``hold0_x``, ``modal.x`` -> ``modal_x``; column names pass unchanged."""
+    parts = name.split(".")
+    if len(parts) == 3 and parts[0] in ("recoveries", "holds") and parts[1].isdigit():
+        return f"{'recovery' if parts[0] == 'recoveries' else 'hold'}{parts[1]}_{parts[2]}"
+    if len(parts) == 2 and parts[0] == "modal":
+        return f"modal_{parts[1]}"
+    return name
+
+
+def _cell(v: Any) -> Any:
+    return json.dumps(v) if isinstance(v, (list, dict, tuple)) else v
+
+
+def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
+    """One table row from a run's result (``status``, ``error``, ``summary``, ``modal``)."""
+    out = {
+        "run_id": run_id,
+        "status": result["status"],
+        "error": result.get("error", ""),
+        "seed": seed,
+    }
+    out.update({p: _cell(v) for p, v in values.items()})
+    if result.get("summary"):
+        out.update(summary_numbers(result["summary"]))
+    for k, v in (result.get("modal") or {}).items():
+        if _number(v):
+            out[f"modal_{k}"] = v
+    return out
+
+
+def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
+    """Rows in order; missing numbers are NaN; the leading columns first."""
+    df = pd.DataFrame(rows)
+    lead = ["run_id", "status", "error", "seed", *varied]
+    for col in lead:
+        if col not in df:
+            df[col] = pd.Series(dtype=object)
+    rest = [c for c in df.columns if c not in lead]
+    df = df[lead + rest]
+    for c in rest:
+        df[c] = pd.to_numeric(df[c], errors="coerce").astype(float)
+    df["error"] = df["error"].fillna("").astype(str)
+    return df
+
+
+def write_table(df: pd.DataFrame, path: Path) -> None:
+    """Parquet, written to a temporary file and renamed."""
+    buf = io.BytesIO()
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), buf)
+    atomic_write(path, lambda f: f.write(buf.getvalue()))
+
+
+def same_results(a: pd.DataFrame, b: pd.DataFrame) -> bool:
+    """Equal tables, timing columns aside (NaN equal to NaN)."""
+    keep = [c for c in a.columns if c not in TIMING_COLUMNS]
+    if list(a.columns) != list(b.columns):
+        return False
+    return bool(a[keep].equals(b[keep]))
+
+
+def median_range(df: pd.DataFrame, by: list[str], metric: str) -> pd.DataFrame:
+    """Median, min and max of ``metric`` over the ok rows of each group of ``by``."""
+    ok = df[df["status"] == "ok"]
+    g = ok.groupby(by, sort=True, dropna=False)[metric]
+    return pd.DataFrame({"median": g.median(), "min": g.min(), "max": g.max(), "n": g.count()})
+
+
+def as_float(values) -> np.ndarray | None:
+    """``values`` as floats, or None when some are not numbers."""
+    try:
+        return np.asarray([float(v) for v in values])
+    except (TypeError, ValueError):
+        return None
