@@ -601,16 +601,6 @@ def test_motor_lag_delays_the_thrust():
         load_quadrotor(motor_tau=-1)
 
 
-def test_run_many_rejects_bad_arguments():
-    from aerotow.sim.batch import run_many
-
-    sc = load_scenario("hover")
-    with pytest.raises(AerotowError, match="workers = 0"):
-        run_many([sc], workers=0)
-    with pytest.raises(AerotowError, match="outs: 1 folders for 2 scenarios"):
-        run_many([sc, sc], outs=[None])
-
-
 def test_lockstep_batch_matches_a_single_run_and_keeps_environments_apart(tmp_path):
     """run_batch against runner.run: without noise every environment ends where the single run
     does (rollouts restart the solver without its warm start: agreement to 1e-8 m, not bits);
@@ -642,7 +632,7 @@ def test_lockstep_batch_refuses_what_it_does_not_simulate():
         ({"start": "ground"}, "start"),
         ({"control": {"payload_aware": {"enabled": True}}}, "control.payload_aware"),
     ):
-        with pytest.raises(AerotowError, match=f"^{field}.*run_many"):
+        with pytest.raises(AerotowError, match=f"^{field}.*campaign"):
             run_batch(scenario_from_dict(data), 2, 1.0)
     with pytest.raises(AerotowError, match="n_env = 0"):
         run_batch(load_scenario("hover"), 0, 1.0)

@@ -97,7 +97,7 @@ def _heat(ok: pd.DataFrame, p1: str, p2: str, metric: str, folder: Path) -> Path
 
 def plot_crossover(result: dict, path: Path, labels: tuple[str, str] | None = None) -> Path:
     """Left: the metric's median against x for both alternatives (solid: values[0], dashed:
-    values[1]), one colour per series. Right: where they cross, against the series."""
+    values[1]), one colour per series. Right: their difference, zero where they cross (x)."""
     fig = Figure(figsize=(10, 4), layout="constrained")
     ax, bx = fig.subplots(1, 2)
     la, lb = labels or tuple(_short(v) for v in result["values"])
@@ -112,19 +112,16 @@ def plot_crossover(result: dict, path: Path, labels: tuple[str, str] | None = No
     ax.set_ylabel(f"median {result['metric']}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    crossed = [c for c in result["curves"] if c["series"] is not None]
-    if crossed:
-        s = np.array([c["series"] for c in crossed], dtype=float)
-        xc = np.array([np.nan if c["crossover"] is None else c["crossover"] for c in crossed])
-        bx.plot(s, xc, "o-")
-        for sv, xv, c in zip(s, xc, crossed, strict=True):
-            if not np.isfinite(xv):
-                side = la if np.nanmean(c["difference"]) > 0 else lb
-                bx.annotate(f"none ({side} ahead)", (sv, 0), fontsize=7, rotation=90)
-        bx.set_xlabel(result["series"])
-        bx.set_ylabel(f"crossover {result['x']}")
-        bx.grid(alpha=0.3)
-    else:
-        bx.set_axis_off()
+    for k, c in enumerate(result["curves"]):
+        name = "" if c["series"] is None else f"{result['series']} = {c['series']:g}"
+        where = "no crossover" if c["crossover"] is None else f"crosses at {c['crossover']:.3g}"
+        bx.plot(c["x"], c["difference"], "o-", color=colors[k % 10], label=f"{name} ({where})")
+        if c["crossover"] is not None:
+            bx.plot([c["crossover"]], [0.0], "kx", ms=8)
+    bx.axhline(0.0, color="k", lw=0.8)
+    bx.set_xlabel(result["x"])
+    bx.set_ylabel("difference of the medians")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=7)
     fig.suptitle(f"{la} minus {lb}: where {result['metric']} crosses")
     return _save(fig, path)

@@ -420,9 +420,9 @@ def simulate(
         int | None,
         typer.Option(
             "--seeds",
-            help="Run N seeds (from --seed or the scenario's) in parallel into DIR/seed<k>/ and "
-            "write DIR/seeds.json: every summary and the median, min and max of each number "
-            "(no run.png).",
+            help="Run N seeds (from --seed or the scenario's) as a campaign (see 'aerotow "
+            "campaign'): DIR/runs/<run_id>/, DIR/results.parquet and DIR/seeds.json (every "
+            "summary and the median, min and max of each number; no run.png). Resumes.",
         ),
     ] = None,
     workers: Annotated[
@@ -438,9 +438,10 @@ def simulate(
     if duration is not None and not duration > 0:
         raise AerotowError(f"--duration = {duration:.6g}: must be positive (s)")
     if seeds is not None:
-        _simulate_seeds(
-            sc, out, duration, sc.seed if seed is None else seed, seeds, workers, as_json
-        )
+        from aerotow.cli.campaign_cmd import simulate_seeds
+
+        first = sc.seed if seed is None else seed
+        simulate_seeds(scenario, out, duration, first, seeds, workers, as_json, console)
         return
     try:
         result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
@@ -476,57 +477,6 @@ def simulate(
         f"wrote {out / 'log.parquet'}, {out / 'summary.json'}"
         + (f", {out / 'run.png'}" if plot else "")
     )
-
-
-def _summary_numbers(sm: dict) -> dict[str, float]:
-    """The numbers of a run summary, recoveries and holds flattened (recovery0_peak_error_m...)."""
-
-    def num(v) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-    out = {k: v for k, v in sm.items() if num(v)}
-    for j, rec in enumerate(sm.get("recoveries", [])):
-        out.update({f"recovery{j}_{k}": v for k, v in rec.items() if num(v) and k != "t"})
-    for h in sm.get("holds", []):
-        out.update({f"hold{h['hold']}_{k}": v for k, v in h.items() if num(v) and k != "hold"})
-    return out
-
-
-def _simulate_seeds(
-    sc, out: Path, duration, first: int, count: int, workers, as_json: bool
-) -> None:
-    from aerotow.io import atomic_write
-    from aerotow.sim.batch import run_many
-
-    if count < 1:
-        raise AerotowError(f"--seeds = {count}: must be at least 1")
-    seeds = list(range(first, first + count))
-    runs = [sc.model_copy(update={"seed": k}) for k in seeds]
-    summaries = run_many(
-        runs, [out / f"seed{k}" for k in seeds], workers, duration, progress=not as_json
-    )
-    done = [(k, sm) for k, sm in zip(seeds, summaries, strict=True) if sm is not None]
-    flat = [_summary_numbers(sm) for _, sm in done]
-    stats = {}
-    for key in sorted({key for f in flat for key in f}):
-        v = np.array([f[key] for f in flat if key in f], dtype=float)
-        stats[key] = {"median": float(np.median(v)), "min": float(v.min()), "max": float(v.max())}
-    report = {"scenario": sc.name, "seeds": [k for k, _ in done], "statistics": stats}
-    report["runs"] = {str(k): sm for k, sm in done}
-    atomic_write(out / "seeds.json", lambda f: f.write(json.dumps(report, indent=2)), "w")
-    if len(done) < len(seeds):
-        sys.stderr.write(f"interrupted: {len(done)} of {len(seeds)} runs finished, in {out}\n")
-        raise typer.Exit(130)
-    if as_json:
-        _emit_json({k: v for k, v in report.items() if k != "runs"})
-        return
-    table = Table(title=f"{sc.name}: {len(done)} seeds ({seeds[0]}-{seeds[-1]})")
-    for col in ("", "median", "min", "max"):
-        table.add_column(col)
-    for key, st in stats.items():
-        table.add_row(key, *(f"{st[c]:.4g}" for c in ("median", "min", "max")))
-    console.print(table)
-    console.print(f"wrote {out / 'seeds.json'} and {len(done)} run folders")
 
 
 @app.command()
@@ -584,6 +534,11 @@ def demo(
     from aerotow.cli.demo import run_demo
 
     run_demo(out, grid, console)
+
+
+from aerotow.cli.campaign_cmd import campaign as _campaign  # noqa: E402
+
+app.command("campaign")(_campaign)
 
 
 def main(argv: list[str] | None = None) -> int:

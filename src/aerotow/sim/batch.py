@@ -1,4 +1,4 @@
-"""Many runs at once, two ways.
+"""Many copies of one scenario at once.
 
 ``run_batch``: many copies of one scenario stepped together with ``mujoco.rollout`` (threads in
 C), closed loop. Each environment has its own motion-capture noise. Physics runs in rollouts of one
@@ -8,33 +8,24 @@ vectorised call over environments x robots), with collision avoidance per team. 
 and zero-order hold are as in ``runner``; scenarios with what this mode does not simulate
 (schedules, faults, pushes, wind, latency, the payload-aware loop) are refused, naming the fields.
 
-``run_many``: any list of scenarios (seeds, parameters, other teams), each a full ``runner.run``
-with every feature and its own log and summary, spread over worker processes (each run at the
-single-run speed; a worker's start costs about a second).
+Any list of scenarios (seeds, parameters, other teams), each a full ``runner.run`` with every
+feature, is a campaign: ``aerotow.campaign.run`` (Dask workers).
 """
 
 from __future__ import annotations
 
-import os
-import signal
 import time
-from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from multiprocessing import active_children, get_context
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from mujoco import rollout
-from rich.progress import Progress
 
 from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, position_control
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import hover_inputs, pid_gains, run, setup, velocity_filter
+from aerotow.sim.runner import hover_inputs, pid_gains, setup, velocity_filter
 from aerotow.sim.scenario import Scenario
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -55,7 +46,7 @@ def _offsets(model):
 
 
 def _lockstep_unsupported(sc: Scenario) -> list[str]:
-    """Fields of ``sc`` that lock-step batch mode does not simulate (``run_many`` does)."""
+    """Fields of ``sc`` that lock-step batch mode does not simulate (a campaign does)."""
     dt = sc.physics.timestep
     k_mocap = round(1 / (sc.rates.mocap_hz * dt))
     checks = {
@@ -78,12 +69,12 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     """Simulate ``n_env`` copies of ``sc`` (the team holding its configuration, with motion-capture
     noise, collision avoidance, the 20 Hz PID) for ``duration`` s. Returns final payload positions
     (n_env, 3), robot-steps per second and the wall time. Scenarios that need more (schedules,
-    faults, pushes, wind, latency, the payload-aware loop) are refused: use ``run_many``."""
+    faults, pushes, wind, latency, the payload-aware loop) are refused: run a campaign instead."""
     unsupported = _lockstep_unsupported(sc)
     if unsupported:
         raise AerotowError(
             f"{', '.join(unsupported)}: not simulated in lock-step batch mode (run_batch); "
-            "run_many runs every feature"
+            "a campaign (aerotow.campaign) runs every feature"
         )
     if n_env < 1:
         raise AerotowError(f"n_env = {n_env}: must be at least 1")
@@ -157,97 +148,3 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         "payload_positions": states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
         "v0": v0,
     }
-
-
-# Per worker process (never in the parent): Ctrl-C interrupts the run in progress once (it keeps
-# its log, as a single run does) and the worker skips the runs queued after it.
-_stop = False
-_running = False
-
-
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, _on_interrupt)
-
-
-def _on_interrupt(signum, frame) -> None:
-    global _stop
-    first = not _stop
-    _stop = True
-    if _running and first:
-        raise KeyboardInterrupt
-
-
-def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict | None:
-    global _running
-    if _stop:
-        return None
-    _running = True
-    try:
-        return run(sc, out, progress=False, duration=duration).summary
-    except KeyboardInterrupt:
-        return None
-    finally:
-        _running = False
-
-
-def run_many(
-    scenarios: Sequence[Scenario],
-    outs: Sequence[Path | None] | None = None,
-    workers: int | None = None,
-    duration: float | None = None,
-    progress: bool = True,
-) -> list[dict | None]:
-    """Run every scenario (in worker processes) and return their summaries in order.
-
-    outs: one folder per scenario for its log.parquet and summary.json (None: no files).
-    workers: processes (default: the CPU count). duration: s, overrides each scenario's. On
-    Ctrl-C the runs in progress stop (keeping their logs so far, summaries marked interrupted),
-    queued runs are dropped, and the summaries of the runs that finished are returned (``None``
-    for the others).
-    """
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if workers < 1:
-        raise AerotowError(f"workers = {workers}: must be at least 1")
-    dirs = list(outs) if outs is not None else [None] * len(scenarios)
-    if len(dirs) != len(scenarios):
-        raise AerotowError(f"outs: {len(dirs)} folders for {len(scenarios)} scenarios")
-    results: list[dict | None] = [None] * len(scenarios)
-    prog = Progress(transient=True) if progress else None
-    task = prog.add_task("runs", total=len(scenarios)) if prog else None
-    # spawn, not fork: the parent may hold threads (numba, BLAS, rollout pools); the workers are
-    # the parent's children, so an interrupt of the parent alone can be passed on to them
-    pool = ProcessPoolExecutor(
-        max(1, min(workers, len(scenarios))),
-        mp_context=get_context("spawn"),
-        initializer=_worker_init,
-    )
-    futures = {pool.submit(_run_one, sc, dirs[k], duration): k for k, sc in enumerate(scenarios)}
-    try:
-        if prog:
-            prog.start()
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                results[futures[fut]] = fut.result()
-                if prog:
-                    prog.advance(task)
-    except KeyboardInterrupt:
-        for fut in futures:
-            fut.cancel()
-        for child in active_children():  # a Ctrl-C at a terminal reached them already
-            if child.pid is not None:
-                os.kill(child.pid, signal.SIGINT)
-        # the runs in progress close their logs; what finished before the interrupt is kept
-        for fut, k in futures.items():
-            if not fut.cancelled():
-                try:
-                    results[k] = fut.result()
-                except (KeyboardInterrupt, BrokenProcessPool):
-                    results[k] = None
-    finally:
-        if prog:
-            prog.stop()
-        pool.shutdown(wait=True, cancel_futures=True)
-    return results

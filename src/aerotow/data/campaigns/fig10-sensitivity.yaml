@@ -13,11 +13,11 @@ grid:
   scenario: [disturbance-fig9b, disturbance-max-frequency]
   rates.latency_s: [0.0, 0.03, 0.06]
 zip:
-  tag.attitude_bandwidth_rad_s: [20, 40, 60, 80]
-  vehicle.kp_att.0: [1.4, 5.6, 12.6, 22.4]
-  vehicle.kp_att.1: [1.4, 5.6, 12.6, 22.4]
-  vehicle.kv_att.0: [0.112, 0.224, 0.336, 0.448]
-  vehicle.kv_att.1: [0.112, 0.224, 0.336, 0.448]
+  tag.attitude_bandwidth_rad_s: [20, 40, 60, 80, 120, 160]
+  vehicle.kp_att.0: [1.4, 5.6, 12.6, 22.4, 50.4, 89.6]
+  vehicle.kp_att.1: [1.4, 5.6, 12.6, 22.4, 50.4, 89.6]
+  vehicle.kv_att.0: [0.112, 0.224, 0.336, 0.448, 0.672, 0.896]
+  vehicle.kv_att.1: [0.112, 0.224, 0.336, 0.448, 0.672, 0.896]
 modal_fit: true
 metrics:
   - modal.decay_rate_dominant_1_s
