@@ -8,7 +8,8 @@ the window after the push is fitted, by nonlinear least squares, with a damped s
 
     eta(t) = A exp(-sigma (t - t0)) cos(omega (t - t0) + phi) + c
 
-started from the spectral peak of eta_k (omega) and the slope of its log envelope (sigma).
+started from the spectral peaks of eta_k and the held-robot frequency (omega) and the slope of
+its log envelope (sigma).
 sigma (1/s) is the mode's decay rate, omega / 2 pi its frequency in closed loop (the robots move,
 so it differs from the held-robot prediction, which is reported beside it). The dominant mode is
 the one with the most energy at the start of the window, omega^2 A^2 / 2 (J).
@@ -29,50 +30,60 @@ def damped(t: np.ndarray, A: float, sigma: float, omega: float, phi: float, c: f
     return A * np.exp(-sigma * t) * np.cos(omega * t + phi) + c
 
 
-def fit_damped_sinusoid(t: np.ndarray, y: np.ndarray) -> dict:
+def _peaks(freq: np.ndarray, spec: np.ndarray, count: int) -> list[float]:
+    """The ``count`` highest local maxima of a spectrum (Hz), highest first, DC excluded."""
+    inner = np.flatnonzero((spec[1:-1] > spec[:-2]) & (spec[1:-1] >= spec[2:])) + 1
+    best = inner[np.argsort(spec[inner])[::-1][:count]]
+    return [float(freq[j]) for j in best]
+
+
+def fit_damped_sinusoid(t: np.ndarray, y: np.ndarray, hint_hz: float | None = None) -> dict:
     """Fit ``damped`` to samples y at times t ((k,), evenly spaced, t[0] the window's start).
 
-    Returns decay_rate_1_s (sigma), frequency_hz (omega / 2 pi), amplitude (|A|, y's unit) and r2
-    (the fraction of y's variance about its mean that the fit explains)."""
+    Starts: the three highest peaks of the zero-padded spectrum (no taper: a fast decay lives at
+    the window's start) and ``hint_hz`` if given, each with the decay rate from the slope of the
+    log envelope and two phases; the least-squares best wins. Returns decay_rate_1_s (sigma),
+    frequency_hz (omega / 2 pi), amplitude (|A|, y's unit) and r2 (the fraction of y's variance
+    about its mean that the fit explains)."""
     t = np.asarray(t, dtype=float) - t[0]
     y = np.asarray(y, dtype=float)
     dt = float(t[1] - t[0])
     yc = y - y.mean()
     nfft = 16 * len(t)
-    spec = np.abs(np.fft.rfft(yc * np.hanning(len(yc)), nfft))
     freq = np.fft.rfftfreq(nfft, dt)
-    f0 = freq[1 + int(np.argmax(spec[1:]))]
-    omega0 = 2 * np.pi * max(f0, 1.0 / (t[-1] + dt))
-    # envelope: the running maximum of |y - mean| over one period, its log's slope -> sigma
-    span = max(1, round(2 * np.pi / omega0 / dt))
-    env = np.array([np.abs(yc[j : j + span]).max() for j in range(0, len(yc) - span + 1)])
-    te = t[: len(env)]
-    keep = env > 0.05 * env.max()
-    sigma0 = 0.5
-    if keep.sum() > 3:
-        slope = np.polyfit(te[keep], np.log(env[keep]), 1)[0]
-        sigma0 = float(np.clip(-slope, 1e-3, 50.0))
-    A0 = float(np.abs(yc[:span]).max()) or 1e-12
-    best = None
-    for phi0 in np.linspace(-np.pi, np.pi, 4, endpoint=False):
-        try:
-            p, _ = curve_fit(
-                damped,
-                t,
-                y,
-                p0=[A0, sigma0, omega0, phi0, float(y[-len(y) // 4 :].mean())],
-                bounds=(
-                    [0, -5.0, 0.2 * omega0, -4 * np.pi, -np.inf],
-                    [np.inf, 100.0, 5 * omega0, 4 * np.pi, np.inf],
-                ),
-                maxfev=4000,
-            )
-        except RuntimeError:
-            continue
-        res = float(np.sum((y - damped(t, *p)) ** 2))
-        if best is None or res < best[1]:
-            best = (p, res)
+    starts = _peaks(freq, np.abs(np.fft.rfft(yc, nfft)), 3) + ([hint_hz] if hint_hz else [])
+    f_low = 1.0 / (t[-1] + dt)
     total = float(np.sum(yc**2)) or 1e-300
+    best = None
+    for f0 in starts:
+        omega0 = 2 * np.pi * max(f0, f_low)
+        # envelope: the running maximum of |y - mean| over one period; its log's slope -> sigma
+        span = max(1, min(len(yc) // 2, round(2 * np.pi / omega0 / dt)))
+        env = np.array([np.abs(yc[j : j + span]).max() for j in range(0, len(yc) - span + 1)])
+        keep = env > 0.05 * env.max()
+        sigma0 = 0.5
+        if keep.sum() > 3:
+            slope = np.polyfit(t[: len(env)][keep], np.log(env[keep]), 1)[0]
+            sigma0 = float(np.clip(-slope, 1e-3, 50.0))
+        A0 = float(np.abs(yc[:span]).max()) or 1e-12
+        for phi0 in (0.0, np.pi / 2):
+            try:
+                p, _ = curve_fit(
+                    damped,
+                    t,
+                    y,
+                    p0=[A0, sigma0, omega0, phi0, float(y[-len(y) // 4 :].mean())],
+                    bounds=(
+                        [0, -5.0, 0.5 * omega0, -4 * np.pi, -np.inf],
+                        [np.inf, 100.0, 2 * omega0, 4 * np.pi, np.inf],
+                    ),
+                    maxfev=4000,
+                )
+            except RuntimeError:
+                continue
+            res = float(np.sum((y - damped(t, *p)) ** 2))
+            if best is None or res < best[1]:
+                best = (p, res)
     if best is None:
         return {"decay_rate_1_s": None, "frequency_hz": None, "amplitude": None, "r2": None}
     p, res = best
@@ -106,7 +117,7 @@ def modal_decay(
     out: dict = {}
     energy, rates = [], []
     for k in range(modes.shape[0]):
-        f = fit_damped_sinusoid(t, eta[:, k])
+        f = fit_damped_sinusoid(t, eta[:, k], float(predicted_hz[k]))
         for key, v in f.items():
             out[f"mode{k}_{key}"] = v
         out[f"mode{k}_predicted_hz"] = float(predicted_hz[k])

@@ -1,0 +1,169 @@
+"""Campaign files and their expansion, the modal fit of a swing, and the CLI's errors (no
+cluster here: tests/test_campaign_dask.py runs the engine)."""
+
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from aerotow.campaign import expand, load_campaign, run_hash, spec_from_dict
+from aerotow.campaign.modal_fit import displacement, fit_damped_sinusoid, modal_decay
+from aerotow.cli.main import main
+from aerotow.errors import AerotowError
+
+
+@pytest.mark.parametrize(
+    ("block", "near"),
+    [
+        ({"grid": {"rates.latency": [0.0]}}, "'rates.latency_s'"),
+        ({"grid": {"noise.positon_m": [0.0]}}, "'noise.position_m'"),
+        ({"zip": {"vehicle.kp_at": [1.0]}}, "'vehicle.kp_att'"),
+        ({"set": {"durration": 2.0}}, "'duration'"),
+        ({"random": {"n": 2, "fields": {"control.kpp": {"uniform": [1, 2]}}}}, "'control.kp'"),
+    ],
+)
+def test_every_path_is_checked_with_the_nearest_valid_one(block, near):
+    with pytest.raises(AerotowError) as err:
+        spec_from_dict({"scenario": "hover", **block})
+    msg = str(err.value)
+    assert "\n" not in msg and f"nearest valid: {near}" in msg
+
+
+def test_bad_values_and_indices_name_the_run_and_field():
+    with pytest.raises(AerotowError, match=r"kp_att has 3 elements \(indices 0-2\), not '3'"):
+        spec_from_dict({"grid": {"vehicle.kp_att.3": [1.0]}})
+    # each resolved scenario is validated: a latency that is not a whole number of steps
+    spec = spec_from_dict({"grid": {"rates.latency_s": [0.0, 0.0005]}})
+    with pytest.raises(AerotowError, match=r"rates.latency_s=0.0005, seed=0.*whole number"):
+        expand(spec)
+    with pytest.raises(AerotowError, match=r"vehicle.mass = -1: must be positive"):
+        expand(spec_from_dict({"grid": {"vehicle.mass": [-1.0]}}))
+    with pytest.raises(AerotowError, match="zip: every path needs the same number"):
+        spec_from_dict({"zip": {"rates.latency_s": [0.0], "noise.position_m": [0.0, 0.1]}})
+    with pytest.raises(AerotowError, match="in both grid and zip"):
+        spec_from_dict({"grid": {"duration": [1.0]}, "zip": {"duration": [2.0]}})
+    with pytest.raises(AerotowError, match=r"compare\.x = 'duration': not a varied path"):
+        spec_from_dict(
+            {
+                "grid": {"rates.latency_s": [0.0, 0.02]},
+                "compare": {
+                    "path": "rates.latency_s",
+                    "values": [0.0, 0.02],
+                    "metric": "m",
+                    "x": "duration",
+                },
+            }
+        )
+
+
+def test_expansion_order_values_and_content_hash():
+    spec = spec_from_dict(
+        {
+            "scenario": "hover",
+            "seeds": [3, 7],
+            "set": {"duration": 2.0},
+            "grid": {"rates.latency_s": [0.0, 0.05], "noise.position_m": [0.001, 0.002, 0.003]},
+            "zip": {"tag.w": [20, 40], "vehicle.kp_att.0": [1.4, 5.6]},
+            "random": {"n": 2, "seed": 5, "fields": {"wind.gust_std": {"loguniform": [0.01, 1.0]}}},
+        }
+    )
+    runs = expand(spec)
+    assert len(runs) == 2 * 3 * 2 * 2 * 2
+    assert len({r.run_id for r in runs}) == len(runs)  # every scenario differs: every id too
+    first = runs[0]
+    assert first.seed == 3 and runs[1].seed == 7 and runs[1].values == first.values
+    # grid first path slowest, then zip rows, then random draws, then seeds
+    assert [r.values["rates.latency_s"] for r in runs[:: len(runs) // 2]] == [0.0, 0.05]
+    assert runs[8].values["noise.position_m"] == 0.002
+    sc = runs[4].to_scenario()
+    assert sc.vehicle["kp_att"] == [5.6, 1.4, 0.05] and sc.duration == 2.0 and sc.seed == 3
+    assert sc.rates.latency_s == 0.0 and "tag" not in runs[4].scenario
+    gusts = [r.values["wind.gust_std"] for r in runs[:8]]
+    assert min(gusts) >= 0.01 and max(gusts) <= 1.0 and gusts[0] != gusts[2]
+    # the same spec gives the same ids; the id is the scenario's hash, seed included
+    assert [r.run_id for r in expand(spec)] == [r.run_id for r in runs]
+    assert first.run_id == run_hash(first.scenario)
+    other = dict(first.scenario, seed=4)
+    assert run_hash(other) != first.run_id
+    # a tag names runs without changing them: same scenario, same folder
+    tagged = expand(spec_from_dict({"scenario": "hover", "grid": {"tag.label": ["a", "b"]}}))
+    assert tagged[0].run_id == tagged[1].run_id == expand(spec_from_dict({}))[0].run_id
+
+
+def test_builtin_fig10_campaign_is_valid_and_keeps_the_attitude_damping():
+    spec = load_campaign("fig10-sensitivity")
+    runs = expand(spec)
+    assert len(runs) == 2 * 3 * 6 * 2
+    inertia = 0.0035
+    for r in runs:
+        v = r.to_scenario().vehicle
+        w = r.values["tag.attitude_bandwidth_rad_s"]
+        kp, kv = v["kp_att"][0], v["kv_att"][0]
+        assert kp == v["kp_att"][1] and kv == v["kv_att"][1]
+        assert np.sqrt(kp / inertia) == pytest.approx(w, rel=1e-9)
+        assert kv / (2 * np.sqrt(kp * inertia)) == pytest.approx(0.8, rel=1e-9)
+        assert r.to_scenario().physics.timestep == 0.002
+
+
+def test_damped_sinusoid_fit_recovers_a_known_decay():
+    t = np.arange(0, 12, 0.01)
+    rng = np.random.default_rng(0)
+    y = 0.2 * np.exp(-0.37 * t) * np.cos(2 * np.pi * 0.62 * t + 0.4) + 0.01
+    f = fit_damped_sinusoid(t + 5.1, y + rng.normal(0, 1e-4, t.size))
+    assert f["decay_rate_1_s"] == pytest.approx(0.37, rel=0.01)
+    assert f["frequency_hz"] == pytest.approx(0.62, rel=0.002)
+    assert f["amplitude"] == pytest.approx(0.2, rel=0.01) and f["r2"] > 0.999
+
+
+def test_modal_fit_separates_the_modes_of_a_synthetic_swing():
+    """A payload pose built from the three mode shapes of the fig9b configuration, each decaying
+    at its own known rate: the projection and fit give every rate back, and the dominant mode."""
+    from aerotow.sim.runner import setup
+    from aerotow.sim.scenario import load_scenario
+    from aerotow.statics.direct import settle
+    from aerotow.statics.stability import analyze, mass_matrix
+
+    s = setup(load_scenario("disturbance-fig9b"))
+    eq = settle(s.team, s.targets, s.pose)
+    st = analyze(s.team, s.targets, eq)
+    M = mass_matrix(s.team, eq)
+    assert st.modes.shape == (3, 6)
+    np.testing.assert_allclose(st.modes @ M @ st.modes.T, np.eye(3), atol=1e-9)
+    t = np.arange(0, 12, 0.01)
+    sigma = np.array([0.25, 0.6, 1.1])
+    amp = np.array([0.03, 0.1, 0.02])
+    omega = 2 * np.pi * st.frequencies_hz
+    eta = amp * np.exp(-sigma * t[:, None]) * np.cos(omega * t[:, None] + [0.3, -1.0, 2.0])
+    d = eta @ st.modes  # (k, 6): dr, rotation vector
+    ref_q = np.tile(Rotation.from_matrix(eq.rotation).as_quat()[[3, 0, 1, 2]], (len(t), 1))
+    quat = (Rotation.from_rotvec(d[:, 3:]) * Rotation.from_matrix(eq.rotation)).as_quat()
+    disp = displacement(
+        eq.position + d[:, :3], quat[:, [3, 0, 1, 2]], np.tile(eq.position, (len(t), 1)), ref_q
+    )
+    np.testing.assert_allclose(disp, d, atol=1e-12)
+    out = modal_decay(t, disp, st.modes, M, st.frequencies_hz)
+    for k in range(3):
+        assert out[f"mode{k}_decay_rate_1_s"] == pytest.approx(sigma[k], rel=0.01)
+        assert out[f"mode{k}_frequency_hz"] == pytest.approx(st.frequencies_hz[k], rel=1e-3)
+    energy = 0.5 * (omega * amp) ** 2
+    assert out["dominant_mode"] == int(np.argmax(energy))
+    assert out["decay_rate_slowest_1_s"] == pytest.approx(0.25, rel=0.01)
+
+
+def test_cli_bad_campaign_is_one_line_and_writes_nothing(capsys, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nscenario: hover\ngrid: {rates.latencys: [0.0]}\n")
+    code = main(["campaign", str(bad), "--out", str(tmp_path / "out")])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith("error: ") and "'rates.latency_s'" in err
+    assert not (tmp_path / "out").exists()
+    bad.write_text("seeds: 0\n")
+    code = main(["campaign", str(bad), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and "seeds = 0" in err and err.count("\n") == 1
+    code = main(["campaign", "nosuch", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and "not a built-in campaign (fig10-sensitivity)" in err
+    code = main(["simulate", "hover", "--out", str(tmp_path / "s"), "--seeds", "0"])
+    assert code == 2 and "--seeds = 0" in capsys.readouterr().err
