@@ -1,7 +1,6 @@
 """Campaign files and their expansion, the modal fit of a swing, and the CLI's errors (no
 cluster here: tests/test_campaign_dask.py runs the engine)."""
 
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation

@@ -19,6 +19,7 @@ import contextlib
 import json
 import os
 import shutil
+import signal
 import sys
 import time
 import uuid
@@ -136,6 +137,17 @@ def _main_hidden_from_spawn() -> Iterator[None]:
     finally:
         if hide:
             main.__file__ = path
+
+
+def _worker_pids(cluster) -> list[int]:
+    """PIDs of a LocalCluster's worker processes (started by its nannies in this process)."""
+    pids = []
+    for nanny in list(cluster.workers.values()):
+        proc = getattr(nanny, "process", None)
+        pid = getattr(proc, "pid", None)
+        if pid is not None:
+            pids.append(pid)
+    return pids
 
 
 def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
@@ -335,6 +347,12 @@ def _compute(
                     )
         except KeyboardInterrupt:
             client.cancel(list(pending))
+            if scheduler is None:
+                # the runs in progress are dropped whole: end our workers now rather than wait
+                # for the nanny's graceful close (it waits 4 s for a task that will not finish)
+                for pid in _worker_pids(cluster):
+                    with contextlib.suppress(OSError):
+                        os.kill(pid, signal.SIGKILL)
             raise
         finally:
             if prog:
