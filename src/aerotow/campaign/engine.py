@@ -120,6 +120,14 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         raise
 
 
+def _warm_worker() -> None:
+    """A 50 ms hover run without files: imports the simulator and loads numba's cache."""
+    from aerotow.sim.runner import run as run_scenario
+    from aerotow.sim.scenario import scenario_from_dict
+
+    run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
+
+
 @contextlib.contextmanager
 def _main_hidden_from_spawn() -> Iterator[None]:
     """Worker processes are spawned, and spawn re-runs the parent's main script by its path in
@@ -277,6 +285,7 @@ def _compute(
     from distributed import Client, LocalCluster, wait
     from distributed.client import FutureCancelledError
 
+    t_cluster = time.perf_counter()
     with contextlib.ExitStack() as stack:
         stack.enter_context(_main_hidden_from_spawn())
         if scheduler is None:
@@ -298,9 +307,13 @@ def _compute(
                 raise AerotowError(
                     f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
                 ) from None
+        # every worker imports the simulator and loads its compiled kernels once, up front
+        client.run(_warm_worker)
+        info["cluster_start_s"] = time.perf_counter() - t_cluster
         threads = sum(client.nthreads().values())
         info["workers"] = len(client.nthreads())
         info["threads"] = threads
+        t_submit = time.perf_counter()
         futures = {
             client.submit(
                 execute_run,
@@ -345,6 +358,7 @@ def _compute(
                         completed=ok + failed,
                         detail=f"{ok} ok, {failed} failed, {running} running, {rate:.2f} runs/s",
                     )
+            info["compute_s"] = time.perf_counter() - t_submit
         except KeyboardInterrupt:
             client.cancel(list(pending))
             if scheduler is None:
@@ -359,7 +373,9 @@ def _compute(
                 prog.stop()
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
+                t_close = time.perf_counter()
                 stack.close()
+                info["cluster_close_s"] = time.perf_counter() - t_close
                 for r in todo:
                     for tmp in (out / "runs").glob(f".{r.run_id}.*.tmp"):
                         shutil.rmtree(tmp, ignore_errors=True)
