@@ -166,3 +166,36 @@ def test_cli_bad_campaign_is_one_line_and_writes_nothing(capsys, tmp_path):
     assert code == 2 and "not a built-in campaign (fig10-sensitivity)" in err
     code = main(["simulate", "hover", "--out", str(tmp_path / "s"), "--seeds", "0"])
     assert code == 2 and "--seeds = 0" in capsys.readouterr().err
+
+
+def test_modal_decay_of_a_real_push_agrees_with_the_error_envelope(tmp_path):
+    """Both Fig. 10 configurations, noise off, 20 rad/s attitude loop: the dominant mode's fitted
+    decay rate against an independent route, the runner's fit of the payload error's envelope
+    (recoveries.0.time_constant_s, all modes together), and the ranking they share."""
+    import pandas as pd
+
+    from aerotow.campaign.modal_fit import run_modal_decay
+    from aerotow.sim.runner import run as run_alone
+    from aerotow.sim.scenario import load_scenario
+
+    rates = {}
+    for name in ("disturbance-fig9b", "disturbance-max-frequency"):
+        sc = load_scenario(name)
+        sc = sc.model_copy(
+            update={
+                "duration": 18.0,
+                "noise": sc.noise.model_copy(update={"position_m": 0.0, "attitude_rad": 0.0}),
+                "physics": sc.physics.model_copy(update={"timestep": 0.002}),
+            }
+        )
+        res = run_alone(sc, tmp_path / name, progress=False)
+        fit = run_modal_decay(sc, pd.read_parquet(res.log_path))
+        k = fit["dominant_mode"]
+        assert fit[f"mode{k}_r2"] > 0.7
+        # the swing's frequency in closed loop is near the held-robot prediction
+        assert fit[f"mode{k}_frequency_hz"] == pytest.approx(fit[f"mode{k}_predicted_hz"], rel=0.2)
+        envelope = 1.0 / res.summary["recoveries"][0]["time_constant_s"]
+        assert fit["decay_rate_dominant_1_s"] == pytest.approx(envelope, rel=0.35)
+        rates[name] = fit["decay_rate_dominant_1_s"]
+    # measured here: 0.61 vs 0.21 1/s; the paper's ranking does not hold at this bandwidth
+    assert rates["disturbance-fig9b"] > 2 * rates["disturbance-max-frequency"]
