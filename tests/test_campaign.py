@@ -1,6 +1,8 @@
 """Campaign files and their expansion, the modal fit of a swing, and the CLI's errors (no
 cluster here: tests/test_campaign_dask.py runs the engine)."""
 
+import json
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -199,3 +201,32 @@ def test_modal_decay_of_a_real_push_agrees_with_the_error_envelope(tmp_path):
         rates[name] = fit["decay_rate_dominant_1_s"]
     # measured here: 0.61 vs 0.21 1/s; the paper's ranking does not hold at this bandwidth
     assert rates["disturbance-fig9b"] > 2 * rates["disturbance-max-frequency"]
+
+
+def test_a_run_task_skips_done_work_and_never_counts_a_partial_folder(tmp_path):
+    """execute_run (the task, called here without a cluster): a folder holding a partial log
+    but no summary is not done, so it is simulated and replaced; the second call reads it."""
+    from aerotow.campaign import execute_run
+
+    run = expand(spec_from_dict({"scenario": "hover", "set": {"duration": 1.0}}))[0]
+    final = tmp_path / "runs" / run.run_id
+    final.mkdir(parents=True)
+    (final / "log.parquet").write_bytes(b"PAR1 half a file")
+    first = execute_run(run.run_id, run.scenario, str(tmp_path))
+    assert first["status"] == "ok" and first["executed"], first.get("error")
+    assert json.loads((final / "summary.json").read_text()) == json.loads(
+        json.dumps(first["summary"])
+    )
+    import pandas as pd
+
+    assert len(pd.read_parquet(final / "log.parquet")) == 101  # the real log, 1 s at 100 Hz
+    stamp = (final / "summary.json").stat().st_mtime_ns
+    second = execute_run(run.run_id, run.scenario, str(tmp_path))
+    assert not second["executed"] and second["summary"] == first["summary"]
+    assert (final / "summary.json").stat().st_mtime_ns == stamp
+    assert [p.name for p in (tmp_path / "runs").iterdir()] == [run.run_id]
+    # a run that raises is a failed result with one line, and leaves no folder
+    bad = dict(run.scenario, team=str(tmp_path / "nosuch.yaml"))
+    res = execute_run("f" * 16, bad, str(tmp_path))
+    assert res["status"] == "failed" and "nosuch.yaml" in res["error"] and "\n" not in res["error"]
+    assert [p.name for p in (tmp_path / "runs").iterdir()] == [run.run_id]

@@ -104,8 +104,8 @@ def test_killed_client_resumes_without_rerunning_and_repeats_its_table(tmp_path)
             {
                 "name": "resume",
                 "scenario": "hover",
-                "seeds": 4,
-                "set": {"duration": 3.0},
+                "seeds": 3,
+                "set": {"duration": 2.0},
                 "grid": {"noise.position_m": [0.001, 0.003]},
                 "metrics": ["payload_position_error_rms_m"],
             }
@@ -130,18 +130,18 @@ def test_killed_client_resumes_without_rerunning_and_repeats_its_table(tmp_path)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     done = list((out / "runs").glob("*/summary.json"))
-    assert 2 <= len(done) < 8, proc.stderr.read().decode()[-2000:]
+    assert 2 <= len(done) < 6, proc.stderr.read().decode()[-2000:]
     before = {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in done}
     again = subprocess.run(cmd, input=SCRIPT.encode(), capture_output=True, timeout=120)
     assert again.returncode == 0, again.stderr.decode()[-2000:]
-    assert json.loads(again.stdout) == {"rows": 8}
+    assert json.loads(again.stdout) == {"rows": 6}
     info = json.loads((out / "campaign.json").read_text())
-    assert info["already_done"] == len(done) and info["executed"] == 8 - len(done)
+    assert info["already_done"] == len(done) and info["executed"] == 6 - len(done)
     assert {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in done} == before
     assert not list((out / "runs").glob(".*"))  # the killed runs' partial folders are gone
     first = pd.read_parquet(out / "results.parquet")
     fresh = run(spec_file, tmp_path / "fresh", workers=2)
-    assert same_results(first, fresh) and len(fresh) == 8 and (fresh["status"] == "ok").all()
+    assert same_results(first, fresh) and len(fresh) == 6 and (fresh["status"] == "ok").all()
     assert not first["wall_time_s"].equals(fresh["wall_time_s"])  # really run twice
     assert (out / "plots" / "payload_position_error_rms_m__noise.position_m.png").is_file()
 

@@ -80,14 +80,20 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
 def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
     """One run, as a task: skipped when ``out/runs/run_id/summary.json`` exists; otherwise run
     into a temporary folder renamed into place. Returns {status, error, summary, modal,
-    executed, worker_pid}; an exception in the run is returned as ``failed`` with one line."""
+    executed, worker_pid, task_s (s spent in this call)}; an exception in the run is returned as
+    ``failed`` with one line."""
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import Scenario
 
+    t0 = time.perf_counter()
     runs = Path(out) / "runs"
     final = runs / run_id
     if (final / "summary.json").is_file():
-        return {**_read_done(final, scenario, modal), "worker_pid": os.getpid()}
+        return {
+            **_read_done(final, scenario, modal),
+            "worker_pid": os.getpid(),
+            "task_s": time.perf_counter() - t0,
+        }
     tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
     tmp.mkdir(parents=True)
     try:
@@ -96,9 +102,11 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         try:
             os.rename(tmp, final)
         except OSError:
-            if not (final / "summary.json").is_file():
-                raise
-            shutil.rmtree(tmp, ignore_errors=True)  # a twin of this task finished first
+            if (final / "summary.json").is_file():
+                shutil.rmtree(tmp, ignore_errors=True)  # a twin of this task finished first
+            else:
+                shutil.rmtree(final)  # a folder without a summary is not a run: replace it
+                os.rename(tmp, final)
         return {
             "status": "ok",
             "error": "",
@@ -106,6 +114,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
             "modal": fit,
             "executed": True,
             "worker_pid": os.getpid(),
+            "task_s": time.perf_counter() - t0,
         }
     except Exception as err:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -114,6 +123,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
             "error": _one_line(err),
             "executed": True,
             "worker_pid": os.getpid(),
+            "task_s": time.perf_counter() - t0,
         }
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -238,7 +248,6 @@ def run(
         spec.varied,
     )
     write_table(df, out / "results.parquet")
-    wall = time.perf_counter() - t0
     executed = sum(1 for r in unique if results.get(r.run_id, {}).get("executed"))
     report: dict[str, Any] = {
         "name": spec.name,
@@ -249,10 +258,12 @@ def run(
         "failed": int((df["status"] == "failed").sum()),
         "missing": len(runs) - len(df),
         "executed": executed,
-        "already_done": len(unique) - len(todo),
+        "already_done": sum(1 for r in unique if r.run_id in results) - executed,
         "interrupted": interrupted,
-        "wall_time_s": wall,
-        "runs_per_s": executed / wall if wall > 0 else None,
+        # time inside the tasks, summed (compute_s minus this, per worker, is the scheduler's)
+        "task_time_s": sum(
+            results[r.run_id].get("task_s", 0.0) for r in todo if r.run_id in results
+        ),
         **info,
     }
     missing_metrics = [m for m in spec.metrics if metric_column(m) not in df]
@@ -266,6 +277,9 @@ def run(
             report["crossover"] = crossover(df, spec.compare)
             figures.append(plot_crossover(report["crossover"], out / "plots" / "crossover.png"))
         report["plots"] = [str(p.relative_to(out)) for p in figures]
+    wall = time.perf_counter() - t0
+    report["wall_time_s"] = wall
+    report["runs_per_s"] = executed / wall if wall > 0 else None
     _json_write(out / "campaign.json", report)
     if interrupted:
         raise KeyboardInterrupt

@@ -89,6 +89,9 @@ def campaign(
         )
         raise typer.Exit(130) from None
     info = json.loads((out / "campaign.json").read_text())
+    if info.get("missing_metrics"):
+        names = ", ".join(info["missing_metrics"])
+        sys.stderr.write(f"warning: metrics = {names}: not columns of the results table\n")
     if as_json:
         _emit(info)
     else:
