@@ -230,3 +230,29 @@ def test_a_run_task_skips_done_work_and_never_counts_a_partial_folder(tmp_path):
     res = execute_run("f" * 16, bad, str(tmp_path))
     assert res["status"] == "failed" and "nosuch.yaml" in res["error"] and "\n" not in res["error"]
     assert [p.name for p in (tmp_path / "runs").iterdir()] == [run.run_id]
+
+
+def test_crossover_is_found_where_the_difference_changes_sign():
+    """A table where alternative a's metric is 1 + x/10 and b's is 3 - x/10 (medians over two
+    seeds that straddle them): they cross at x = 10 for series 0; shifted by the series value."""
+    import pandas as pd
+
+    from aerotow.campaign.compare import crossover
+    from aerotow.campaign.spec import Compare
+
+    rows = []
+    for s in (0.0, 2.0):
+        for x in (0.0, 5.0, 15.0, 20.0):
+            for alt, m in (("a", 1 + x / 10), ("b", 3 - x / 10 + s / 5)):
+                for noise in (-0.01, 0.01):
+                    rows.append({"status": "ok", "alt": alt, "x": x, "s": s, "m": m + noise})
+    rows.append({"status": "failed", "alt": "a", "x": 0.0, "s": 0.0, "m": 100.0})
+    cmp = Compare(path="alt", values=("a", "b"), metric="m", x="x", series="s")
+    out = crossover(pd.DataFrame(rows), cmp)
+    assert [c["series"] for c in out["curves"]] == [0.0, 2.0]
+    assert out["curves"][0]["crossover"] == pytest.approx(10.0)
+    assert out["curves"][1]["crossover"] == pytest.approx(12.0)
+    assert out["curves"][0]["a"][0] == pytest.approx(1.0)  # the failed row is left out
+    flat = Compare(path="alt", values=("a", "b"), metric="m", x="x")
+    one = crossover(pd.DataFrame([r for r in rows if r["s"] == 0.0]), flat)
+    assert one["curves"][0]["series"] is None and one["curves"][0]["crossover"] == pytest.approx(10)

@@ -29,6 +29,7 @@ from typing import Any
 
 import pandas as pd
 import yaml
+from rich.console import Console
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -196,6 +197,7 @@ def _progress(enabled: bool) -> Progress | None:
         TimeElapsedColumn(),
         TextColumn("ETA"),
         TimeRemainingColumn(),
+        console=Console(stderr=True),
         transient=True,
     )
 
@@ -275,7 +277,11 @@ def run(
         figures = plot_campaign(df, spec, out / "plots")
         if spec.compare is not None:
             report["crossover"] = crossover(df, spec.compare)
-            figures.append(plot_crossover(report["crossover"], out / "plots" / "crossover.png"))
+            figures.append(
+                plot_crossover(
+                    report["crossover"], out / "plots" / "crossover.png", spec.compare.labels
+                )
+            )
         report["plots"] = [str(p.relative_to(out)) for p in figures]
     wall = time.perf_counter() - t0
     report["wall_time_s"] = wall

@@ -98,8 +98,9 @@ def _heat(ok: pd.DataFrame, p1: str, p2: str, metric: str, folder: Path) -> Path
 def plot_crossover(result: dict, path: Path, labels: tuple[str, str] | None = None) -> Path:
     """Left: the metric's median against x for both alternatives (solid: values[0], dashed:
     values[1]), one colour per series. Right: their difference, zero where they cross (x)."""
-    fig = Figure(figsize=(10, 4), layout="constrained")
-    ax, bx = fig.subplots(1, 2)
+    surface = result["series"] is not None and len(result["curves"]) > 1
+    fig = Figure(figsize=(15 if surface else 10, 4), layout="constrained")
+    ax, bx, *cx = fig.subplots(1, 3 if surface else 2)
     la, lb = labels or tuple(_short(v) for v in result["values"])
     colors = [f"C{k}" for k in range(10)]
     for k, c in enumerate(result["curves"]):
@@ -123,5 +124,24 @@ def plot_crossover(result: dict, path: Path, labels: tuple[str, str] | None = No
     bx.set_ylabel("difference of the medians")
     bx.grid(alpha=0.3)
     bx.legend(fontsize=7)
+    if surface:
+        # the difference over (x, series): red where values[0] leads, blue where values[1] does
+        xs = sorted({v for c in result["curves"] for v in c["x"]})
+        grid = np.full((len(result["curves"]), len(xs)), np.nan)
+        for i, c in enumerate(result["curves"]):
+            for xv, dv in zip(c["x"], c["difference"], strict=True):
+                grid[i, xs.index(xv)] = dv
+        lim = float(np.nanmax(np.abs(grid))) or 1.0
+        im = cx[0].imshow(grid, origin="lower", aspect="auto", cmap="RdBu_r", vmin=-lim, vmax=lim)
+        for (i, j), v in np.ndenumerate(grid):
+            if np.isfinite(v):
+                cx[0].text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7)
+        cx[0].set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        cx[0].set_yticks(
+            range(len(result["curves"])), [f"{c['series']:g}" for c in result["curves"]]
+        )
+        cx[0].set_xlabel(result["x"])
+        cx[0].set_ylabel(result["series"])
+        fig.colorbar(im, ax=cx[0], label=f"{la} minus {lb}")
     fig.suptitle(f"{la} minus {lb}: where {result['metric']} crosses")
     return _save(fig, path)

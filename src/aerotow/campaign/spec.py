@@ -61,6 +61,7 @@ class Compare(Strict):
     metric: str
     x: str
     series: str | None = None
+    labels: tuple[str, str] | None = None  # names of the two values in the figure
 
 
 class CampaignSpec(Strict):

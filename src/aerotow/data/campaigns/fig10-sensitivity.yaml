@@ -30,3 +30,4 @@ compare:
   metric: modal.decay_rate_dominant_1_s
   x: tag.attitude_bandwidth_rad_s
   series: rates.latency_s
+  labels: [Fig. 9(b), max-frequency]
