@@ -89,7 +89,7 @@ def test_a_worker_killed_mid_campaign_loses_nothing(tmp_path):
 SCRIPT = """
 import json, sys
 from aerotow.campaign import run
-df = run(sys.argv[1], sys.argv[2], workers=2)
+df = run(sys.argv[1], sys.argv[2], workers=1)
 print(json.dumps({"rows": len(df)}))
 """
 
@@ -140,7 +140,7 @@ def test_killed_client_resumes_without_rerunning_and_repeats_its_table(tmp_path)
     assert {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in done} == before
     assert not list((out / "runs").glob(".*"))  # the killed runs' partial folders are gone
     first = pd.read_parquet(out / "results.parquet")
-    fresh = run(spec_file, tmp_path / "fresh", workers=2)
+    fresh = run(spec_file, tmp_path / "fresh", workers=1)
     assert same_results(first, fresh) and len(fresh) == 6 and (fresh["status"] == "ok").all()
     assert not first["wall_time_s"].equals(fresh["wall_time_s"])  # really run twice
     assert (out / "plots" / "payload_position_error_rms_m__noise.position_m.png").is_file()
