@@ -65,15 +65,19 @@ def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
 
 
 def _modal(folder: Path, scenario: dict) -> dict | None:
-    """The modal fit of a run, read from modal.json or computed from its log and written."""
+    """The modal fit of a run, read from modal.json or computed from its log and written ({} for a
+    run without a push; {"error": ...} when the fit itself fails)."""
     f = folder / "modal.json"
     if f.is_file():
         return json.loads(f.read_text())
     from aerotow.campaign.modal_fit import run_modal_decay
     from aerotow.sim.scenario import Scenario
 
-    log = pd.read_parquet(folder / "log.parquet")
-    fit = run_modal_decay(Scenario.model_validate(scenario), log) or {}
+    try:
+        log = pd.read_parquet(folder / "log.parquet")
+        fit = run_modal_decay(Scenario.model_validate(scenario), log) or {}
+    except Exception as err:  # the run stands; its modal columns stay empty, with the reason
+        fit = {"error": _one_line(err)}
     _json_write(f, fit)
     return fit
 
