@@ -1,9 +1,12 @@
-"""Input and output at the edge: YAML parsed with one-line errors, pydantic's strict base and
-vector types shared by every schema, and files written atomically (a temporary file beside the
-target, renamed into place, so an interrupted write never leaves a half-written file)."""
+"""Input and output at the edge: text files read with one-line errors (missing, not UTF-8, too
+large), YAML parsed with limits on depth, size and alias expansion before any object is built,
+pydantic's strict base and vector types shared by every schema, output paths checked before work
+starts, and files written atomically (a temporary file beside the target, renamed into place, so
+an interrupted write never leaves a half-written file)."""
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Callable
@@ -15,25 +18,142 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from aerotow.errors import AerotowError, fmt
 
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Vec6 = Annotated[list[float], Field(min_length=6, max_length=6)]
+#: Largest absolute value of any coordinate, force or vector component in a file, beyond any team,
+#: room or push this model describes (keeps squares and sums far from overflow).
+MAX_COMPONENT = 1e6
+
+Component = Annotated[float, Field(ge=-MAX_COMPONENT, le=MAX_COMPONENT)]
+Vec3 = Annotated[list[Component], Field(min_length=3, max_length=3)]
+Vec6 = Annotated[list[Component], Field(min_length=6, max_length=6)]
+
+#: Largest input file read, bytes (a team of 10^4 robots is about 0.5 MB of YAML).
+MAX_TEXT_BYTES = 4 << 20
+#: Deepest nesting of YAML collections (every schema here needs fewer than 8 levels).
+MAX_YAML_DEPTH = 64
+#: Most YAML nodes after expanding every alias (guards against "billion laughs" documents).
+MAX_YAML_NODES = 1_000_000
 
 
 class Strict(BaseModel):
-    """Base of every schema: unknown keys are errors (a typo never passes silently)."""
+    """Base of every schema: unknown keys are errors (a typo never passes silently) and NaN or
+    infinite numbers are refused."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def read_text(path: str | Path, what: str = "file") -> str:
+    """The UTF-8 text of ``path``; a missing, unreadable, binary, oversized or non-UTF-8 file is
+    one ``AerotowError`` line naming the path."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_TEXT_BYTES + 1)
+    except OSError as err:
+        raise AerotowError(f"{shown_path(path)}: cannot read {what}: {err.strerror}") from None
+    except ValueError as err:  # a NUL byte in the name
+        raise AerotowError(f"{shown_path(path)}: cannot read {what}: {err}") from None
+    if len(data) > MAX_TEXT_BYTES:
+        raise AerotowError(
+            f"{shown_path(path)}: {what} larger than {MAX_TEXT_BYTES >> 20} MiB (the limit)"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise AerotowError(
+            f"{shown_path(path)}: {what} is not UTF-8 text (byte 0x{data[err.start]:02x} at "
+            f"offset {err.start}); save it as UTF-8"
+        ) from None
+    if "\x00" in text:
+        raise AerotowError(f"{shown_path(path)}: {what} is binary (contains NUL bytes)")
+    return text.removeprefix("\ufeff")
+
+
+def _yaml_error(err: yaml.YAMLError, source: str) -> AerotowError:
+    mark = getattr(err, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    problem = getattr(err, "problem", None) or getattr(err, "context", None) or "cannot parse"
+    return AerotowError(f"{source}: malformed YAML{where}: {' '.join(str(problem).split())}")
+
+
+def _check_depth(text: str, source: str) -> None:
+    # the event parser is a state machine (no recursion), so depth is measured before the
+    # recursive composer and constructor ever see the document
+    depth = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_YAML_DEPTH:
+                mark = event.start_mark
+                raise AerotowError(
+                    f"{source}: YAML nested deeper than {MAX_YAML_DEPTH} levels "
+                    f"(line {mark.line + 1}); no aerotow file needs that"
+                )
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def _check_expansion(root: yaml.Node, source: str) -> None:
+    # nodes an alias points to are shared in the graph; count them as often as they are used,
+    # without building anything (memoised, iterative, cycles refused)
+    size: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    active: set[int] = set()
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            active.discard(key)
+            kids = _children(node)
+            total = 1 + sum(size[id(k)] for k in kids)
+            size[key] = total
+            if total > MAX_YAML_NODES:
+                raise AerotowError(
+                    f"{source}: YAML expands to more than {MAX_YAML_NODES:,} nodes through its "
+                    "aliases (&anchor / *alias); refused before building it"
+                )
+            continue
+        if key in size:
+            continue
+        if key in active:
+            raise AerotowError(f"{source}: YAML alias refers to itself (a recursive structure)")
+        active.add(key)
+        stack.append((node, True))
+        stack.extend((k, False) for k in _children(node) if id(k) not in size)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
 
 
 def parse_yaml(text: str, source: str) -> object:
-    """yaml.safe_load with a one-line error naming the file, line and column."""
+    """yaml.safe_load with limits and a one-line error naming the file, line and column.
+
+    Refused before any object is built: more than ``MAX_TEXT_BYTES`` of text, nesting deeper than
+    ``MAX_YAML_DEPTH``, more than ``MAX_YAML_NODES`` nodes once aliases are expanded, recursive
+    aliases.
+    """
+    if len(text) > MAX_TEXT_BYTES:
+        raise AerotowError(f"{source}: YAML larger than {MAX_TEXT_BYTES >> 20} MiB (the limit)")
     try:
-        return yaml.safe_load(text)
+        _check_depth(text, source)
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        if root is None:
+            return None
+        _check_expansion(root, source)
+        return yaml.SafeLoader("").construct_document(root)
+    except AerotowError:
+        raise
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or "cannot parse"
-        raise AerotowError(f"{source}: malformed YAML{where}: {problem}") from None
+        raise _yaml_error(err, source) from None
+    except (ValueError, TypeError, OverflowError) as err:
+        # the constructor's own refusals, e.g. an integer of more than 4300 digits
+        raise AerotowError(
+            f"{source}: cannot read a YAML value: {' '.join(str(err).split())}"
+        ) from None
 
 
 def pydantic_message(err: ValidationError, source: str) -> str:
@@ -44,17 +164,98 @@ def pydantic_message(err: ValidationError, source: str) -> str:
         return f"{source}: {msg}"  # a check across fields names its fields itself
     loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
     value = first.get("input")
-    shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
+    try:
+        shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
+    except (TypeError, ValueError, OverflowError):
+        shown = repr(value)
     if len(shown) > 80:
         shown = shown[:77] + "..."
-    return f"{source}: {loc} = {shown}: {msg}"
+    return " ".join(f"{source}: {loc} = {shown}: {msg}".split())
+
+
+def shown_path(path: str | Path) -> str:
+    """A path as text that prints anywhere (bytes that are not UTF-8 shown as escapes)."""
+    return os.fsencode(str(path)).decode("utf-8", "backslashreplace")
+
+
+def _name_limit(directory: Path) -> int:
+    try:
+        return os.pathconf(directory, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def check_output(path: str | Path, option: str, kind: str = "file") -> Path:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    kind: "file" (a file is written there; an existing directory is refused) or "dir" (a
+    directory is used or created; an existing file is refused). Checks: empty name, names that
+    are not UTF-8 or longer than the file system allows, a parent that is a file, a parent that
+    cannot be created or written. Returns the path.
+    """
+    raw = str(path)
+    if raw in ("", ".") and kind == "file":
+        raise AerotowError(f"{option} = {raw!r}: needs a file name")
+    p = Path(raw)
+    shown = shown_path(p)
+    try:
+        raw.encode("utf-8")
+    except UnicodeEncodeError:
+        raise AerotowError(f"{option} = {shown!r}: the name is not valid UTF-8") from None
+    if "\x00" in raw:
+        raise AerotowError(f"{option} = {shown!r}: the name contains a NUL byte")
+    limit = _name_limit(Path("/"))
+    for name in p.parts:
+        if len(os.fsencode(name)) > limit:
+            raise AerotowError(
+                f"{option} = {shown[:40]!r}...: a name of {len(os.fsencode(name))} bytes; the file "
+                f"system allows {limit}"
+            )
+    ancestor = p.absolute()
+    missing = []
+    while not os.path.lexists(ancestor):
+        missing.append(ancestor.name)
+        if ancestor.parent == ancestor:
+            break
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise AerotowError(
+            f"{option} = {shown!r}: {shown_path(ancestor)} is a file, not a directory"
+        )
+    if not missing:
+        if kind == "file" and p.is_dir():
+            raise AerotowError(f"{option} = {shown!r}: is a directory; give a file name")
+        if kind == "file" and not p.is_file():
+            raise AerotowError(f"{option} = {shown!r}: exists and is not a regular file")
+        if kind == "dir" and not p.is_dir():
+            raise AerotowError(f"{option} = {shown!r}: is a file; give a directory")
+    target = ancestor if missing else (p.absolute().parent if kind == "file" else p)
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise AerotowError(
+            f"{option} = {shown!r}: cannot write in {shown_path(target)}: permission denied"
+        )
+    return p
+
+
+def os_error_message(err: OSError, path: str | Path | None = None) -> str:
+    """One line for an operating-system error on ``path``."""
+    name = path if path is not None else (err.filename or "")
+    reason = err.strerror or errno.errorcode.get(err.errno or 0, "") or str(err)
+    return f"{shown_path(name)}: {reason}" if name != "" else reason
 
 
 def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
-    """Run ``writer(file)`` on a temporary file beside ``path``, then rename it into place."""
+    """Run ``writer(file)`` on a temporary file beside ``path``, then rename it into place.
+
+    Operating-system errors (no such directory, permission, a directory in the way, disk full)
+    become one ``AerotowError`` line naming the path.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:200]}.", suffix=".tmp")
+    except OSError as err:
+        raise AerotowError(f"cannot write {os_error_message(err, path)}") from None
     try:
         with os.fdopen(fd, mode) as f:
             writer(f)
@@ -62,6 +263,9 @@ def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        raise AerotowError(f"cannot write {os_error_message(err, path)}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

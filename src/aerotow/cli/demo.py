@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +37,33 @@ FIG4_CONFIG = (-0.04, -0.31, -0.48)
 FIG3_POSES = (("level", 0.0, 0.0), ("roll 0.3 rad", 0.3, 0.0), ("pitch -0.3 rad", 0.0, -0.3))
 
 
-def run_demo(out: Path, grid: int, console: Console) -> dict:
+def kernels_compiled() -> bool:
+    """Whether numba's cache holds the statics kernels already (else the first use compiles)."""
+    import aerotow.statics as statics
+
+    cache = Path(statics.__file__).parent / "__pycache__"
+    return all(any(cache.glob(f"{name}.*.nbi")) for name in ("_workspace_kernel", "_direct_kernel"))
+
+
+class Status:
+    """One line on stderr per stage of the demo, with the seconds since the start, so a first run
+    that compiles, or a run whose output is piped (no progress bars then), says what it does."""
+
+    def __init__(self) -> None:
+        self.t0 = time.perf_counter()
+
+    def __call__(self, what: str) -> None:
+        sys.stderr.write(f"aerotow demo [{time.perf_counter() - self.t0:5.1f} s]: {what}\n")
+        sys.stderr.flush()
+
+
+def run_demo(out: Path, grid: int, console: Console, status: Status | None = None) -> dict:
     """Solve, check and draw; writes fig9a.png, fig3.png, fig4b.png, table1.md, workspace_fig9a.npz
-    and summary.json in ``out``."""
+    and summary.json in ``out``. status: called with a line per stage (default: on stderr)."""
+    status = Status() if status is None else status
+    if not kernels_compiled():
+        status("first run: compiling the numerical kernels (about a minute; later runs reuse them)")
+    status("inverse problem for the Fig. 9(b)-(d) configurations")
     team = paper_team()
     pose = Pose.from_euler([0.0, 0.0, 1.5], 0.0, 0.0, 0.0)
     limits = Limits.fig9(team)
@@ -87,6 +113,7 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     console.print(f"m g = {team.weight:.4f} N, bound m g/2 = {limits.lambda_max:.4f} N")
 
     maps = {}
+    status(f"workspace maps, {grid}^3 points each (Figs. 9(a) and 3)")
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("workspace maps", total=1 + len(FIG3_POSES))
         fig9 = workspace_map(team, pose, limits, grid=grid)
@@ -116,9 +143,10 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
             suptitle="Fig. 3: positive, bounded tensions (no collision limit)",
         ),
     ]
+    status("direct problem: every rest for the Fig. 9 and Fig. 4(b) robot positions")
     direct = _direct_part(team, pose, out, console, configs)
     files += direct.pop("files")
-    experiments, sim_files = _simulation_part(out, console)
+    experiments, sim_files = _simulation_part(out, console, status)
     files += sim_files
     summary = {
         "configs": configs,
@@ -146,6 +174,7 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     )
     for f in files:
         console.print(f"wrote {f}")
+    status(f"done; wrote {len(files)} files in {out}")
     return summary
 
 
@@ -226,7 +255,7 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
 EXPERIMENTS = ("lift-failure", "disturbance-fig9b", "disturbance-max-frequency", "pose-sequence")
 
 
-def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
+def _simulation_part(out: Path, console: Console, status: Status) -> tuple[dict, list[Path]]:
     """Run the pose sequence end to end (log, summary, figure) and compare both control modes on
     the paper's experiments."""
     from aerotow.report import plot_run
@@ -235,8 +264,11 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
     from aerotow.sim.scenario import load_scenario
 
     folder = out / "pose-sequence"
+    status("simulating pose-sequence (take off, lift, four poses, set down, land)")
     res = run_scenario(
-        with_mode(load_scenario("pose-sequence"), "configuration_only"), folder, progress=True
+        with_mode(load_scenario("pose-sequence"), "configuration_only"),
+        folder,
+        progress=not console.quiet,
     )
     fig = plot_run(folder / "log.parquet", folder / "run.png", "pose-sequence (dashed: commanded)")
     table = Table(
@@ -254,7 +286,8 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
     results = {}
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("experiments", total=len(EXPERIMENTS))
-        for name in EXPERIMENTS:
+        for k, name in enumerate(EXPERIMENTS):
+            status(f"experiment {k + 1}/{len(EXPERIMENTS)}: {name}, both control modes")
             results[name] = compare_modes(load_scenario(name))
             progress.advance(task)
 

@@ -106,7 +106,8 @@ def print_direct(console: Console, team: Team, out: dict) -> None:
             " ".join(f"{v:+.3f}" for v in e["position"]),
             " ".join(f"{v:+.3f}" for v in e["euler_rpy_rad"]),
             " ".join(f"{v:.3f}" for v in e["tensions"]),
-            ("yes" if e["valid"] else "no") + (" flip" if e["flipped"] else ""),
+            # "no flip" read as "not flipped": say flipped in words of its own
+            ("yes" if e["valid"] else "no") + (", flipped" if e["flipped"] else ""),
             str(tuple(e["signature"])),
             "YES" if e["stable"] else "no",
             fmin,

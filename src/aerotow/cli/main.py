@@ -6,6 +6,7 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -16,7 +17,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from aerotow.errors import AerotowError
+from aerotow.errors import AerotowError, check_int, check_number, fail
+from aerotow.io import MAX_COMPONENT, check_output, read_text
 from aerotow.model import Pose, Team, load_team, paper_team
 
 app = typer.Typer(
@@ -27,10 +29,29 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
+#: The defaults of every command, defined once: the paper's Fig. 9(a) (lambda_i <= m g/2,
+#: |q_i - q_j| > 1 m, the level payload at 1.5 m) and one grid for every workspace map.
+DEFAULT_POSE = (0.0, 0.0, 1.5, 0.0, 0.0, 0.0)
+DEFAULT_LAMBDA_MAX_FRAC = 0.5
+DEFAULT_MIN_SEPARATION = 1.0
+DEFAULT_GRID = 151
+#: Largest |normalized coordinate| accepted: a cable 0.06 degrees from the horizontal.
+MAX_NORMALIZED = 1e3
+#: Longest simulated run accepted by --duration (a day), s.
+MAX_DURATION = 86_400.0
+#: Largest seed (a signed 64-bit integer, as logs and JSON store it).
+MAX_SEED = 2**63 - 1
+#: Most seeds one --seeds campaign runs, and most worker processes.
+MAX_SEEDS = 100_000
+#: Largest coarse grid of ``choose`` (101^3 points, each classified; the valid ones ranked).
+MAX_CHOOSE_GRID = 101
+MAX_WORKERS = 1024
+
 PoseOpt = Annotated[
     tuple[float, float, float, float, float, float],
     typer.Option(
         "--pose",
+        metavar="X Y Z ROLL PITCH YAW",
         help="Payload pose: centre of mass X Y Z (m) and ROLL PITCH YAW (rad, "
         "R = Rz(yaw) Ry(pitch) Rx(roll)).",
     ),
@@ -45,23 +66,53 @@ PayloadOpt = Annotated[
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
 LambdaFracOpt = Annotated[
-    float, typer.Option("--lambda-max-frac", help="Tension bound as a fraction of m g.")
+    float,
+    typer.Option(
+        "--lambda-max-frac", help="Tension bound as a fraction of m g (Fig. 9(a): m g/2)."
+    ),
 ]
 MinSepOpt = Annotated[
-    float, typer.Option("--min-separation", help="Robots must be more than this far apart, m.")
+    float,
+    typer.Option(
+        "--min-separation", help="Robots must be more than this far apart, m (Fig. 9(a): 1 m)."
+    ),
 ]
+SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the start set.")]
+
+
+def _lambda_frac(value: float) -> float:
+    return check_number("--lambda-max-frac", value, 0.0, 1e3, lo_open=True)
+
+
+def _min_sep(value: float) -> float:
+    return check_number("--min-separation", value, 0.0, MAX_COMPONENT, unit="m")
 
 
 def _fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room: bool = False):
     """Limits from the CLI's fraction-of-weight tension bound (defaults: the paper's Fig. 9(a))."""
     from aerotow.statics import Box, Limits
 
-    if not lambda_max_frac > 0:
-        raise AerotowError(f"--lambda-max-frac = {lambda_max_frac:.6g}: must be positive")
     return Limits(
-        lambda_max=lambda_max_frac * team.weight,
-        d_min=min_separation,
+        lambda_max=_lambda_frac(lambda_max_frac) * team.weight,
+        d_min=_min_sep(min_separation),
         box=Box.paper_room() if room else None,
+    )
+
+
+def _pose(values, option: str = "--pose") -> Pose:
+    """A pose from X Y Z ROLL PITCH YAW, every number finite and within +-MAX_COMPONENT."""
+    names = ("x", "y", "z", "roll", "pitch", "yaw")
+    v = [
+        check_number(f"{option} {n}", x, -MAX_COMPONENT, MAX_COMPONENT)
+        for n, x in zip(names, values, strict=True)
+    ]
+    return Pose.from_vector(np.array(v))
+
+
+def _normalized(values) -> tuple[float, float, float]:
+    return tuple(
+        check_number(f"--normalized {n}", x, -MAX_NORMALIZED, MAX_NORMALIZED)
+        for n, x in zip(("XH1", "YH1", "YH2"), values, strict=True)
     )
 
 
@@ -75,19 +126,28 @@ def _team(payload: Path | None) -> Team:
 
 
 def _read_points(path: Path) -> np.ndarray:
-    try:
-        rows = [
-            line.split("#")[0].replace(",", " ").split() for line in path.read_text().splitlines()
-        ]
-    except OSError as err:
-        raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
+    text = read_text(path, "robots file")
+    rows = [line.split("#")[0].replace(",", " ").split() for line in text.splitlines()]
     rows = [r for r in rows if r]
+    if not rows:
+        raise AerotowError(f"{path}: robots file holds no positions (one 'x y z' per line, m)")
+    for k, r in enumerate(rows):
+        if len(r) != 3:
+            raise AerotowError(
+                f"{path}: position {k + 1} has {len(r)} numbers; every line must hold three, x y z (m)"
+            )
     try:
         q = np.array([[float(v) for v in r] for r in rows], dtype=float)
     except ValueError:
         raise AerotowError(f"{path}: every line must hold three numbers x y z (m)") from None
-    if q.ndim != 2 or q.shape[1] != 3:
-        raise AerotowError(f"{path}: every line must hold three numbers x y z (m)")
+    bad = ~np.isfinite(q) | (np.abs(q) > MAX_COMPONENT)
+    if bad.any():
+        k, j = np.argwhere(bad)[0]
+        fail(
+            f"{path}: position {k + 1} {'xyz'[j]}",
+            q[k, j],
+            f"must be finite, |x| <= {MAX_COMPONENT:g} m",
+        )
     return q.ravel()
 
 
@@ -122,8 +182,14 @@ def inverse(
         ),
     ] = False,
     lambda_max: Annotated[
-        float | None, typer.Option("--lambda-max", help="Upper tension bound, N (default: none).")
+        float | None,
+        typer.Option(
+            "--lambda-max",
+            help="Upper tension bound, N, checked and (with --allocate) imposed "
+            "(default: --lambda-max-frac times m g).",
+        ),
     ] = None,
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
     lambda_min: Annotated[
         float | None,
         typer.Option(
@@ -145,24 +211,35 @@ def inverse(
             help="--allocate objective: sum_squares (sum of squared tensions) or max_tension.",
         ),
     ] = "sum_squares",
-    min_separation: Annotated[
-        float | None,
-        typer.Option(
-            "--min-separation", help="Robots must be more than this far apart, m (default: 2 R)."
-        ),
-    ] = None,
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
     payload: PayloadOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
-    """Problem 1: robot positions that hold the payload at a pose, with tensions and validity."""
+    """Problem 1: robot positions that hold the payload at a pose, with tensions and validity.
+
+    Validity uses the same limits as workspace and choose (the paper's Fig. 9(a)): every tension
+    at most m g/2 and robots more than 1 m apart, unless --lambda-max / --min-separation say
+    otherwise.
+    """
     from aerotow.statics import allocate as run_allocation
     from aerotow.statics import equilibrium_residual, solve_normalized, violations
     from aerotow.statics import min_separation as min_sep
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
+    p = _pose(pose)
     if allocate == (normalized is not None):
         raise AerotowError("inverse: give exactly one of --normalized XH1 YH1 YH2 or --allocate")
+    if lambda_max is None:
+        lambda_max = _lambda_frac(lambda_max_frac) * team.weight
+    lambda_max = check_number("--lambda-max", lambda_max, 0.0, 1e6, lo_open=True, unit="N")
+    if lambda_min is not None:
+        lambda_min = check_number(
+            "--lambda-min", lambda_min, 0.0, lambda_max, hi_open=True, unit="N (below --lambda-max)"
+        )
+    max_angle = check_number("--max-angle", max_angle, 0.0, np.pi / 2, lo_open=True, hi_open=True)
+    if objective not in ("sum_squares", "max_tension"):
+        fail("--objective", objective, "must be sum_squares or max_tension")
+    d_min = _min_sep(min_separation)
     if allocate:
         sol = run_allocation(
             team,
@@ -180,10 +257,9 @@ def inverse(
 
             qh = normalized_from_robots(team, p.position, p.rotation, robots)
     else:
-        sol = solve_normalized(team, p.position, p.rotation, *normalized)
+        sol = solve_normalized(team, p.position, p.rotation, *_normalized(normalized))
         robots, att, tens, qh = sol.robots, sol.attachments, sol.tensions, sol.normalized
         method, extra = "closed-form", {}
-    d_min = 2 * float(team.radii.max()) if min_separation is None else min_separation
     res = float(
         equilibrium_residual(robots, att, p.position, team.payload.mass, team.gravity, tens)
     )
@@ -220,20 +296,19 @@ def inverse(
 
 @app.command()
 def workspace(
-    pose: PoseOpt = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+    pose: PoseOpt = DEFAULT_POSE,
     grid: Annotated[
         int,
         typer.Option(
             "--grid",
             help="Points per axis of the cube of normalized coordinates (x_hat1, y_hat1, y_hat2).",
         ),
-    ] = 101,
-    range_: Annotated[tuple[float, float], typer.Option("--range", help="LO HI of each axis.")] = (
-        -1.5,
-        1.5,
-    ),
-    lambda_max_frac: LambdaFracOpt = 0.5,
-    min_separation: MinSepOpt = 1.0,
+    ] = DEFAULT_GRID,
+    range_: Annotated[
+        tuple[float, float], typer.Option("--range", metavar="LO HI", help="LO HI of each axis.")
+    ] = (-1.5, 1.5),
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
     room: Annotated[
         bool,
         typer.Option(
@@ -256,11 +331,21 @@ def workspace(
 ) -> None:
     """Workspace map: valid normalized coordinates at a pose (tension bound, collisions, room)."""
     from aerotow.statics import workspace_map
+    from aerotow.statics.workspace import check_grid
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
+    p = _pose(pose)
     limits = _fig9_limits(team, lambda_max_frac, min_separation, room)
-    wmap = workspace_map(team, p, limits, grid=grid, lo=range_[0], hi=range_[1], method=method)
+    if method not in ("kernel", "numpy"):
+        fail("--method", method, "must be kernel or numpy")
+    check_grid(grid, method, "--grid")
+    lo, hi = (check_number("--range", v, -MAX_NORMALIZED, MAX_NORMALIZED) for v in range_)
+    if not hi > lo:
+        fail("--range", [lo, hi], "needs LO < HI")
+    for f, option in ((out, "--out"), (plot, "--plot")):
+        if f is not None:
+            check_output(f, option)
+    wmap = workspace_map(team, p, limits, grid=grid, lo=lo, hi=hi, method=method)
     if out is not None:
         wmap.save(out)
     if plot is not None:
@@ -297,7 +382,9 @@ def direct(
     robots: Annotated[
         tuple[float, float, float, float, float, float, float, float, float] | None,
         typer.Option(
-            "--robots", help="Three robot positions X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3 (m, world)."
+            "--robots",
+            metavar="X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3",
+            help="Three robot positions X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3 (m, world).",
         ),
     ] = None,
     robots_file: Annotated[
@@ -314,7 +401,7 @@ def direct(
             "--samples", help="Sampled orientations per taut set (more: slower, more certain)."
         ),
     ] = 128,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the start set.")] = 0,
+    seed: SeedOpt = 0,
     taut_only: Annotated[
         bool, typer.Option("--taut-only", help="Only rests with every cable taut.")
     ] = False,
@@ -322,6 +409,7 @@ def direct(
         tuple[float, float, float, float, float, float] | None,
         typer.Option(
             "--design",
+            metavar="X Y Z ROLL PITCH YAW",
             help="Intended pose X Y Z ROLL PITCH YAW: say whether it is the only stable rest.",
         ),
     ] = None,
@@ -335,22 +423,34 @@ def direct(
 ) -> None:
     """Problem 2: every rest of the payload for robots held still, with stability and frequencies."""
     from aerotow.cli.direct_output import direct_json, print_direct
+    from aerotow.statics.direct import check_direct_size
     from aerotow.statics.stability import rests as find_rests
 
     team = _team(payload)
     if (robots is None) == (robots_file is None):
         raise AerotowError("direct: give exactly one of --robots (three robots) or --robots-file")
-    q = np.array(robots, dtype=float) if robots is not None else _read_points(robots_file)
+    if robots is not None:
+        q = np.array(
+            [
+                check_number(f"--robots {k + 1}", v, -MAX_COMPONENT, MAX_COMPONENT, unit="m")
+                for k, v in enumerate(robots)
+            ]
+        )
+    else:
+        q = _read_points(robots_file)
     if q.size != 3 * team.n:
         raise AerotowError(
             f"--robots: got {q.size} numbers; the payload has {team.n} cables, so give "
             f"{3 * team.n} (X Y Z per robot)"
         )
-    if samples < 8:
-        raise AerotowError(f"--samples = {samples}: must be at least 8")
+    check_int("--seed", seed, 0, MAX_SEED)
+    check_direct_size(team.n, samples, include_slack=not taut_only, field="--samples")
+    design_pose = None if design is None else _pose(design, "--design")
+    for f, option in ((plot, "--plot"), (table, "--table")):
+        if f is not None:
+            check_output(f, option)
     q = q.reshape(team.n, 3)
     found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
-    design_pose = None if design is None else Pose.from_vector(np.array(design))
     out = direct_json(team, q, found, design_pose)
     if plot is not None:
         from aerotow.report import plot_equilibria
@@ -372,24 +472,31 @@ app.add_typer(scenarios_app, name="scenarios")
 
 
 @scenarios_app.command("list")
-def scenarios_list() -> None:
+def scenarios_list(as_json: JsonOpt = False) -> None:
     """List the built-in scenarios with their descriptions."""
     from aerotow.sim.scenario import builtin_names, load_scenario
 
-    for name in builtin_names():
-        sc = load_scenario(name)
-        console.print(f"{name:18s} {' '.join(sc.description.split())}")
+    rows = {name: " ".join(load_scenario(name).description.split()) for name in builtin_names()}
+    if as_json:
+        _emit_json({"scenarios": rows})
+        return
+    for name, description in rows.items():
+        console.print(f"{name:18s} {description}")
 
 
 @scenarios_app.command("show")
 def scenarios_show(
     name: Annotated[str, typer.Argument(help="Scenario name.")],
     full: Annotated[bool, typer.Option("--full", help="Every field, defaults included.")] = False,
+    as_json: JsonOpt = False,
 ) -> None:
-    """Print a built-in scenario's YAML (copy it to a file to change it)."""
+    """Print a built-in scenario's YAML (copy it to a file to change it); --json: every field."""
     from aerotow.sim.scenario import builtin_text, load_scenario
 
     text = builtin_text(name)
+    if as_json:
+        _emit_json(load_scenario(name).model_dump())
+        return
     if full:
         import yaml
 
@@ -432,11 +539,19 @@ def simulate(
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
     from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import load_scenario
+    from aerotow.sim.scenario import check_scenario_team, load_scenario
 
     sc = load_scenario(scenario)
-    if duration is not None and not duration > 0:
-        raise AerotowError(f"--duration = {duration:.6g}: must be positive (s)")
+    if duration is not None:
+        duration = check_number("--duration", duration, 0.0, MAX_DURATION, lo_open=True, unit="s")
+    if seed is not None:
+        check_int("--seed", seed, 0, MAX_SEED)
+    if seeds is not None:
+        check_int("--seeds", seeds, 1, MAX_SEEDS)
+    if workers is not None:
+        check_int("--workers", workers, 1, MAX_WORKERS)
+    check_scenario_team(sc)
+    check_output(out, "--out", "dir")
     if seeds is not None:
         _simulate_seeds(
             sc, out, duration, sc.seed if seed is None else seed, seeds, workers, as_json
@@ -498,8 +613,6 @@ def _simulate_seeds(
     from aerotow.io import atomic_write
     from aerotow.sim.batch import run_many
 
-    if count < 1:
-        raise AerotowError(f"--seeds = {count}: must be at least 1")
     seeds = list(range(first, first + count))
     runs = [sc.model_copy(update={"seed": k}) for k in seeds]
     summaries = run_many(
@@ -531,10 +644,17 @@ def _simulate_seeds(
 
 @app.command()
 def choose(
-    pose: PoseOpt = (0.0, 0.0, 1.5, 0.0, 0.0, 0.0),
-    lambda_max_frac: LambdaFracOpt = 0.5,
-    min_separation: MinSepOpt = 1.0,
-    grid: Annotated[int, typer.Option("--grid", help="Points per axis of the coarse search.")] = 21,
+    pose: PoseOpt = DEFAULT_POSE,
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
+    grid: Annotated[
+        int,
+        typer.Option(
+            "--grid",
+            help="Points per axis of the coarse search over Q_M (each point solves a direct "
+            "problem, so far fewer than a workspace map's).",
+        ),
+    ] = 21,
     payload: PayloadOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
@@ -542,10 +662,10 @@ def choose(
     from aerotow.plan import choose_configuration
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
-    c = choose_configuration(
-        team, p, _fig9_limits(team, lambda_max_frac, min_separation), grid=grid
-    )
+    p = _pose(pose)
+    limits = _fig9_limits(team, lambda_max_frac, min_separation)
+    check_int("--grid", grid, 2, MAX_CHOOSE_GRID)
+    c = choose_configuration(team, p, limits, grid=grid)
     out = {
         "normalized": c.normalized,
         "robots": c.robots,
@@ -573,7 +693,13 @@ def demo(
     ] = Path("aerotow-demo"),
     grid: Annotated[
         int, typer.Option("--grid", help="Points per axis of the workspace maps.")
-    ] = 151,
+    ] = DEFAULT_GRID,
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json", help="Print summary.json's object on stdout (tables and status: none)."
+        ),
+    ] = False,
 ) -> None:
     """The main job: the paper's statics, direct problem and experiments, reproduced and checked.
 
@@ -582,18 +708,102 @@ def demo(
     simulator, and both control modes on the paper's experiments.
     """
     from aerotow.cli.demo import run_demo
+    from aerotow.statics.workspace import check_grid
 
-    run_demo(out, grid, console)
+    check_grid(grid, "kernel", "--grid")
+    check_output(out, "--out", "dir")
+    summary = run_demo(out, grid, Console(quiet=True) if as_json else console)
+    if as_json:
+        _emit_json(summary)
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _check_arity(cmd, argv: list[str]) -> None:
+    """Options that take several numbers (--pose X Y Z ROLL PITCH YAW, ...): count the numbers
+    that follow each one, so five or seven values are named as such instead of click reading the
+    next option as a number or a stray negative number as an option."""
+    # typer vendors its own click: look at commands and parameters by what they have
+    i = 0
+    while isinstance(getattr(cmd, "commands", None), dict) and i < len(argv):
+        sub = cmd.commands.get(argv[i])
+        if sub is None:
+            if argv[i].startswith("-"):
+                i += 1
+                continue
+            return
+        cmd, i = sub, i + 1
+    if isinstance(getattr(cmd, "commands", None), dict):
+        return
+    arity = {
+        name: p
+        for p in cmd.params
+        if p.param_type_name == "option" and p.nargs > 1
+        for name in p.opts
+    }
+    has_arguments = any(p.param_type_name == "argument" for p in cmd.params)
+    for k in range(i, len(argv)):
+        if argv[k] == "--":
+            return
+        p = arity.get(argv[k])
+        if p is None:
+            continue
+        got = []
+        for tok in argv[k + 1 :]:
+            if not _is_number(tok):
+                break
+            got.append(tok)
+        if len(got) < p.nargs or (len(got) > p.nargs and not has_arguments):
+            what = f" {p.metavar}" if p.metavar else ""
+            shown = " ".join(got[: p.nargs + 3]) + (" ..." if len(got) > p.nargs + 3 else "")
+            raise AerotowError(
+                f"{argv[k]} takes {p.nargs} numbers{what}; got {len(got)}"
+                + (f": {shown}" if got else "")
+            )
+
+
+def _printable_streams() -> None:
+    # paths and names typed by a user may hold bytes that are not UTF-8 (surrogates in Python):
+    # print them as escapes rather than fail while reporting
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
+    from typer._click.exceptions import NoArgsIsHelpError
+
+    from aerotow.io import os_error_message
+
+    _printable_streams()
     cmd = typer.main.get_command(app)
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
+        _check_arity(cmd, args)
         # without standalone mode, an Exit raised in a command comes back as its exit code
-        code = cmd.main(args=argv, prog_name="aerotow", standalone_mode=False)
+        code = cmd.main(args=args, prog_name="aerotow", standalone_mode=False)
     except AerotowError as err:
-        sys.stderr.write(f"error: {err}\n")
+        sys.stderr.write(f"error: {' '.join(str(err).split())}\n")
+        return 2
+    except NoArgsIsHelpError as err:
+        # `aerotow` (or `aerotow scenarios`) alone: the help, as --help prints it
+        sys.stdout.write(err.ctx.get_help() + "\n")
+        return 0
+    except OSError as err:
+        # a file system refusal not caught where it happened (disk full, a path that vanished)
+        sys.stderr.write(f"error: {' '.join(os_error_message(err).split())}\n")
+        return 2
+    except MemoryError:
+        sys.stderr.write("error: out of memory; ask for a smaller problem\n")
         return 2
     except typer.Exit as err:
         return err.exit_code

@@ -19,38 +19,68 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 from pydantic import Field, ValidationError
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, parse_yaml, pydantic_message
+from aerotow.io import Strict, parse_yaml, pydantic_message, read_text
 from aerotow.model.payload import Payload
 from aerotow.model.team import GRAVITY, Robot, Team
 
+#: Most attachment points (robots) of one team.
+MAX_ROBOTS = 1000
+#: Largest |coordinate| of an attachment point or centre of mass, and longest cable, m: far
+#: beyond any payload, and small enough that hulls, squares and inverses stay well conditioned.
+MAX_SIZE = 1e3
+#: Two attachment points closer than this fraction of the payload's extent are the same point.
+DUPLICATE_RTOL = 1e-9
+
+Coordinate = Annotated[float, Field(ge=-MAX_SIZE, le=MAX_SIZE)]
+Point = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
+Positive = Annotated[float, Field(gt=0, le=1e6)]
+Length = Annotated[float, Field(gt=0, le=MAX_SIZE)]
+
 
 class PayloadSpec(Strict):
-    mass: float
-    attachments: list[Vec3] = Field(min_length=2)
-    com: Vec3 | None = None
-    inertia: list[Vec3] | None = Field(default=None, min_length=3, max_length=3)
+    mass: Positive
+    attachments: list[Point] = Field(min_length=2, max_length=MAX_ROBOTS)
+    com: Point | None = None
+    inertia: list[Annotated[list[float], Field(min_length=3, max_length=3)]] | None = Field(
+        default=None, min_length=3, max_length=3
+    )
 
 
 class CableSpec(Strict):
-    length: float | list[float] = 1.0
+    length: Length | list[Length] = 1.0
 
 
 class RobotSpec(Strict):
-    mass: float = 0.5
-    radius: float = 0.3
+    mass: Positive = 0.5
+    radius: float = Field(0.3, ge=0, le=MAX_SIZE)
 
 
 class TeamSpec(Strict):
-    name: str = "team"
+    name: str = Field("team", max_length=200)
     payload: PayloadSpec
     cables: CableSpec = CableSpec()
     robots: RobotSpec = RobotSpec()
-    gravity: float = GRAVITY
+    gravity: float = Field(GRAVITY, gt=0, le=1e3)
+
+
+def _check_distinct(att: np.ndarray, source: str) -> None:
+    """Refuse attachment points that coincide (two cables on one point)."""
+    extent = float(np.ptp(att, axis=0).max())
+    d = np.linalg.norm(att[:, None, :] - att[None, :, :], axis=-1)
+    d[np.diag_indices(len(att))] = np.inf
+    i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+    if not d[i, j] > DUPLICATE_RTOL * max(extent, 1e-300):
+        i, j = min(i, j), max(i, j)
+        raise AerotowError(
+            f"{source}: payload.attachments {i} and {j} are the same point "
+            f"({att[i].tolist()}); every cable needs its own attachment point"
+        )
 
 
 def team_from_dict(data: object, source: str = "team") -> Team:
@@ -63,6 +93,7 @@ def team_from_dict(data: object, source: str = "team") -> Team:
         raise AerotowError(pydantic_message(err, source)) from None
     p = spec.payload
     att = np.array(p.attachments, dtype=float)
+    _check_distinct(att, source)
     try:
         if p.inertia is None:
             if att.shape[0] < 3:
@@ -87,9 +118,6 @@ def team_from_dict(data: object, source: str = "team") -> Team:
 def load_team(path: str | Path) -> Team:
     """Read a team YAML file; every problem is reported as one ``AerotowError`` line."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
+    text = read_text(path, "team file")
     data = parse_yaml(text, str(path))
     return team_from_dict(data, str(path))

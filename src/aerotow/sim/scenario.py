@@ -6,14 +6,33 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message
+from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message, read_text
+
+#: Upper bounds of the schema (every number is also finite: NaN and inf are refused). Times: a
+#: day of simulated time. Forces: 100 N, 40 times the paper's payload weight. Noise: 1 m / 1 rad.
+MAX_TIME = 86_400.0
+MAX_FORCE = 100.0
+MAX_NORMALIZED = 1e3
+MAX_ITEMS = 10_000
+MAX_SEED = 2**63 - 1
+
+Time = Annotated[float, Field(ge=0, le=MAX_TIME)]
+Force = Annotated[float, Field(ge=-MAX_FORCE, le=MAX_FORCE)]
+ForceVec = Annotated[list[Force], Field(min_length=3, max_length=3)]
+NormalizedVec = Annotated[
+    list[Annotated[float, Field(ge=-MAX_NORMALIZED, le=MAX_NORMALIZED)]],
+    Field(min_length=3, max_length=3),
+]
+Gain = Annotated[float, Field(ge=0, le=1e4)]
+GainVec = Annotated[list[Gain], Field(min_length=3, max_length=3)]
 
 
 class _RobotSource(Strict):
@@ -28,20 +47,20 @@ class _RobotSource(Strict):
 
 class Configuration(_RobotSource):
     pose: Vec6 = [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
-    normalized: Vec3 | None = [-0.2724, -0.3054, -0.3054]
-    robots: list[Vec3] | None = None
+    normalized: NormalizedVec | None = [-0.2724, -0.3054, -0.3054]
+    robots: list[Vec3] | None = Field(None, max_length=MAX_ITEMS)
 
 
 class Rates(Strict):
-    mocap_hz: float = Field(100.0, gt=0)
-    command_hz: float = Field(20.0, gt=0)
-    latency_s: float = Field(0.0, ge=0)
-    log_hz: float = Field(100.0, gt=0)
+    mocap_hz: float = Field(100.0, gt=0, le=1e4)
+    command_hz: float = Field(20.0, gt=0, le=1e4)
+    latency_s: float = Field(0.0, ge=0, le=10.0)
+    log_hz: float = Field(100.0, gt=0, le=1e4)
 
 
 class Noise(Strict):
-    position_m: float = Field(0.001, ge=0)
-    attitude_rad: float = Field(0.0087, ge=0)
+    position_m: float = Field(0.001, ge=0, le=1.0)
+    attitude_rad: float = Field(0.0087, ge=0, le=1.0)
 
 
 class PayloadAware(Strict):
@@ -49,23 +68,23 @@ class PayloadAware(Strict):
     kp * (payload position error) + kd * (payload velocity), horizontal components only."""
 
     enabled: bool = False
-    kp: float = Field(0.0, ge=0)
-    kd: float = Field(0.2, ge=0)
-    limit_m: float = Field(0.3, gt=0)
+    kp: float = Field(0.0, ge=0, le=100)
+    kd: float = Field(0.2, ge=0, le=100)
+    limit_m: float = Field(0.3, gt=0, le=10)
 
 
 class Gains(Strict):
-    kp: Vec3 = [3.0, 3.0, 4.0]
-    kd: Vec3 = [3.0, 3.0, 3.5]
-    ki: Vec3 = [0.6, 0.6, 1.0]
-    yaw: float = 1.5
+    kp: GainVec = [3.0, 3.0, 4.0]
+    kd: GainVec = [3.0, 3.0, 3.5]
+    ki: GainVec = [0.6, 0.6, 1.0]
+    yaw: Gain = 1.5
     payload_aware: PayloadAware = PayloadAware()
 
 
 class Fault(Strict):
-    robot: int = Field(ge=0)
-    start: float = Field(ge=0)
-    end: float
+    robot: int = Field(ge=0, le=MAX_ITEMS)
+    start: Time
+    end: Time
     thrust_scale: float = Field(0.0, ge=0, le=1)
 
     @model_validator(mode="after")
@@ -76,37 +95,37 @@ class Fault(Strict):
 
 
 class Disturbance(Strict):
-    time: float = Field(ge=0)
-    duration: float = Field(0.05, gt=0)
-    force: Vec3
+    time: Time
+    duration: float = Field(0.05, gt=0, le=MAX_TIME)
+    force: ForceVec
     target: Literal["payload"] = "payload"
 
 
 class Wind(Strict):
-    force: Vec3 = [0.0, 0.0, 0.0]
-    gust_std: float = Field(0.0, ge=0)
-    gust_tau: float = Field(1.0, gt=0)
+    force: ForceVec = [0.0, 0.0, 0.0]
+    gust_std: float = Field(0.0, ge=0, le=MAX_FORCE)
+    gust_tau: float = Field(1.0, gt=0, le=MAX_TIME)
 
 
 class Mismatch(Strict):
-    payload_mass_factor: float = Field(1.0, gt=0)
-    cable_length_factor: float = Field(1.0, gt=0)
+    payload_mass_factor: float = Field(1.0, gt=0, le=10)
+    cable_length_factor: float = Field(1.0, gt=0, le=10)
 
 
 class Step(_RobotSource):
     """One stop of a pose sequence: move there in move_s, then hold it for hold_s."""
 
     pose: Vec6
-    normalized: Vec3 | None = None
-    robots: list[Vec3] | None = None
-    move_s: float = Field(4.0, gt=0)
-    hold_s: float = Field(5.0, ge=0)
+    normalized: NormalizedVec | None = None
+    robots: list[Vec3] | None = Field(None, max_length=MAX_ITEMS)
+    move_s: float = Field(4.0, gt=0, le=MAX_TIME)
+    hold_s: Time = 5.0
 
 
 class Avoidance(Strict):
     enabled: bool = True
-    influence_m: float = Field(1.2, gt=0)
-    gain: float = Field(0.3, ge=0)
+    influence_m: float = Field(1.2, gt=0, le=100)
+    gain: float = Field(0.3, ge=0, le=1e3)
 
 
 class Physics(Strict):
@@ -121,26 +140,34 @@ class Physics(Strict):
 class Scenario(Strict):
     name: str = "scenario"
     description: str = ""
-    duration: float = Field(10.0, gt=0)
-    seed: int = 0
+    duration: float = Field(10.0, gt=0, le=MAX_TIME)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     team: str | None = None
-    vehicle: dict[str, float | list[float]] = {}
+    vehicle: dict[str, Any] = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
     robots_fixed: bool = False
     start: Literal["configuration", "ground"] = "configuration"
-    hold_s: float = Field(0.0, ge=0)
-    plan: list[Step] = []
+    hold_s: Time = 0.0
+    plan: list[Step] = Field([], max_length=MAX_ITEMS)
     land: bool = False
     avoidance: Avoidance = Avoidance()
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()
     noise: Noise = Noise()
     control: Gains = Gains()
-    faults: list[Fault] = []
-    disturbances: list[Disturbance] = []
+    faults: list[Fault] = Field([], max_length=MAX_ITEMS)
+    disturbances: list[Disturbance] = Field([], max_length=MAX_ITEMS)
     wind: Wind = Wind()
     mismatch: Mismatch = Mismatch()
+
+    @field_validator("vehicle")
+    @classmethod
+    def _vehicle_overrides(cls, v: dict) -> dict:
+        # the same strict schema as the vehicle file: names, shapes, finiteness, positivity
+        from aerotow.vehicle.params import check_overrides
+
+        return check_overrides(v, "vehicle")
 
     @model_validator(mode="after")
     def _rates_fit_the_timestep(self):
@@ -160,6 +187,36 @@ class Scenario(Strict):
                     f"(physics.timestep {dt:g} s)"
                 )
         return self
+
+
+def check_scenario_team(sc: Scenario, team=None) -> None:
+    """Checks that need the team (the runner's set-up can call it too): a fault names a robot the
+    team has, explicit robot positions number one per cable, normalized coordinates only for three
+    robots. team: a ``Team`` (default: the scenario's team file, or the paper's team)."""
+    if team is None:
+        from aerotow.model import load_team, paper_team
+
+        team = paper_team() if sc.team is None else load_team(sc.team)
+    n = team.n
+    for j, f in enumerate(sc.faults):
+        if f.robot >= n:
+            raise AerotowError(
+                f"faults.{j}.robot = {f.robot}: the team has {n} robots (0 to {n - 1})"
+            )
+    specs = [("configuration", sc.configuration)] + [
+        (f"plan.{j}", step) for j, step in enumerate(sc.plan)
+    ]
+    for name, spec in specs:
+        if spec.robots is not None and len(spec.robots) != n:
+            raise AerotowError(
+                f"{name}.robots: {len(spec.robots)} positions given; the team has {n} robots, "
+                "one per cable"
+            )
+        if spec.normalized is not None and n != 3:
+            raise AerotowError(
+                f"{name}.normalized: normalized coordinates need three robots; the team has "
+                f"{n} (give {name}.robots instead)"
+            )
 
 
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
@@ -190,14 +247,12 @@ def load_scenario(name_or_path: str) -> Scenario:
     if name_or_path in builtin_names() and not path.is_file():
         text, source = builtin_text(name_or_path), name_or_path
     else:
-        try:
-            text, source = path.read_text(), str(path)
-        except OSError as err:
+        if not os.path.exists(path):
             names = ", ".join(builtin_names())
             raise AerotowError(
-                f"{name_or_path}: not a built-in scenario ({names}) and cannot read it as a file: "
-                f"{err.strerror}"
-            ) from None
+                f"{name_or_path}: not a built-in scenario ({names}) and no such file"
+            )
+        text, source = read_text(path, "scenario file"), str(path)
     data = parse_yaml(text, source)
     sc = scenario_from_dict(data, source)
     if sc.team is not None and path.is_file() and not Path(sc.team).is_absolute():

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.optimize import minimize, nnls
 from scipy.spatial.transform import Rotation
 
-from aerotow.errors import AerotowError, fail, require_finite
+from aerotow.errors import AerotowError, check_memory, fail, require_finite
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics import _direct_kernel as kernel
@@ -47,6 +47,40 @@ TWIN_MAXIT = 20
 FIRST_MAXIT = 40
 #: Default number of sampled orientations per taut set.
 DEFAULT_SAMPLES = 128
+#: Most Newton starts one request may ask for (taut sets x samples x 2 starts).
+MAX_STARTS = 1 << 24
+#: Bytes per sampled orientation at the densest Morse retry (8x the samples, two starts each,
+#: position, rotation and up to six tensions in float64, plus the kernel's work arrays).
+BYTES_PER_SAMPLE = 8 * 2 * (3 + 9 + 6) * 8 * 4
+
+
+def taut_sets(n: int, include_slack: bool = True) -> int:
+    """How many taut cable sets ``equilibria`` searches for n robots."""
+    from math import comb
+
+    smallest = 2 if include_slack else min(n, 3)
+    count = 1 if n <= 6 else 0
+    count += sum(comb(n, k) for k in range(smallest, min(n, 6) - (0 if n > 6 else 1) + 1))
+    return count
+
+
+def check_direct_size(
+    n: int, samples: int, include_slack: bool = True, field: str = "samples"
+) -> None:
+    """Refuse, before any work, a sample count below 8 or a request whose starts exceed
+    ``MAX_STARTS`` or whose start arrays would not fit in memory."""
+    if isinstance(samples, bool) or int(samples) != samples or samples < 8:
+        fail(field, samples, "must be an integer >= 8")
+    sets = taut_sets(n, include_slack)
+    starts = 2 * sets * int(samples)
+    if starts > MAX_STARTS:
+        fail(
+            field,
+            samples,
+            f"{n} robots give {sets:,} taut cable sets, so {starts:.3g} Newton starts; the limit "
+            f"is {MAX_STARTS:,} (fewer samples, fewer robots or --taut-only)",
+        )
+    check_memory(field, samples, int(samples) * BYTES_PER_SAMPLE, f"{int(samples):,} samples")
 
 
 @dataclass(frozen=True)
@@ -512,6 +546,7 @@ def equilibria(
     """
     q = check_robots(team, robots)
     n = team.n
+    check_direct_size(n, samples, include_slack)
     sets = [tuple(range(n))] if n <= 6 else []
     # With n > 3, rests whose taut cables have dependent wrenches (parallel or concurrent cables)
     # make the full set's Newton system singular; they are found as rests of three-cable subsets

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aerotow.errors import fail, require_finite
+from aerotow.errors import check_memory, check_number, fail, human_bytes, require_finite
 from aerotow.io import atomic_write
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
@@ -30,6 +30,14 @@ from aerotow.statics.validity import Box
 
 #: Points per chunk of the reference classifier (about 60 MB of temporaries each).
 CHUNK = 1 << 19
+#: Largest grid per axis: grid^3 points stay well inside a signed 32-bit index.
+MAX_GRID = 1290
+#: Bytes per grid point: the mask (kernel); mask, meshgrid and stacked points (numpy).
+BYTES_PER_POINT = {"kernel": 1, "numpy": 1 + 3 * 8 + 3 * 8}
+#: Largest tension bound, N, and separation, m, a limit may hold (far beyond any team; keeps
+#: their squares finite).
+MAX_LAMBDA = 1e6
+MAX_SEPARATION = 1e6
 
 
 @dataclass(frozen=True)
@@ -42,15 +50,11 @@ class Limits:
     box: Box | None = None
 
     def __post_init__(self) -> None:
-        lmax = float(require_finite("lambda_max", self.lambda_max))
+        lmax = check_number("lambda_max", self.lambda_max, 0.0, MAX_LAMBDA, lo_open=True, unit="N")
         lmin = float(require_finite("lambda_min", self.lambda_min))
-        d = float(require_finite("min_separation", self.d_min))
-        if lmax <= 0:
-            fail("lambda_max", lmax, "must be positive (N)")
+        d = check_number("min_separation", self.d_min, 0.0, MAX_SEPARATION, unit="m")
         if lmin < 0 or lmin >= lmax:
             fail("lambda_min", lmin, f"must be in [0, lambda_max = {lmax:.6g} N)")
-        if d < 0:
-            fail("min_separation", d, "must be non-negative (m)")
         object.__setattr__(self, "lambda_max", lmax)
         object.__setattr__(self, "lambda_min", lmin)
         object.__setattr__(self, "d_min", d)
@@ -231,6 +235,26 @@ class WorkspaceMap:
         return atomic_write(path, write)
 
 
+def check_grid(grid: int, method: str = "kernel", field: str = "grid") -> int:
+    """Refuse a grid that is not an integer in [2, MAX_GRID] or whose map would not fit in memory,
+    before anything is allocated; returns the grid."""
+    if isinstance(grid, bool) or int(grid) != grid or grid < 2:
+        fail(field, grid, "must be an integer >= 2")
+    n = int(grid)
+    if n > MAX_GRID:
+        fail(
+            field,
+            n,
+            f"{n}^3 = {float(n) ** 3:.3g} points exceed the limit of {MAX_GRID} per axis "
+            f"({MAX_GRID**3:.3g} points); the map would need "
+            f"{human_bytes(float(n) ** 3 * BYTES_PER_POINT.get(method, 1))}",
+        )
+    check_memory(
+        field, n, float(n) ** 3 * BYTES_PER_POINT.get(method, 1), f"a {n}^3 map ({method})"
+    )
+    return n
+
+
 def workspace_map(
     team: Team,
     pose: Pose,
@@ -244,8 +268,9 @@ def workspace_map(
 
     method: "kernel" (compiled) or "numpy" (the plain reference, chunked).
     """
-    if int(grid) != grid or grid < 2:
-        fail("grid", grid, "must be an integer >= 2")
+    if method not in ("kernel", "numpy"):
+        fail("method", method, "must be 'kernel' or 'numpy'")
+    check_grid(grid, method)
     lo_f, hi_f = float(require_finite("range.lo", lo)), float(require_finite("range.hi", hi))
     if not hi_f > lo_f:
         fail("range", [lo_f, hi_f], "needs LO < HI")

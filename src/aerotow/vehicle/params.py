@@ -5,11 +5,70 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field, ValidationError
 
 from aerotow.errors import AerotowError, fail, require_finite
-from aerotow.io import parse_yaml
+from aerotow.io import Strict, parse_yaml, pydantic_message, read_text
+
+Positive = Annotated[float, Field(gt=0, le=1e6)]
+Positive3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
+Tilt = Annotated[float, Field(gt=0, lt=float(np.pi / 2))]
+
+
+class VehicleSpec(Strict):
+    """The vehicle file's schema (the same one checks a scenario's ``vehicle:`` overrides): every
+    number finite, masses, inertias, gains and radius positive, tilts below pi/2, vectors of 3."""
+
+    mass: Positive
+    inertia: Positive3
+    f_max: Positive
+    alpha_max: Tilt
+    beta_max: Tilt
+    gamma_inc: Positive
+    kp_att: Positive3
+    kv_att: Positive3
+    radius: Positive
+    payload_capacity: Positive = 0.2
+    motor_tau: float = Field(0.0, ge=0, le=10)
+
+
+class VehicleOverrides(VehicleSpec):
+    """Any subset of ``VehicleSpec``'s fields."""
+
+    mass: Positive | None = None
+    inertia: Positive3 | None = None
+    f_max: Positive | None = None
+    alpha_max: Tilt | None = None
+    beta_max: Tilt | None = None
+    gamma_inc: Positive | None = None
+    kp_att: Positive3 | None = None
+    kv_att: Positive3 | None = None
+    radius: Positive | None = None
+    payload_capacity: Positive | None = None
+    motor_tau: float | None = Field(None, ge=0, le=10)
+
+
+def check_overrides(overrides: dict, source: str = "vehicle") -> dict:
+    """Validate vehicle overrides against the schema; returns them unchanged, or raises
+    ``AerotowError``/``ValueError`` naming ``source.field``."""
+    if not isinstance(overrides, dict):
+        raise AerotowError(f"{source}: must be a mapping of vehicle parameters")
+    known = set(VehicleSpec.model_fields)
+    bad = sorted(str(k) for k in overrides if k not in known)
+    if bad:
+        raise AerotowError(
+            f"{source}: unknown parameter {bad[0]!r}; known: {', '.join(sorted(known))}"
+        )
+    try:
+        VehicleOverrides.model_validate(overrides)
+    except ValidationError as err:
+        raise AerotowError(
+            pydantic_message(err, source).replace(f"{source}: ", f"{source}.", 1)
+        ) from None
+    return overrides
 
 
 @dataclass(frozen=True)
@@ -53,6 +112,7 @@ class QuadrotorParams:
             raise AerotowError(
                 f"vehicle: unknown parameter {bad[0]!r}; known: {', '.join(sorted(known))}"
             )
+        check_overrides(kw)
         conv = {k: tuple(v) if isinstance(v, list) else v for k, v in kw.items()}
         return replace(self, **conv)
 
@@ -63,17 +123,15 @@ def load_quadrotor(path: str | Path | None = None, **overrides) -> QuadrotorPara
         text = resources.files("aerotow.data").joinpath("hummingbird.yaml").read_text()
         source = "hummingbird.yaml"
     else:
-        try:
-            text = Path(path).read_text()
-        except OSError as err:
-            raise AerotowError(f"{path}: cannot read file: {err.strerror}") from None
+        text = read_text(path, "vehicle file")
         source = str(path)
     data = parse_yaml(text, source)
     if not isinstance(data, dict):
         raise AerotowError(f"{source}: must be a mapping of vehicle parameters")
-    base = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
     try:
-        params = QuadrotorParams(**base)
-    except TypeError as err:
-        raise AerotowError(f"{source}: {err}") from None
+        spec = VehicleSpec.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(pydantic_message(err, source)) from None
+    base = {k: tuple(v) if isinstance(v, list) else v for k, v in spec.model_dump().items()}
+    params = QuadrotorParams(**base)
     return params.with_overrides(**overrides) if overrides else params
