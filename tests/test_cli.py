@@ -34,6 +34,8 @@ def test_inverse_json_is_an_equilibrium(capsys, team):
         "0.1",
         "-0.2",
         "-0.5",
+        "--lambda-max",  # the default bound is m g/2 (Fig. 9(a)); robot 2 carries 1.46 N here
+        "2.0",
         "--json",
     )
     assert code == 0

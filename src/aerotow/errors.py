@@ -21,6 +21,8 @@ class InfeasibleError(AerotowError):
 
 def fmt(value: Any) -> str:
     """Short one-line rendering of a value for an error message."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return str(value)
     arr = np.asarray(value)
     if arr.ndim == 0:
         try:
@@ -67,7 +69,7 @@ def check_number(
     except (TypeError, ValueError, OverflowError):
         fail(field, value, "must be a number")
     if not np.isfinite(v):
-        fail(field, v, "must be a finite number")
+        fail(field, v, "must be a finite number (NaN and inf are refused)")
     below = lo is not None and (v <= lo if lo_open else v < lo)
     above = hi is not None and (v >= hi if hi_open else v > hi)
     if below or above:

@@ -26,12 +26,17 @@ Component = Annotated[float, Field(ge=-MAX_COMPONENT, le=MAX_COMPONENT)]
 Vec3 = Annotated[list[Component], Field(min_length=3, max_length=3)]
 Vec6 = Annotated[list[Component], Field(min_length=6, max_length=6)]
 
-#: Largest input file read, bytes (a team of 10^4 robots is about 0.5 MB of YAML).
-MAX_TEXT_BYTES = 4 << 20
+#: Largest input file read, bytes (a team of the largest size, 1000 robots, is about 40 kB).
+MAX_TEXT_BYTES = 1 << 20
 #: Deepest nesting of YAML collections (every schema here needs fewer than 8 levels).
 MAX_YAML_DEPTH = 64
 #: Most YAML nodes after expanding every alias (guards against "billion laughs" documents).
 MAX_YAML_NODES = 1_000_000
+
+
+#: libyaml's parser and composer where installed (20x faster than PyYAML's Python ones, which
+#: take about 4 s for a file of MAX_TEXT_BYTES); objects are built by PyYAML's safe constructor.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class Strict(BaseModel):
@@ -79,7 +84,7 @@ def _check_depth(text: str, source: str) -> None:
     # the event parser is a state machine (no recursion), so depth is measured before the
     # recursive composer and constructor ever see the document
     depth = 0
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    for event in yaml.parse(text, Loader=_LOADER):
         if isinstance(event, yaml.CollectionStartEvent):
             depth += 1
             if depth > MAX_YAML_DEPTH:
@@ -140,7 +145,7 @@ def parse_yaml(text: str, source: str) -> object:
         raise AerotowError(f"{source}: YAML larger than {MAX_TEXT_BYTES >> 20} MiB (the limit)")
     try:
         _check_depth(text, source)
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=_LOADER)
         if root is None:
             return None
         _check_expansion(root, source)
@@ -151,18 +156,18 @@ def parse_yaml(text: str, source: str) -> object:
         raise _yaml_error(err, source) from None
     except (ValueError, TypeError, OverflowError) as err:
         # the constructor's own refusals, e.g. an integer of more than 4300 digits
-        raise AerotowError(
-            f"{source}: cannot read a YAML value: {' '.join(str(err).split())}"
-        ) from None
+        # first clause only: Python's advice on raising its own limits is not for this user
+        reason = " ".join(str(err).split(";")[0].split())
+        raise AerotowError(f"{source}: cannot read a YAML value: {reason}") from None
 
 
 def pydantic_message(err: ValidationError, source: str) -> str:
     """The first validation error as ``source: field.path = value: reason``."""
     first = err.errors()[0]
     msg = first["msg"].removeprefix("Value error, ")
-    if not first["loc"] and first["type"] == "value_error":
-        return f"{source}: {msg}"  # a check across fields names its fields itself
     loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
+    if (not first["loc"] and first["type"] == "value_error") or msg.startswith(f"{loc}."):
+        return f"{source}: {msg}"  # a check across fields, or a nested schema, names its fields
     value = first.get("input")
     try:
         shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
@@ -201,16 +206,23 @@ def check_output(path: str | Path, option: str, kind: str = "file") -> Path:
     try:
         raw.encode("utf-8")
     except UnicodeEncodeError:
-        raise AerotowError(f"{option} = {shown!r}: the name is not valid UTF-8") from None
+        raise AerotowError(f"{option} = '{shown}': the name is not valid UTF-8") from None
     if "\x00" in raw:
-        raise AerotowError(f"{option} = {shown!r}: the name contains a NUL byte")
+        raise AerotowError(f"{option} = '{shown}': the name contains a NUL byte")
     limit = _name_limit(Path("/"))
     for name in p.parts:
         if len(os.fsencode(name)) > limit:
             raise AerotowError(
-                f"{option} = {shown[:40]!r}...: a name of {len(os.fsencode(name))} bytes; the file "
+                f"{option} = '{shown[:40]}'...: a name of {len(os.fsencode(name))} bytes; the file "
                 f"system allows {limit}"
             )
+    if os.path.lexists(p):
+        if kind == "file" and p.is_dir():
+            raise AerotowError(f"{option} = '{shown}': is a directory; give a file name")
+        if kind == "file" and not p.is_file():
+            raise AerotowError(f"{option} = '{shown}': exists and is not a regular file")
+        if kind == "dir" and not p.is_dir():
+            raise AerotowError(f"{option} = '{shown}': is a file; give a directory")
     ancestor = p.absolute()
     missing = []
     while not os.path.lexists(ancestor):
@@ -220,19 +232,12 @@ def check_output(path: str | Path, option: str, kind: str = "file") -> Path:
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise AerotowError(
-            f"{option} = {shown!r}: {shown_path(ancestor)} is a file, not a directory"
+            f"{option} = '{shown}': {shown_path(ancestor)} is a file, not a directory"
         )
-    if not missing:
-        if kind == "file" and p.is_dir():
-            raise AerotowError(f"{option} = {shown!r}: is a directory; give a file name")
-        if kind == "file" and not p.is_file():
-            raise AerotowError(f"{option} = {shown!r}: exists and is not a regular file")
-        if kind == "dir" and not p.is_dir():
-            raise AerotowError(f"{option} = {shown!r}: is a file; give a directory")
     target = ancestor if missing else (p.absolute().parent if kind == "file" else p)
     if not os.access(target, os.W_OK | os.X_OK):
         raise AerotowError(
-            f"{option} = {shown!r}: cannot write in {shown_path(target)}: permission denied"
+            f"{option} = '{shown}': cannot write in {shown_path(target)}: permission denied"
         )
     return p
 

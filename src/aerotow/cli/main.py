@@ -550,7 +550,7 @@ def simulate(
         check_int("--seeds", seeds, 1, MAX_SEEDS)
     if workers is not None:
         check_int("--workers", workers, 1, MAX_WORKERS)
-    check_scenario_team(sc)
+    check_scenario_team(sc, source=scenario)
     check_output(out, "--out", "dir")
     if seeds is not None:
         _simulate_seeds(

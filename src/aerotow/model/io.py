@@ -34,17 +34,23 @@ MAX_ROBOTS = 1000
 #: Largest |coordinate| of an attachment point or centre of mass, and longest cable, m: far
 #: beyond any payload, and small enough that hulls, squares and inverses stay well conditioned.
 MAX_SIZE = 1e3
-#: Two attachment points closer than this fraction of the payload's extent are the same point.
+#: Two attachment points closer than this fraction of the payload's extent, or than
+#: MIN_SIZE, are the same point.
 DUPLICATE_RTOL = 1e-9
+#: Shortest cable and smallest distance between attachment points, m; lightest mass, kg;
+#: weakest gravity, m/s^2 (below these, weights and tensions underflow the statics' squares).
+MIN_SIZE = 1e-3
+MIN_MASS = 1e-6
+MIN_GRAVITY = 1e-3
 
 Coordinate = Annotated[float, Field(ge=-MAX_SIZE, le=MAX_SIZE)]
 Point = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]
-Positive = Annotated[float, Field(gt=0, le=1e6)]
-Length = Annotated[float, Field(gt=0, le=MAX_SIZE)]
+Mass = Annotated[float, Field(ge=MIN_MASS, le=1e6)]
+Length = Annotated[float, Field(ge=MIN_SIZE, le=MAX_SIZE)]
 
 
 class PayloadSpec(Strict):
-    mass: Positive
+    mass: Mass
     attachments: list[Point] = Field(min_length=2, max_length=MAX_ROBOTS)
     com: Point | None = None
     inertia: list[Annotated[list[float], Field(min_length=3, max_length=3)]] | None = Field(
@@ -57,7 +63,7 @@ class CableSpec(Strict):
 
 
 class RobotSpec(Strict):
-    mass: Positive = 0.5
+    mass: Mass = 0.5
     radius: float = Field(0.3, ge=0, le=MAX_SIZE)
 
 
@@ -66,7 +72,7 @@ class TeamSpec(Strict):
     payload: PayloadSpec
     cables: CableSpec = CableSpec()
     robots: RobotSpec = RobotSpec()
-    gravity: float = Field(GRAVITY, gt=0, le=1e3)
+    gravity: float = Field(GRAVITY, ge=MIN_GRAVITY, le=1e3)
 
 
 def _check_distinct(att: np.ndarray, source: str) -> None:
@@ -75,11 +81,11 @@ def _check_distinct(att: np.ndarray, source: str) -> None:
     d = np.linalg.norm(att[:, None, :] - att[None, :, :], axis=-1)
     d[np.diag_indices(len(att))] = np.inf
     i, j = np.unravel_index(int(np.argmin(d)), d.shape)
-    if not d[i, j] > DUPLICATE_RTOL * max(extent, 1e-300):
+    if not d[i, j] > max(DUPLICATE_RTOL * extent, MIN_SIZE):
         i, j = min(i, j), max(i, j)
         raise AerotowError(
-            f"{source}: payload.attachments {i} and {j} are the same point "
-            f"({att[i].tolist()}); every cable needs its own attachment point"
+            f"{source}: payload.attachments {i} and {j} are {d[i, j]:.3g} m apart (the same "
+            f"point; at least {MIN_SIZE:g} m): every cable needs its own attachment point"
         )
 
 

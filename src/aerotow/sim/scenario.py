@@ -142,7 +142,7 @@ class Scenario(Strict):
     description: str = ""
     duration: float = Field(10.0, gt=0, le=MAX_TIME)
     seed: int = Field(0, ge=0, le=MAX_SEED)
-    team: str | None = None
+    team: str | None = Field(None, min_length=1)
     vehicle: dict[str, Any] = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
@@ -189,19 +189,23 @@ class Scenario(Strict):
         return self
 
 
-def check_scenario_team(sc: Scenario, team=None) -> None:
+def check_scenario_team(sc: Scenario, team=None, source: str = "scenario") -> None:
     """Checks that need the team (the runner's set-up can call it too): a fault names a robot the
     team has, explicit robot positions number one per cable, normalized coordinates only for three
-    robots. team: a ``Team`` (default: the scenario's team file, or the paper's team)."""
+    robots. team: a ``Team`` (default: the scenario's team file, or the paper's team); source:
+    the scenario's name or file, for the message."""
     if team is None:
         from aerotow.model import load_team, paper_team
 
-        team = paper_team() if sc.team is None else load_team(sc.team)
+        try:
+            team = paper_team() if sc.team is None else load_team(sc.team)
+        except AerotowError as err:
+            raise AerotowError(f"{source}: team: {err}") from None
     n = team.n
     for j, f in enumerate(sc.faults):
         if f.robot >= n:
             raise AerotowError(
-                f"faults.{j}.robot = {f.robot}: the team has {n} robots (0 to {n - 1})"
+                f"{source}: faults.{j}.robot = {f.robot}: the team has {n} robots (0 to {n - 1})"
             )
     specs = [("configuration", sc.configuration)] + [
         (f"plan.{j}", step) for j, step in enumerate(sc.plan)
@@ -209,12 +213,12 @@ def check_scenario_team(sc: Scenario, team=None) -> None:
     for name, spec in specs:
         if spec.robots is not None and len(spec.robots) != n:
             raise AerotowError(
-                f"{name}.robots: {len(spec.robots)} positions given; the team has {n} robots, "
+                f"{source}: {name}.robots: {len(spec.robots)} positions given; the team has {n} robots, "
                 "one per cable"
             )
         if spec.normalized is not None and n != 3:
             raise AerotowError(
-                f"{name}.normalized: normalized coordinates need three robots; the team has "
+                f"{source}: {name}.normalized: normalized coordinates need three robots; the team has "
                 f"{n} (give {name}.robots instead)"
             )
 

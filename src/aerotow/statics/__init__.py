@@ -1,5 +1,6 @@
 """Statics layer: wrenches and tensions, the inverse problem (closed form and allocation), workspace maps."""
 
+from aerotow.errors import InfeasibleError
 from aerotow.statics.allocation import Allocation, allocate
 from aerotow.statics.normalized import (
     NormalizedSolution,
@@ -28,6 +29,7 @@ from aerotow.statics.wrench import (
 __all__ = [
     "Allocation",
     "Box",
+    "InfeasibleError",
     "Limits",
     "NormalizedSolution",
     "WorkspaceMap",

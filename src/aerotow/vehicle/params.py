@@ -35,20 +35,9 @@ class VehicleSpec(Strict):
     motor_tau: float = Field(0.0, ge=0, le=10)
 
 
-class VehicleOverrides(VehicleSpec):
-    """Any subset of ``VehicleSpec``'s fields."""
-
-    mass: Positive | None = None
-    inertia: Positive3 | None = None
-    f_max: Positive | None = None
-    alpha_max: Tilt | None = None
-    beta_max: Tilt | None = None
-    gamma_inc: Positive | None = None
-    kp_att: Positive3 | None = None
-    kv_att: Positive3 | None = None
-    radius: Positive | None = None
-    payload_capacity: Positive | None = None
-    motor_tau: float | None = Field(None, ge=0, le=10)
+def _default_data() -> dict:
+    text = resources.files("aerotow.data").joinpath("hummingbird.yaml").read_text()
+    return parse_yaml(text, "hummingbird.yaml")
 
 
 def check_overrides(overrides: dict, source: str = "vehicle") -> dict:
@@ -60,10 +49,11 @@ def check_overrides(overrides: dict, source: str = "vehicle") -> dict:
     bad = sorted(str(k) for k in overrides if k not in known)
     if bad:
         raise AerotowError(
-            f"{source}: unknown parameter {bad[0]!r}; known: {', '.join(sorted(known))}"
+            f"{source}.{bad[0]}: unknown parameter; known: {', '.join(sorted(known))}"
         )
     try:
-        VehicleOverrides.model_validate(overrides)
+        # overrides replace fields of the default vehicle, so the result must pass the whole schema
+        VehicleSpec.model_validate({**_default_data(), **overrides})
     except ValidationError as err:
         raise AerotowError(
             pydantic_message(err, source).replace(f"{source}: ", f"{source}.", 1)
