@@ -169,6 +169,7 @@ def inverse(
         tuple[float, float, float] | None,
         typer.Option(
             "--normalized",
+            metavar="XH1 YH1 YH2",
             help="Free normalized coordinates XH1 YH1 YH2 (three robots, "
             "closed form of the paper's (6)).",
         ),
@@ -697,7 +698,7 @@ def demo(
     as_json: Annotated[
         bool,
         typer.Option(
-            "--json", help="Print summary.json's object on stdout (tables and status: none)."
+            "--json", help="Print summary.json's object on stdout (no tables; status lines stay on stderr)."
         ),
     ] = False,
 ) -> None:
