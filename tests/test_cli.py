@@ -319,8 +319,10 @@ def test_console_script_entry_point(tmp_path):
 
 
 def test_demo_writes_everything(capsys, tmp_path):
-    code, out, _ = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
+    code, out, err = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
     assert code == 0
+    # not a terminal here: a status line per stage on stderr says what the demo is doing
+    assert "aerotow demo [" in err and "simulating pose-sequence" in err
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == [
         "fig3.png",

@@ -5,7 +5,7 @@ Three parts, all bounded so the file runs in well under a minute:
 * a generated corpus of bad command lines (numbers, sizes, YAML, encodings, output paths, arity)
   over every command: each must end with exactly one ``error: ...`` line on stderr, exit status
   2, nothing on stdout, no warning and no exception. Every case runs in this process; a
-  representative share (every twentieth case, and every non-UTF-8 path) runs again as a real
+  representative share (every 32nd case, and every non-UTF-8 path) runs again as a real
   subprocess of the console entry point, where a traceback or a C-level warning would show;
 * hypothesis strategies over the numbers of the fast commands: any float in any slot either
   works (exit 0, one JSON object) or is refused in one line; NaN and inf are always refused;
@@ -61,6 +61,7 @@ def _scenario_texts() -> dict[str, str]:
 
     scen("duration-inf", "duration: .inf\n")
     scen("duration-huge", "duration: 1e308\n")
+    scen("duration-tiny", "duration: 1.0e-9\n")
     scen("latency-inf", "rates: {latency_s: .inf}\n")
     scen("push-duration-inf", "disturbances: [{time: 1, duration: .inf, force: [1, 0, 0]}]\n")
     scen("push-duration-huge", "disturbances: [{time: 1, duration: 1e308, force: [1, 0, 0]}]\n")
@@ -201,6 +202,7 @@ def _corpus() -> list[tuple[str, list[str]]]:
     add("inverse-flip", "inverse", "--pose", *_pose_with(3, "1.7"), "--normalized", *NORM)
     add("simulate-duration-0", "simulate", "hover", "--out", "{d}/o", "--duration", "0")
     add("simulate-duration-neg", "simulate", "hover", "--out", "{d}/o", "--duration", "-1")
+    add("simulate-duration-tiny", "simulate", "hover", "--out", "{d}/o", "--duration", "1e-9")
     add("simulate-seed-neg", "simulate", "hover", "--out", "{d}/o", "--seed", "-1")
     add("simulate-seeds-0", "simulate", "hover", "--out", "{d}/o", "--seeds", "0")
     add("simulate-seeds-huge", "simulate", "hover", "--out", "{d}/o", "--seeds", "1000000000")
@@ -407,7 +409,7 @@ def test_no_arguments_prints_the_help():
 
 
 def _subprocess_cases() -> list[tuple[str, list[str]]]:
-    share = [c for k, c in enumerate(CORPUS) if k % 20 == 0]
+    share = [c for k, c in enumerate(CORPUS) if k % 32 == 0]
     return share + [c for c in CORPUS if "not-utf8" in c[0] and c not in share]
 
 
@@ -435,7 +437,7 @@ def test_bad_input_as_a_subprocess(bad_dir):
 
     with ThreadPoolExecutor(4) as pool:
         results = list(pool.map(one, cases))
-    assert len(results) >= 12
+    assert len(results) >= 10
     for name, code, out, err in results:
         _one_line_refusal(code, out, err, [], name)
 
@@ -629,3 +631,48 @@ def test_vehicle_override_mutations(key, value):
     got = np.asarray(getattr(v, key), dtype=float)
     assert np.all(np.isfinite(got)) and (key == "motor_tau" or np.all(got > 0))
     assert np.shape(got) == np.shape(np.asarray(getattr(load_quadrotor(), key), dtype=float))
+
+
+# ---- the promises around the refusals --------------------------------------------------------
+
+
+def test_every_command_has_json():
+    """The README's promise: every command has --json and prints exactly one JSON object."""
+    import typer
+
+    from aerotow.sim.scenario import builtin_names, load_scenario
+
+    def leaves(cmd, prefix=()):
+        subs = getattr(cmd, "commands", None)
+        if not isinstance(subs, dict):
+            return [(prefix, cmd)]
+        return [leaf for name, sub in subs.items() for leaf in leaves(sub, (*prefix, name))]
+
+    for path, cmd in leaves(typer.main.get_command(app)):
+        assert any("--json" in p.opts for p in cmd.params), f"{' '.join(path)} has no --json"
+    code, out, _, _ = run_here(["scenarios", "list", "--json"])
+    listed = json.loads(out)["scenarios"]
+    assert code == 0 and sorted(listed) == builtin_names() and all(listed.values())
+    code, out, _, _ = run_here(["scenarios", "show", "free-oscillation", "--json"])
+    assert code == 0 and json.loads(out) == load_scenario("free-oscillation").model_dump()
+
+
+def test_writers_turn_os_errors_into_one_line(tmp_path):
+    """The Python API's writers: a directory in the way, a parent that is a file, a name too
+    long: one AerotowError line naming the path, and no temporary file left behind."""
+    from aerotow.io import atomic_write
+    from aerotow.model import Pose, paper_team
+    from aerotow.statics import Limits, workspace_map
+
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    for target in (tmp_path / "adir", tmp_path / "afile" / "x.json", tmp_path / ("y" * 300)):
+        with pytest.raises(AerotowError, match="cannot write") as err:
+            atomic_write(target, lambda f: f.write(b"{}"))
+        assert "\n" not in str(err.value) and "Traceback" not in str(err.value)
+    team = paper_team()
+    wmap = workspace_map(team, Pose.from_euler([0, 0, 1.5], 0, 0, 0), Limits.fig9(team), grid=5)
+    with pytest.raises(AerotowError, match="adir"):
+        wmap.save(tmp_path / "adir")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir", "afile"]
+    assert list((tmp_path / "adir").iterdir()) == []

@@ -544,7 +544,8 @@ def simulate(
 
     sc = load_scenario(scenario)
     if duration is not None:
-        duration = check_number("--duration", duration, 0.0, MAX_DURATION, lo_open=True, unit="s")
+        # at least one log period: a shorter run logs and summarises nothing
+        duration = check_number("--duration", duration, 1 / sc.rates.log_hz, MAX_DURATION, unit="s")
     if seed is not None:
         check_int("--seed", seed, 0, MAX_SEED)
     if seeds is not None:
@@ -698,7 +699,8 @@ def demo(
     as_json: Annotated[
         bool,
         typer.Option(
-            "--json", help="Print summary.json's object on stdout (no tables; status lines stay on stderr)."
+            "--json",
+            help="Print summary.json's object on stdout (no tables; status lines stay on stderr).",
         ),
     ] = False,
 ) -> None:

@@ -170,6 +170,16 @@ class Scenario(Strict):
         return check_overrides(v, "vehicle")
 
     @model_validator(mode="after")
+    def _long_enough(self):
+        # a run shorter than one log period logs nothing and summarises nothing
+        if self.duration < 1 / self.rates.log_hz:
+            raise ValueError(
+                f"duration = {self.duration:g}: shorter than one log period "
+                f"(1 / rates.log_hz = {1 / self.rates.log_hz:g} s)"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _rates_fit_the_timestep(self):
         # events happen at whole physics steps: a rate whose period is not a multiple of the
         # timestep would silently run at another rate

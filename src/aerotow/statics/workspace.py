@@ -37,6 +37,8 @@ BYTES_PER_POINT = {"kernel": 1, "numpy": 1 + 3 * 8 + 3 * 8}
 #: Largest tension bound, N, and separation, m, a limit may hold (far beyond any team; keeps
 #: their squares finite).
 MAX_LAMBDA = 1e6
+#: Largest |normalized coordinate| of a map's range.
+MAX_NORMALIZED = 1e3
 MAX_SEPARATION = 1e6
 
 
@@ -271,7 +273,9 @@ def workspace_map(
     if method not in ("kernel", "numpy"):
         fail("method", method, "must be 'kernel' or 'numpy'")
     check_grid(grid, method)
-    lo_f, hi_f = float(require_finite("range.lo", lo)), float(require_finite("range.hi", hi))
+    # beyond 1e3 a cable lies within 0.06 degrees of the horizontal; the bound keeps squares finite
+    lo_f = check_number("range.lo", lo, -MAX_NORMALIZED, MAX_NORMALIZED)
+    hi_f = check_number("range.hi", hi, -MAX_NORMALIZED, MAX_NORMALIZED)
     if not hi_f > lo_f:
         fail("range", [lo_f, hi_f], "needs LO < HI")
     axis = np.linspace(lo_f, hi_f, int(grid))
