@@ -37,12 +37,19 @@ FIG4_CONFIG = (-0.04, -0.31, -0.48)
 FIG3_POSES = (("level", 0.0, 0.0), ("roll 0.3 rad", 0.3, 0.0), ("pitch -0.3 rad", 0.0, -0.3))
 
 
-def kernels_compiled() -> bool:
-    """Whether numba's cache holds the statics kernels already (else the first use compiles)."""
-    import aerotow.statics as statics
+#: The compiled kernels the demo uses: (package folder, module).
+KERNELS = (
+    ("statics", "_workspace_kernel"),
+    ("statics", "_direct_kernel"),
+    ("control", "_kernels"),
+    ("sim", "_estimate_kernel"),
+)
 
-    cache = Path(statics.__file__).parent / "__pycache__"
-    return all(any(cache.glob(f"{name}.*.nbi")) for name in ("_workspace_kernel", "_direct_kernel"))
+
+def kernels_compiled() -> bool:
+    """Whether numba's cache holds every kernel already (else the first use compiles them)."""
+    root = Path(__file__).resolve().parent.parent
+    return all(any((root / pkg / "__pycache__").glob(f"{mod}.*.nbi")) for pkg, mod in KERNELS)
 
 
 class Status:
