@@ -62,6 +62,8 @@ def _scenario_texts() -> dict[str, str]:
     scen("duration-inf", "duration: .inf\n")
     scen("duration-huge", "duration: 1e308\n")
     scen("duration-tiny", "duration: 1.0e-9\n")
+    scen("duration-yes", "duration: yes\n")
+    scen("push-force-on", "disturbances: [{time: 1, force: [on, 0, 0]}]\n")
     scen("latency-inf", "rates: {latency_s: .inf}\n")
     scen("push-duration-inf", "disturbances: [{time: 1, duration: .inf, force: [1, 0, 0]}]\n")
     scen("push-duration-huge", "disturbances: [{time: 1, duration: 1e308, force: [1, 0, 0]}]\n")
@@ -150,6 +152,7 @@ def _write_files(d: Path) -> None:
     for name, text in SCENARIOS.items():
         (d / f"scenario-{name}.yaml").write_text(text)
     team("mass", mass=-1.0)
+    team("mass-yes", mass=True)
     team("inertia", inertia=5.0)
     (d / "team-cables.yaml").write_text(
         yaml.safe_dump({**team_ok, "cables": {"length": [1.0, 1.0]}})
@@ -248,6 +251,7 @@ def _corpus() -> list[tuple[str, list[str]]]:
         "many",
         "mass",
         "inertia",
+        "mass-yes",
         "cables",
     ):
         add(f"team-{name}", *INV, "--payload", f"{{d}}/team-{name}.yaml")

@@ -9,12 +9,13 @@ from __future__ import annotations
 import errno
 import os
 import tempfile
+import typing
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from aerotow.errors import AerotowError, fmt
 
@@ -39,11 +40,37 @@ MAX_YAML_NODES = 1_000_000
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
+def _allows_bool(annotation: Any) -> bool:
+    if annotation is bool or annotation is Any:
+        return True
+    return any(_allows_bool(a) for a in typing.get_args(annotation))
+
+
+def _holds_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, (list, tuple)) and any(_holds_bool(v) for v in value)
+
+
 class Strict(BaseModel):
-    """Base of every schema: unknown keys are errors (a typo never passes silently) and NaN or
-    infinite numbers are refused."""
+    """Base of every schema: unknown keys are errors (a typo never passes silently), NaN or
+    infinite numbers are refused, and so are yes/no values where a number is expected (YAML reads
+    ``yes``, ``on`` and ``true`` as booleans, which pydantic would take as 1)."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_booleans_for_numbers(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for name, info in cls.model_fields.items():
+                value = data.get(name)
+                if _holds_bool(value) and not _allows_bool(info.annotation):
+                    raise ValueError(
+                        f"{name} = {value!r}: a yes/no value is not accepted here (YAML reads "
+                        "yes, no, on, off, true and false so)"
+                    )
+        return data
 
 
 def read_text(path: str | Path, what: str = "file") -> str:
@@ -168,6 +195,8 @@ def pydantic_message(err: ValidationError, source: str) -> str:
     loc = ".".join(str(p) for p in first["loc"]) or "(top level)"
     if (not first["loc"] and first["type"] == "value_error") or msg.startswith(f"{loc}."):
         return f"{source}: {msg}"  # a check across fields, or a nested schema, names its fields
+    if first["type"] == "value_error" and " = " in msg.split(":")[0]:
+        return f"{source}: {loc}.{msg}"  # a nested schema's check names the field within it
     value = first.get("input")
     try:
         shown = fmt(value) if isinstance(value, (int, float, list)) else repr(value)
