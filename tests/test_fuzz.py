@@ -11,6 +11,8 @@ Three parts, all bounded so the file runs in well under a minute:
   works (exit 0, one JSON object) or is refused in one line; NaN and inf are always refused;
 * hypothesis mutations of the scenario, team and vehicle schemas: a bad value is an
   ``AerotowError``, never another exception, and what is accepted holds only finite numbers.
+
+``AEROTOW_FUZZ_SCALE=10`` multiplies the hypothesis budgets for a longer search.
 """
 
 from __future__ import annotations
@@ -314,6 +316,8 @@ def _corpus() -> list[tuple[str, list[str]]]:
 
 
 CORPUS = _corpus()
+#: Multiplies every hypothesis budget (CI: 1; AEROTOW_FUZZ_SCALE=10 for a longer local search).
+SCALE = max(1, int(os.environ.get("AEROTOW_FUZZ_SCALE", "1")))
 
 
 @pytest.fixture(scope="module")
@@ -459,7 +463,7 @@ def _text(v: float) -> str:
     return repr(float(v))
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     pose=st.lists(NUMBERS, min_size=6, max_size=6),
     norm=st.lists(NUMBERS, min_size=3, max_size=3),
@@ -481,7 +485,7 @@ def test_inverse_numbers(pose, norm, extra, value):
         _one_line_refusal(code, out, err, warned, " ".join(argv))
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60 * SCALE, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     pose=st.lists(NUMBERS, min_size=6, max_size=6),
     lo=NUMBERS,
@@ -565,7 +569,7 @@ TEAM = yaml.safe_load((EXAMPLES / "triangle-offset.yaml").read_text())
 TEAM_PATHS = list(_paths(TEAM))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200 * SCALE, deadline=None)
 @given(path=st.sampled_from(SCENARIO_PATHS), value=LEAVES)
 def test_scenario_schema_mutations(path, value):
     from aerotow.sim.scenario import check_scenario_team, scenario_from_dict
@@ -587,7 +591,7 @@ def test_scenario_schema_mutations(path, value):
     load_quadrotor(**sc.vehicle)  # accepted overrides build a vehicle
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=120 * SCALE, deadline=None)
 @given(path=st.sampled_from(TEAM_PATHS), value=LEAVES)
 def test_team_schema_mutations(path, value):
     import numpy as np
@@ -615,7 +619,7 @@ def test_team_schema_mutations(path, value):
         assert np.all(np.isfinite(lam))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150 * SCALE, deadline=None)
 @given(
     key=st.sampled_from(
         ["mass", "inertia", "f_max", "alpha_max", "kp_att", "kv_att", "radius", "motor_tau", "x"]

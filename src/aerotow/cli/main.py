@@ -797,6 +797,8 @@ def main(argv: list[str] | None = None) -> int:
     except AerotowError as err:
         sys.stderr.write(f"error: {' '.join(str(err).split())}\n")
         return 2
+    except BrokenPipeError:
+        return _stdout_closed()
     except NoArgsIsHelpError as err:
         # `aerotow` (or `aerotow scenarios`) alone: the help, as --help prints it
         sys.stdout.write(err.ctx.get_help() + "\n")
@@ -821,9 +823,24 @@ def main(argv: list[str] | None = None) -> int:
     return code if isinstance(code, int) else 0
 
 
+def _stdout_closed() -> int:
+    # the reader went away (`aerotow ... | head`): not an error of ours; exit as a shell would
+    # report SIGPIPE, without a word, and keep Python from failing again on the final flush
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return 141
+
+
 def run() -> None:
     """Console-script wrapper: exit with ``main``'s status."""
-    sys.exit(main())
+    code = main()
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        code = _stdout_closed()
+    sys.exit(code)
 
 
 if __name__ == "__main__":
