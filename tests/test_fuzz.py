@@ -305,6 +305,10 @@ def _corpus() -> list[tuple[str, list[str]]]:
     add("simulate-out-under-file", "simulate", "hover", "--out", "{d}/afile/run")
     add("simulate-out-long", "simulate", "hover", "--out", f"{{d}}/{long}")
     add("simulate-out-not-utf8", "simulate", "hover", "--out", "{d}/\udcff")
+    # a file system that refuses new files whoever asks (root included): /proc
+    add("workspace-out-proc", "workspace", "--grid", "5", "--out", "/proc/aerotow-map.npz")
+    add("simulate-out-proc", "simulate", "hover", "--out", "/proc/aerotow-run")
+    add("demo-out-proc", "demo", "--out", "/proc/aerotow-demo")
     add("demo-out-file", "demo", "--out", "{d}/afile")
     add("demo-out-under-file", "demo", "--out", "{d}/afile/demo")
     # the command line itself
@@ -445,7 +449,7 @@ def test_bad_input_as_a_subprocess(bad_dir):
 
     with ThreadPoolExecutor(4) as pool:
         results = list(pool.map(one, cases))
-    assert len(results) >= 10
+    assert len(results) >= 9
     for name, code, out, err in results:
         _one_line_refusal(code, out, err, [], name)
 

@@ -219,13 +219,14 @@ def _name_limit(directory: Path) -> int:
         return 255
 
 
-def check_output(path: str | Path, option: str, kind: str = "file") -> Path:
+def check_output(path: str | Path, option: str, kind: str = "file", create: bool = False) -> Path:
     """Refuse an output path that cannot be written, before any work is done.
 
     kind: "file" (a file is written there; an existing directory is refused) or "dir" (a
     directory is used or created; an existing file is refused). Checks: empty name, names that
     are not UTF-8 or longer than the file system allows, a parent that is a file, a parent that
-    cannot be created or written. Returns the path.
+    cannot be created or written (a temporary file is made and removed there to be sure).
+    create: make the directory now (kind "dir"). Returns the path.
     """
     raw = str(path)
     if raw in ("", ".") and kind == "file":
@@ -268,6 +269,20 @@ def check_output(path: str | Path, option: str, kind: str = "file") -> Path:
         raise AerotowError(
             f"{option} = '{shown}': cannot write in {shown_path(target)}: permission denied"
         )
+    try:
+        # the file system has the last word (read-only mounts, /proc, quotas): try it
+        fd, probe = tempfile.mkstemp(dir=target, prefix=".aerotow-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise AerotowError(
+            f"{option} = '{shown}': cannot write in {shown_path(target)}: {err.strerror}"
+        ) from None
+    if kind == "dir" and create:
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise AerotowError(f"{option} = '{shown}': cannot create it: {err.strerror}") from None
     return p
 
 

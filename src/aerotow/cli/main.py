@@ -714,7 +714,7 @@ def demo(
     from aerotow.statics.workspace import check_grid
 
     check_grid(grid, "kernel", "--grid")
-    check_output(out, "--out", "dir")
+    check_output(out, "--out", "dir", create=True)
     summary = run_demo(out, grid, Console(quiet=True) if as_json else console)
     if as_json:
         _emit_json(summary)
