@@ -232,7 +232,15 @@ def _corpus() -> list[tuple[str, list[str]]]:
         add(f"workspace-grid-{g}", "workspace", "--grid", g)
         add(f"demo-grid-{g}", "demo", "--out", "{d}/demo", "--grid", g)
         add(f"choose-grid-{g}", "choose", "--grid", g)
-    add("workspace-grid-numpy", "workspace", "--grid", "1200", "--method", "numpy")
+    # beyond this machine's memory though within the index limit (the numpy reference needs
+    # 49 bytes a point): the smallest such grid, where there is one
+    from aerotow.errors import memory_budget
+    from aerotow.statics.workspace import BYTES_PER_POINT, MAX_GRID
+
+    per_point = BYTES_PER_POINT["numpy"]
+    over = [g for g in (600, 800, 1000, 1200, MAX_GRID) if g**3 * per_point > memory_budget()]
+    if over:
+        add("workspace-grid-numpy", "workspace", "--grid", str(over[0]), "--method", "numpy")
     for s in ("2147483648", "7", "0", "-5"):
         add(f"direct-samples-{s}", "direct", "--robots", *ROBOTS, "--samples", s)
     # arity of options that take several numbers
