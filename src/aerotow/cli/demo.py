@@ -52,6 +52,14 @@ def kernels_compiled() -> bool:
     return all(any((root / pkg / "__pycache__").glob(f"{mod}.*.nbi")) for pkg, mod in KERNELS)
 
 
+class JsonOutput(Console):
+    """The console of ``demo --json``: prints no tables; ``run_demo`` then writes the summary as
+    one JSON object on stdout."""
+
+    def __init__(self) -> None:
+        super().__init__(quiet=True)
+
+
 class Status:
     """One line on stderr per stage of the demo, with the seconds since the start, so a first run
     that compiles, or a run whose output is piped (no progress bars then), says what it does."""
@@ -182,6 +190,8 @@ def run_demo(out: Path, grid: int, console: Console, status: Status | None = Non
     for f in files:
         console.print(f"wrote {f}")
     status(f"done; wrote {len(files)} files in {out}")
+    if isinstance(console, JsonOutput):
+        sys.stdout.write(json.dumps(summary) + "\n")
     return summary
 
 

@@ -6,7 +6,6 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 from pathlib import Path
@@ -710,95 +709,35 @@ def demo(
     rest of the payload with stability (Figure 4(b), Table I), the pose-sequence experiment in the
     simulator, and both control modes on the paper's experiments.
     """
-    from aerotow.cli.demo import run_demo
+    from aerotow.cli.demo import JsonOutput, run_demo
     from aerotow.statics.workspace import check_grid
 
     check_grid(grid, "kernel", "--grid")
     check_output(out, "--out", "dir", create=True)
-    summary = run_demo(out, grid, Console(quiet=True) if as_json else console)
-    if as_json:
-        _emit_json(summary)
-
-
-def _is_number(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
-
-
-def _check_arity(cmd, argv: list[str]) -> None:
-    """Options that take several numbers (--pose X Y Z ROLL PITCH YAW, ...): count the numbers
-    that follow each one, so five or seven values are named as such instead of click reading the
-    next option as a number or a stray negative number as an option."""
-    # typer vendors its own click: look at commands and parameters by what they have
-    i = 0
-    while isinstance(getattr(cmd, "commands", None), dict) and i < len(argv):
-        sub = cmd.commands.get(argv[i])
-        if sub is None:
-            if argv[i].startswith("-"):
-                i += 1
-                continue
-            return
-        cmd, i = sub, i + 1
-    if isinstance(getattr(cmd, "commands", None), dict):
-        return
-    arity = {
-        name: p
-        for p in cmd.params
-        if p.param_type_name == "option" and p.nargs > 1
-        for name in p.opts
-    }
-    has_arguments = any(p.param_type_name == "argument" for p in cmd.params)
-    for k in range(i, len(argv)):
-        if argv[k] == "--":
-            return
-        p = arity.get(argv[k])
-        if p is None:
-            continue
-        got = []
-        for tok in argv[k + 1 :]:
-            if not _is_number(tok):
-                break
-            got.append(tok)
-        if len(got) < p.nargs or (len(got) > p.nargs and not has_arguments):
-            what = f" {p.metavar}" if p.metavar else ""
-            shown = " ".join(got[: p.nargs + 3]) + (" ..." if len(got) > p.nargs + 3 else "")
-            raise AerotowError(
-                f"{argv[k]} takes {p.nargs} numbers{what}; got {len(got)}"
-                + (f": {shown}" if got else "")
-            )
-
-
-def _printable_streams() -> None:
-    # paths and names typed by a user may hold bytes that are not UTF-8 (surrogates in Python):
-    # print them as escapes rather than fail while reporting
-    for stream in (sys.stdout, sys.stderr):
-        reconfigure = getattr(stream, "reconfigure", None)
-        if reconfigure is not None:
-            with contextlib.suppress(ValueError, OSError):
-                reconfigure(errors="backslashreplace")
+    # with --json: no tables (the module's console otherwise); run_demo then prints the JSON
+    console = JsonOutput() if as_json else globals()["console"]
+    run_demo(out, grid, console)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
     from typer._click.exceptions import NoArgsIsHelpError
 
+    from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
     from aerotow.io import os_error_message
 
-    _printable_streams()
+    printable_streams()
     cmd = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else list(argv)
     try:
-        _check_arity(cmd, args)
+        check_arity(cmd, args)
         # without standalone mode, an Exit raised in a command comes back as its exit code
         code = cmd.main(args=args, prog_name="aerotow", standalone_mode=False)
     except AerotowError as err:
         sys.stderr.write(f"error: {' '.join(str(err).split())}\n")
         return 2
     except BrokenPipeError:
-        return _stdout_closed()
+        return stdout_closed()
     except NoArgsIsHelpError as err:
         # `aerotow` (or `aerotow scenarios`) alone: the help, as --help prints it
         sys.stdout.write(err.ctx.get_help() + "\n")
@@ -823,23 +762,15 @@ def main(argv: list[str] | None = None) -> int:
     return code if isinstance(code, int) else 0
 
 
-def _stdout_closed() -> int:
-    # the reader went away (`aerotow ... | head`): not an error of ours; exit as a shell would
-    # report SIGPIPE, without a word, and keep Python from failing again on the final flush
-    import os
-
-    with contextlib.suppress(OSError, ValueError):
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-    return 141
-
-
 def run() -> None:
     """Console-script wrapper: exit with ``main``'s status."""
     code = main()
     try:
         sys.stdout.flush()
     except BrokenPipeError:
-        code = _stdout_closed()
+        from aerotow.cli.guard import stdout_closed
+
+        code = stdout_closed()
     sys.exit(code)
 
 
