@@ -65,6 +65,8 @@ def _scenario_texts() -> dict[str, str]:
     scen("duration-huge", "duration: 1e308\n")
     scen("duration-tiny", "duration: 1.0e-9\n")
     scen("duration-yes", "duration: yes\n")
+    scen("thrust-cable", "configuration: {normalized: [1000, 0, 0]}\n")
+    scen("thrust-vehicle", "vehicle: {f_max: 1.0}\n")
     scen("push-force-on", "disturbances: [{time: 1, force: [on, 0, 0]}]\n")
     scen("latency-inf", "rates: {latency_s: .inf}\n")
     scen("push-duration-inf", "disturbances: [{time: 1, duration: .inf, force: [1, 0, 0]}]\n")

@@ -231,6 +231,41 @@ def check_scenario_team(sc: Scenario, team=None, source: str = "scenario") -> No
                 f"{source}: {name}.normalized: normalized coordinates need three robots; the team has "
                 f"{n} (give {name}.robots instead)"
             )
+    _check_thrust(sc, team, specs, source)
+
+
+def _check_thrust(sc: Scenario, team, specs, source: str) -> None:
+    """Refuse a configuration whose statics ask a robot for more thrust than its f_max: its own
+    weight plus the pull of its cable (the run could only fall)."""
+    import numpy as np
+
+    from aerotow.model import Pose
+    from aerotow.statics import solve_normalized, tensions_from_positions
+    from aerotow.vehicle.params import load_quadrotor
+
+    vehicle = load_quadrotor(**sc.vehicle)
+    p = team.payload
+    for name, spec in specs:
+        try:
+            pose = Pose.from_vector(np.array(spec.pose))
+            if spec.robots is not None:
+                q = np.array(spec.robots, dtype=float)
+            else:
+                q = solve_normalized(team, pose.position, pose.rotation, *spec.normalized).robots
+        except AerotowError as err:
+            raise AerotowError(f"{source}: {name}: {err}") from None
+        att = pose.to_world(p.attachments, p.com)
+        lam, res = tensions_from_positions(q, att, pose.position, p.mass, team.gravity)
+        if res > 1e-6 or np.any(lam < 0):
+            continue  # the run's set-up names positions that do not hold the payload
+        u = (q - att) / np.linalg.norm(q - att, axis=1, keepdims=True)
+        thrust = np.linalg.norm(lam[:, None] * u + [0.0, 0.0, vehicle.mass * team.gravity], axis=1)
+        i = int(np.argmax(thrust))
+        if thrust[i] > vehicle.f_max:
+            raise AerotowError(
+                f"{source}: {name}: robot {i} would need {thrust[i]:.4g} N of thrust (cable "
+                f"tension {lam[i]:.4g} N plus its weight); vehicle.f_max is {vehicle.f_max:g} N"
+            )
 
 
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
