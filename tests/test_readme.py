@@ -39,6 +39,15 @@ NOT_RUN = (
     (r"^pip install", "installation: CI installs the package before the tests"),
     (r"^python3? -m pytest", "the test suite itself"),
     (r"^aerotow demo\b", "runs in tests/test_cli.py::test_demo_writes_everything (--grid 41)"),
+    (
+        r"^aerotow campaign fig10-sensitivity\b",
+        "72 runs, minutes on two workers; tests/test_campaign.py checks and expands the built-in spec",
+    ),
+    (
+        r"^dask (scheduler|worker)\b|--scheduler tcp://HOST",
+        "a cluster on other machines; tests/test_campaign_dask.py starts `dask scheduler` and "
+        "`dask worker` on 127.0.0.1 and runs a campaign by address",
+    ),
 )
 SHORT_DURATION = "0.5"
 
