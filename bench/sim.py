@@ -23,11 +23,12 @@ import time
 import mujoco
 import numpy as np
 
-from aerotow.control.position import ControllerState, PIDGains, position_control
+from aerotow.control.position import ControllerState, PIDGains, Reference, position_control
 from aerotow.sim.batch import run_batch
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import hover_inputs, pid_gains, run, setup
+from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario
+from aerotow.sim.setup import hover_inputs, pid_gains, setup
 
 
 def baseline(sc, duration: float) -> float:
@@ -55,10 +56,9 @@ def baseline(sc, duration: float) -> float:
                     meas[None],
                     vel[None],
                     q[3:4],
-                    s.targets[i : i + 1],
-                    s.feedforward[i : i + 1],
-                    0.05,
-                    s.team.gravity,
+                    Reference(s.targets[i : i + 1], feedforward=s.feedforward[i : i + 1]),
+                    dt=0.05,
+                    gravity=s.team.gravity,
                 )
                 d.ctrl[4 * i : 4 * i + 4] = nu[0]
         mujoco.mj_step(m, d)
@@ -73,7 +73,7 @@ def main() -> None:
     sc = load_scenario("hover")
     run(sc, None, progress=False, duration=1.0)  # warm up
     best = max(
-        run(sc, None, progress=False, duration=args.duration).summary["real_time_factor"]
+        run(sc, None, progress=False, duration=args.duration).summary.real_time_factor
         for _ in range(3)
     )
     physics = max(_physics_ceiling(sc) for _ in range(3))
@@ -81,7 +81,7 @@ def main() -> None:
     fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
     run(fast, None, progress=False, duration=1.0)
     best_2ms = max(
-        run(fast, None, progress=False, duration=args.duration).summary["real_time_factor"]
+        run(fast, None, progress=False, duration=args.duration).summary.real_time_factor
         for _ in range(3)
     )
     n = setup(sc).team.n

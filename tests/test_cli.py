@@ -332,6 +332,7 @@ def test_demo_writes_everything(capsys, tmp_path):
     assert sorted(p.name for p in (tmp_path / "pose-sequence").iterdir()) == [
         "log.parquet",
         "run.png",
+        "scenario.yaml",
         "summary.json",
     ]
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -517,7 +518,7 @@ def test_simulate_seeds_runs_in_parallel_and_matches_single_runs(capsys, tmp_pat
     here = run_scenario(
         load_scenario("hover"), tmp_path / "here", progress=False, duration=1.0, seed=5
     )
-    assert here.summary["payload_position_error_rms_m"] == errs[1]
+    assert here.summary.payload_position_error_rms_m == errs[1]
     a = pq.read_table(out / "seed5" / "log.parquet").to_pandas()
     assert a.equals(pq.read_table(here.log_path).to_pandas())
     code, _, err = run(capsys, "simulate", "hover", "--out", str(out), "--seeds", "0")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerotow.control import ControllerState, PIDGains, position_control, repulsion
+from aerotow.control import ControllerState, PIDGains, Reference, position_control, repulsion
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.vehicle.mapping import force_to_attitude, inputs_from_attitude
 from aerotow.vehicle.params import load_quadrotor
@@ -47,8 +47,8 @@ def test_position_control_matches_the_numpy_formulas(integrate):
     integral = rng.normal(size=(m, 3)) * 2.0  # some beyond the limit
     args = (pos, vel, yaw, target, ff, 0.05, 9.81, extra, v_ref, a_ref, integrate)
     nu, st, F = position_control(
-        params, gains, ControllerState(integral), pos, vel, yaw, target, ff, 0.05, 9.81,
-        extra, v_ref, a_ref, integrate=integrate,
+        params, gains, ControllerState(integral), pos, vel, yaw, Reference(target, v_ref, a_ref, ff),
+        dt=0.05, gravity=9.81, extra_acceleration=extra, integrate=integrate,
     )  # fmt: skip
     nu_ref, int_ref, F_ref = _pid_reference(params, gains, integral, *args)
     np.testing.assert_allclose(F, F_ref, rtol=1e-12, atol=1e-12)
@@ -61,8 +61,9 @@ def test_position_control_broadcasts_a_single_target_and_omitted_references():
     params = load_quadrotor()
     pos = np.zeros((4, 3))
     nu, st, F = position_control(
-        params, PIDGains(), ControllerState(), pos, 0.0, 0.0, [0.0, 0.0, 1.0], 0.0, 0.05, 9.81
-    )
+        params, PIDGains(), ControllerState(), pos, 0.0, 0.0, Reference([0.0, 0.0, 1.0], None, None, 0.0),
+        dt=0.05, gravity=9.81,
+    )  # fmt: skip
     assert nu.shape == (4, 4) and st.integral.shape == (4, 3)
     np.testing.assert_allclose(F, F[:1].repeat(4, axis=0))
 

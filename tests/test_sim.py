@@ -17,8 +17,9 @@ from aerotow.sim.mjcf import (
     cable_tensions_from_constraints,
     set_robot_state,
 )
-from aerotow.sim.runner import run, setup
+from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario, scenario_from_dict
+from aerotow.sim.setup import setup
 from aerotow.statics import tensions_from_positions
 from aerotow.statics.direct import equilibria
 from aerotow.statics.stability import analyze
@@ -115,8 +116,8 @@ def test_hover_holds_the_design(tmp_path):
     err = np.linalg.norm(pos - [0, 0, 1.5], axis=1)
     assert np.linalg.norm(pos.mean(axis=0) - [0, 0, 1.5]) < 0.01 and np.sqrt(np.mean(err**2)) < 0.01
     assert err.max() < 0.02
-    assert res.summary["payload_orientation_error_rms_rad"] < np.radians(1)
-    assert res.summary["slack_events"] == 0
+    assert res.summary.payload_orientation_error_rms_rad < np.radians(1)
+    assert res.summary.slack_events == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     for key in (
         "sim_time_s",
@@ -159,9 +160,9 @@ def test_free_oscillation_frequencies_match_the_stability_analysis(tmp_path):
         f_sim = freq[np.argmax(spec[1:]) + 1]
         assert f_sim == pytest.approx(f_pred, rel=0.02), (k, f_sim, f_pred)
         # the run's own report (aerotow.sim.modes) finds the same numbers
-        report = res.summary["natural_frequencies_hz"]
-        assert report["measured"][k] == pytest.approx(f_sim, rel=1e-9)
-        assert report["predicted"][k] == pytest.approx(f_pred, rel=1e-12)
+        report = res.summary.natural_frequencies_hz
+        assert report.measured[k] == pytest.approx(f_sim, rel=1e-9)
+        assert report.predicted[k] == pytest.approx(f_pred, rel=1e-12)
 
 
 def test_mujoco_linearisation_agrees_with_the_stability_analysis():
@@ -222,7 +223,7 @@ def test_slack_cable_carries_no_tension_and_snap_is_finite():
 def test_single_robot_step_time_constant():
     """One robot, no cable: a 1 m step in x with the default gains (kp = 3 1/s^2, kd = 3 1/s,
     20 Hz commands) reaches 63% of the step in about 1.1 s, the paper's closed-loop ~1 s."""
-    from aerotow.control import ControllerState, PIDGains, position_control
+    from aerotow.control import ControllerState, PIDGains, Reference, position_control
     from aerotow.model import Pose, paper_team
 
     team = paper_team()
@@ -241,7 +242,7 @@ def test_single_robot_step_time_constant():
         vel = d.qvel[ix.robot_qvel][:, :3]
         yaw = d.qpos[ix.robot_qpos][:, 3]
         nu, state, _ = position_control(
-            v, gains, state, pos, vel, yaw, target, np.zeros((3, 3)), 0.05, team.gravity
+            v, gains, state, pos, vel, yaw, Reference(target), dt=0.05, gravity=team.gravity
         )
         d.ctrl[:] = nu.ravel()
         mujoco.mj_step(model, d, nstep=50)
@@ -266,10 +267,10 @@ def test_slack_and_snap_events_are_logged(tmp_path):
         }
     )
     res = run(sc, tmp_path, progress=False)
-    assert res.summary["snap_events"] >= 3 and res.summary["snaps"][0]["t"] < 0.5
+    assert res.summary.snap_events >= 3 and res.summary.snaps[0].t < 0.5
     log = pq.read_table(tmp_path / "log.parquet").to_pandas()
     assert (log.loc[log.t < 0.1, ["tension0", "tension1", "tension2"]].to_numpy() == 0).all()
-    assert np.isfinite(res.summary["max_tension_n"]) and res.summary["max_tension_n"] < 1e4
+    assert np.isfinite(res.summary.max_tension_n) and res.summary.max_tension_n < 1e4
 
 
 def test_runs_are_deterministic(tmp_path):
@@ -308,13 +309,11 @@ def test_two_millisecond_steps_give_the_same_hover():
         sc = scenario_from_dict({"physics": {"timestep": dt}})
         res[dt] = run(sc, None, progress=False, duration=4.0).summary
     a, b = res[0.001], res[0.002]
-    assert b["payload_position_error_rms_m"] == pytest.approx(
-        a["payload_position_error_rms_m"], rel=0.02
+    assert b.payload_position_error_rms_m == pytest.approx(a.payload_position_error_rms_m, rel=0.02)
+    assert b.payload_orientation_error_rms_rad == pytest.approx(
+        a.payload_orientation_error_rms_rad, rel=0.02
     )
-    assert b["payload_orientation_error_rms_rad"] == pytest.approx(
-        a["payload_orientation_error_rms_rad"], rel=0.02
-    )
-    assert b["max_tension_n"] == pytest.approx(a["max_tension_n"], rel=0.01)
+    assert b.max_tension_n == pytest.approx(a.max_tension_n, rel=0.01)
 
 
 def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):
@@ -379,7 +378,7 @@ def test_wind_latency_mismatch_and_degraded_thrust_are_rejected(tmp_path):
     assert err < 0.02
     dip = log[(log.t > 3.0) & (log.t < 5.0)].payload_z.min()
     assert dip < 1.5 - 0.02  # the degraded robot sags first
-    assert res.summary["min_separation_m"] > 1.0
+    assert res.summary.min_separation_m > 1.0
     # the believed (lighter) feedforward is below what the cables really carry
     s = setup(sc)
     assert np.all(np.linalg.norm(s.feedforward, axis=1) < s.tensions)
@@ -396,36 +395,35 @@ def test_lift_from_the_ground(tmp_path):
     off = int(np.argmax(log.payload_z.to_numpy() > 0.05))
     assert (log.payload_z.iloc[off:] > 0.03).all()
     assert abs(log.payload_z.iloc[-100:].mean() - 1.5) < 0.02
-    assert res.summary["snap_events"] >= 3
-    assert res.summary["max_tension_n"] < 2.0 * max(res.summary["statics_tensions_n"]) + 0.3
+    assert res.summary.snap_events >= 3
+    assert res.summary.max_tension_n < 2.0 * max(res.summary.statics_tensions_n) + 0.3
 
 
 def test_pose_sequence_reaches_every_pose(tmp_path):
     """Figs. 7-8: every hold within 5 cm and 5 degrees (measured: under 1.2 cm and 0.7 degrees), no
     pair of robots closer than 2R, holds below the tension bound m g / 2."""
     res = run(load_scenario("pose-sequence"), tmp_path, progress=False)
-    holds = res.summary["holds"]
+    holds = res.summary.holds
     assert len(holds) == 5
     for h in holds:
-        assert h["payload_position_error_m"] < 0.05 and h[
-            "payload_orientation_error_rad"
-        ] < np.radians(5)
-        assert h["max_tension_n"] <= 0.5 * 0.25 * 9.81
-    assert res.summary["min_separation_m"] > 2 * 0.3
+        assert h.payload_position_error_m < 0.05
+        assert h.payload_orientation_error_rad < np.radians(5)
+        assert h.max_tension_n <= 0.5 * 0.25 * 9.81
+    assert res.summary.min_separation_m > 2 * 0.3
 
 
 def test_lift_failure_recovers_with_the_papers_time_constant(tmp_path):
     """Fig. 6: after robot 1's 0.3 s power loss the payload returns within 5 cm; the fitted time
     constant is within the paper's 1-1.5 s (measured 1.28 s)."""
     res = run(load_scenario("lift-failure"), tmp_path, progress=False)
-    (rec,) = res.summary["recoveries"]
-    assert rec["returned_within_5cm"] and rec["within_5cm_after_s"] < 5.0
-    assert rec["peak_error_m"] > 0.1
-    assert 0.8 < rec["time_constant_s"] < 2.0
+    (rec,) = res.summary.recoveries
+    assert rec.returned_within_5cm and rec.within_5cm_after_s < 5.0
+    assert rec.peak_error_m > 0.1
+    assert 0.8 < rec.time_constant_s < 2.0
 
 
 def test_recovery_fit_on_a_known_decay():
-    from aerotow.sim.runner import recovery
+    from aerotow.report.metrics import recovery
 
     t = np.arange(0, 20, 0.01)
     err = 0.002 + np.where(
@@ -439,7 +437,7 @@ def test_recovery_fit_on_a_known_decay():
 def test_potential_field_keeps_crossing_robots_apart():
     """Two robots ordered to swap places head-on (cables cut): the potential field keeps them more
     than 2R apart and both arrive; without it they would pass through each other."""
-    from aerotow.control import ControllerState, PIDGains, position_control, repulsion
+    from aerotow.control import ControllerState, PIDGains, Reference, position_control, repulsion
     from aerotow.model import Pose, paper_team
 
     team = paper_team()
@@ -469,11 +467,10 @@ def test_potential_field_keeps_crossing_robots_apart():
                 pos,
                 vel,
                 d.qpos[ix.robot_qpos][:, 3],
-                goal,
-                np.zeros((3, 3)),
-                0.05,
-                team.gravity,
-                extra,
+                Reference(goal),
+                dt=0.05,
+                gravity=team.gravity,
+                extra_acceleration=extra,
             )
             d.ctrl[:] = nu.ravel()
             for _ in range(5):
@@ -523,11 +520,11 @@ def test_disturbance_in_both_configurations(tmp_path):
     recs = {}
     for name in ("disturbance-fig9b", "disturbance-max-frequency"):
         res = run(load_scenario(name), tmp_path / name, progress=False)
-        (recs[name],) = res.summary["recoveries"]
-        assert recs[name]["returned_within_5cm"]
+        (recs[name],) = res.summary.recoveries
+        assert recs[name].returned_within_5cm
     assert (
-        recs["disturbance-max-frequency"]["peak_error_m"]
-        < 0.7 * recs["disturbance-fig9b"]["peak_error_m"]
+        recs["disturbance-max-frequency"].peak_error_m
+        < 0.7 * recs["disturbance-fig9b"].peak_error_m
     )
 
 
@@ -564,7 +561,7 @@ def test_pose_sequence_sets_the_payload_down_and_lands(tmp_path):
         (end[f"robot{i}_z"] < 0.05).all() and (end[f"robot{i}_nu4"] == 0).all() for i in range(3)
     )
     assert (end[["tension0", "tension1", "tension2"]] == 0).all().all()
-    assert res.summary["min_separation_m"] > 0.6
+    assert res.summary.min_separation_m > 0.6
 
 
 def test_four_robot_team_lifts_and_holds(tmp_path):
@@ -573,11 +570,10 @@ def test_four_robot_team_lifts_and_holds(tmp_path):
 
     sc = load_scenario(str(EXAMPLES / "square-hover.yaml"))
     res = run(sc, tmp_path, progress=False, duration=22.0)
-    (hold,) = res.summary["holds"]
-    assert hold["payload_position_error_m"] < 0.02 and hold[
-        "payload_orientation_error_rad"
-    ] < np.radians(2)
-    assert hold["max_tension_n"] < 1.15 * max(res.summary["statics_tensions_n"])
+    (hold,) = res.summary.holds
+    assert hold.payload_position_error_m < 0.02
+    assert hold.payload_orientation_error_rad < np.radians(2)
+    assert hold.max_tension_n < 1.15 * max(res.summary.statics_tensions_n)
     log = pq.read_table(tmp_path / "log.parquet").to_pandas()
     assert {"tension3", "robot3_nu4"} <= set(log.columns)
 

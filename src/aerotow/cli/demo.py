@@ -273,11 +273,11 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
         )
     console.print(table)
     sm = res.summary
-    worst_p = max(h["payload_position_error_m"] for h in sm["holds"])
-    worst_a = max(h["payload_orientation_error_rad"] for h in sm["holds"])
+    worst_p = max(h.payload_position_error_m for h in sm.holds)
+    worst_a = max(h.payload_orientation_error_rad for h in sm.holds)
     console.print(
-        f"pose-sequence: {len(sm['holds'])} holds, worst {100 * worst_p:.1f} cm / "
-        f"{np.degrees(worst_a):.2f} deg; robots at least {sm['min_separation_m']:.2f} m apart; "
-        f"{sm['real_time_factor']:.0f}x real time"
+        f"pose-sequence: {len(sm.holds)} holds, worst {100 * worst_p:.1f} cm / "
+        f"{np.degrees(worst_a):.2f} deg; robots at least {sm.min_separation_m:.2f} m apart; "
+        f"{sm.real_time_factor:.0f}x real time"
     )
     return results, [folder / "log.parquet", folder / "summary.json", fig]

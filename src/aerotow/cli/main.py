@@ -431,6 +431,8 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
+    from aerotow.sim.outdir import claim
+    from aerotow.sim.runner import Terminated
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import load_scenario
 
@@ -443,37 +445,41 @@ def simulate(
         )
         return
     try:
-        result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
-    except KeyboardInterrupt:
-        sys.stderr.write(f"interrupted: the log so far is in {out / 'log.parquet'}\n")
-        raise typer.Exit(130) from None
-    if plot:
-        from aerotow.report import plot_run
+        # the folder is this run's until its figure is written: a second run is refused
+        with claim(out):
+            result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
+            if plot:
+                from aerotow.report import plot_run
 
-        plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
-    if as_json:
-        _emit_json(result.summary)
-        return
+                plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
+    except KeyboardInterrupt as err:
+        log = out / "log.parquet"
+        where = f"the log so far is in {log}" if log.is_file() else "nothing was written"
+        sys.stderr.write(f"interrupted: {where}\n")
+        raise typer.Exit(143 if isinstance(err, Terminated) else 130) from None
     sm = result.summary
+    if as_json:
+        _emit_json(sm.to_dict())
+        return
     console.print(
-        f"{sc.name}: {sm['sim_time_s']:.2f} s simulated in {sm['wall_time_s']:.2f} s "
-        f"({sm['real_time_factor']:.1f}x real time); payload error rms "
-        f"{1e3 * sm['payload_position_error_rms_m']:.1f} mm / "
-        f"{np.degrees(sm['payload_orientation_error_rms_rad']):.2f} deg; max tension "
-        f"{sm['max_tension_n']:.3f} N; min separation {sm['min_separation_m']:.3f} m; "
-        f"slack events {sm['slack_events']}"
+        f"{sc.name}: {sm.sim_time_s:.2f} s simulated in {sm.wall_time_s:.2f} s "
+        f"({sm.real_time_factor:.1f}x real time); payload error rms "
+        f"{1e3 * sm.payload_position_error_rms_m:.1f} mm / "
+        f"{np.degrees(sm.payload_orientation_error_rms_rad):.2f} deg; max tension "
+        f"{sm.max_tension_n:.3f} N; min separation {sm.min_separation_m:.3f} m; "
+        f"slack events {sm.slack_events}"
     )
-    if "natural_frequencies_hz" in sm:
-        nf = sm["natural_frequencies_hz"]
+    nf = sm.natural_frequencies_hz
+    if nf is not None:
         console.print(
             "natural frequencies (robots held): measured "
-            + " / ".join(f"{f:.4f}" for f in nf["measured"])
+            + " / ".join(f"{f:.4f}" for f in nf.measured)
             + " Hz, predicted by the stability analysis "
-            + " / ".join(f"{f:.4f}" for f in nf["predicted"])
-            + f" Hz (spectral resolution {nf['spectral_resolution_hz']:.2g} Hz before zero padding)"
+            + " / ".join(f"{f:.4f}" for f in nf.predicted)
+            + f" Hz (spectral resolution {nf.spectral_resolution_hz:.2g} Hz before zero padding)"
         )
     console.print(
-        f"wrote {out / 'log.parquet'}, {out / 'summary.json'}"
+        f"wrote {out / 'scenario.yaml'}, {out / 'log.parquet'}, {out / 'summary.json'}"
         + (f", {out / 'run.png'}" if plot else "")
     )
 

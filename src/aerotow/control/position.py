@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,6 +52,17 @@ class ControllerState:
     integral: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
+class Reference(NamedTuple):
+    """What the robots are asked to do: target (n, 3) m; velocity (n, 3) m/s and acceleration
+    (n, 3) m/s^2 of a moving target (zero if None); feedforward (n, 3) N, the force each robot adds
+    to carry its cable (zero if None). Each broadcasts to (n, 3)."""
+
+    target: np.ndarray
+    velocity: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+    feedforward: np.ndarray | None = None
+
+
 def position_control(
     params: QuadrotorParams,
     gains: PIDGains,
@@ -58,24 +70,23 @@ def position_control(
     position: np.ndarray,
     velocity: np.ndarray,
     yaw: np.ndarray,
-    target: np.ndarray,
-    feedforward: np.ndarray,
+    reference: Reference,
+    *,
     dt: float,
     gravity: float,
     extra_acceleration: np.ndarray | None = None,
-    target_velocity: np.ndarray | None = None,
-    target_acceleration: np.ndarray | None = None,
     integrate: bool = True,
 ) -> tuple[np.ndarray, ControllerState, np.ndarray]:
     """One control update for n robots.
 
-    position, velocity: (n, 3) estimates, m and m/s. yaw: (n,) rad. target: (n, 3) m.
-    feedforward: (n, 3) N. dt: s since the last update. extra_acceleration: (n, 3) m/s^2 added to the
-    PID's (e.g. collision avoidance). target_velocity, target_acceleration: (n, 3) of a moving
-    reference (zero if omitted): the derivative acts on the velocity error and the reference
-    acceleration is fed forward. integrate: False freezes the integrators (while the reference
-    moves, so the lag during a move does not wind them up). Returns (nu (n, 4), new state, F (n, 3) N).
+    position, velocity: (n, 3) estimates, m and m/s. yaw: (n,) rad. reference: target, its
+    velocity and acceleration (the derivative acts on the velocity error and the reference
+    acceleration is fed forward) and the cable feedforward. dt: s since the last update.
+    gravity: m/s^2. extra_acceleration: (n, 3) m/s^2 added to the PID's (e.g. collision
+    avoidance). integrate: False freezes the integrators (while the reference moves, so the lag
+    during a move does not wind them up). Returns (nu (n, 4), new state, F (n, 3) N).
     """
+    target, target_velocity, target_acceleration, feedforward = reference
     position = np.asarray(position, dtype=float)
     m = position.shape[0]
     integral = state.integral if state.integral.shape == (m, 3) else np.zeros((m, 3))

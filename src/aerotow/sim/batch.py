@@ -29,13 +29,15 @@ import numpy as np
 from mujoco import rollout
 from rich.progress import Progress
 
-from aerotow.control.avoidance import repulsion
-from aerotow.control.position import ControllerState, position_control
+from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
+from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import hover_inputs, pid_gains, run, setup, velocity_filter
+from aerotow.sim.runner import run
 from aerotow.sim.scenario import Scenario
+from aerotow.sim.sensors import velocity_filter
+from aerotow.sim.setup import hover_inputs, setup
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -57,7 +59,7 @@ def _offsets(model):
 def _lockstep_unsupported(sc: Scenario) -> list[str]:
     """Fields of ``sc`` that lock-step batch mode does not simulate (``run_many`` does)."""
     dt = sc.physics.timestep
-    k_mocap = round(1 / (sc.rates.mocap_hz * dt))
+    ks = sc.rates.steps(dt)
     checks = {
         "robots_fixed": sc.robots_fixed,
         "start": sc.start != "configuration",
@@ -67,7 +69,7 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
         "disturbances": bool(sc.disturbances),
         "wind": any(sc.wind.force) or sc.wind.gust_std > 0,
         "rates.latency_s": sc.rates.latency_s > 0,
-        "rates.command_hz": round(1 / (sc.rates.command_hz * dt)) % k_mocap != 0,
+        "rates.command_hz": ks.command % ks.mocap != 0,
         "control.payload_aware": sc.control.payload_aware.enabled,
         "payload_offset": any(sc.payload_offset),
     }
@@ -97,20 +99,20 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     states = np.tile(state, (n_env, 1))
     (q0, _), (v0, _) = _offsets(m)
     dt = m.opt.timestep
-    k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
-    k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
+    k_mocap, k_cmd = s.steps.mocap, s.steps.command
     per_cmd = max(1, k_cmd // k_mocap)
-    gains = pid_gains(sc)
+    loop = ClosedLoop(s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, k_cmd * dt)
     rng = np.random.default_rng(seed)
     sigma = np.array([sc.noise.position_m] * 3 + [sc.noise.attitude_rad])
     targets = np.tile(s.targets, (n_env, 1))
     ff = np.tile(s.feedforward, (n_env, 1))
-    nu0, cstate = hover_inputs(s, gains)
+    reference = Reference(targets, feedforward=ff)
+    nu0, cstate = hover_inputs(s)
     nu = np.tile(nu0, (n_env, 1))
     cstate = ControllerState(np.tile(cstate.integral, (n_env, 1)))
     # the motion-capture estimate of every robot of every environment, filtered as in ``run``
     meas, est_vel, yaw = targets.copy(), np.zeros_like(targets), np.zeros(n_env * n)
-    a, c_v = velocity_filter(k_mocap * dt)
+    a, c_v = velocity_filter(k_mocap * dt, s.velocity_tau_s)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     ticks = round(duration / (k_mocap * dt))
     qpos_cols = q0 + ix.robot_qpos
@@ -123,29 +125,7 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         noise = rng.standard_normal((n_env * n, 4)) * sigma
         mocap_update(robot, noise, meas, est_vel, yaw, a, c_v)
         if (tick + 1) % per_cmd == 0:
-            extra = None
-            if sc.avoidance.enabled:
-                extra = np.concatenate(
-                    [
-                        repulsion(p, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain, v)
-                        for p, v in zip(
-                            meas.reshape(n_env, n, 3), est_vel.reshape(n_env, n, 3), strict=True
-                        )
-                    ]
-                )
-            nu, cstate, _ = position_control(
-                s.vehicle,
-                gains,
-                cstate,
-                meas,
-                est_vel,
-                yaw,
-                targets,
-                ff,
-                k_cmd * dt,
-                s.team.gravity,
-                extra,
-            )
+            nu, cstate = loop.command(cstate, meas, est_vel, yaw, reference)
     wall = time.perf_counter() - t0
     steps = ticks * k_mocap
     return {
@@ -183,7 +163,7 @@ def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict | N
         return None
     _running = True
     try:
-        return run(sc, out, progress=False, duration=duration).summary
+        return run(sc, out, progress=False, duration=duration).summary.to_dict()
     except KeyboardInterrupt:
         return None
     finally:

@@ -27,21 +27,20 @@ def compare_modes(sc: Scenario, out: Path | None = None) -> dict:
     for mode in MODES:
         res = run(with_mode(sc, mode), None if out is None else out / mode, progress=False)
         sm = res.summary
-        rec = sm["recoveries"][0] if sm["recoveries"] else {}
-        holds = sm["holds"]
+        rec = sm.recoveries[0] if sm.recoveries else None
         result[mode] = {
-            "peak_error_m": rec.get("peak_error_m"),
-            "within_5cm_after_s": rec.get("within_5cm_after_s"),
-            "within_1cm_after_s": rec.get("within_1cm_after_s"),
-            "time_constant_s": rec.get("time_constant_s"),
-            "payload_position_error_rms_m": sm["payload_position_error_rms_m"],
-            "max_tension_n": sm["max_tension_n"],
-            "min_separation_m": sm["min_separation_m"],
+            "peak_error_m": rec and rec.peak_error_m,
+            "within_5cm_after_s": rec and rec.within_5cm_after_s,
+            "within_1cm_after_s": rec and rec.within_1cm_after_s,
+            "time_constant_s": rec and rec.time_constant_s,
+            "payload_position_error_rms_m": sm.payload_position_error_rms_m,
+            "max_tension_n": sm.max_tension_n,
+            "min_separation_m": sm.min_separation_m,
             "worst_hold_position_error_m": max(
-                (h["payload_position_error_m"] for h in holds), default=None
+                (h.payload_position_error_m for h in sm.holds), default=None
             ),
             "worst_hold_orientation_error_rad": max(
-                (h["payload_orientation_error_rad"] for h in holds), default=None
+                (h.payload_orientation_error_rad for h in sm.holds), default=None
             ),
         }
     return result

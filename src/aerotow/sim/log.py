@@ -1,69 +1,110 @@
-"""Run logs: Parquet written incrementally (row groups), atomically renamed when closed.
+"""Run logs that survive interrupts and kills: blocks of rows appended to an Arrow IPC stream
+(``log.partial.arrows``), each written through to the operating system as it is appended, then
+turned into ``log.parquet`` (zstd, one row group per block, written to a temporary file and
+renamed) when the run closes its log.
 
-Row groups are encoded and compressed by a background thread (pyarrow releases the GIL while it
-works, so writing overlaps the simulation on the other core); at most one block is in flight, so
-memory stays bounded and a write error surfaces at the next block. An interrupted run closes the
-writer and still renames, so the log keeps every row written.
+A run killed outright (SIGKILL, power cut of the process) leaves the stream: every block written
+before the kill is a complete IPC message, and ``read_log`` recovers them (a torn last message is
+dropped). Ctrl-C and SIGTERM close the log normally, so ``log.parquet`` holds every row.
+
+A block is a few hundred rows (seconds of simulated time); writing one costs well under a
+millisecond (no compression in the stream), so the stepping is not slowed and no thread is needed.
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
-from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.parquet as pq
+
+LOG = "log.parquet"
+STREAM = "log.partial.arrows"
 
 
-class ParquetLog:
-    """Blocks of rows (k, len(columns)) appended as row groups of float64 columns."""
+class RunLog:
+    """Blocks of rows (k, len(columns)) of float64 columns; ``close`` writes ``log.parquet``."""
 
-    def __init__(self, path: str | Path, columns: list[str]):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(
-            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
-        )
-        os.close(fd)
-        self._tmp = Path(tmp)
+    def __init__(self, folder: str | Path, columns: list[str]):
+        self.folder = Path(folder)
+        self.path = self.folder / LOG
+        self.stream_path = self.folder / STREAM
+        self.folder.mkdir(parents=True, exist_ok=True)
         self.columns = columns
         self._schema = pa.schema([(c, pa.float64()) for c in columns])
-        self._writer = pq.ParquetWriter(self._tmp, self._schema, compression="zstd")
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="aerotow-log")
-        self._pending: Future | None = None
+        self._sink = pa.OSFile(str(self.stream_path), "wb")
+        self._writer = pa.ipc.new_stream(self._sink, self._schema)
         self.count = 0
 
     def append_block(self, block: np.ndarray) -> None:
-        """Append rows, (k, ncols); the block is copied (the caller may reuse its buffer)."""
-        block = np.array(block, dtype=float, copy=True)
+        """Append rows, (k, ncols); written through before this returns."""
+        block = np.asarray(block, dtype=float)
         if block.ndim != 2 or block.shape[1] != len(self.columns):
             raise ValueError(f"block of shape {block.shape}: needs (k, {len(self.columns)})")
-        self._wait()
-        self._pending = self._pool.submit(self._write, block)
-        self.count += block.shape[0]
-
-    def _write(self, block: np.ndarray) -> None:
-        table = pa.Table.from_arrays(
+        batch = pa.RecordBatch.from_arrays(
             [pa.array(block[:, k]) for k in range(block.shape[1])], schema=self._schema
         )
-        self._writer.write_table(table)
-
-    def _wait(self) -> None:
-        if self._pending is not None:
-            pending, self._pending = self._pending, None
-            pending.result()
+        self._writer.write_batch(batch)
+        self.count += block.shape[0]
 
     def close(self) -> Path:
+        """End the stream, write ``log.parquet`` from it (atomically) and remove the stream."""
+        self._writer.close()
+        self._sink.close()
+        write_parquet(self.path, read_stream(self.stream_path), self._schema)
+        self.stream_path.unlink()
+        return self.path
+
+
+def read_stream(path: Path) -> list[pa.RecordBatch]:
+    """Every complete block of an IPC stream, also of one cut off by a kill."""
+    batches: list[pa.RecordBatch] = []
+    try:
+        reader = pa.ipc.open_stream(pa.memory_map(str(path)))
+    except (pa.ArrowInvalid, OSError):
+        return batches  # killed before the schema was written through
+    while True:
         try:
-            self._wait()
-        finally:
-            self._pool.shutdown(wait=True)
-            self._writer.close()
+            batches.append(reader.read_next_batch())
+        except StopIteration:
+            break
+        except (pa.ArrowInvalid, OSError):
+            break  # a torn last message: the rows before it are complete
+    return batches
+
+
+def write_parquet(path: Path, batches: list[pa.RecordBatch], schema: pa.Schema | None = None):
+    """Batches to a Parquet file (one row group each), through a temporary file and a rename."""
+    import pyarrow.parquet as pq
+
+    schema = batches[0].schema if batches else schema
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        with pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
+            for b in batches:
+                writer.write_table(pa.Table.from_batches([b], schema=schema))
         umask = os.umask(0)
         os.umask(umask)
-        os.chmod(self._tmp, 0o666 & ~umask)
-        os.replace(self._tmp, self.path)
-        return self.path
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_log(folder: str | Path) -> tuple[pa.Table, bool]:
+    """The log of a run folder and whether it is complete: ``log.parquet``, or, for a run that
+    was killed, every complete block of its stream (False)."""
+    import pyarrow.parquet as pq
+
+    folder = Path(folder)
+    stream = folder / STREAM
+    if stream.is_file():
+        batches = read_stream(stream)
+        if batches:
+            return pa.Table.from_batches(batches), False
+    return pq.read_table(folder / LOG), True

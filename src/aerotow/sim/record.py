@@ -10,27 +10,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from aerotow.sim.log import ParquetLog
+from aerotow.sim.columns import columns
+from aerotow.sim.log import RunLog
 from aerotow.sim.mjcf import ModelIndex
 from aerotow.sim.schedule import Schedule
 
-
-def columns(n: int) -> list[str]:
-    """Log columns for n robots."""
-    cols = ["t"] + [
-        f"payload_{k}"
-        for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")
-    ]
-    for i in range(n):
-        cols += [
-            f"robot{i}_{k}"
-            for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "nu1", "nu2", "nu3", "nu4")
-        ]
-        cols += [f"tension{i}", f"taut{i}"]
-    # the commanded payload pose and the robots' references (from the schedule)
-    cols += [f"payload_ref_{k}" for k in ("x", "y", "z", "qw", "qx", "qy", "qz")]
-    cols += [f"robot{i}_ref_{k}" for i in range(n) for k in ("x", "y", "z")]
-    return cols
+__all__ = ["Recorder", "columns"]
 
 
 def euler_to_quat(ang: np.ndarray) -> np.ndarray:
@@ -58,7 +43,7 @@ class Recorder:
         index: ModelIndex,
         n: int,
         schedule: Schedule,
-        log: ParquetLog | None,
+        log: RunLog | None,
         chunk: int = 500,
     ):
         self.m, self.ix, self.n, self.log, self.chunk = model, index, n, log, chunk
@@ -188,7 +173,6 @@ class Recorder:
             "snap_events": self.snap_events,
             "snaps": self.snaps,
             "log_rows": self.rows,
-            "holds": self.holds(),
         }
 
     def error_series(self) -> np.ndarray:
@@ -202,22 +186,10 @@ class Recorder:
         self.flush()
         return np.concatenate(self._poses) if self._poses else np.zeros((0, 8))
 
-    def holds(self) -> list[dict]:
-        """Mean errors over the second half of each hold (those the run reached)."""
-        out = []
-        poses = {s.hold: s.pose for s in self.schedule.segments if s.hold >= 0}
-        for h, (k, pe, ae, re, tmax) in enumerate(self.hold_acc):
-            if k == 0:
-                continue
-            p = poses[h]
-            out.append(
-                {
-                    "hold": h,
-                    "pose": [*p.position.tolist(), *p.euler().tolist()],
-                    "payload_position_error_m": pe / k,
-                    "payload_orientation_error_rad": ae / k,
-                    "robot_error_m": re / k,
-                    "max_tension_n": tmax,
-                }
-            )
-        return out
+    def hold_poses(self) -> dict[int, list[float]]:
+        """Hold index -> its commanded pose [x, y, z, roll, pitch, yaw] (m, rad)."""
+        return {
+            s.hold: [*s.pose.position.tolist(), *s.pose.euler().tolist()]
+            for s in self.schedule.segments
+            if s.hold >= 0
+        }

@@ -6,14 +6,21 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import ConfigDict, Field, ValidationError, model_validator
 
 from aerotow.errors import AerotowError
 from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message
+from aerotow.model.io import TeamSpec
+from aerotow.model.team import Team
+from aerotow.vehicle.params import QuadrotorParams
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+FiniteVec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
 
 
 class _RobotSource(Strict):
@@ -32,16 +39,44 @@ class Configuration(_RobotSource):
     robots: list[Vec3] | None = None
 
 
+@dataclass(frozen=True)
+class RateSteps:
+    """The rates as whole numbers of physics steps: motion capture, commands, log, and the
+    command latency (0: a command applies at the step it is computed)."""
+
+    mocap: int
+    command: int
+    log: int
+    latency: int
+
+
 class Rates(Strict):
     mocap_hz: float = Field(100.0, gt=0)
     command_hz: float = Field(20.0, gt=0)
     latency_s: float = Field(0.0, ge=0)
     log_hz: float = Field(100.0, gt=0)
 
+    def steps(self, dt: float) -> RateSteps:
+        """Physics steps per period at timestep ``dt`` (s); the scenario checks they are whole."""
+        return RateSteps(
+            mocap=max(1, round(1 / (self.mocap_hz * dt))),
+            command=max(1, round(1 / (self.command_hz * dt))),
+            log=max(1, round(1 / (self.log_hz * dt))),
+            latency=round(self.latency_s / dt),
+        )
+
 
 class Noise(Strict):
     position_m: float = Field(0.001, ge=0)
     attitude_rad: float = Field(0.0087, ge=0)
+
+
+class Estimation(Strict):
+    """velocity_tau_s: time constant of the first-order filter of the motion-capture finite
+    differences that estimates the velocities (with 1 mm noise at 100 Hz raw differences are
+    0.1 m/s)."""
+
+    velocity_tau_s: float = Field(0.08, gt=0, allow_inf_nan=False)
 
 
 class PayloadAware(Strict):
@@ -64,8 +99,8 @@ class Gains(Strict):
 
 class Fault(Strict):
     robot: int = Field(ge=0)
-    start: float = Field(ge=0)
-    end: float
+    start: float = Field(ge=0, allow_inf_nan=False)
+    end: Finite
     thrust_scale: float = Field(0.0, ge=0, le=1)
 
     @model_validator(mode="after")
@@ -76,16 +111,16 @@ class Fault(Strict):
 
 
 class Disturbance(Strict):
-    time: float = Field(ge=0)
-    duration: float = Field(0.05, gt=0)
-    force: Vec3
+    time: float = Field(ge=0, allow_inf_nan=False)
+    duration: float = Field(0.05, gt=0, allow_inf_nan=False)
+    force: FiniteVec3
     target: Literal["payload"] = "payload"
 
 
 class Wind(Strict):
-    force: Vec3 = [0.0, 0.0, 0.0]
-    gust_std: float = Field(0.0, ge=0)
-    gust_tau: float = Field(1.0, gt=0)
+    force: FiniteVec3 = [0.0, 0.0, 0.0]
+    gust_std: float = Field(0.0, ge=0, allow_inf_nan=False)
+    gust_tau: float = Field(1.0, gt=0, allow_inf_nan=False)
 
 
 class Mismatch(Strict):
@@ -119,12 +154,19 @@ class Physics(Strict):
 
 
 class Scenario(Strict):
+    """A run: team, vehicle, physics, configuration and schedule, rates, noise, control,
+    disturbances. ``team``: None (the paper's team), a team YAML file, an inline team mapping (as
+    in a team file) or a ``Team`` built in Python. ``vehicle``: overrides of the built-in vehicle's
+    parameters, or a ``QuadrotorParams``."""
+
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+
     name: str = "scenario"
     description: str = ""
     duration: float = Field(10.0, gt=0)
     seed: int = 0
-    team: str | None = None
-    vehicle: dict[str, float | list[float]] = {}
+    team: str | TeamSpec | Team | None = None
+    vehicle: dict[str, float | list[float]] | QuadrotorParams = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
     robots_fixed: bool = False
@@ -136,6 +178,7 @@ class Scenario(Strict):
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()
     noise: Noise = Noise()
+    estimation: Estimation = Estimation()
     control: Gains = Gains()
     faults: list[Fault] = []
     disturbances: list[Disturbance] = []
@@ -200,7 +243,75 @@ def load_scenario(name_or_path: str) -> Scenario:
             ) from None
     data = parse_yaml(text, source)
     sc = scenario_from_dict(data, source)
-    if sc.team is not None and path.is_file() and not Path(sc.team).is_absolute():
+    if isinstance(sc.team, str) and path.is_file() and not Path(sc.team).is_absolute():
         # a team file named in a scenario file is found beside it
         sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
     return sc
+
+
+def as_scenario(scenario: Scenario | str | Path) -> Scenario:
+    """A ``Scenario`` as given, a built-in scenario by name, or a scenario YAML file."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(str(scenario))
+    raise AerotowError(
+        f"scenario = {type(scenario).__name__}: needs a Scenario, a built-in name or a YAML file"
+    )
+
+
+def scenario_team(sc: Scenario) -> Team:
+    """The team a scenario simulates (the paper's team when it names none)."""
+    from aerotow.model.io import load_team, team_from_dict
+    from aerotow.model.team import paper_team
+
+    if sc.team is None:
+        return paper_team()
+    if isinstance(sc.team, Team):
+        return sc.team
+    if isinstance(sc.team, TeamSpec):
+        return team_from_dict(sc.team.model_dump(exclude_none=True), "team")
+    return load_team(sc.team)
+
+
+def scenario_vehicle(sc: Scenario) -> QuadrotorParams:
+    """The vehicle parameters of a scenario: the built-in vehicle with its overrides, or the
+    ``QuadrotorParams`` it holds."""
+    from aerotow.vehicle.params import load_quadrotor
+
+    if isinstance(sc.vehicle, QuadrotorParams):
+        return sc.vehicle
+    return load_quadrotor(**sc.vehicle)
+
+
+def team_to_dict(team: Team) -> dict:
+    """A team as the mapping of a team file (every field explicit: com, inertia, one length per
+    cable), which ``team_from_dict`` turns back into the same team."""
+    p = team.payload
+    robot = team.robots[0]
+    if any(r != robot for r in team.robots):
+        raise AerotowError("team: robots of different masses or radii cannot be written to YAML")
+    return {
+        "name": p.name,
+        "payload": {
+            "mass": float(p.mass),
+            "attachments": p.attachments.tolist(),
+            "com": p.com.tolist(),
+            "inertia": p.inertia.tolist(),
+        },
+        "cables": {"length": team.cable_lengths.tolist()},
+        "robots": {"mass": float(robot.mass), "radius": float(robot.radius)},
+        "gravity": float(team.gravity),
+    }
+
+
+def resolved(sc: Scenario, team: Team, vehicle: QuadrotorParams, **update) -> dict:
+    """Every field of the scenario as run (``update``: e.g. the duration and seed of the run), the
+    team and the vehicle written out in full: the mapping ``scenario.yaml`` holds, from which
+    ``scenario_from_dict`` rebuilds the same run."""
+    data = sc.model_dump(mode="python", exclude={"team", "vehicle"}) | update
+    data["team"] = team_to_dict(team)
+    data["vehicle"] = {
+        k: list(v) if isinstance(v, tuple) else v for k, v in asdict(vehicle).items()
+    }
+    return data

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from aerotow.control.position import Reference
 from aerotow.model.pose import Pose
 
 
@@ -62,9 +63,9 @@ class Schedule:
         """True while the schedule has the robots landed with their motors off."""
         return self.segments[self._index(t)].motors_off
 
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(targets (n, 3) m, velocities (n, 3) m/s, accelerations (n, 3) m/s^2, feedforward
-        (n, 3) N) at time t (s)."""
+    def reference(self, t: float) -> Reference:
+        """The robots' reference at time t (s): targets (n, 3) m, velocities (n, 3) m/s,
+        accelerations (n, 3) m/s^2, feedforward (n, 3) N (a named tuple, in that order)."""
         seg = self.segments[self._index(t)]
         T = max(seg.t1 - seg.t0, 1e-12)
         x = float((t - seg.t0) / T)
@@ -72,7 +73,7 @@ class Schedule:
         dw, ddw = smoothstep_rates(x)
         delta = seg.q_to - seg.q_from
         wf = w if seg.ff_span <= 0 else min(1.0, w * float(np.abs(delta).max()) / seg.ff_span)
-        return (
+        return Reference(
             seg.q_from + w * delta,
             dw / T * delta,
             ddw / T**2 * delta,

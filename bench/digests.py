@@ -1,0 +1,125 @@
+"""Digests of simulator logs: the bit-identical bar of refactorings.
+
+Runs every built-in scenario (seed 0, its full duration), a few extra scenarios that exercise
+what the built-ins do not (wind with gusts, latency, the payload-aware loop, motor lag, model
+mismatch, a four-robot team that takes off and lands) and the lock-step batch, then hashes every
+log column (float64 bytes) and the summary's numbers (wall-clock ones left out).
+
+    python bench/digests.py OUT.json              # record
+    python bench/digests.py OUT.json --against REF.json   # compare: exits 1 on any difference
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+
+ROOT = Path(__file__).resolve().parent.parent
+
+EXTRA = {
+    "gusty-aware": {
+        "name": "gusty-aware",
+        "duration": 6.0,
+        "wind": {"force": [0.1, -0.05, 0.0], "gust_std": 0.2, "gust_tau": 0.5},
+        "rates": {"latency_s": 0.02},
+        "control": {"payload_aware": {"enabled": True, "kd": 0.2}},
+        "vehicle": {"motor_tau": 0.04},
+        "mismatch": {"payload_mass_factor": 1.1},
+        "disturbances": [{"time": 2.0, "duration": 0.1, "force": [0.0, 2.0, 0.0]}],
+        "faults": [{"robot": 0, "start": 3.0, "end": 3.2, "thrust_scale": 0.5}],
+    },
+}
+WALL = {"wall_time_s", "real_time_factor"}
+
+
+def _digest_summary(sm) -> dict:
+    def clean(v):
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items() if k not in WALL}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    return clean(sm)
+
+
+def _digest_log(path: Path) -> dict:
+    t = pq.read_table(path)
+    return {
+        c: hashlib.sha256(np.ascontiguousarray(t[c].to_numpy()).tobytes()).hexdigest()[:16]
+        for c in t.column_names
+    } | {"_rows": t.num_rows}
+
+
+def _logs(path: Path) -> dict:
+    try:
+        from aerotow.sim import load_run
+    except ImportError:
+        return _digest_log(path / "log.parquet")
+    table, _ = load_run(path)
+    return {
+        c: hashlib.sha256(np.ascontiguousarray(table[c].to_numpy()).tobytes()).hexdigest()[:16]
+        for c in table.columns
+    } | {"_rows": len(table)}
+
+
+def record() -> dict:
+    from aerotow.sim.batch import run_batch
+    from aerotow.sim.runner import run
+    from aerotow.sim.scenario import builtin_names, load_scenario, scenario_from_dict
+
+    scenarios = {name: load_scenario(name) for name in builtin_names()}
+    scenarios["square-hover"] = load_scenario(str(ROOT / "examples" / "square-hover.yaml"))
+    scenarios |= {k: scenario_from_dict(v) for k, v in EXTRA.items()}
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, sc in scenarios.items():
+            d = Path(tmp) / name
+            res = run(sc, d, progress=False)
+            summary = json.loads((d / "summary.json").read_text())
+            out[name] = {"log": _logs(d), "summary": _digest_summary(summary)}
+            print(name, file=sys.stderr)
+            del res
+    b = run_batch(load_scenario("hover"), 4, 1.0, seed=0)
+    out["batch"] = hashlib.sha256(np.asarray(b["payload_positions"]).tobytes()).hexdigest()[:16]
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--against", type=Path)
+    args = ap.parse_args()
+    got = record()
+    args.out.write_text(json.dumps(got, indent=1))
+    if args.against:
+        ref = json.loads(args.against.read_text())
+        bad = []
+        for name, r in ref.items():
+            g = got.get(name)
+            if name == "batch":
+                if g != r:
+                    bad.append("batch")
+                continue
+            if g is None:
+                bad.append(f"{name}: missing")
+                continue
+            for k, v in r["summary"].items():
+                if g["summary"].get(k) != v:
+                    bad.append(f"{name}: summary {k}")
+            for c, h in r["log"].items():
+                if g["log"].get(c) != h:
+                    bad.append(f"{name}: {c}")
+        print("identical" if not bad else "DIFFERENT: " + ", ".join(bad))
+        sys.exit(1 if bad else 0)
+
+
+if __name__ == "__main__":
+    main()

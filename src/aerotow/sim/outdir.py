@@ -1,0 +1,82 @@
+"""A run's output folder, taken for the run's whole life: a lock file (``.aerotow.lock``, holding
+the pid, under an advisory ``flock`` that the kernel releases when the process ends, however it
+ends) so a second run into the same folder is refused, naming the first; then the previous run's
+outputs are removed, so the folder never holds a mix of two runs."""
+
+from __future__ import annotations
+
+import fcntl
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from aerotow.errors import AerotowError
+
+LOCK = ".aerotow.lock"
+#: every file a run (and ``aerotow simulate``) writes into its folder
+OUTPUTS = ("log.parquet", "log.partial.arrows", "summary.json", "scenario.yaml", "run.png")
+
+_held: dict[Path, list[int]] = {}  # folder -> [lock fd, depth]: re-entrant within a process
+
+
+def _os_error(folder: Path, err: OSError) -> AerotowError:
+    return AerotowError(f"--out {folder}: cannot use it as the run's folder: {err.strerror}")
+
+
+@contextmanager
+def claim(folder: str | Path) -> Iterator[Path]:
+    """Hold ``folder`` for a run (created if missing); re-entrant in one process. A folder held by
+    another live process is refused with one line naming its pid."""
+    folder = Path(folder)
+    key = folder.resolve()
+    if key in _held:
+        _held[key][1] += 1
+        try:
+            yield folder
+        finally:
+            _held[key][1] -= 1
+        return
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise _os_error(folder, err) from None
+    path = folder / LOCK
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise _os_error(folder, err) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            other = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise AerotowError(
+                f"--out {folder}: another run (pid {other}) is writing there; wait for it to end "
+                "or choose another folder"
+            ) from None
+        try:
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the holder removed the file as we opened it: take the new one
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    _held[key] = [fd, 1]
+    try:
+        yield folder
+    finally:
+        del _held[key]
+        try:
+            path.unlink(missing_ok=True)
+        finally:
+            os.close(fd)
+
+
+def clear_outputs(folder: Path) -> None:
+    """Remove what an earlier run left in ``folder`` (only the files a run writes)."""
+    for name in OUTPUTS:
+        (folder / name).unlink(missing_ok=True)

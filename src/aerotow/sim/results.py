@@ -1,0 +1,137 @@
+"""What a run leaves behind, typed: ``RunSummary`` (``summary.json``) and ``load_run``, which
+reads a run folder back (the log as a pandas table, the summary, the scenario as run).
+
+A run folder holds ``scenario.yaml`` (the fully resolved scenario: every field, the team and the
+vehicle written out, seed and duration as run), ``log.parquet`` (columns: ``aerotow.sim.columns``)
+and ``summary.json``. A run killed outright leaves ``log.partial.arrows`` instead of the last two;
+``load_run`` recovers every complete block of it (``summary`` is then None).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
+
+from pydantic import BaseModel, ConfigDict
+
+from aerotow.errors import AerotowError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+SUMMARY = "summary.json"
+SCENARIO = "scenario.yaml"
+
+
+class _Record(BaseModel):
+    # summaries written by other versions may carry more keys: read what is known
+    model_config = ConfigDict(extra="ignore", frozen=True)
+
+
+class Snap(_Record):
+    """A cable becoming taut at ``t`` (s): the cables that did."""
+
+    t: float
+    cables: list[int]
+
+
+class Hold(_Record):
+    """Mean errors over the second half of a hold of the commanded ``pose`` (x y z m, roll pitch
+    yaw rad)."""
+
+    hold: int
+    pose: list[float]
+    payload_position_error_m: float
+    payload_orientation_error_rad: float
+    robot_error_m: float
+    max_tension_n: float
+
+
+class Recovery(_Record):
+    """How the payload came back after ``event`` (ending at ``t``, s); see
+    ``aerotow.report.metrics.recovery``."""
+
+    event: str
+    t: float
+    baseline_error_m: float | None = None
+    peak_error_m: float | None = None
+    peak_time_s: float | None = None
+    time_constant_s: float | None = None
+    within_5cm_after_s: float | None = None
+    within_1cm_after_s: float | None = None
+    returned_within_5cm: bool | None = None
+
+
+class Frequencies(_Record):
+    """Natural frequencies (Hz) measured from the swing of a run with the robots held, against
+    those the stability analysis predicts."""
+
+    predicted: list[float]
+    measured: list[float]
+    relative_difference: list[float]
+    spectral_resolution_hz: float
+
+
+class RunSummary(_Record):
+    """summary.json. Errors are of the payload against its commanded pose, rms over the log;
+    ``diverged``: why the physics was stopped (non-finite or unstable state), else None."""
+
+    scenario: str
+    seed: int | None = None
+    interrupted: bool
+    diverged: str | None = None
+    sim_time_s: float
+    wall_time_s: float
+    real_time_factor: float
+    payload_position_error_rms_m: float
+    payload_orientation_error_rms_rad: float
+    max_tension_n: float
+    min_separation_m: float
+    slack_events: int
+    snap_events: int
+    snaps: list[Snap]
+    log_rows: int
+    holds: list[Hold]
+    recoveries: list[Recovery]
+    statics_tensions_n: list[float]
+    natural_frequencies_hz: Frequencies | None = None
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready values (the layout of summary.json)."""
+        return self.model_dump(mode="python")
+
+    def write(self, folder: Path) -> Path:
+        from aerotow.io import atomic_write
+
+        text = json.dumps(self.to_dict(), indent=2)
+        return atomic_write(Path(folder) / SUMMARY, lambda f: f.write(text), "w")
+
+    @classmethod
+    def read(cls, path: Path) -> RunSummary:
+        try:
+            return cls.model_validate(json.loads(Path(path).read_text()))
+        except (OSError, ValueError) as err:
+            raise AerotowError(f"{path}: not a run summary: {err}") from None
+
+
+class LoadedRun(NamedTuple):
+    """log: one row per sample (columns: ``aerotow.sim.columns``); summary: None for a run that
+    was killed (its log then holds every block completed before the kill)."""
+
+    log: pd.DataFrame
+    summary: RunSummary | None
+
+
+def load_run(folder: str | Path) -> LoadedRun:
+    """Read a run folder: ``log, summary = load_run("runs/hover")``.
+
+    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``."""
+    from aerotow.sim.log import LOG, STREAM, read_log
+
+    folder = Path(folder)
+    if not (folder / LOG).is_file() and not (folder / STREAM).is_file():
+        raise AerotowError(f"{folder}: not a run folder (no {LOG})")
+    table, complete = read_log(folder)
+    summary = RunSummary.read(folder / SUMMARY) if (folder / SUMMARY).is_file() else None
+    return LoadedRun(table.to_pandas(), summary if complete else None)
