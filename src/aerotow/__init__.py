@@ -1,11 +1,15 @@
 """aerotow: cooperative aerial manipulation and transport with cable-suspended payloads.
 
 Layers (data flows down): ``model`` (payload, cables, robots, pose), ``statics`` (wrenches,
-tensions, inverse problem, workspace maps), ``report`` (figures), ``cli``.
+tensions, inverse and direct problems, workspace maps), ``vehicle``, ``control``, ``sim`` (the
+MuJoCo simulator), ``plan``, ``report`` (figures), ``cli``. Names are imported on first use, so
+``import aerotow`` loads nothing numerical.
 """
 
-from aerotow.errors import AerotowError, InfeasibleError
-from aerotow.model import Payload, Pose, Robot, Team, paper_team
+from aerotow._lazy import lazy_exports
 
-__all__ = ["AerotowError", "InfeasibleError", "Payload", "Pose", "Robot", "Team", "paper_team"]
+_EXPORTS = {"AerotowError": "aerotow.errors", "InfeasibleError": "aerotow.errors"}
+_EXPORTS |= {name: "aerotow.model" for name in ("Payload", "Pose", "Robot", "Team", "paper_team")}
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+__all__ = sorted(_EXPORTS)
 __version__ = "0.1.0"

@@ -7,9 +7,11 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import json
+import signal
 import sys
+import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 import typer
@@ -17,7 +19,9 @@ from rich.console import Console
 from rich.table import Table
 
 from aerotow.errors import AerotowError
-from aerotow.model import Pose, Team, load_team, paper_team
+
+if TYPE_CHECKING:
+    from aerotow.model import Pose, Team
 
 app = typer.Typer(
     help="Cooperative aerial manipulation and transport with cable-suspended payloads.",
@@ -71,7 +75,16 @@ if not console.is_terminal:
 
 
 def _team(payload: Path | None) -> Team:
+    from aerotow.model import load_team, paper_team
+
     return paper_team() if payload is None else load_team(payload)
+
+
+def _pose(values) -> Pose:
+    """A pose from the CLI's X Y Z ROLL PITCH YAW."""
+    from aerotow.model import Pose
+
+    return Pose.from_vector(np.array(values))
 
 
 def _read_points(path: Path) -> np.ndarray:
@@ -160,7 +173,7 @@ def inverse(
     from aerotow.statics import min_separation as min_sep
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
+    p = _pose(pose)
     if allocate == (normalized is not None):
         raise AerotowError("inverse: give exactly one of --normalized XH1 YH1 YH2 or --allocate")
     if allocate:
@@ -258,7 +271,7 @@ def workspace(
     from aerotow.statics import workspace_map
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
+    p = _pose(pose)
     limits = _fig9_limits(team, lambda_max_frac, min_separation, room)
     wmap = workspace_map(team, p, limits, grid=grid, lo=range_[0], hi=range_[1], method=method)
     if out is not None:
@@ -350,7 +363,7 @@ def direct(
         raise AerotowError(f"--samples = {samples}: must be at least 8")
     q = q.reshape(team.n, 3)
     found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
-    design_pose = None if design is None else Pose.from_vector(np.array(design))
+    design_pose = None if design is None else _pose(design)
     out = direct_json(team, q, found, design_pose)
     if plot is not None:
         from aerotow.report import plot_equilibria
@@ -548,7 +561,7 @@ def choose(
     from aerotow.plan import choose_configuration
 
     team = _team(payload)
-    p = Pose.from_vector(np.array(pose))
+    p = _pose(pose)
     c = choose_configuration(
         team, p, _fig9_limits(team, lambda_max_frac, min_separation), grid=grid
     )
@@ -594,6 +607,26 @@ def demo(
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
+    from aerotow.sim.interrupts import raise_terminated
+
+    # from here on Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated (a run keeps its log)
+    saved = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig, handler in (
+            (signal.SIGINT, signal.default_int_handler),
+            (signal.SIGTERM, raise_terminated),
+        ):
+            saved[sig] = signal.signal(sig, handler)
+    try:
+        return _main(argv)
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
+    from aerotow.sim.interrupts import Terminated
+
     cmd = typer.main.get_command(app)
     try:
         # without standalone mode, an Exit raised in a command comes back as its exit code
@@ -608,9 +641,9 @@ def main(argv: list[str] | None = None) -> int:
         message = err.format_message() if hasattr(err, "format_message") else str(err)
         sys.stderr.write(f"error: {' '.join(message.split())}\n")
         return int(getattr(err, "exit_code", 2))
-    except (typer.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt) as err:
         sys.stderr.write("interrupted\n")
-        return 130
+        return 143 if isinstance(err, Terminated) else 130
     return code if isinstance(code, int) else 0
 
 

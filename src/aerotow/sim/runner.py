@@ -14,9 +14,7 @@ MuJoCo resets as unstable) stops it with ``DivergenceError``, the log kept.
 
 from __future__ import annotations
 
-import signal
 import sys
-import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -31,6 +29,7 @@ from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.columns import columns
 from aerotow.sim.disturbances import ExternalForces
+from aerotow.sim.interrupts import Interrupts, Terminated
 from aerotow.sim.mjcf import ModelIndex, set_robot_state
 from aerotow.sim.record import Recorder
 from aerotow.sim.results import SCENARIO, RunSummary
@@ -60,10 +59,6 @@ __all__ = [
 _MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
 
 
-class Terminated(KeyboardInterrupt):
-    """The run was stopped by SIGTERM (handled as Ctrl-C is: the log is kept)."""
-
-
 class DivergenceError(AerotowError):
     """The physics produced a non-finite or unstable state; the message names the time and what
     diverged (the log up to then is kept)."""
@@ -83,41 +78,6 @@ def _events(steps: int, k: RateSteps, edges: list[float], dt: float):
     if at[-1] != steps:
         at = np.append(at, steps)
     return at.tolist(), flags[at].tolist()
-
-
-class _Signals:
-    """SIGINT and SIGTERM during a run: outside the stepping they raise at once
-    (``KeyboardInterrupt``, ``Terminated``); while ``deferred`` they only mark the run, which
-    stops at its next event. Installed only in the main thread and only over Python's default
-    handlers (a caller's own handlers, e.g. ``run_many``'s workers, are left in place)."""
-
-    def __init__(self):
-        self.signum: int | None = None
-        self.deferred = False
-        self._saved: dict[int, object] = {}
-
-    def exception(self) -> KeyboardInterrupt:
-        return Terminated() if self.signum == signal.SIGTERM else KeyboardInterrupt()
-
-    def _handle(self, signum, frame) -> None:
-        if self.signum is None:
-            self.signum = signum
-        if not self.deferred:
-            raise self.exception()
-
-    def __enter__(self) -> _Signals:
-        if threading.current_thread() is threading.main_thread():
-            for sig, default in (
-                (signal.SIGINT, signal.default_int_handler),
-                (signal.SIGTERM, signal.SIG_DFL),
-            ):
-                if signal.getsignal(sig) is default:
-                    self._saved[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for sig, handler in self._saved.items():
-            signal.signal(sig, handler)
 
 
 @dataclass
@@ -145,7 +105,7 @@ def run(
     sc = as_scenario(scenario)
     T = sc.duration if duration is None else float(duration)
     seed = sc.seed if seed is None else int(seed)
-    with _Signals() as signals:
+    with Interrupts() as signals:
         team, vehicle = scenario_team(sc), scenario_vehicle(sc)
         s = setup(sc, team, vehicle)
         if signals.signum is not None:
@@ -165,19 +125,24 @@ def run(
 
 
 def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signals) -> RunResult:
-    log = None
-    if out is not None:
-        from aerotow.sim.log import RunLog
+    # from the log's creation to the summary on disk a signal only marks the run
+    signals.deferred = True
+    try:
+        log = None
+        if out is not None:
+            from aerotow.sim.log import RunLog
 
-        log = RunLog(out, columns(s.team.n))
-    loop = simulate(s, T, seed, log, progress, signals)
-    summary = _summary(s, loop, seed)
-    if out is not None:
-        summary.write(out)
+            log = RunLog(out, columns(s.team.n))
+        loop = simulate(s, T, seed, log, progress, signals)
+        summary = _summary(s, loop, seed)
+        if out is not None:
+            summary.write(out)
+    finally:
+        signals.deferred = False
     if loop.diverged is not None:
         where = f"; the log up to then is in {out / 'log.parquet'}" if out is not None else ""
         raise DivergenceError(loop.diverged + where)
-    if loop.interrupted:
+    if loop.interrupted or signals.signum is not None:
         raise signals.exception() if signals.signum is not None else KeyboardInterrupt()
     return RunResult(summary, None if out is None else out / "log.parquet")
 
@@ -207,7 +172,7 @@ def simulate(
     seed: int,
     log=None,
     progress: bool = True,
-    signals: _Signals | None = None,
+    signals: Interrupts | None = None,
 ) -> LoopResult:
     """The event loop of one run of ``s`` for ``duration`` s; ``log``: a ``RunLog`` (closed here).
 
@@ -285,14 +250,13 @@ def simulate(
     next_update = 0
     interrupted = False
     diverged = None
-    signals = signals or _Signals()
+    signals = signals or Interrupts()
     warnings: list[str] = []
     saved_warning = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(warnings.append)  # kept for the error line, not printed
     k = 0
     t_wall = time.perf_counter()
     try:
-        signals.deferred = True
         if prog:
             prog.start()
         for ev, flag in zip(at, what, strict=True):
@@ -373,7 +337,6 @@ def simulate(
         finally:
             if log is not None:
                 log.close()
-            signals.deferred = False
     return LoopResult(k, dt, wall, recorder, interrupted, diverged)
 
 

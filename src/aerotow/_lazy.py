@@ -1,0 +1,28 @@
+"""Imports on use: a package names what it exports and from which module, and each name is
+imported the first time it is used (so ``import aerotow`` or a command's start loads only what
+that command needs; ``aerotow --help`` loads no numerical library but numpy)."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+
+def lazy_exports(
+    package: str, namespace: dict, exports: dict[str, str]
+) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
+    """``__getattr__`` and ``__dir__`` for a package whose public ``name`` lives in module
+    ``exports[name]``; an imported name is cached in ``namespace`` (the package's globals)."""
+
+    def getattr_(name: str) -> object:
+        module = exports.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), name)
+        namespace[name] = value
+        return value
+
+    def dir_() -> list[str]:
+        return sorted(set(namespace) | set(exports))
+
+    return getattr_, dir_
