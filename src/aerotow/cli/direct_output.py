@@ -7,9 +7,9 @@ import warnings
 import numpy as np
 from rich.console import Console
 from rich.table import Table
-from scipy.spatial.transform import Rotation
 
 from aerotow.model import Pose, Team
+from aerotow.model.pose import euler_from_rotation
 from aerotow.statics.stability import Rest
 
 
@@ -17,7 +17,7 @@ def _euler_rpy(R: np.ndarray) -> np.ndarray:
     with warnings.catch_warnings():
         # a rest hanging from one cable can sit at pitch = +-pi/2, where yaw and roll merge
         warnings.simplefilter("ignore", UserWarning)
-        return Rotation.from_matrix(R).as_euler("ZYX")[::-1]
+        return euler_from_rotation(R)
 
 
 def _rest_json(rest: Rest) -> dict:

@@ -3,6 +3,10 @@
 Euler convention (used at every edge that takes angles): R = Rz(yaw) Ry(pitch) Rx(roll), i.e.
 ``scipy.spatial.transform.Rotation.from_euler('ZYX', [yaw, pitch, roll])``; roll, pitch, yaw are the
 paper's alpha, beta, gamma (Tait-Bryan). Angles are radians.
+
+This module is the one home of rotation conversions, all with one argument order: angles as
+(roll, pitch, yaw) (separate arguments, or the last axis of an array in that order), quaternions
+as (w, x, y, z) (the order MuJoCo and the logs use), matrices body to world.
 """
 
 from __future__ import annotations
@@ -37,6 +41,38 @@ def rotation_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) ->
     R[..., 2, 1] = cp * sr
     R[..., 2, 2] = cp * cr
     return R
+
+
+def quaternion_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(..., 4) w, x, y, z of R = Rz(yaw) Ry(pitch) Rx(roll); roll, pitch, yaw: (...) rad."""
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=-1,
+    )
+
+
+def euler_from_quaternion(q: np.ndarray) -> np.ndarray:
+    """(..., 4) w x y z -> (..., 3) roll, pitch, yaw (rad)."""
+    q = np.asarray(q, dtype=float)
+    return Rotation.from_quat(q[..., [1, 2, 3, 0]]).as_euler("ZYX")[..., ::-1]
+
+
+def euler_from_rotation(R: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) body-to-world rotations -> (..., 3) roll, pitch, yaw (rad)."""
+    return Rotation.from_matrix(R).as_euler("ZYX")[..., ::-1]
+
+
+def quaternion_from_rotation(R: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) body-to-world rotations -> (..., 4) w x y z."""
+    return Rotation.from_matrix(R).as_quat()[..., [3, 0, 1, 2]]
 
 
 def check_no_flip(roll: np.ndarray, pitch: np.ndarray, field: str = "pose") -> None:
@@ -101,8 +137,7 @@ class Pose:
 
     def euler(self) -> np.ndarray:
         """(3,) roll, pitch, yaw in radians (ZYX convention)."""
-        yaw, pitch, roll = Rotation.from_matrix(self.rotation).as_euler("ZYX")
-        return np.array([roll, pitch, yaw])
+        return euler_from_rotation(self.rotation)
 
     def to_world(self, body_points: np.ndarray, com: np.ndarray) -> np.ndarray:
         """World coordinates of body-frame points: r + R (x - c). body_points: (..., 3), m."""

@@ -1,14 +1,13 @@
-"""Report layer: figures and tables from statics results (matplotlib, no pyplot state)."""
+"""Report layer: figures and tables from statics results and runs (matplotlib, no pyplot state),
+and the metrics of a run. Names are imported on first use (matplotlib loads only for a figure)."""
 
-from aerotow.report.direct_figures import plot_equilibria, table_markdown, table_rows
-from aerotow.report.run_figures import plot_run
-from aerotow.report.workspace_figures import boundary_points, plot_workspace
+from aerotow._lazy import lazy_exports
 
-__all__ = [
-    "boundary_points",
-    "plot_equilibria",
-    "plot_run",
-    "plot_workspace",
-    "table_markdown",
-    "table_rows",
-]
+_MODULES = {
+    "aerotow.report.direct_figures": ["plot_equilibria", "table_markdown", "table_rows"],
+    "aerotow.report.run_figures": ["plot_run"],
+    "aerotow.report.workspace_figures": ["boundary_points", "plot_workspace"],
+}
+_EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+__all__ = sorted(_EXPORTS)

@@ -10,24 +10,23 @@ from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
 from aerotow.io import atomic_write
-
-
-def _euler(q: np.ndarray) -> np.ndarray:
-    """(k, 4) w x y z -> (k, 3) roll, pitch, yaw (ZYX)."""
-    return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_euler("ZYX")[:, ::-1]
+from aerotow.model.pose import euler_from_quaternion
+from aerotow.sim import columns as col
 
 
 def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     """Payload pose against its command, payload errors, robot control errors and tensions."""
-    t = pq.read_table(log_path).to_pandas()
-    n = sum(1 for c in t.columns if c.startswith("tension"))
-    time = t.t.to_numpy()
-    pos = t[["payload_x", "payload_y", "payload_z"]].to_numpy()
-    ref = t[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
-    ang = _euler(t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy())
-    ang_ref = _euler(
-        t[["payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz"]].to_numpy()
-    )
+    table = pq.read_table(log_path)
+
+    def cols(names: list[str]) -> np.ndarray:
+        return np.stack([table.column(c).to_numpy() for c in names], axis=1)
+
+    n = col.robot_count(table.column_names)
+    time = table.column("t").to_numpy()
+    pos = cols(col.PAYLOAD_POSITION)
+    ref = cols(col.PAYLOAD_REF_POSITION)
+    quat, quat_ref = cols(col.PAYLOAD_QUATERNION), cols(col.PAYLOAD_REF_QUATERNION)
+    ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
     fig = Figure(figsize=(11, 9), dpi=100)
     axes = fig.subplots(3, 2, sharex=True)
     for k, name in enumerate("xyz"):
@@ -43,18 +42,15 @@ def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     axes[1, 0].plot(time, np.linalg.norm(pos - ref, axis=1), color="black", lw=1.0)
     axes[1, 0].set_ylabel("payload position error (m)")
     rot_err = (
-        Rotation.from_quat(t[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy())
-        * Rotation.from_quat(
-            t[["payload_ref_qx", "payload_ref_qy", "payload_ref_qz", "payload_ref_qw"]].to_numpy()
-        ).inv()
+        Rotation.from_quat(quat[:, [1, 2, 3, 0]])
+        * Rotation.from_quat(quat_ref[:, [1, 2, 3, 0]]).inv()
     ).magnitude()
     axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
     axes[1, 1].set_ylabel("payload orientation error (rad)")
     for i in range(n):
-        q = t[[f"robot{i}_x", f"robot{i}_y", f"robot{i}_z"]].to_numpy()
-        qr = t[[f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z"]].to_numpy()
+        q, qr = cols(col.robot_position(i)), cols(col.robot_reference(i))
         axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
-        axes[2, 1].plot(time, t[f"tension{i}"], lw=1.0, label=f"cable {i}")
+        axes[2, 1].plot(time, table.column(col.tension(i)).to_numpy(), lw=1.0, label=f"cable {i}")
     axes[2, 0].set_ylabel("robot control error (m)")
     axes[2, 0].legend(fontsize=8)
     axes[2, 1].set_ylabel("tension (N)")

@@ -32,9 +32,8 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from aerotow.model.pose import Pose
+from aerotow.model.pose import Pose, quaternion_from_rotation
 from aerotow.model.team import Team
 from aerotow.vehicle.params import QuadrotorParams
 
@@ -65,7 +64,7 @@ def build_mjcf(
     """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose."""
     p = team.payload
     a = p.attachments - p.com
-    quat = Rotation.from_matrix(pose.rotation).as_quat()[[3, 0, 1, 2]]
+    quat = quaternion_from_rotation(pose.rotation)
     # A flat plate sits exactly on MuJoCo's triangle inequality (I_zz = I_xx + I_yy) and rounding
     # can break it; 1e-6 of the trace added to each moment restores it at no physical cost.
     inertia = p.inertia + 1e-6 * np.trace(p.inertia) * np.eye(3)

@@ -10,28 +10,13 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from aerotow.model.pose import quaternion_from_euler
 from aerotow.sim.columns import columns
 from aerotow.sim.log import RunLog
 from aerotow.sim.mjcf import ModelIndex
 from aerotow.sim.schedule import Schedule
 
 __all__ = ["Recorder", "columns"]
-
-
-def euler_to_quat(ang: np.ndarray) -> np.ndarray:
-    """(..., 3) yaw, pitch, roll -> (..., 4) w, x, y, z of Rz Ry Rx."""
-    cy, sy = np.cos(ang[..., 0] / 2), np.sin(ang[..., 0] / 2)
-    cp, sp = np.cos(ang[..., 1] / 2), np.sin(ang[..., 1] / 2)
-    cr, sr = np.cos(ang[..., 2] / 2), np.sin(ang[..., 2] / 2)
-    return np.stack(
-        [
-            cr * cp * cy + sr * sp * sy,
-            sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy,
-        ],
-        axis=-1,
-    )
 
 
 class Recorder:
@@ -113,7 +98,11 @@ class Recorder:
         t, pay_q, pay_v, pos, ang, nu, tens = self._columns(raw, self.sens[: self.j])
         self.j = 0
         taut = tens > 1e-9
-        quat = np.tile([1.0, 0, 0, 0], (len(raw), n, 1)) if self.ix.fixed else euler_to_quat(ang)
+        quat = (
+            np.tile([1.0, 0, 0, 0], (len(raw), n, 1))
+            if self.ix.fixed
+            else quaternion_from_euler(ang[..., 2], ang[..., 1], ang[..., 0])
+        )
         robot = np.concatenate([pos, quat, nu, tens[..., None], taut[..., None]], axis=2)
         want_pos, want_quat, want_robots, hold = self.schedule.commanded(t)
         table = np.concatenate(

@@ -12,12 +12,12 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow.control.position import ControllerState, PIDGains, Reference, position_control
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team
 from aerotow.model.payload import Payload
+from aerotow.model.pose import rotation_from_euler
 from aerotow.sim.disturbances import Disturbances
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model
 from aerotow.sim.scenario import (
@@ -105,7 +105,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
     offset = np.array(sc.payload_offset)
     start = Pose(
         pose.position + offset[:3],
-        Rotation.from_euler("ZYX", offset[3:][::-1]).as_matrix() @ pose.rotation,
+        rotation_from_euler(*offset[3:]) @ pose.rotation,
     )
     initial_robots = targets
     if sc.start == "ground":
