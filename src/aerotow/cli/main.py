@@ -7,6 +7,7 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import threading
@@ -609,6 +610,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
     from aerotow.sim.interrupts import raise_terminated
 
+    # the commands never render: MuJoCo need not load an OpenGL backend (a tenth of a second)
+    os.environ.setdefault("MUJOCO_GL", "disable")
     # from here on Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated (a run keeps its log)
     saved = {}
     if threading.current_thread() is threading.main_thread():

@@ -1,5 +1,10 @@
-"""Plan layer: configuration choice in the valid set Q_M."""
+"""Plan layer: configuration choice in the valid set Q_M; the team's schedules (take-off, moves,
+holds, set-down, landing: ``aerotow.plan.schedules``). Names are imported on first use."""
 
-from aerotow.plan.choice import Choice, choose_configuration, design_frequencies
+from aerotow._lazy import lazy_exports
 
-__all__ = ["Choice", "choose_configuration", "design_frequencies"]
+_EXPORTS = {
+    name: "aerotow.plan.choice" for name in ("Choice", "choose_configuration", "design_frequencies")
+}
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+__all__ = sorted(_EXPORTS)

@@ -60,5 +60,6 @@ def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
     fig.suptitle(title or "simulated run (dashed: commanded)", fontsize=11)
-    fig.tight_layout()
+    # fixed margins: tight_layout measures every label and costs as much as drawing the figure
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.06, top=0.94, wspace=0.2, hspace=0.12)
     return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))

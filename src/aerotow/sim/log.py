@@ -43,9 +43,12 @@ class RunLog:
         block = np.asarray(block, dtype=float)
         if block.ndim != 2 or block.shape[1] != len(self.columns):
             raise ValueError(f"block of shape {block.shape}: needs (k, {len(self.columns)})")
-        batch = pa.RecordBatch.from_arrays(
-            [pa.array(block[:, k]) for k in range(block.shape[1])], schema=self._schema
-        )
+        # one contiguous row per column, wrapped without a copy (pa.array would look for pandas
+        # first, an import of a quarter of a second inside the run)
+        cols = np.ascontiguousarray(block.T)
+        k = block.shape[0]
+        arrays = [pa.Array.from_buffers(pa.float64(), k, [None, pa.py_buffer(c)]) for c in cols]
+        batch = pa.RecordBatch.from_arrays(arrays, schema=self._schema)
         self._writer.write_batch(batch)
         self.count += block.shape[0]
 

@@ -410,7 +410,8 @@ def _load_kernels(s: Setup) -> None:
 
     z = np.zeros((2, 3))
     mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
-    floor_contact_possible(z, np.zeros(1, dtype=np.int64), np.ones(1), np.zeros(3), 0.01, 1.0, 0.1)
+    # the types the run passes (MuJoCo's geom ids are int32): one specialisation to load
+    floor_contact_possible(z, np.zeros(1, dtype=np.int32), np.ones(1), np.zeros(3), 0.01, 1.0, 0.1)
     repulsion(z, np.ones(2), velocities=z)
     position_control(
         s.vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), Reference(z, z, z, z),
