@@ -124,8 +124,8 @@ def _stream_bytes(out: Path) -> int:
 
 
 MOMENTS = {
-    # 0.3 s after the start: the interpreter is importing or the run is being set up
-    "set-up": lambda out: time.sleep(0.3) or True,
+    # the command has loaded and taken the folder: the run is being set up
+    "set-up": lambda out: out.exists(),
     "first second": lambda out: (out / "log.partial.arrows").exists(),
     "mid-run": lambda out: _stream_bytes(out) > 2_000_000,
 }
@@ -163,7 +163,8 @@ def test_after_sigkill_every_written_block_is_readable(tmp_path, moment):
     they are the rows an uninterrupted run of the same seed logs."""
     out = tmp_path / "killed"
     proc = _start(out)
-    _wait(proc, lambda: _stream_bytes(out) > (0 if moment == "first second" else 2_000_000))
+    # the first block (500 rows, 0.3 MB) or several
+    _wait(proc, lambda: _stream_bytes(out) > (300_000 if moment == "first second" else 2_000_000))
     proc.kill()
     proc.communicate(timeout=60)
     log, summary = load_run(out)

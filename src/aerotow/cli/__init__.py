@@ -6,6 +6,7 @@ once with status 130 / 143 and one line, not a traceback: nothing has been start
 import os
 import signal
 import sys
+from contextlib import contextmanager
 
 
 def _early(signum, frame) -> None:
@@ -20,3 +21,21 @@ _program = os.path.basename(sys.argv[0]) if sys.argv else ""
 if _program in ("aerotow", "-m") and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, _early)
     signal.signal(signal.SIGTERM, _early)
+
+
+@contextmanager
+def exit_on_interrupt():
+    """While a command only loads (modules, its input), Ctrl-C and SIGTERM end the process at once
+    with one line: an interrupt raised inside an import can be swallowed or turned into another
+    error by the module being loaded. Main thread only; elsewhere nothing changes."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.signal(sig, _early) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)

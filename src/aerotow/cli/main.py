@@ -445,12 +445,15 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
-    from aerotow.sim.outdir import claim
-    from aerotow.sim.runner import Terminated
-    from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import load_scenario
+    from aerotow.cli import exit_on_interrupt
 
-    sc = load_scenario(scenario)
+    with exit_on_interrupt():  # nothing is written yet: an interrupt while loading ends at once
+        from aerotow.sim.interrupts import Terminated
+        from aerotow.sim.outdir import claim
+        from aerotow.sim.runner import run as run_scenario
+        from aerotow.sim.scenario import load_scenario
+
+        sc = load_scenario(scenario)
     if duration is not None and not duration > 0:
         raise AerotowError(f"--duration = {duration:.6g}: must be positive (s)")
     if seeds is not None:
@@ -630,8 +633,8 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from aerotow.sim.interrupts import Terminated
 
-    cmd = typer.main.get_command(app)
     try:
+        cmd = typer.main.get_command(app)
         # without standalone mode, an Exit raised in a command comes back as its exit code
         code = cmd.main(args=argv, prog_name="aerotow", standalone_mode=False)
     except AerotowError as err:
@@ -646,7 +649,8 @@ def _main(argv: list[str] | None) -> int:
         return int(getattr(err, "exit_code", 2))
     except (typer.Abort, KeyboardInterrupt) as err:
         sys.stderr.write("interrupted\n")
-        return 143 if isinstance(err, Terminated) else 130
+        # click turns an interrupt into Abort; the signal is its cause
+        return 143 if isinstance(err, Terminated) or isinstance(err.__cause__, Terminated) else 130
     return code if isinstance(code, int) else 0
 
 

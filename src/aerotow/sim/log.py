@@ -56,18 +56,19 @@ class RunLog:
         """End the stream, write ``log.parquet`` from it (atomically) and remove the stream."""
         self._writer.close()
         self._sink.close()
-        write_parquet(self.path, read_stream(self.stream_path), self._schema)
+        write_parquet(self.path, read_stream(self.stream_path)[1], self._schema)
         self.stream_path.unlink()
         return self.path
 
 
-def read_stream(path: Path) -> list[pa.RecordBatch]:
-    """Every complete block of an IPC stream, also of one cut off by a kill."""
+def read_stream(path: Path) -> tuple[pa.Schema | None, list[pa.RecordBatch]]:
+    """The schema and every complete block of an IPC stream, also of one cut off by a kill
+    (schema None: killed before even the schema was written through)."""
     batches: list[pa.RecordBatch] = []
     try:
         reader = pa.ipc.open_stream(pa.memory_map(str(path)))
     except (pa.ArrowInvalid, OSError):
-        return batches  # killed before the schema was written through
+        return None, batches
     while True:
         try:
             batches.append(reader.read_next_batch())
@@ -75,7 +76,7 @@ def read_stream(path: Path) -> list[pa.RecordBatch]:
             break
         except (pa.ArrowInvalid, OSError):
             break  # a torn last message: the rows before it are complete
-    return batches
+    return reader.schema, batches
 
 
 def write_parquet(path: Path, batches: list[pa.RecordBatch], schema: pa.Schema | None = None):
@@ -107,7 +108,11 @@ def read_log(folder: str | Path) -> tuple[pa.Table, bool]:
     folder = Path(folder)
     stream = folder / STREAM
     if stream.is_file():
-        batches = read_stream(stream)
-        if batches:
-            return pa.Table.from_batches(batches), False
+        schema, batches = read_stream(stream)
+        if schema is not None:
+            return pa.Table.from_batches(batches, schema=schema), False
+    if not (folder / LOG).is_file():
+        from aerotow.errors import AerotowError
+
+        raise AerotowError(f"{folder}: no log (the run was stopped before it wrote one)")
     return pq.read_table(folder / LOG), True

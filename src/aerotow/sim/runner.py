@@ -106,10 +106,14 @@ def run(
     T = sc.duration if duration is None else float(duration)
     seed = sc.seed if seed is None else int(seed)
     with Interrupts() as signals:
+        # a signal during set-up only marks the run (raised inside an import or a compiled
+        # library it could be swallowed or turned into another error); acted on once set up
+        signals.deferred = True
         team, vehicle = scenario_team(sc), scenario_vehicle(sc)
         s = setup(sc, team, vehicle)
+        signals.deferred = False
         if signals.signum is not None:
-            raise signals.exception()  # caught during set-up (and swallowed by a library)
+            raise signals.exception()
         if out is None:
             return _run(s, None, progress, T, seed, signals)
         from aerotow.io import atomic_write
