@@ -26,3 +26,17 @@ def lazy_exports(
         return sorted(set(namespace) | set(exports))
 
     return getattr_, dir_
+
+
+class LazyModule:
+    """A module imported on first attribute access: ``np = LazyModule("numpy")`` at the top of a
+    module whose functions use numpy, so importing it (e.g. for ``--help``) does not."""
+
+    def __init__(self, name: str):
+        self._name = name
+        self._module = None
+
+    def __getattr__(self, attr: str):
+        if self._module is None:
+            self._module = importlib.import_module(self._name)
+        return getattr(self._module, attr)

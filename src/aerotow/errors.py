@@ -6,9 +6,14 @@ print it as it is and a script can log it without a traceback.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+from aerotow._lazy import LazyModule
+
+if TYPE_CHECKING:
+    import numpy as np
+else:
+    np = LazyModule("numpy")  # errors are raised where numpy is loaded; importing them is free
 
 
 class AerotowError(ValueError):

@@ -7,6 +7,7 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import sys
@@ -14,12 +15,14 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 
+from aerotow._lazy import LazyModule
 from aerotow.errors import AerotowError
+
+np = LazyModule("numpy")  # loaded by the commands that compute, not for --help
 
 if TYPE_CHECKING:
     from aerotow.model import Pose, Team
@@ -151,7 +154,7 @@ def inverse(
             help="Largest cable angle from the vertical for --allocate, rad.",
             show_default="pi/3",
         ),
-    ] = float(np.pi / 3),
+    ] = math.pi / 3,
     objective: Annotated[
         str,
         typer.Option(
