@@ -43,6 +43,11 @@ def rotation_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) ->
     return R
 
 
+def skew(v: np.ndarray) -> np.ndarray:
+    """(3, 3) matrix [v]x with [v]x w = v x w; v: (3,)."""
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
 def quaternion_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """(..., 4) w, x, y, z of R = Rz(yaw) Ry(pitch) Rx(roll); roll, pitch, yaw: (...) rad."""
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)

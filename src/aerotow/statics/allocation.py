@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import AerotowError, InfeasibleError, fail, require_finite
-from aerotow.model.pose import Pose
+from aerotow.model.pose import Pose, skew
 from aerotow.model.team import Team
 from aerotow.statics.wrench import equilibrium_residual
 
@@ -52,10 +52,6 @@ class Allocation:
     attachments: np.ndarray
     residual: float
     objective: float
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 def _check_bounds(
@@ -143,7 +139,7 @@ def _constraints(team, T, arms, u, normal_w, lmin, lmax, max_angle, slack=None):
         slack.get(k, zero) for k in ("lambda_min", "lambda_max", "max_angle", "side")
     )
     cons = [cp.sum(T, axis=0) == np.array([0.0, 0.0, team.weight])]
-    cons.append(sum(_skew(arms[i]) @ T[i] for i in range(team.n)) == 0)
+    cons.append(sum(skew(arms[i]) @ T[i] for i in range(team.n)) == 0)
     tan = np.tan(max_angle)
     for i in range(team.n):
         cons.append(u[i] @ T[i] >= lmin - s_min[i])

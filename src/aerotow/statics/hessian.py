@@ -13,11 +13,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from aerotow.model.pose import skew
 from aerotow.model.team import Team
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 def lagrangian_hessian(team: Team, robots: np.ndarray, eq) -> tuple[np.ndarray, np.ndarray]:
@@ -29,7 +26,7 @@ def lagrangian_hessian(team: Team, robots: np.ndarray, eq) -> tuple[np.ndarray, 
         p = eq.attachments[i]
         e = p - robots[i]
         b = p - r
-        Ji = np.hstack([np.eye(3), -_skew(b)])
+        Ji = np.hstack([np.eye(3), -skew(b)])
         Hi = Ji.T @ Ji
         Hi[3:, 3:] += 0.5 * (np.outer(e, b) + np.outer(b, e)) - (e @ b) * np.eye(3)
         H += eq.tensions[i] / team.cable_lengths[i] * Hi

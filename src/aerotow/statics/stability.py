@@ -31,10 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from aerotow.model.pose import Pose
+from aerotow.model.pose import Pose, skew
 from aerotow.model.team import Team
 from aerotow.statics.direct import Equilibrium
-from aerotow.statics.hessian import _skew, lagrangian_hessian, tangent_basis
+from aerotow.statics.hessian import lagrangian_hessian, tangent_basis
 
 
 @dataclass(frozen=True)
@@ -81,8 +81,8 @@ def paper_chart(team: Team, robots: np.ndarray, eq: Equilibrium) -> np.ndarray |
     Gx = np.zeros((6, 6))
     b1 = eq.attachments[0] - r
     b2 = eq.attachments[1] - r
-    Gx[:3] = np.hstack([np.eye(3), -_skew(b1)])
-    Gx[3] = np.hstack([np.eye(3), -_skew(b2)])[2]
+    Gx[:3] = np.hstack([np.eye(3), -skew(b1)])
+    Gx[3] = np.hstack([np.eye(3), -skew(b2)])[2]
     for row, i in ((4, 1), (5, 2)):
         e = eq.attachments[i] - q[i]
         b = eq.attachments[i] - r
