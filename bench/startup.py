@@ -74,7 +74,7 @@ def main() -> None:
         "mj_step_real_time_factor": max(physics),
         "user_run_share_of_mj_step": max(rtf) / max(physics),
     }
-    print("end to end, fresh processes (best of %d)" % args.repeat)
+    print(f"end to end, fresh processes (best of {args.repeat})")
     print(f"  python -c pass                         : {base:6.2f} s")
     print(f"  aerotow --help                         : {help_s:6.2f} s")
     print(f"  simulate hover --duration 10 (+figure) : {sim_s:6.2f} s")
