@@ -17,6 +17,7 @@ from aerotow.cli.main import main
 from aerotow.model import Payload, Robot, Team
 from aerotow.sim import RunSummary, Scenario, load_run, load_scenario, run
 from aerotow.sim.columns import columns
+from aerotow.sim.log import column, read_parquet
 from aerotow.vehicle.params import load_quadrotor
 
 from .conftest import EXAMPLES
@@ -93,6 +94,10 @@ def test_load_run_returns_the_schema_and_the_typed_summary(tmp_path):
     assert list(log.columns) == columns(3)
     assert isinstance(summary, RunSummary) and summary == res.summary
     assert summary.log_rows == len(log) == 121 and log.t.iloc[-1] == pytest.approx(1.2)
+    # the figures' reader (Arrow buffers, no pandas) gives the same numbers
+    table = read_parquet(tmp_path / "log.parquet")
+    for c in columns(3):
+        np.testing.assert_array_equal(column(table, c), log[c].to_numpy())
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert RunSummary.model_validate(on_disk) == summary
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]

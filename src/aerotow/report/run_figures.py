@@ -5,24 +5,24 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
 from aerotow.io import atomic_write
 from aerotow.model.pose import euler_from_quaternion
 from aerotow.sim import columns as col
+from aerotow.sim.log import column, read_parquet
 
 
 def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     """Payload pose against its command, payload errors, robot control errors and tensions."""
-    table = pq.read_table(log_path)
+    table = read_parquet(log_path)
 
     def cols(names: list[str]) -> np.ndarray:
-        return np.stack([table.column(c).to_numpy() for c in names], axis=1)
+        return np.stack([column(table, c) for c in names], axis=1)
 
     n = col.robot_count(table.column_names)
-    time = table.column("t").to_numpy()
+    time = column(table, "t")
     pos = cols(col.PAYLOAD_POSITION)
     ref = cols(col.PAYLOAD_REF_POSITION)
     quat, quat_ref = cols(col.PAYLOAD_QUATERNION), cols(col.PAYLOAD_REF_QUATERNION)
@@ -50,7 +50,7 @@ def plot_run(log_path: str | Path, path: str | Path, title: str = "") -> Path:
     for i in range(n):
         q, qr = cols(col.robot_position(i)), cols(col.robot_reference(i))
         axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
-        axes[2, 1].plot(time, table.column(col.tension(i)).to_numpy(), lw=1.0, label=f"cable {i}")
+        axes[2, 1].plot(time, column(table, col.tension(i)), lw=1.0, label=f"cable {i}")
     axes[2, 0].set_ylabel("robot control error (m)")
     axes[2, 0].legend(fontsize=8)
     axes[2, 1].set_ylabel("tension (N)")

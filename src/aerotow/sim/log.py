@@ -103,7 +103,6 @@ def write_parquet(path: Path, batches: list[pa.RecordBatch], schema: pa.Schema |
 def read_log(folder: str | Path) -> tuple[pa.Table, bool]:
     """The log of a run folder and whether it is complete: ``log.parquet``, or, for a run that
     was killed, every complete block of its stream (False)."""
-    import pyarrow.parquet as pq
 
     folder = Path(folder)
     stream = folder / STREAM
@@ -115,4 +114,22 @@ def read_log(folder: str | Path) -> tuple[pa.Table, bool]:
         from aerotow.errors import AerotowError
 
         raise AerotowError(f"{folder}: no log (the run was stopped before it wrote one)")
-    return pq.read_table(folder / LOG), True
+    return read_parquet(folder / LOG), True
+
+
+def read_parquet(path: str | Path) -> pa.Table:
+    """A Parquet file as a table (``pq.read_table`` would first load ``pyarrow.dataset``, a third
+    of a second, for a single file)."""
+    import pyarrow.parquet as pq
+
+    with pq.ParquetFile(path) as f:
+        return f.read()
+
+
+def column(table: pa.Table, name: str) -> np.ndarray:
+    """(rows,) float64 values of a log column, read from the Arrow buffer (``to_numpy`` would load
+    pandas first, a quarter of a second, for a plot)."""
+    a = table.column(name).combine_chunks()
+    if a.null_count:
+        return a.to_numpy(zero_copy_only=False)
+    return np.frombuffer(a.buffers()[1], dtype=np.float64, count=len(a), offset=8 * a.offset)
