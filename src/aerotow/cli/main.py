@@ -474,7 +474,7 @@ def simulate(
                 plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
     except KeyboardInterrupt as err:
         log = out / "log.parquet"
-        where = f"the log so far is in {log}" if log.is_file() else "nothing was written"
+        where = f"the log so far is in {log}" if log.is_file() else "before the run, no log written"
         sys.stderr.write(f"interrupted: {where}\n")
         raise typer.Exit(143 if isinstance(err, Terminated) else 130) from None
     sm = result.summary

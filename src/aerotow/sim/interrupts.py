@@ -41,6 +41,11 @@ class Interrupts:
     def exception(self) -> KeyboardInterrupt:
         return Terminated() if self.signum == signal.SIGTERM else KeyboardInterrupt()
 
+    def check(self) -> None:
+        """Raise the interrupt a signal marked, if any."""
+        if self.signum is not None:
+            raise self.exception()
+
     def _handle(self, signum, frame) -> None:
         if self.signum is None:
             self.signum = signum

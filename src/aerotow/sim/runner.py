@@ -106,43 +106,42 @@ def run(
     T = sc.duration if duration is None else float(duration)
     seed = sc.seed if seed is None else int(seed)
     with Interrupts() as signals:
-        # a signal during set-up only marks the run (raised inside an import or a compiled
-        # library it could be swallowed or turned into another error); acted on once set up
+        # until the stepping starts a signal only marks the run (raised inside an import or a
+        # compiled library it could be swallowed or turned into another error); it is acted on
+        # between the steps of the set-up
         signals.deferred = True
-        team, vehicle = scenario_team(sc), scenario_vehicle(sc)
-        s = setup(sc, team, vehicle)
-        signals.deferred = False
-        if signals.signum is not None:
-            raise signals.exception()
-        if out is None:
-            return _run(s, None, progress, T, seed, signals)
-        from aerotow.io import atomic_write
-        from aerotow.sim.outdir import claim, clear_outputs
+        try:
+            team, vehicle = scenario_team(sc), scenario_vehicle(sc)
+            s = setup(sc, team, vehicle)
+            signals.check()
+            if out is None:
+                return _run(s, None, progress, T, seed, signals)
+            from aerotow.io import atomic_write
+            from aerotow.sim.outdir import claim, clear_outputs
 
-        out = Path(out)
-        # the folder is taken once the run is set up (a bad scenario leaves nothing behind)
-        with claim(out):
-            clear_outputs(out)
-            text = _yaml(resolved(sc, team, vehicle, duration=T, seed=seed))
-            atomic_write(out / SCENARIO, lambda f: f.write(text), "w")
-            return _run(s, out, progress, T, seed, signals)
+            out = Path(out)
+            # the folder is taken once the run is set up (a bad scenario leaves nothing behind)
+            with claim(out):
+                clear_outputs(out)
+                text = _yaml(resolved(sc, team, vehicle, duration=T, seed=seed))
+                atomic_write(out / SCENARIO, lambda f: f.write(text), "w")
+                signals.check()
+                return _run(s, out, progress, T, seed, signals)
+        finally:
+            signals.deferred = False
 
 
 def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signals) -> RunResult:
-    # from the log's creation to the summary on disk a signal only marks the run
-    signals.deferred = True
-    try:
-        log = None
-        if out is not None:
-            from aerotow.sim.log import RunLog
+    """The log, the event loop and the summary (signals deferred: they stop the loop)."""
+    log = None
+    if out is not None:
+        from aerotow.sim.log import RunLog
 
-            log = RunLog(out, columns(s.team.n))
-        loop = simulate(s, T, seed, log, progress, signals)
-        summary = _summary(s, loop, seed)
-        if out is not None:
-            summary.write(out)
-    finally:
-        signals.deferred = False
+        log = RunLog(out, columns(s.team.n))
+    loop = simulate(s, T, seed, log, progress, signals)
+    summary = _summary(s, loop, seed)
+    if out is not None:
+        summary.write(out)
     if loop.diverged is not None:
         where = f"; the log up to then is in {out / 'log.parquet'}" if out is not None else ""
         raise DivergenceError(loop.diverged + where)
