@@ -9,7 +9,8 @@
    run before and after it.
 
 Each command is a fresh process (warm caches: one untimed start first); times are the best of
-``--repeat`` tries.
+``--repeat`` tries, as wall time and as the process's CPU time (user + system), which is what a
+quiet machine shows as wall time for these single-threaded commands.
 
     python bench/startup.py [--repeat 5]
 """
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import shutil
 import subprocess
 import sys
@@ -30,14 +32,22 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 AEROTOW = [sys.executable, "-m", "aerotow.cli.main"]
 
 
-def _best(cmd: list[str], repeat: int) -> float:
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _best(cmd: list[str], repeat: int) -> tuple[float, float]:
+    """Best wall time and best CPU time (user + system, s) of fresh runs of ``cmd``; the CPU time
+    is what a quiet machine would show as wall time for a single-threaded command."""
     subprocess.run(cmd, check=True, capture_output=True)  # warm caches
-    best = float("inf")
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = _children_cpu(), time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, _children_cpu() - c0)
+    return wall, cpu
 
 
 def main() -> None:
@@ -66,19 +76,26 @@ def main() -> None:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     result = {
-        "python_pass_s": base,
-        "help_s": help_s,
-        "simulate_hover_10s_s": sim_s,
-        "simulate_hover_10s_no_plot_s": sim_noplot_s,
+        "python_pass_s": base[0],
+        "help_s": help_s[0],
+        "simulate_hover_10s_s": sim_s[0],
+        "simulate_hover_10s_no_plot_s": sim_noplot_s[0],
+        "python_pass_cpu_s": base[1],
+        "help_cpu_s": help_s[1],
+        "simulate_hover_10s_cpu_s": sim_s[1],
+        "simulate_hover_10s_no_plot_cpu_s": sim_noplot_s[1],
         "user_run_real_time_factor": max(rtf),
         "mj_step_real_time_factor": max(physics),
         "user_run_share_of_mj_step": max(rtf) / max(physics),
     }
     print(f"end to end, fresh processes (best of {args.repeat})")
-    print(f"  python -c pass                         : {base:6.2f} s")
-    print(f"  aerotow --help                         : {help_s:6.2f} s")
-    print(f"  simulate hover --duration 10 (+figure) : {sim_s:6.2f} s")
-    print(f"  simulate hover --duration 10 --no-plot : {sim_noplot_s:6.2f} s")
+    for label, (wall, cpu) in (
+        ("python -c pass                        ", base),
+        ("aerotow --help                        ", help_s),
+        ("simulate hover --duration 10 (+figure)", sim_s),
+        ("simulate hover --duration 10 --no-plot", sim_noplot_s),
+    ):
+        print(f"  {label} : {wall:6.2f} s wall, {cpu:6.2f} s CPU")
     print(
         f"  user's 60 s hover, log written         : {max(rtf):6.1f}x real time, "
         f"{100 * max(rtf) / max(physics):.0f}% of mj_step alone ({max(physics):.1f}x)"
