@@ -15,10 +15,13 @@ def _early(signum, frame) -> None:
     os._exit(143 if signum == signal.SIGTERM else 130)
 
 
-# only as the program itself (the console script, or ``python -m aerotow.cli.main`` while its
-# package loads), never when a library user or a test imports the CLI
-_program = os.path.basename(sys.argv[0]) if sys.argv else ""
-if _program in ("aerotow", "-m") and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+# only as the program itself (the console script, or ``python -m aerotow.cli.main``), never
+# when a library user, another program or a test imports the CLI
+_orig = getattr(sys, "orig_argv", [])
+_program = (sys.argv and os.path.basename(sys.argv[0]) == "aerotow") or (
+    "-m" in _orig and "aerotow.cli.main" in _orig
+)
+if _program and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, _early)
     signal.signal(signal.SIGTERM, _early)
 
