@@ -7,6 +7,10 @@ log column (float64 bytes) and the summary's numbers (wall-clock ones left out).
 
     python bench/digests.py OUT.json              # record
     python bench/digests.py OUT.json --against REF.json   # compare: exits 1 on any difference
+
+``bench/digests_a888afa.json`` holds the digests recorded at commit a888afa (before the simulator
+was split into parts) on the development machine; every commit of that refactoring matched it.
+Another machine or MuJoCo build may round differently: record a reference there first.
 """
 
 from __future__ import annotations
