@@ -37,7 +37,7 @@ def test_bad_values_and_indices_name_the_run_and_field():
     spec = spec_from_dict({"grid": {"rates.latency_s": [0.0, 0.0005]}})
     with pytest.raises(AerotowError, match=r"rates.latency_s=0.0005, seed=0.*whole number"):
         expand(spec)
-    with pytest.raises(AerotowError, match=r"vehicle.mass = -1: must be positive"):
+    with pytest.raises(AerotowError, match=r"vehicle.mass = -1: .*greater than 0"):
         expand(spec_from_dict({"grid": {"vehicle.mass": [-1.0]}}))
     with pytest.raises(AerotowError, match="zip: every path needs the same number"):
         spec_from_dict({"zip": {"rates.latency_s": [0.0], "noise.position_m": [0.0, 0.1]}})
@@ -196,7 +196,7 @@ def test_modal_decay_of_a_real_push_agrees_with_the_error_envelope(tmp_path):
         assert fit[f"mode{k}_r2"] > 0.7
         # the swing's frequency in closed loop is near the held-robot prediction
         assert fit[f"mode{k}_frequency_hz"] == pytest.approx(fit[f"mode{k}_predicted_hz"], rel=0.2)
-        envelope = 1.0 / res.summary["recoveries"][0]["time_constant_s"]
+        envelope = 1.0 / res.summary.recoveries[0].time_constant_s
         assert fit["decay_rate_dominant_1_s"] == pytest.approx(envelope, rel=0.35)
         rates[name] = fit["decay_rate_dominant_1_s"]
     # measured here: 0.61 vs 0.21 1/s; the paper's ranking does not hold at this bandwidth

@@ -254,7 +254,7 @@ def test_simulate_seeds_is_a_campaign_over_seeds(capsys, tmp_path):
     here = run_alone(
         load_scenario("hover"), tmp_path / "here", progress=False, duration=1.0, seed=5
     )
-    assert here.summary["payload_position_error_rms_m"] == errs[1]
+    assert here.summary.payload_position_error_rms_m == errs[1]
     a = pd.read_parquet(out / report["folders"]["5"] / "log.parquet")
     assert a.equals(pd.read_parquet(here.log_path))
 

@@ -337,6 +337,7 @@ def test_demo_writes_everything(capsys, tmp_path):
     assert sorted(p.name for p in (tmp_path / "pose-sequence").iterdir()) == [
         "log.parquet",
         "run.png",
+        "scenario.yaml",
         "summary.json",
     ]
     report = (tmp_path / "report.html").read_text()

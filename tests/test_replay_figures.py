@@ -72,7 +72,7 @@ def test_held_robots_show_the_swing_spectrum(tmp_path):
     stability analysis predicts (within the spectral resolution), and the figure shows it."""
     out = tmp_path / "free"
     res = run_scenario(load_scenario("free-oscillation"), out, progress=False)
-    predicted = np.array(res.summary["natural_frequencies_hz"]["predicted"])
+    predicted = np.array(res.summary.natural_frequencies_hz.predicted)
     log = pq.read_table(out / "log.parquet").to_pandas()
     t = log.t.to_numpy()
     pos = log[["payload_x", "payload_y", "payload_z"]].to_numpy()

@@ -164,7 +164,7 @@ def test_campaign_report_sorts(page, tmp_path, capsys):
     rows = []
     for seed in range(3):
         res = run_scenario(load_scenario("hover"), None, progress=False, duration=1.0, seed=seed)
-        sm = res.summary
+        sm = res.summary.to_dict()
         rows.append(
             {
                 "seed": seed,

@@ -115,7 +115,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         return {
             "status": "ok",
             "error": "",
-            "summary": res.summary,
+            "summary": res.summary.to_dict(),
             "modal": fit,
             "executed": True,
             "worker_pid": os.getpid(),

@@ -28,8 +28,11 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def summary_numbers(sm: dict) -> dict[str, float]:
-    """The numbers of a run summary, recoveries and holds flattened (recovery0_peak_error_m...)."""
+def summary_numbers(sm: dict | Any) -> dict[str, float]:
+    """The numbers of a run summary (summary.json's mapping or a ``RunSummary``), recoveries and
+    holds flattened (recovery0_peak_error_m...)."""
+    if hasattr(sm, "to_dict"):
+        sm = sm.to_dict()
     out = {k: v for k, v in sm.items() if _number(v)}
     for j, rec in enumerate(sm.get("recoveries", [])):
         out.update({f"recovery{j}_{k}": v for k, v in rec.items() if _number(v) and k != "t"})

@@ -7,18 +7,26 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 from __future__ import annotations
 
 import json
+import math
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 
+from aerotow._lazy import LazyModule
 from aerotow.errors import AerotowError, check_int, check_number, fail
 from aerotow.io import MAX_COMPONENT, check_output, read_text
-from aerotow.model import Pose, Team, load_team, paper_team
+
+np = LazyModule("numpy")  # loaded by the commands that compute, not for --help
+
+if TYPE_CHECKING:
+    from aerotow.model import Pose, Team
 
 app = typer.Typer(
     help="Cooperative aerial manipulation and transport with cable-suspended payloads.",
@@ -100,6 +108,8 @@ def _fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room
 
 def _pose(values, option: str = "--pose") -> Pose:
     """A pose from X Y Z ROLL PITCH YAW, every number finite and within +-MAX_COMPONENT."""
+    from aerotow.model import Pose
+
     names = ("x", "y", "z", "roll", "pitch", "yaw")
     v = [
         check_number(f"{option} {n}", x, -MAX_COMPONENT, MAX_COMPONENT)
@@ -121,6 +131,8 @@ if not console.is_terminal:
 
 
 def _team(payload: Path | None) -> Team:
+    from aerotow.model import load_team, paper_team
+
     return paper_team() if payload is None else load_team(payload)
 
 
@@ -203,7 +215,7 @@ def inverse(
             help="Largest cable angle from the vertical for --allocate, rad.",
             show_default="pi/3",
         ),
-    ] = float(np.pi / 3),
+    ] = math.pi / 3,
     objective: Annotated[
         str,
         typer.Option(
@@ -538,10 +550,15 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
-    from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import check_scenario_team, load_scenario
+    from aerotow.cli import exit_on_interrupt
 
-    sc = load_scenario(scenario)
+    with exit_on_interrupt():  # nothing is written yet: an interrupt while loading ends at once
+        from aerotow.sim.interrupts import Terminated
+        from aerotow.sim.outdir import claim
+        from aerotow.sim.runner import run as run_scenario
+        from aerotow.sim.scenario import check_scenario_team, load_scenario
+
+        sc = load_scenario(scenario)
     if duration is not None:
         # at least one log period: a shorter run logs and summarises nothing
         duration = check_number("--duration", duration, 1 / sc.rates.log_hz, MAX_DURATION, unit="s")
@@ -560,37 +577,41 @@ def simulate(
         simulate_seeds(scenario, out, duration, first, seeds, workers, as_json, console)
         return
     try:
-        result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
-    except KeyboardInterrupt:
-        sys.stderr.write(f"interrupted: the log so far is in {out / 'log.parquet'}\n")
-        raise typer.Exit(130) from None
-    if plot:
-        from aerotow.report import plot_run
+        # the folder is this run's until its figure is written: a second run is refused
+        with claim(out):
+            result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
+            if plot:
+                from aerotow.report import plot_run
 
-        plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
-    if as_json:
-        _emit_json(result.summary)
-        return
+                plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
+    except KeyboardInterrupt as err:
+        log = out / "log.parquet"
+        where = f"the log so far is in {log}" if log.is_file() else "before the run, no log written"
+        sys.stderr.write(f"interrupted: {where}\n")
+        raise typer.Exit(143 if isinstance(err, Terminated) else 130) from None
     sm = result.summary
+    if as_json:
+        _emit_json(sm.to_dict())
+        return
     console.print(
-        f"{sc.name}: {sm['sim_time_s']:.2f} s simulated in {sm['wall_time_s']:.2f} s "
-        f"({sm['real_time_factor']:.1f}x real time); payload error rms "
-        f"{1e3 * sm['payload_position_error_rms_m']:.1f} mm / "
-        f"{np.degrees(sm['payload_orientation_error_rms_rad']):.2f} deg; max tension "
-        f"{sm['max_tension_n']:.3f} N; min separation {sm['min_separation_m']:.3f} m; "
-        f"slack events {sm['slack_events']}"
+        f"{sc.name}: {sm.sim_time_s:.2f} s simulated in {sm.wall_time_s:.2f} s "
+        f"({sm.real_time_factor:.1f}x real time); payload error rms "
+        f"{1e3 * sm.payload_position_error_rms_m:.1f} mm / "
+        f"{np.degrees(sm.payload_orientation_error_rms_rad):.2f} deg; max tension "
+        f"{sm.max_tension_n:.3f} N; min separation {sm.min_separation_m:.3f} m; "
+        f"slack events {sm.slack_events}"
     )
-    if "natural_frequencies_hz" in sm:
-        nf = sm["natural_frequencies_hz"]
+    nf = sm.natural_frequencies_hz
+    if nf is not None:
         console.print(
             "natural frequencies (robots held): measured "
-            + " / ".join(f"{f:.4f}" for f in nf["measured"])
+            + " / ".join(f"{f:.4f}" for f in nf.measured)
             + " Hz, predicted by the stability analysis "
-            + " / ".join(f"{f:.4f}" for f in nf["predicted"])
-            + f" Hz (spectral resolution {nf['spectral_resolution_hz']:.2g} Hz before zero padding)"
+            + " / ".join(f"{f:.4f}" for f in nf.predicted)
+            + f" Hz (spectral resolution {nf.spectral_resolution_hz:.2g} Hz before zero padding)"
         )
     console.print(
-        f"wrote {out / 'log.parquet'}, {out / 'summary.json'}"
+        f"wrote {out / 'scenario.yaml'}, {out / 'log.parquet'}, {out / 'summary.json'}"
         + (f", {out / 'run.png'}" if plot else "")
     )
 
@@ -683,10 +704,31 @@ app.command("campaign")(_campaign)
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
+    from aerotow.sim.interrupts import raise_terminated
+
+    # the commands never render: MuJoCo need not load an OpenGL backend (a tenth of a second)
+    os.environ.setdefault("MUJOCO_GL", "disable")
+    # from here on Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated (a run keeps its log)
+    saved = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig, handler in (
+            (signal.SIGINT, signal.default_int_handler),
+            (signal.SIGTERM, raise_terminated),
+        ):
+            saved[sig] = signal.signal(sig, handler)
+    try:
+        return _main(argv)
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def _main(argv: list[str] | None) -> int:
     from typer._click.exceptions import NoArgsIsHelpError
 
     from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
     from aerotow.io import os_error_message
+    from aerotow.sim.interrupts import Terminated
 
     printable_streams()
     cmd = typer.main.get_command(app)
@@ -718,9 +760,10 @@ def main(argv: list[str] | None = None) -> int:
         message = err.format_message() if hasattr(err, "format_message") else str(err)
         sys.stderr.write(f"error: {' '.join(message.split())}\n")
         return int(getattr(err, "exit_code", 2))
-    except (typer.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt) as err:
         sys.stderr.write("interrupted\n")
-        return 130
+        # click turns an interrupt into Abort; the signal is its cause
+        return 143 if isinstance(err, Terminated) or isinstance(err.__cause__, Terminated) else 130
     return code if isinstance(code, int) else 0
 
 

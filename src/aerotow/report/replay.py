@@ -185,9 +185,15 @@ def _robot_count(columns) -> int:
     return sum(1 for c in columns if c.startswith("tension"))
 
 
-def _load_team(spec: str | None, base: Path, n: int, where: str) -> Team:
+def _load_team(spec, base: Path, n: int, where: str) -> Team:
+    """The team of a run or plan: None (the paper's), a team file (found beside ``base`` too), or
+    what a resolved scenario holds (an inline team mapping or a ``Team``)."""
     if spec is None:
         team = paper_team()
+    elif not isinstance(spec, str):
+        from aerotow.sim.scenario import Scenario, scenario_team
+
+        team = scenario_team(Scenario(team=spec))
     else:
         path = Path(spec)
         if not path.is_file() and (base / path).is_file():

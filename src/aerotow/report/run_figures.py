@@ -12,14 +12,10 @@ from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
 from aerotow.io import atomic_write
+from aerotow.model.pose import euler_from_quaternion
 
 if TYPE_CHECKING:
     from aerotow.sim.scenario import Scenario
-
-
-def _euler(q: np.ndarray) -> np.ndarray:
-    """(k, 4) w x y z -> (k, 3) roll, pitch, yaw (ZYX)."""
-    return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_euler("ZYX")[:, ::-1]
 
 
 #: Face colours of the phases drawn behind every panel of run.png.
@@ -117,10 +113,11 @@ def run_figure(
     time = t.t.to_numpy()
     pos = t[["payload_x", "payload_y", "payload_z"]].to_numpy()
     ref = t[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
-    ang = _euler(t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy())
-    ang_ref = _euler(
-        t[["payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz"]].to_numpy()
-    )
+    quat = t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
+    quat_ref = t[
+        ["payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz"]
+    ].to_numpy()
+    ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
     fig = Figure(figsize=(11, 9), dpi=100)
     axes = fig.subplots(3, 2, sharex=True)
     for k, name in enumerate("xyz"):
@@ -136,10 +133,8 @@ def run_figure(
     axes[1, 0].plot(time, np.linalg.norm(pos - ref, axis=1), color="black", lw=1.0)
     axes[1, 0].set_ylabel("payload position error (m)")
     rot_err = (
-        Rotation.from_quat(t[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy())
-        * Rotation.from_quat(
-            t[["payload_ref_qx", "payload_ref_qy", "payload_ref_qz", "payload_ref_qw"]].to_numpy()
-        ).inv()
+        Rotation.from_quat(quat[:, [1, 2, 3, 0]])
+        * Rotation.from_quat(quat_ref[:, [1, 2, 3, 0]]).inv()
     ).magnitude()
     axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
     axes[1, 1].set_ylabel("payload orientation error (rad)")
@@ -227,5 +222,6 @@ def run_figure(
             fontsize=7,
         )
     fig.suptitle(_title(title, sc, summary), fontsize=11)
-    fig.tight_layout()
+    # fixed margins: tight_layout measures every label and costs as much as drawing the figure
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.06, top=0.89, wspace=0.2, hspace=0.16)
     return fig

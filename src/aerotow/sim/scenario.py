@@ -7,14 +7,18 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 from __future__ import annotations
 
 import os
+from dataclasses import asdict, dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from aerotow.errors import AerotowError
 from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message, read_text
+from aerotow.model.io import TeamSpec
+from aerotow.model.team import Team
+from aerotow.vehicle.params import QuadrotorParams
 
 #: Upper bounds of the schema (every number is also finite: NaN and inf are refused). Times: a
 #: day of simulated time. Forces: 100 N, 40 times the paper's payload weight. Noise: 1 m / 1 rad.
@@ -51,16 +55,44 @@ class Configuration(_RobotSource):
     robots: list[Vec3] | None = Field(None, max_length=MAX_ITEMS)
 
 
+@dataclass(frozen=True)
+class RateSteps:
+    """The rates as whole numbers of physics steps: motion capture, commands, log, and the
+    command latency (0: a command applies at the step it is computed)."""
+
+    mocap: int
+    command: int
+    log: int
+    latency: int
+
+
 class Rates(Strict):
     mocap_hz: float = Field(100.0, gt=0, le=1e4)
     command_hz: float = Field(20.0, gt=0, le=1e4)
     latency_s: float = Field(0.0, ge=0, le=10.0)
     log_hz: float = Field(100.0, gt=0, le=1e4)
 
+    def steps(self, dt: float) -> RateSteps:
+        """Physics steps per period at timestep ``dt`` (s); the scenario checks they are whole."""
+        return RateSteps(
+            mocap=max(1, round(1 / (self.mocap_hz * dt))),
+            command=max(1, round(1 / (self.command_hz * dt))),
+            log=max(1, round(1 / (self.log_hz * dt))),
+            latency=round(self.latency_s / dt),
+        )
+
 
 class Noise(Strict):
     position_m: float = Field(0.001, ge=0, le=1.0)
     attitude_rad: float = Field(0.0087, ge=0, le=1.0)
+
+
+class Estimation(Strict):
+    """velocity_tau_s: time constant of the first-order filter of the motion-capture finite
+    differences that estimates the velocities (with 1 mm noise at 100 Hz raw differences are
+    0.1 m/s)."""
+
+    velocity_tau_s: float = Field(0.08, gt=0, allow_inf_nan=False)
 
 
 class PayloadAware(Strict):
@@ -138,12 +170,19 @@ class Physics(Strict):
 
 
 class Scenario(Strict):
+    """A run: team, vehicle, physics, configuration and schedule, rates, noise, control,
+    disturbances. ``team``: None (the paper's team), a team YAML file, an inline team mapping (as
+    in a team file) or a ``Team`` built in Python. ``vehicle``: overrides of the built-in vehicle's
+    parameters, or a ``QuadrotorParams``."""
+
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+
     name: str = "scenario"
     description: str = ""
     duration: float = Field(10.0, gt=0, le=MAX_TIME)
     seed: int = Field(0, ge=0, le=MAX_SEED)
-    team: str | None = Field(None, min_length=1)
-    vehicle: dict[str, Any] = {}
+    team: str | TeamSpec | Team | None = None
+    vehicle: dict[str, Any] | QuadrotorParams = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
     robots_fixed: bool = False
@@ -155,6 +194,7 @@ class Scenario(Strict):
     payload_offset: Vec6 = [0.0] * 6
     rates: Rates = Rates()
     noise: Noise = Noise()
+    estimation: Estimation = Estimation()
     control: Gains = Gains()
     faults: list[Fault] = Field([], max_length=MAX_ITEMS)
     disturbances: list[Disturbance] = Field([], max_length=MAX_ITEMS)
@@ -163,8 +203,11 @@ class Scenario(Strict):
 
     @field_validator("vehicle")
     @classmethod
-    def _vehicle_overrides(cls, v: dict) -> dict:
+    def _vehicle_overrides(cls, v):
         # the same strict schema as the vehicle file: names, shapes, finiteness, positivity
+        # (parameters built in Python are taken as they are)
+        if isinstance(v, QuadrotorParams):
+            return v
         from aerotow.vehicle.params import check_overrides
 
         return check_overrides(v, "vehicle")
@@ -205,10 +248,8 @@ def check_scenario_team(sc: Scenario, team=None, source: str = "scenario") -> No
     robots. team: a ``Team`` (default: the scenario's team file, or the paper's team); source:
     the scenario's name or file, for the message."""
     if team is None:
-        from aerotow.model import load_team, paper_team
-
         try:
-            team = paper_team() if sc.team is None else load_team(sc.team)
+            team = scenario_team(sc)
         except AerotowError as err:
             raise AerotowError(f"{source}: team: {err}") from None
     n = team.n
@@ -241,9 +282,8 @@ def _check_thrust(sc: Scenario, team, specs, source: str) -> None:
 
     from aerotow.model import Pose
     from aerotow.statics import solve_normalized, tensions_from_positions
-    from aerotow.vehicle.params import load_quadrotor
 
-    vehicle = load_quadrotor(**sc.vehicle)
+    vehicle = scenario_vehicle(sc)
     p = team.payload
     for name, spec in specs:
         try:
@@ -304,7 +344,75 @@ def load_scenario(name_or_path: str) -> Scenario:
         text, source = read_text(path, "scenario file"), str(path)
     data = parse_yaml(text, source)
     sc = scenario_from_dict(data, source)
-    if sc.team is not None and path.is_file() and not Path(sc.team).is_absolute():
+    if isinstance(sc.team, str) and path.is_file() and not Path(sc.team).is_absolute():
         # a team file named in a scenario file is found beside it
         sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
     return sc
+
+
+def as_scenario(scenario: Scenario | str | Path) -> Scenario:
+    """A ``Scenario`` as given, a built-in scenario by name, or a scenario YAML file."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(str(scenario))
+    raise AerotowError(
+        f"scenario = {type(scenario).__name__}: needs a Scenario, a built-in name or a YAML file"
+    )
+
+
+def scenario_team(sc: Scenario) -> Team:
+    """The team a scenario simulates (the paper's team when it names none)."""
+    from aerotow.model.io import load_team, team_from_dict
+    from aerotow.model.team import paper_team
+
+    if sc.team is None:
+        return paper_team()
+    if isinstance(sc.team, Team):
+        return sc.team
+    if isinstance(sc.team, TeamSpec):
+        return team_from_dict(sc.team.model_dump(exclude_none=True), "team")
+    return load_team(sc.team)
+
+
+def scenario_vehicle(sc: Scenario) -> QuadrotorParams:
+    """The vehicle parameters of a scenario: the built-in vehicle with its overrides, or the
+    ``QuadrotorParams`` it holds."""
+    from aerotow.vehicle.params import load_quadrotor
+
+    if isinstance(sc.vehicle, QuadrotorParams):
+        return sc.vehicle
+    return load_quadrotor(**sc.vehicle)
+
+
+def team_to_dict(team: Team) -> dict:
+    """A team as the mapping of a team file (every field explicit: com, inertia, one length per
+    cable), which ``team_from_dict`` turns back into the same team."""
+    p = team.payload
+    robot = team.robots[0]
+    if any(r != robot for r in team.robots):
+        raise AerotowError("team: robots of different masses or radii cannot be written to YAML")
+    return {
+        "name": p.name,
+        "payload": {
+            "mass": float(p.mass),
+            "attachments": p.attachments.tolist(),
+            "com": p.com.tolist(),
+            "inertia": p.inertia.tolist(),
+        },
+        "cables": {"length": team.cable_lengths.tolist()},
+        "robots": {"mass": float(robot.mass), "radius": float(robot.radius)},
+        "gravity": float(team.gravity),
+    }
+
+
+def resolved(sc: Scenario, team: Team, vehicle: QuadrotorParams, **update) -> dict:
+    """Every field of the scenario as run (``update``: e.g. the duration and seed of the run), the
+    team and the vehicle written out in full: the mapping ``scenario.yaml`` holds, from which
+    ``scenario_from_dict`` rebuilds the same run."""
+    data = sc.model_dump(mode="python", exclude={"team", "vehicle"}) | update
+    data["team"] = team_to_dict(team)
+    data["vehicle"] = {
+        k: list(v) if isinstance(v, tuple) else v for k, v in asdict(vehicle).items()
+    }
+    return data
