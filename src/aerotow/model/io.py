@@ -7,9 +7,14 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
       mass: 0.4                     # kg
       attachments: [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]   # body frame, m
       com: [0.5, 0.5, 0]            # default: centroid of the uniform plate
-      inertia: [[..], [..], [..]]   # about com, kg m^2; default: uniform plate
+      inertia: [[..], [..], [..]]   # about com, kg m^2; default: from inertia_model
+      inertia_model: plate          # plate (uniform slab) or frame (uniform rods along the edges)
+      drag: {quadratic: [..]}       # any of linear, quadratic, rotational, rotational_quadratic;
+                                    # default: from the shape (aerotow/model/drag.py)
     cables:
       length: 1.0                   # one value for all, or one per attachment point, m
+      axial_stiffness: 2000.0       # EA, N (spring EA / l while taut)
+      damping_ratio: 0.1            # of the cable's axial vibration
     robots:
       mass: 0.5                     # kg
       radius: 0.3                   # bounding sphere, m
@@ -19,14 +24,29 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, ValidationError
 
 from aerotow.errors import AerotowError
 from aerotow.io import Strict, Vec3, parse_yaml, pydantic_message
+from aerotow.model.drag import Drag, payload_drag
 from aerotow.model.payload import Payload
-from aerotow.model.team import GRAVITY, Robot, Team
+from aerotow.model.team import (
+    CABLE_AXIAL_STIFFNESS,
+    CABLE_DAMPING_RATIO,
+    GRAVITY,
+    Robot,
+    Team,
+)
+
+
+class DragSpec(Strict):
+    linear: Vec3 | None = None
+    quadratic: Vec3 | None = None
+    rotational: Vec3 | None = None
+    rotational_quadratic: Vec3 | None = None
 
 
 class PayloadSpec(Strict):
@@ -34,10 +54,14 @@ class PayloadSpec(Strict):
     attachments: list[Vec3] = Field(min_length=2)
     com: Vec3 | None = None
     inertia: list[Vec3] | None = Field(default=None, min_length=3, max_length=3)
+    inertia_model: Literal["plate", "frame"] = "plate"
+    drag: DragSpec | None = None
 
 
 class CableSpec(Strict):
     length: float | list[float] = 1.0
+    axial_stiffness: float = CABLE_AXIAL_STIFFNESS
+    damping_ratio: float = CABLE_DAMPING_RATIO
 
 
 class RobotSpec(Strict):
@@ -69,15 +93,29 @@ def team_from_dict(data: object, source: str = "team") -> Team:
                 raise AerotowError(
                     f"{source}: payload.inertia is required for fewer than 3 attachment points"
                 )
-            payload = Payload.plate(
-                att, p.mass, None if p.com is None else np.array(p.com), spec.name
+            payload = Payload.from_outline(
+                att, p.mass, p.inertia_model, None if p.com is None else np.array(p.com), spec.name
             )
         else:
             com = att.mean(axis=0) if p.com is None else np.array(p.com, dtype=float)
-            payload = Payload(att, p.mass, com, np.array(p.inertia, dtype=float), spec.name)
+            payload = Payload(
+                att, p.mass, com, np.array(p.inertia, dtype=float), spec.name, p.inertia_model
+            )
+        drag = payload_drag(payload)
+        if p.drag is not None:
+            given = {k: v for k, v in p.drag.model_dump().items() if v is not None}
+            drag = Drag(**{**drag.__dict__, **given})
         lengths = np.asarray(spec.cables.length, dtype=float)
         robot = Robot(spec.robots.mass, spec.robots.radius)
-        return Team(payload, lengths, (robot,), spec.gravity)
+        return Team(
+            payload,
+            lengths,
+            (robot,),
+            spec.gravity,
+            spec.cables.axial_stiffness,
+            spec.cables.damping_ratio,
+            drag,
+        )
     except AerotowError as err:
         if str(err).startswith(source):
             raise

@@ -17,6 +17,17 @@ the centre of mass is I = trace(C_c) * 1 - C_c. For a triangle about its centroi
 I = trace(C_c) 1 - C_c with C_c = m/12 * sum_k v_k v_k^T (v_k vertices relative to the centroid).
 A plate satisfies I_zz = I_xx + I_yy (perpendicular axes), the edge of the triangle inequality
 that physics engines accept.
+
+Frame inertia
+-------------
+The paper's payload is "a rigid frame" (Sect. IV-C): uniform rods along the edges of the outline,
+of equal linear density (mass in proportion to length). A rod from a to b of mass m_r has
+
+    C_rod = integral x x^T dm = m_r ((a a^T + b b^T) / 3 + (a b^T + b a^T) / 6),
+
+and the frame's inertia follows as for the plate, I = trace(C_c) 1 - C_c. For an equilateral
+triangle of side L about its centroid, I_zz = m L^2 / 6 (twice the plate's m L^2 / 12), so the
+frame's yaw mode is slower by about sqrt(2).
 """
 
 from __future__ import annotations
@@ -94,6 +105,37 @@ def plate_mass_properties(outline: np.ndarray, mass: float) -> tuple[np.ndarray,
     return com, inertia
 
 
+def frame_mass_properties(outline: np.ndarray, mass: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centre of mass and inertia of a frame of uniform rods along the convex hull of ``outline``.
+
+    outline: (n, 3) coplanar points, m; mass: kg (shared by the rods in proportion to their
+    length). Returns (com (3,), inertia (3, 3) about com, kg m^2).
+    """
+    ring = hull_ring(outline)
+    ends = np.roll(ring, -1, axis=0)
+    lengths = np.linalg.norm(ends - ring, axis=1)
+    rod_mass = mass * lengths / lengths.sum()
+    com = (rod_mass[:, None] * 0.5 * (ring + ends)).sum(axis=0) / mass
+    second = np.zeros((3, 3))
+    for m_r, a, b in zip(rod_mass, ring, ends, strict=True):
+        second += m_r * (
+            (np.outer(a, a) + np.outer(b, b)) / 3 + (np.outer(a, b) + np.outer(b, a)) / 6
+        )
+    cov = second - mass * np.outer(com, com)
+    return com, np.trace(cov) * np.eye(3) - cov
+
+
+def hull_ring(outline: np.ndarray) -> np.ndarray:
+    """(k, 3) the vertices of the convex hull of coplanar ``outline`` (n, 3), in order around it."""
+    centroid, normal, _ = attachment_plane(outline)
+    uv = (outline - centroid) @ _plane_basis(normal).T
+    return outline[ConvexHull(uv).vertices]
+
+
+#: How a payload's inertia was obtained: a uniform plate, a frame of rods, or given explicitly.
+INERTIA_MODELS = ("plate", "frame", "given")
+
+
 @dataclass(frozen=True)
 class Payload:
     """A rigid payload.
@@ -101,6 +143,10 @@ class Payload:
     attachments: (n, 3) cable attachment points P_i in the body frame, m.
     mass: kg. com: (3,) centre of mass C in the body frame, m.
     inertia: (3, 3) inertia tensor about C in body axes, kg m^2.
+    inertia_model: the body's shape, "plate" or "frame" ("given": not said; treated as a plate),
+    from which ``plate``/``frame`` compute the inertia (an explicit inertia overrides it); the
+    simulator gives a plate a thin slab as contact geometry and a frame rods along its edges, and
+    the default drag follows the shape.
     """
 
     attachments: np.ndarray
@@ -108,6 +154,7 @@ class Payload:
     com: np.ndarray
     inertia: np.ndarray
     name: str = "payload"
+    inertia_model: str = "given"
     _normal: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -141,6 +188,8 @@ class Payload:
             fail("payload.attachments", att, "points are collinear; they must span a plane")
         if extent <= 0:
             fail("payload.attachments", att, "points coincide")
+        if self.inertia_model not in INERTIA_MODELS:
+            fail("payload.inertia_model", self.inertia_model, "must be plate or frame")
         _, normal, flatness = attachment_plane(att)
         if att.shape[0] >= 3 and flatness <= 1e-9:
             self._check_com_inside(att, com, normal)
@@ -195,9 +244,35 @@ class Payload:
         com defaults to the plate's area centroid; the inertia is always the uniform plate's about
         the given com (parallel-axis shift when com is moved).
         """
+        return cls.from_outline(attachments, mass, "plate", com, name)
+
+    @classmethod
+    def frame(
+        cls,
+        attachments: np.ndarray,
+        mass: float,
+        com: np.ndarray | None = None,
+        name: str = "frame",
+    ) -> Payload:
+        """A frame of uniform rods along the edges of the convex hull of coplanar ``attachments``
+        (the paper's payload); com and inertia as for ``plate``."""
+        return cls.from_outline(attachments, mass, "frame", com, name)
+
+    @classmethod
+    def from_outline(
+        cls,
+        attachments: np.ndarray,
+        mass: float,
+        model: str,
+        com: np.ndarray | None = None,
+        name: str = "payload",
+    ) -> Payload:
+        """A plate or frame (``model``) on the outline of coplanar ``attachments`` (n >= 3, m)."""
+        if model not in ("plate", "frame"):
+            fail("payload.inertia_model", model, "must be plate or frame")
         att = require_finite("payload.attachments", attachments)
         if att.ndim != 2 or att.shape[1] != 3 or att.shape[0] < 3:
-            fail("payload.attachments", att, "a plate needs at least 3 [x, y, z] points")
+            fail("payload.attachments", att, f"a {model} needs at least 3 [x, y, z] points")
         mass_f = float(require_finite("payload.mass", mass))
         if mass_f <= 0:
             fail("payload.mass", mass_f, "must be positive (kg)")
@@ -209,16 +284,17 @@ class Payload:
             fail(
                 "payload.attachments",
                 att,
-                "points are not coplanar, so they cannot outline a plate",
+                f"points are not coplanar, so they cannot outline a {model}",
             )
-        c0, inertia0 = plate_mass_properties(att, mass_f)
+        props = plate_mass_properties if model == "plate" else frame_mass_properties
+        c0, inertia0 = props(att, mass_f)
         if com is None:
-            return cls(att, mass_f, c0, inertia0, name)
+            return cls(att, mass_f, c0, inertia0, name, model)
         c = require_finite("payload.com", com)
         d = c - c0
-        # Parallel-axis theorem: inertia about the moved point (the plate itself is unchanged).
+        # Parallel-axis theorem: inertia about the moved point (the body itself is unchanged).
         inertia = inertia0 + mass_f * (d @ d * np.eye(3) - np.outer(d, d))
-        return cls(att, mass_f, c, inertia, name)
+        return cls(att, mass_f, c, inertia, name, model)
 
 
 #: Attachment points of the paper's payload (Sect. IV-C, Fig. 5), paper frame B, m.
@@ -226,9 +302,13 @@ PAPER_ATTACHMENTS = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.5, 0.87, 0.0))
 PAPER_MASS = 0.25
 
 
-def paper_payload() -> Payload:
-    """The paper's triangular payload: m = 0.25 kg, P = (0,0,0), (1,0,0), (0.5,0.87,0) m, uniform plate."""
-    return Payload.plate(np.array(PAPER_ATTACHMENTS), PAPER_MASS, name="paper-triangle")
+def paper_payload(inertia_model: str = "plate") -> Payload:
+    """The paper's triangular payload: m = 0.25 kg, P = (0,0,0), (1,0,0), (0.5,0.87,0) m, as a
+    uniform plate (default, the statics' reference numbers) or as the paper's "rigid frame"
+    (``inertia_model="frame"``: uniform rods along the three edges; the simulated experiments)."""
+    return Payload.from_outline(
+        np.array(PAPER_ATTACHMENTS), PAPER_MASS, inertia_model, name="paper-triangle"
+    )
 
 
 def regular_polygon_payload(n: int, circumradius: float, mass: float) -> Payload:

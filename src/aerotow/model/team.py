@@ -7,10 +7,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import fail, require_finite
+from aerotow.model.drag import Drag, payload_drag
 from aerotow.model.payload import Payload, paper_payload
 
 #: Standard gravity used unless a team says otherwise, m/s^2 (along -z of the world).
 GRAVITY = 9.81
+
+#: Axial stiffness EA of a cable, N (stiffness EA / l per cable): a braided polyester line of about
+#: 1 mm (effective modulus of the braid 2-3 GPa over about 0.7 mm^2 of fibre; 1.5% stretch at
+#: 30 N). Dyneema of the same size is about ten times stiffer, nylon monofilament softer.
+CABLE_AXIAL_STIFFNESS = 2000.0
+#: Damping ratio of a cable's axial vibration (the robot-payload spring): synthetic lines have loss
+#: factors of about 0.1-0.3 at these frequencies (10-20 Hz), i.e. damping ratios of 0.05-0.15.
+CABLE_DAMPING_RATIO = 0.1
 
 
 @dataclass(frozen=True)
@@ -36,12 +45,18 @@ class Team:
     """A payload, one cable per attachment point, and one robot per cable.
 
     cable_lengths: (n,) m, cable i joins robot i to attachment point P_i. gravity: m/s^2.
+    cable_stiffness: axial stiffness EA of every cable, N (each cable is a spring of EA / l_i N/m
+    while taut). cable_damping_ratio: damping ratio of that spring with the masses it joins.
+    payload_drag: the payload's drag (default: from its shape, ``aerotow.model.drag``).
     """
 
     payload: Payload
     cable_lengths: np.ndarray
     robots: tuple[Robot, ...]
     gravity: float = GRAVITY
+    cable_stiffness: float = CABLE_AXIAL_STIFFNESS
+    cable_damping_ratio: float = CABLE_DAMPING_RATIO
+    payload_drag: Drag | None = None
 
     def __post_init__(self) -> None:
         n = self.payload.n
@@ -60,6 +75,16 @@ class Team:
         g = float(require_finite("gravity", self.gravity))
         if g <= 0:
             fail("gravity", g, "must be positive (m/s^2, acting along -z)")
+        ea = float(require_finite("cables.axial_stiffness", self.cable_stiffness))
+        if ea <= 0:
+            fail("cables.axial_stiffness", ea, "must be positive (N, EA)")
+        zeta = float(require_finite("cables.damping_ratio", self.cable_damping_ratio))
+        if not 0 < zeta <= 2:
+            fail("cables.damping_ratio", zeta, "must be in (0, 2]")
+        object.__setattr__(self, "cable_stiffness", ea)
+        object.__setattr__(self, "cable_damping_ratio", zeta)
+        if self.payload_drag is None:
+            object.__setattr__(self, "payload_drag", payload_drag(self.payload))
         object.__setattr__(self, "cable_lengths", lengths)
         object.__setattr__(self, "robots", robots)
         object.__setattr__(self, "gravity", g)
@@ -80,7 +105,8 @@ class Team:
         return np.array([r.radius for r in self.robots])
 
 
-def paper_team() -> Team:
-    """The paper's system: triangular 0.25 kg payload, 1 m cables, Hummingbird-like robots (R = 0.3 m)."""
-    payload = paper_payload()
+def paper_team(inertia_model: str = "plate") -> Team:
+    """The paper's system: triangular 0.25 kg payload, 1 m cables, Hummingbird-like robots (R = 0.3 m).
+    inertia_model: "plate" (default) or "frame" (the paper's rigid frame; see ``paper_payload``)."""
+    payload = paper_payload(inertia_model)
     return Team(payload, np.ones(payload.n), (Robot(mass=0.5, radius=0.3),))

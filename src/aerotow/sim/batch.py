@@ -110,7 +110,7 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     cstate = ControllerState(np.tile(cstate.integral, (n_env, 1)))
     # the motion-capture estimate of every robot of every environment, filtered as in ``run``
     meas, est_vel, yaw = targets.copy(), np.zeros_like(targets), np.zeros(n_env * n)
-    a, c_v = velocity_filter(k_mocap * dt)
+    a, c_v = velocity_filter(k_mocap * dt, sc.rates.velocity_filter_s)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     ticks = round(duration / (k_mocap * dt))
     qpos_cols = q0 + ix.robot_qpos

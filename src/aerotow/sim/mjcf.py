@@ -15,25 +15,40 @@ which for roll and pitch are the body axes up to the small-angle difference betw
 and body rates, the same approximation the paper's model makes.
 
 Cables: ``limited`` spatial tendons from a site at the robot's centre of mass to the attachment
-site, range [0, l_i], no tendon damping (it would act while slack), with a stiff constraint
-(solref 0.005 s). The slack-to-taut snap is an impulse whose peak depends on that softness. Each
-cable has a ``tendonlimitfrc`` sensor: its tension is one read of ``sensordata``.
+site, range [0, l_i], no tendon damping (it would act while slack). The limit is a spring-damper
+of the team's physical axial stiffness EA / l_i (N/m) and damping ratio: MuJoCo's direct form
+solref = (-K / m_eff, -2 zeta sqrt(K / m_eff)) with MuJoCo's smallest constant impedance (solimp
+0.0001 0.0001): a soft constraint accelerates as (1 - d) a0 + d a_ref, so with d -> 0 the
+unconstrained acceleration a0 passes whole and the limit adds exactly -K/m_eff r - 2 zeta w r',
+a spring (with d near 1 the static stretch would be 1 - d times too small and the cable would
+chatter slack at the smallest jolt). m_eff is the effective mass of the cable's two ends along it
+(robot and payload, with the payload's rotation) at the design configuration; a test measures the
+static stretch T l / EA and the axial vibration's frequency and damping. Each cable has a
+``tendonlimitfrc`` sensor: its tension is one read of ``sensordata``.
 
-Contact: only with the ground (the payload's contact spheres and the robots' frames), as explicit
-contact pairs, so MuJoCo runs no broad phase; robots do not collide with each other or with the
-payload (collision avoidance keeps them apart; runs report the minimum separation). Constraint
-island discovery is disabled: a team is one island. Both are about 10% of a step and change
-nothing in the dynamics.
+Contact, as explicit contact pairs (no broad phase): robot frames and payload feet with the ground,
+robots with each other (rotor disks: cylinders of the vehicle radius, 3 cm thick) and robots with
+the payload (a frame's rods: capsules of 2 cm diameter along the outline's edges; a plate: a 1 cm
+slab over the outline). Friction and restitution per kind of pair are in ``CONTACTS``: MuJoCo's
+soft contact is a spring-damper (solref timeconst, dampratio) whose damping ratio zeta gives the
+coefficient of restitution e = exp(-pi zeta / sqrt(1 - zeta^2)); a test drops bodies and measures
+e and the sliding friction. Constraint island discovery is disabled: a team is one island.
+
+Drag (``aerotow.model.drag``): linear parts as joint damping (robot slide and hinge joints, the
+payload's free joint per dof), integrated implicitly; quadratic parts by ``apply_quadratic_drag``
+through ``xfrc_applied``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
+from aerotow.model.payload import attachment_plane
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.vehicle.params import QuadrotorParams
@@ -41,17 +56,101 @@ from aerotow.vehicle.params import QuadrotorParams
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    """timestep: s. integrator: MuJoCo name. cable_solref, cable_solimp: tendon-limit softness."""
+    """timestep: s. integrator: MuJoCo name. cable_solref, cable_solimp: tendon-limit softness
+    (None: from the team's cable stiffness and damping ratio). drag: the team's and the vehicle's
+    drag (off: none). contact: robot-robot and robot-payload contact (the ground always)."""
 
     timestep: float = 1e-3
     integrator: str = "implicitfast"
-    cable_solref: tuple[float, float] = (0.005, 1.0)
-    cable_solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    cable_solref: tuple[float, float] | None = None
+    cable_solimp: tuple[float, float, float] = (0.0001, 0.0001, 0.001)
     ground: bool = True
+    drag: bool = True
+    contact: bool = True
+
+
+@dataclass(frozen=True)
+class ContactKind:
+    """friction: sliding coefficient; restitution: coefficient of restitution e (normal impact);
+    timeconst: s, of MuJoCo's contact spring (>= 2 timesteps)."""
+
+    friction: float
+    restitution: float
+    timeconst: float = 0.005
+
+    @property
+    def dampratio(self) -> float:
+        """zeta with exp(-pi zeta / sqrt(1 - zeta^2)) = e."""
+        lg = np.log(max(self.restitution, 1e-9))
+        return float(-lg / np.sqrt(np.pi**2 + lg * lg))
+
+
+#: Friction and restitution per kind of contact pair. Floor: a hard floor (concrete, wood) under
+#: plastic landing gear or an aluminium/carbon payload: sliding friction 0.5, little bounce
+#: (e = 0.2). Robot on payload: plastic on aluminium/carbon, 0.4, e = 0.3. Robot on robot: rotor
+#: guards and frames, 0.3, e = 0.3. These are typical handbook ranges (dry plastic-metal 0.3-0.5;
+#: restitution of light frames on hard surfaces at 1-4 m/s 0.1-0.4), not measurements of the
+#: paper's hardware.
+CONTACTS = {
+    "floor": ContactKind(0.5, 0.2),
+    "robot_payload": ContactKind(0.4, 0.3),
+    "robot_robot": ContactKind(0.3, 0.3),
+}
+#: Payload contact geometry: frame rod diameter and plate thickness, m.
+ROD_RADIUS, SLAB_HALF_THICKNESS = 0.01, 0.005
+#: Robot contact geometry for robots and payload: the rotor disk, a cylinder of the vehicle's
+#: radius and this half-thickness, m.
+ROTOR_DISK_HALF_THICKNESS = 0.015
+
+
+def _pair(g1: str, g2: str, kind: str) -> str:
+    c = CONTACTS[kind]
+    return (
+        f'    <pair geom1="{g1}" geom2="{g2}" condim="3" friction="{c.friction:g} {c.friction:g} '
+        f'0.005 0.0001 0.0001" solref="{c.timeconst:g} {c.dampratio:.6g}"/>'
+    )
+
+
+def cable_effective_masses(
+    team: Team, vehicle: QuadrotorParams, robots: np.ndarray, pose: Pose, robots_fixed: bool
+) -> np.ndarray:
+    """(n,) kg: the effective mass of each cable's ends along it, 1 / m_eff = 1 / m_robot +
+    1 / m_payload + (b x u)^T I_world^-1 (b x u), b the attachment arm, u the cable direction
+    (toward the robot), at ``pose`` with robots at ``robots`` (n, 3) m."""
+    p = team.payload
+    b = (p.attachments - p.com) @ pose.rotation.T
+    u = robots - (pose.position + b)
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+    inv_i = np.linalg.inv(pose.rotation @ p.inertia @ pose.rotation.T)
+    bu = np.cross(b, u)
+    inv = 1.0 / p.mass + np.einsum("ij,jk,ik->i", bu, inv_i, bu)
+    if not robots_fixed:
+        inv = inv + 1.0 / vehicle.mass
+    return 1.0 / inv
+
+
+def cable_solref(
+    team: Team, vehicle: QuadrotorParams, robots: np.ndarray, pose: Pose, robots_fixed: bool
+) -> np.ndarray:
+    """(n, 2) MuJoCo's direct solref (-stiffness, -damping) per cable, from the team's EA / l_i and
+    damping ratio and the effective masses (``cable_effective_masses``)."""
+    m_eff = cable_effective_masses(team, vehicle, robots, pose, robots_fixed)
+    w2 = team.cable_stiffness / team.cable_lengths / m_eff
+    return np.stack([-w2, -2.0 * team.cable_damping_ratio * np.sqrt(w2)], axis=1)
 
 
 def _f(v) -> str:
     return " ".join(f"{x:.12g}" for x in np.atleast_1d(v))
+
+
+def _hull_indices(p) -> list[int]:
+    """Indices of the attachment points on the outline's convex hull, in order around it."""
+    centroid, normal, _ = attachment_plane(p.attachments)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(normal, helper)
+    u /= np.linalg.norm(u)
+    uv = (p.attachments - centroid) @ np.stack([u, np.cross(normal, u)]).T
+    return [int(k) for k in ConvexHull(uv).vertices]
 
 
 def build_mjcf(
@@ -77,8 +176,18 @@ def build_mjcf(
         f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50">',
         '    <flag island="disable"/>',
         "  </option>",
-        "  <worldbody>",
     ]
+    frame = p.inertia_model == "frame"
+    contact = physics.contact and not robots_fixed and p.n >= 3
+    ring_idx = _hull_indices(p) if contact else []
+    if contact and not frame:
+        # the plate: a slab over the outline, as a convex mesh (body frame, about the com)
+        ring = p.attachments[ring_idx] - p.com
+        nrm = p.normal * SLAB_HALF_THICKNESS
+        verts = np.concatenate([ring + nrm, ring - nrm])
+        out += ["  <asset>", f'    <mesh name="payload_slab" vertex="{_f(verts.ravel())}"/>']
+        out.append("  </asset>")
+    out.append("  <worldbody>")
     if physics.ground:
         out.append(
             '    <geom name="ground" type="plane" size="50 50 0.1" contype="0" conaffinity="0"/>'
@@ -100,20 +209,42 @@ def build_mjcf(
             f'      <geom name="payload_foot{i}" type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" '
             'contype="0" conaffinity="0"/>'
         )
+    if contact and frame:
+        for k, (i0, i1) in enumerate(zip(ring_idx, np.roll(ring_idx, -1), strict=True)):
+            out.append(
+                f'      <geom name="payload_rod{k}" type="capsule" size="{ROD_RADIUS:g}" '
+                f'fromto="{_f(a[i0])} {_f(a[i1])}" mass="0" contype="0" conaffinity="0"/>'
+            )
+    elif contact:
+        out.append(
+            '      <geom name="payload_slab" type="mesh" mesh="payload_slab" mass="0" '
+            'contype="0" conaffinity="0"/>'
+        )
     out.append("    </body>")
+    dl = np.array(vehicle.drag_linear) if physics.drag else np.zeros(3)
+    dr = np.array(vehicle.drag_rotational) if physics.drag else np.zeros(3)
     for i in range(team.n):
         if robots_fixed:
             out.append(f'    <body name="robot{i}" mocap="true" pos="{_f(robots[i])}">')
         else:
             out.append(f'    <body name="robot{i}" pos="0 0 0">')
             # slide joints measured from the world origin: qpos holds the robot's position
-            for ax, name in (("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z")):
-                out.append(f'      <joint name="r{i}_{name}" type="slide" axis="{ax}"/>')
+            # linear drag as joint damping: world axes for the slides, hinge axes for rotation
+            for k, (ax, name) in enumerate((("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z"))):
+                out.append(
+                    f'      <joint name="r{i}_{name}" type="slide" axis="{ax}" '
+                    f'damping="{dl[k]:.12g}"/>'
+                )
             out.append(
-                f'      <joint name="r{i}_yaw" type="hinge" axis="0 0 1" damping="{vehicle.kv_att[2]:.12g}"/>'
+                f'      <joint name="r{i}_yaw" type="hinge" axis="0 0 1" '
+                f'damping="{vehicle.kv_att[2] + dr[2]:.12g}"/>'
             )
-            out.append(f'      <joint name="r{i}_pitch" type="hinge" axis="0 1 0"/>')
-            out.append(f'      <joint name="r{i}_roll" type="hinge" axis="1 0 0"/>')
+            out.append(
+                f'      <joint name="r{i}_pitch" type="hinge" axis="0 1 0" damping="{dr[1]:.12g}"/>'
+            )
+            out.append(
+                f'      <joint name="r{i}_roll" type="hinge" axis="1 0 0" damping="{dr[0]:.12g}"/>'
+            )
             out.append(
                 f'      <inertial pos="0 0 0" mass="{vehicle.mass:.12g}" diaginertia="{_f(vehicle.inertia)}"/>'
             )
@@ -121,23 +252,41 @@ def build_mjcf(
                 f'      <geom name="robot{i}_frame" type="box" size="0.17 0.17 0.03" mass="0" '
                 'contype="0" conaffinity="0"/>'
             )
+            if contact:
+                out.append(
+                    f'      <geom name="robot{i}_disk" type="cylinder" '
+                    f'size="{vehicle.radius:.12g} {ROTOR_DISK_HALF_THICKNESS:g}" mass="0" '
+                    'contype="0" conaffinity="0"/>'
+                )
             out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
         out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
         out.append("    </body>")
     out.append("  </worldbody>")
+    pairs = []
     if physics.ground:
-        out.append("  <contact>")
         for i in range(team.n):
-            out.append(f'    <pair geom1="ground" geom2="payload_foot{i}"/>')
+            pairs.append(_pair("ground", f"payload_foot{i}", "floor"))
             if not robots_fixed:
-                out.append(f'    <pair geom1="ground" geom2="robot{i}_frame"/>')
-        out.append("  </contact>")
+                pairs.append(_pair("ground", f"robot{i}_frame", "floor"))
+    if contact:
+        body = [f"payload_rod{k}" for k in range(len(ring_idx))] if frame else ["payload_slab"]
+        for i in range(team.n):
+            for j in range(i + 1, team.n):
+                pairs.append(_pair(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
+            for g in body:
+                pairs.append(_pair(f"robot{i}_disk", g, "robot_payload"))
+    if pairs:
+        out += ["  <contact>", *pairs, "  </contact>"]
     out.append("  <tendon>")
-    sr, si = _f(physics.cable_solref), _f(physics.cable_solimp)
+    if physics.cable_solref is None:
+        refs = cable_solref(team, vehicle, robots, pose, robots_fixed)
+    else:
+        refs = np.tile(physics.cable_solref, (team.n, 1))
+    si = _f(physics.cable_solimp)
     for i in range(team.n):
         out.append(
             f'    <spatial name="cable{i}" limited="true" range="0 {team.cable_lengths[i]:.12g}" '
-            f'solreflimit="{sr}" solimplimit="{si}" width="0.003">'
+            f'solreflimit="{_f(refs[i])}" solimplimit="{si}" width="0.003">'
         )
         out.append(f'      <site site="cab{i}"/><site site="att{i}"/>')
         out.append("    </spatial>")
@@ -189,6 +338,18 @@ class ModelIndex:
     tendon: np.ndarray
     fixed: bool
     tension_sensor: np.ndarray  # (n,) addresses in sensordata of the cable tensions
+    # quadratic drag (zeros: none): robots (3,) world axes; payload (3,) body axes, translation
+    # and rotation
+    robot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    payload_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    payload_rot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # geom id -> contact kind (0 none, 1 robot-floor, 2 payload-floor, 3 robot-payload,
+    # 4 robot-robot), for counting contacts
+    contact_kind: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    @property
+    def has_quadratic_drag(self) -> bool:
+        return bool(self.robot_drag.any() or self.payload_drag.any() or self.payload_rot_drag.any())
 
 
 def build_model(
@@ -213,6 +374,25 @@ def build_model(
         rq = np.array([[model.joint(f"r{i}_{k}").qposadr[0] for k in names] for i in range(n)])
         rv = np.array([[model.joint(f"r{i}_{k}").dofadr[0] for k in names] for i in range(n)])
         mocap = np.zeros(0, dtype=int)
+    drag = team.payload_drag if physics.drag else None
+    if drag is not None:
+        # the payload's linear drag: damping per dof of its free joint (world translation, body
+        # rotation)
+        v0 = int(jp.dofadr[0])
+        model.dof_damping[v0 : v0 + 3] = drag.linear
+        model.dof_damping[v0 + 3 : v0 + 6] = drag.rotational
+    kind = np.zeros(model.ngeom, dtype=int)
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        if name.startswith("robot") and name.endswith("_frame"):
+            kind[g] = 1
+        elif name.startswith("payload_foot"):
+            kind[g] = 2
+        elif name.startswith("payload_"):
+            kind[g] = 3
+        elif name.endswith("_disk"):
+            kind[g] = 4
+    zero = np.zeros(3)
     return model, ModelIndex(
         int(jp.qposadr[0]),
         int(jp.dofadr[0]),
@@ -224,7 +404,44 @@ def build_model(
         np.array([model.tendon(f"cable{i}").id for i in range(n)]),
         robots_fixed,
         np.array([model.sensor(f"tension{i}").adr[0] for i in range(n)]),
+        np.array(vehicle.drag_quadratic) if physics.drag and not robots_fixed else zero,
+        np.array(drag.quadratic) if drag is not None else zero,
+        np.array(drag.rotational_quadratic) if drag is not None else zero,
+        kind,
     )
+
+
+def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
+    """Add the quadratic drag at the current velocities to ``d.xfrc_applied`` (world force and
+    torque at each body's centre of mass): robots -c |v_k| v_k per world axis, the payload the
+    same in its body axes for translation and rotation (its free joint's angular velocity is in
+    body axes)."""
+    p0 = index.payload_qvel
+    R = d.xmat[index.payload_body].reshape(3, 3)
+    v_b = R.T @ d.qvel[p0 : p0 + 3]
+    w_b = d.qvel[p0 + 3 : p0 + 6]
+    d.xfrc_applied[index.payload_body, :3] -= R @ (index.payload_drag * np.abs(v_b) * v_b)
+    d.xfrc_applied[index.payload_body, 3:] -= R @ (index.payload_rot_drag * np.abs(w_b) * w_b)
+    if not index.fixed and index.robot_drag.any():
+        v = d.qvel[index.robot_qvel[:, :3]]
+        d.xfrc_applied[index.robot_body, :3] -= index.robot_drag * np.abs(v) * v
+
+
+def contact_kinds(model: mujoco.MjModel, d: mujoco.MjData, index: ModelIndex) -> np.ndarray:
+    """(4,) bool: robot-floor, payload-floor, robot-payload, robot-robot contact at this step."""
+    out = np.zeros(4, dtype=bool)
+    for c in range(d.ncon):
+        k1 = index.contact_kind[d.contact.geom1[c]]
+        k2 = index.contact_kind[d.contact.geom2[c]]
+        if d.contact.dist[c] > 0:
+            continue
+        if k1 == 4 and k2 == 4:
+            out[3] = True
+        elif k1 == 4 or k2 == 4:
+            out[2] = True
+        elif max(k1, k2) in (1, 2):  # with the ground (kind 0)
+            out[max(k1, k2) - 1] = True
+    return out
 
 
 def cable_tensions(data: mujoco.MjData, index: ModelIndex) -> np.ndarray:

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from aerotow.sim.log import ParquetLog
-from aerotow.sim.mjcf import ModelIndex
+from aerotow.sim.mjcf import ModelIndex, contact_kinds
 from aerotow.sim.schedule import Schedule
 
 
@@ -91,6 +91,12 @@ class Recorder:
         self._iu = np.triu_indices(n, 1)
         self._series: list[np.ndarray] = []  # (k, 2): t, payload position error (m)
         self._poses: list[np.ndarray] = []  # robots held: (k, 8) t, payload x y z qw qx qy qz
+        # contacts per kind (robot-floor, payload-floor, robot-payload, robot-robot): samples in
+        # contact, onsets, first onset time
+        self._in_contact = np.zeros(4, dtype=bool)
+        self.contact_samples = np.zeros(4, dtype=int)
+        self.contact_onsets = np.zeros(4, dtype=int)
+        self.contact_first = [None] * 4
 
     def record(self, t: float, d: mujoco.MjData) -> None:
         """Capture a sample at simulated time t (s; the step count times the timestep, exact
@@ -99,6 +105,13 @@ class Recorder:
         mujoco.mj_getState(self.m, d, row, self._spec)
         row[0] = t
         self.sens[self.j] = d.sensordata
+        now = contact_kinds(self.m, d, self.ix) if d.ncon else np.zeros(4, dtype=bool)
+        for k in np.flatnonzero(now & ~self._in_contact):
+            self.contact_onsets[k] += 1
+            if self.contact_first[k] is None:
+                self.contact_first[k] = t
+        self.contact_samples += now
+        self._in_contact = now
         self.j += 1
         if self.j == self.chunk:
             self.flush()
@@ -189,6 +202,16 @@ class Recorder:
             "snaps": self.snaps,
             "log_rows": self.rows,
             "holds": self.holds(),
+            "contacts": {
+                kind: {
+                    "onsets": int(self.contact_onsets[k]),
+                    "samples": int(self.contact_samples[k]),
+                    "first_s": self.contact_first[k],
+                }
+                for k, kind in enumerate(
+                    ("robot_floor", "payload_floor", "robot_payload", "robot_robot")
+                )
+            },
         }
 
     def error_series(self) -> np.ndarray:

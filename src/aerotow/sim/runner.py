@@ -27,9 +27,16 @@ from aerotow.errors import AerotowError
 from aerotow.io import atomic_write
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
-from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
+from aerotow.sim._contact_kernel import pair_contact_possible
+from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.log import ParquetLog
-from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
+from aerotow.sim.mjcf import (
+    ModelIndex,
+    PhysicsConfig,
+    apply_quadratic_drag,
+    build_model,
+    set_robot_state,
+)
 from aerotow.sim.modes import free_oscillation_report
 from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
@@ -144,23 +151,26 @@ def _schedule(
     segs: list[Segment] = []
     t = 0.0
     if sc.start == "ground":
-        # Take-off in two moves: up to just below the height where each cable becomes taut (cables
-        # slack, brisk), then a slow rest-to-rest rise during which the cables take the load
-        # gradually (peak speed 0.25 m/s) and the feedforward fades in: no jerk at pick-up.
-        att = _ground_attachments(team, pose)
-        horiz = np.linalg.norm(targets[:, :2] - att[:, :2], axis=1)
-        z_taut = att[:, 2] + np.sqrt(np.maximum(team.cable_lengths**2 - horiz**2, 0.0))
-        pre = targets.copy()
-        pre[:, 2] = np.maximum(z_taut - 0.015, initial[:, 2])
-        t1 = max(2.0, 1.875 * float(np.abs(pre - initial).max()) / 0.6)
+        # Pick-up (the cables are springs of EA / l, stiff against the robots' position loops, so
+        # once taut a cable's tension follows the force the robot pushes with, not its position):
+        # (A) rise briskly, cables slack, to 1 cm below the height where each cable is taut;
+        # (B) rise slowly (6 s) to 2 cm above it: the cable goes taut at about 5 mm/s and then
+        # holds the robot below its reference at a small tension (m kp times the offset);
+        # (C) hold while the feedforward takes the load (the payload leaves the ground when it
+        # carries the weight); (D) rise to the target (peak 0.35 m/s).
         ground = start_pose  # the payload at rest on the ground
-        segs.append(Segment(0.0, t1, initial, pre, 0.0 * ff, 0.0 * ff, ground, -1))
-        t2 = t1 + max(4.0, 1.875 * float(np.abs(targets - pre).max()) / 0.25)
-        # the payload leaves the ground after the first few centimetres: carry its weight by then
-        segs.append(
-            Segment(t1, t2, pre, targets, 0.0 * ff, ff, pose, -1, ff_span=0.1, pose_from=ground)
-        )
-        t = t2
+        q_taut = _taut_positions(team, pose, targets)
+        below, above = q_taut - [0.0, 0.0, 0.01], q_taut + [0.0, 0.0, _PRETENSION_M]
+        below[:, 2] = np.maximum(below[:, 2], initial[:, 2])
+        t1 = max(2.0, 1.875 * float(np.abs(below - initial).max()) / 0.6)
+        segs.append(Segment(0.0, t1, initial, below, 0.0 * ff, 0.0 * ff, ground, -1))
+        t2 = t1 + 6.0
+        segs.append(Segment(t1, t2, below, above, 0.0 * ff, 0.0 * ff, ground, -1))
+        t3 = t2 + 3.0
+        segs.append(Segment(t2, t3, above, above, 0.0 * ff, ff, ground, -1))
+        t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - above).max()) / 0.35)
+        segs.append(Segment(t3, t4, above, targets, ff, ff, pose, -1, pose_from=ground))
+        t = t4
     segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
     t = segs[-1].t1
     q_prev, ff_prev, p_prev = targets, ff, pose
@@ -178,32 +188,53 @@ def _schedule(
     return Schedule(tuple(segs))
 
 
+def _taut_positions(team: Team, pose: Pose, q: np.ndarray) -> np.ndarray:
+    """(n, 3) m: robots at the horizontal positions of ``q`` at the height where each cable is just
+    taut over the payload resting on the ground under ``pose``."""
+    att = _ground_attachments(team, pose)
+    horiz = np.linalg.norm(q[:, :2] - att[:, :2], axis=1)
+    out = q.copy()
+    out[:, 2] = att[:, 2] + np.sqrt(np.maximum(team.cable_lengths**2 - horiz**2, 0.0))
+    return out
+
+
+#: m: how far above the taut height the robots' references sit while the cables are taut on the
+#: ground: the loop then pulls with m kp times this (0.04 N) before the feedforward takes over.
+_PRETENSION_M = 0.02
+
+
 def _landing(
     team: Team, believed: Team, pose: Pose, q: np.ndarray, ff: np.ndarray, t: float, rest_s: float
 ) -> list[Segment]:
-    """Set the payload down and land: lower the configuration (level, same yaw, same cables) until
-    the payload is 1 cm above the ground, lower the robots 10 cm more while the feedforward fades
-    (the payload settles, the cables go slack), descend to the ground, cut the motors."""
+    """Set the payload down and land, the pick-up in reverse: lower the configuration (level,
+    same yaw, same cables) until the payload hangs 5 cm above the ground (robots 5 cm above the
+    taut height over the grounded payload); fade the feedforward: the team sinks onto the ground
+    and the cables stay taut at the small tension of the reference offset; lower the references
+    briskly 7 cm: each cable goes slack once and stays slack; descend; cut the motors."""
     ground = _ground_pose(team, pose)
-    above = Pose(ground.position + [0.0, 0.0, 0.01], ground.rotation)
     # keep each cable's offset from its attachment point, over the lowered, level payload
     offsets = q - pose.to_world(team.payload.attachments, team.payload.com)
-    q_above = above.to_world(team.payload.attachments, team.payload.com) + offsets
+    q_ground = ground.to_world(team.payload.attachments, team.payload.com) + offsets
+    q_taut = _taut_positions(team, ground, q_ground)
+    q_above = q_taut + [0.0, 0.0, _PRETENSION_M]
+    above = Pose(ground.position + [0.0, 0.0, _PRETENSION_M], ground.rotation)
     ff_above = _feedforward(believed, above, q_above, "land")
     segs = []
     t1 = t + max(4.0, 1.875 * float(np.abs(q_above - q).max()) / 0.3)
     segs.append(Segment(t, t1, q, q_above, ff, ff_above, above, -1, pose_from=pose))
-    q_slack = q_above - [0.0, 0.0, 0.1]
     t2 = t1 + 3.0
-    segs.append(Segment(t1, t2, q_above, q_slack, ff_above, 0.0 * ff, ground, -1, pose_from=above))
+    segs.append(Segment(t1, t2, q_above, q_above, ff_above, 0.0 * ff, ground, -1, pose_from=above))
+    q_slack = q_taut - [0.0, 0.0, 0.02]
+    t3 = t2 + 1.5
+    segs.append(Segment(t2, t3, q_above, q_slack, 0.0 * ff, 0.0 * ff, ground, -1))
     q_land = q_slack.copy()
     q_land[:, 2] = 0.03
-    t3 = t2 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
-    segs.append(Segment(t2, t3, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
+    t4 = t3 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
+    segs.append(Segment(t3, t4, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
     segs.append(
         Segment(
-            t3,
-            t3 + max(rest_s, 1.0),
+            t4,
+            t4 + max(rest_s, 1.0),
             q_land,
             q_land,
             0.0 * ff,
@@ -217,7 +248,7 @@ def _landing(
 
 
 def setup(sc: Scenario) -> Setup:
-    team = paper_team() if sc.team is None else load_team(sc.team)
+    team = paper_team(sc.paper_inertia_model) if sc.team is None else load_team(sc.team)
     vehicle = load_quadrotor(**sc.vehicle)
     pose, targets = _configuration(team, sc.configuration, "configuration")
     believed = _believed(team, sc.mismatch)
@@ -260,7 +291,12 @@ def setup(sc: Scenario) -> Setup:
         vehicle,
         targets,
         start,
-        PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
+        PhysicsConfig(
+            sc.physics.timestep,
+            sc.physics.integrator,
+            drag=sc.physics.drag,
+            contact=sc.physics.contact,
+        ),
         sc.robots_fixed,
     )
     schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
@@ -401,20 +437,22 @@ def run(
     gust = np.zeros((n, 3))
     has_faults, use_aware = bool(sc.faults), aware.enabled
     external = bool(sc.disturbances) or (flying and (any(sc.wind.force) or sc.wind.gust_std > 0))
+    external = external or ix.has_quadratic_drag
     robots_q = _robot_qpos_view(d, ix) if flying else None  # (n, 6) view: x y z yaw pitch roll
     block = k_mocap * dt
-    a, c_v = velocity_filter(block)
+    a, c_v = velocity_filter(block, sc.rates.velocity_filter_s)
 
     def apply(nu_now: np.ndarray, t_now: float) -> None:
         if flying:
             d.ctrl[:] = (_apply_faults(nu_now, sc.faults, t_now) if sc.faults else nu_now).ravel()
 
-    # ground contact: MuJoCo's contact work is skipped while nothing can reach the floor before
-    # the next motion-capture sample (decided there; 10 cm margin): identical results (test)
+    # contact: MuJoCo's contact work is skipped while no pair can touch before the next
+    # motion-capture sample (decided there; 10 cm margin): identical results (test)
     gate = sc.physics.skip_far_contacts and m.npair > 0
-    contact_ids = np.unique(m.pair_geom2) if gate else np.zeros(0, dtype=int)
-    contact_rb = m.geom_rbound[contact_ids]
-    contact_arm = float(np.linalg.norm(m.geom_pos[contact_ids], axis=1).max()) if gate else 0.0
+    pair_g1, pair_g2 = m.pair_geom1.copy(), m.pair_geom2.copy()
+    pair_plane = m.geom_type[pair_g1] == int(mujoco.mjtGeom.mjGEOM_PLANE)
+    contact_arm = float(np.linalg.norm(m.geom_pos[pair_g2], axis=1).max()) if gate else 0.0
+    geom_rb = m.geom_rbound.copy()
     geom_xpos, qvel = d.geom_xpos, d.qvel
     contacts_on = True
     # compiled code loads from numba's cache on first use: not inside the timing
@@ -449,8 +487,8 @@ def run(
             if external and flag & (_MOCAP | _EDGE):
                 gust = _external_forces(d, ix, sc, t, gust, gust_noise, block, flag & _MOCAP)
             if gate and flag & _MOCAP:
-                need = floor_contact_possible(
-                    geom_xpos, contact_ids, contact_rb, qvel, block, contact_arm, 0.1
+                need = pair_contact_possible(
+                    geom_xpos, pair_g1, pair_g2, geom_rb, pair_plane, qvel, block, contact_arm, 0.1
                 )
                 if need != contacts_on:
                     m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -533,7 +571,10 @@ def run(
 def _load_kernels(vehicle: QuadrotorParams) -> None:
     z = np.zeros((2, 3))
     mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
-    floor_contact_possible(z, np.zeros(1, dtype=np.int64), np.ones(1), np.zeros(3), 0.01, 1.0, 0.1)
+    ids = np.zeros(1, dtype=np.int32)
+    pair_contact_possible(
+        z, ids, ids, np.ones(2), np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1, 0.1
+    )
     repulsion(z, np.ones(2), velocities=z)
     position_control(vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), z, z, 0.05, 9.81)
 
@@ -565,6 +606,8 @@ def _external_forces(
             a = np.exp(-block / sc.wind.gust_tau)
             gust = a * gust + sc.wind.gust_std * np.sqrt(1 - a * a) * noise.next()
         d.xfrc_applied[ix.robot_body, :3] += np.asarray(sc.wind.force) + gust
+    if ix.has_quadratic_drag:
+        apply_quadratic_drag(d, ix)
     return gust
 
 

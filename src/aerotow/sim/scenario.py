@@ -33,10 +33,15 @@ class Configuration(_RobotSource):
 
 
 class Rates(Strict):
+    """velocity_filter_s: time constant of the first-order filter on the finite differences of
+    motion capture that gives the robots' (and the payload's) velocity estimate, s (80 ms: with
+    1 mm noise at 100 Hz raw differences scatter by 0.1 m/s; shorter is noisier but lags less)."""
+
     mocap_hz: float = Field(100.0, gt=0)
     command_hz: float = Field(20.0, gt=0)
     latency_s: float = Field(0.0, ge=0)
     log_hz: float = Field(100.0, gt=0)
+    velocity_filter_s: float = Field(0.08, gt=0)
 
 
 class Noise(Strict):
@@ -110,12 +115,16 @@ class Avoidance(Strict):
 
 
 class Physics(Strict):
-    """skip_far_contacts: skip MuJoCo's ground-contact work while nothing can reach the ground
-    before the next motion-capture sample (same results, fewer operations per step)."""
+    """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
+    next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
+    the team's aerodynamic drag (false: none). contact: robots collide with each other and with
+    the payload (the ground always)."""
 
     timestep: float = Field(0.001, gt=0, le=0.01)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
     skip_far_contacts: bool = True
+    drag: bool = True
+    contact: bool = True
 
 
 class Scenario(Strict):
@@ -124,6 +133,8 @@ class Scenario(Strict):
     duration: float = Field(10.0, gt=0)
     seed: int = 0
     team: str | None = None
+    # the built-in paper team's payload (team: null): the paper's "rigid frame" or a uniform plate
+    paper_inertia_model: Literal["plate", "frame"] = "frame"
     vehicle: dict[str, float | list[float]] = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()

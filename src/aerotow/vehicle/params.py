@@ -11,13 +11,25 @@ import numpy as np
 from aerotow.errors import AerotowError, fail, require_finite
 from aerotow.io import parse_yaml
 
+_MAY_BE_ZERO = {
+    "drag_linear": "must be three non-negative numbers (N s/m)",
+    "drag_quadratic": "must be three non-negative numbers (N s^2/m^2)",
+    "drag_rotational": "must be three non-negative numbers (N m s/rad)",
+    "attitude_bandwidth": "must be a non-negative number (rad/s; 0: use kp_att, kv_att)",
+}
+
 
 @dataclass(frozen=True)
 class QuadrotorParams:
     """mass: kg. inertia: (3,) principal, kg m^2. f_max: N. alpha_max, beta_max: rad.
     gamma_inc: rad per unit nu3. kp_att, kv_att: (3,) attitude gains (N m/rad, N m s/rad).
     radius: m. motor_tau: first-order lag of the thrust behind nu4, s (0: none; a rotor-level
-    stand-in: the four motors' common spin-up time constant)."""
+    stand-in: the four motors' common spin-up time constant).
+    drag_linear: (3,) rotor drag, N s/m, world axes (linear in airspeed: blade flapping and induced
+    drag). drag_quadratic: (3,) N s^2/m^2, 0.5 rho C_d A of the airframe. drag_rotational: (3,)
+    N m s/rad about the roll, pitch and yaw hinges (added to the attitude loop's own damping).
+    attitude_bandwidth: rad/s; if > 0 the roll/pitch gains follow from it and attitude_damping
+    (kp = I w^2, kv = 2 zeta w I per axis), replacing kp_att[:2] and kv_att[:2]."""
 
     mass: float
     inertia: tuple[float, float, float]
@@ -30,6 +42,11 @@ class QuadrotorParams:
     radius: float
     payload_capacity: float = 0.2
     motor_tau: float = 0.0
+    drag_linear: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    drag_quadratic: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    drag_rotational: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    attitude_bandwidth: float = 0.0
+    attitude_damping: float = 0.8
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -37,8 +54,17 @@ class QuadrotorParams:
             if f.name == "motor_tau":
                 if v < 0:
                     fail("vehicle.motor_tau", v, "must be non-negative (s; 0: no motor lag)")
+            elif f.name in _MAY_BE_ZERO:
+                if np.shape(v) != np.shape(getattr(QuadrotorParams, f.name)) or np.any(v < 0):
+                    fail(f"vehicle.{f.name}", v, _MAY_BE_ZERO[f.name])
             elif np.any(v <= 0):
                 fail(f"vehicle.{f.name}", v, "must be positive")
+        if self.attitude_bandwidth > 0:
+            w, z, inertia = self.attitude_bandwidth, self.attitude_damping, self.inertia
+            kp = tuple(inertia[k] * w * w for k in range(2)) + (self.kp_att[2],)
+            kv = tuple(2 * z * w * inertia[k] for k in range(2)) + (self.kv_att[2],)
+            object.__setattr__(self, "kp_att", kp)
+            object.__setattr__(self, "kv_att", kv)
         if not self.alpha_max < np.pi / 2 or not self.beta_max < np.pi / 2:
             fail(
                 "vehicle.alpha_max",
