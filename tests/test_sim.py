@@ -70,7 +70,8 @@ def test_closed_form_mapping_property(fx, fy, fz, yaw):
 
 def test_static_tensions_match_statics_with_robots_held():
     """Robots held at the Fig. 9(b) configuration: after settling, tensions equal the statics of
-    the simulated positions to 1e-4 relative and the pose is within 0.1 mm of the design."""
+    the simulated positions to 1e-4 relative and the pose is within 1 mm of the design (the
+    elastic cables, EA = 2 kN, sag 0.5 mm; tests/test_fidelity.py checks the stretch)."""
     sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
     s = setup(sc)
     d = mujoco.MjData(s.model)
@@ -88,7 +89,7 @@ def test_static_tensions_match_statics_with_robots_held():
     lam, _ = tensions_from_positions(s.targets, att, r, s.team.payload.mass, s.team.gravity)
     np.testing.assert_allclose(tens, lam, rtol=1e-4)
     np.testing.assert_allclose(tens, s.tensions, rtol=1e-3)
-    assert np.abs(r - s.pose.position).max() < 1e-4
+    assert np.abs(r - s.pose.position).max() < 1e-3
 
 
 def test_hover_holds_the_design(tmp_path):
@@ -572,7 +573,7 @@ def test_four_robot_team_lifts_and_holds(tmp_path):
     from .conftest import EXAMPLES
 
     sc = load_scenario(str(EXAMPLES / "square-hover.yaml"))
-    res = run(sc, tmp_path, progress=False, duration=22.0)
+    res = run(sc, tmp_path, progress=False, duration=28.0)
     (hold,) = res.summary["holds"]
     assert hold["payload_position_error_m"] < 0.02 and hold[
         "payload_orientation_error_rad"

@@ -6,7 +6,14 @@ below the influence distance rho, robot i is pushed away from j with acceleratio
     a = k (1/c - 1/rho) / c^2  along (q_i - q_j)/d,
 
 the gradient of the classic barrier k (1/c - 1/rho)^2 / 2, which grows without bound as the spheres
-touch, so a robot that follows the field (with damping) never reaches c = 0. Compiled
+touch, so a robot that follows the field (with damping) never reaches c = 0.
+
+The barrier's default influence rho = 0.4 m is the paper's separation bound d_min = 1 m less
+2R = 0.6 m: a configuration that satisfies the bound (every clearance above d_min - 2R) feels no
+barrier, so avoidance does not shift a valid hold at rest (with 1.2 m it pushed the Fig. 9(b)
+hold, clearance 0.90 m, by about 0.1 m/s^2 and moved the disturbance experiment's settling). The
+damping of closing speed, which is zero for robots at rest, still reaches out to
+``brake_influence`` (1.2 m), so fast approaches are braked early. Compiled
 (``_kernels.repulsion_field``, a loop over pairs); tests check it against a numpy reference.
 """
 
@@ -20,27 +27,31 @@ from aerotow.control._kernels import repulsion_field
 def repulsion(
     positions: np.ndarray,
     radii: np.ndarray,
-    influence: float = 1.2,
+    influence: float = 0.4,
     gain: float = 0.3,
     velocities: np.ndarray | None = None,
     damping: float = 3.0,
     max_accel: float = 30.0,
+    brake_influence: float = 1.2,
 ) -> np.ndarray:
     """(n, 3) repulsive accelerations, m/s^2.
 
     positions: (n, 3) m; radii: (n,) m; influence: clearance rho where the field starts, m.
     velocities: (n, 3) m/s; if given, the closing speed of each pair inside the field is damped
-    (damping 1/s, scaled by how deep the pair is inside), so fast approaches are braked early.
+    (damping 1/s, scaled by how deep the pair is inside ``brake_influence``, m), so fast approaches
+    are braked early.
     """
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
-    return repulsion_field(
-        q,
-        np.ascontiguousarray(np.broadcast_to(radii, (len(q),)), dtype=float),
-        float(influence),
-        float(gain),
-        v,
-        velocities is not None,
-        float(damping),
-        float(max_accel),
-    )
+    r = np.ascontiguousarray(np.broadcast_to(radii, (len(q),)), dtype=float)
+    use_v = velocities is not None
+    if brake_influence <= influence or not use_v:
+        return repulsion_field(
+            q, r, float(influence), float(gain), v, use_v, float(damping), float(max_accel)
+        )
+    # barrier within ``influence``, damping of closing speed within ``brake_influence``
+    barrier = repulsion_field(q, r, float(influence), float(gain), v, False, 0.0, np.inf)
+    brake = repulsion_field(q, r, float(brake_influence), 0.0, v, True, float(damping), np.inf)
+    acc = barrier + brake
+    norm = np.linalg.norm(acc, axis=1, keepdims=True)
+    return acc * np.minimum(1.0, max_accel / np.maximum(norm, 1e-300))

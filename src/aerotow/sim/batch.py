@@ -33,7 +33,7 @@ from aerotow.control.avoidance import repulsion
 from aerotow.control.position import ControllerState, position_control
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
-from aerotow.sim.mjcf import set_robot_state
+from aerotow.sim.mjcf import quadratic_drag_wrench, set_robot_state
 from aerotow.sim.runner import hover_inputs, pid_gains, run, setup, velocity_filter
 from aerotow.sim.scenario import Scenario
 
@@ -114,10 +114,23 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     ticks = round(duration / (k_mocap * dt))
     qpos_cols = q0 + ix.robot_qpos
+    # quadratic drag, held over each motion-capture period as in ``run``: xfrc_applied is then
+    # part of the rollout's controls
+    drag = ix.has_quadratic_drag
+    spec = mujoco.mjtState.mjSTATE_CTRL | (mujoco.mjtState.mjSTATE_XFRC_APPLIED if drag else 0)
+    bodies = np.concatenate([[ix.payload_body], ix.robot_body])
+    (_, v1) = _offsets(m)[1]
     t0 = time.perf_counter()
     for tick in range(ticks):
-        ctrl = np.repeat(nu.reshape(n_env, 1, n * 4), k_mocap, axis=1)
-        out, _ = rollout.rollout(m, datas, states, ctrl, nstep=k_mocap, persistent_pool=True)
+        ctrl = nu.reshape(n_env, 1, n * 4)
+        if drag:
+            xfrc = np.zeros((n_env, m.nbody, 6))
+            xfrc[:, bodies] = quadratic_drag_wrench(states[:, q0 : q0 + m.nq], states[:, v0:v1], ix)
+            ctrl = np.concatenate([ctrl, xfrc.reshape(n_env, 1, -1)], axis=2)
+        ctrl = np.repeat(ctrl, k_mocap, axis=1)
+        out, _ = rollout.rollout(
+            m, datas, states, ctrl, control_spec=spec, nstep=k_mocap, persistent_pool=True
+        )
         states = out[:, -1, :]
         robot = states[:, qpos_cols].reshape(-1, 6)  # (n_env n, 6): x y z yaw pitch roll
         noise = rng.standard_normal((n_env * n, 4)) * sigma

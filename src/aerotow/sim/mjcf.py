@@ -411,20 +411,39 @@ def build_model(
     )
 
 
+def quadratic_drag_wrench(qpos: np.ndarray, qvel: np.ndarray, index: ModelIndex) -> np.ndarray:
+    """(..., 1 + n, 6) world force and torque (N, N m) of the quadratic drag on the payload (row 0)
+    and the robots (rows 1..n) at the state qpos (..., nq), qvel (..., nv): robots -c |v_k| v_k per
+    world axis; the payload the same in its body axes for translation and rotation (its free
+    joint's angular velocity is in body axes). A leading batch axis is allowed."""
+    q0, v0 = index.payload_qpos, index.payload_qvel
+    w, x, y, z = (qpos[..., q0 + 3 + k] for k in range(4))
+    R = np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+    v_b = np.einsum("...ji,...j->...i", R, qvel[..., v0 : v0 + 3])
+    w_b = qvel[..., v0 + 3 : v0 + 6]
+    n = len(index.robot_body)
+    out = np.zeros((*qpos.shape[:-1], 1 + n, 6))
+    out[..., 0, :3] = -np.einsum("...ij,...j->...i", R, index.payload_drag * np.abs(v_b) * v_b)
+    out[..., 0, 3:] = -np.einsum("...ij,...j->...i", R, index.payload_rot_drag * np.abs(w_b) * w_b)
+    if not index.fixed:
+        v = qvel[..., index.robot_qvel[:, :3]]
+        out[..., 1:, :3] = -index.robot_drag * np.abs(v) * v
+    return out
+
+
 def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
-    """Add the quadratic drag at the current velocities to ``d.xfrc_applied`` (world force and
-    torque at each body's centre of mass): robots -c |v_k| v_k per world axis, the payload the
-    same in its body axes for translation and rotation (its free joint's angular velocity is in
-    body axes)."""
-    p0 = index.payload_qvel
-    R = d.xmat[index.payload_body].reshape(3, 3)
-    v_b = R.T @ d.qvel[p0 : p0 + 3]
-    w_b = d.qvel[p0 + 3 : p0 + 6]
-    d.xfrc_applied[index.payload_body, :3] -= R @ (index.payload_drag * np.abs(v_b) * v_b)
-    d.xfrc_applied[index.payload_body, 3:] -= R @ (index.payload_rot_drag * np.abs(w_b) * w_b)
-    if not index.fixed and index.robot_drag.any():
-        v = d.qvel[index.robot_qvel[:, :3]]
-        d.xfrc_applied[index.robot_body, :3] -= index.robot_drag * np.abs(v) * v
+    """Add the quadratic drag at the current velocities (``quadratic_drag_wrench``) to
+    ``d.xfrc_applied`` (world force and torque at each body's centre of mass)."""
+    wrench = quadratic_drag_wrench(d.qpos, d.qvel, index)
+    d.xfrc_applied[index.payload_body] += wrench[0]
+    d.xfrc_applied[index.robot_body] += wrench[1:]
 
 
 def contact_kinds(model: mujoco.MjModel, d: mujoco.MjData, index: ModelIndex) -> np.ndarray:

@@ -109,8 +109,11 @@ class Step(_RobotSource):
 
 
 class Avoidance(Strict):
+    """influence_m: clearance below which the field acts (default: d_min - 2R = 1 - 0.6 m, so a
+    configuration that satisfies the paper's separation bound feels nothing at rest)."""
+
     enabled: bool = True
-    influence_m: float = Field(1.2, gt=0)
+    influence_m: float = Field(0.4, gt=0)
     gain: float = Field(0.3, ge=0)
 
 
