@@ -3,7 +3,7 @@
 # then set it down and land. Run: aerotow simulate examples/square-hover.yaml --out runs/square
 name: square-hover
 team: square.yaml
-duration: 58.0
+duration: 52.0
 start: ground
 hold_s: 10.0
 land: true

@@ -77,7 +77,14 @@ def test_static_tensions_match_statics_with_robots_held():
     d = mujoco.MjData(s.model)
     set_robot_state(d, s.index, s.targets)
     mujoco.mj_forward(s.model, d)
-    mujoco.mj_step(s.model, d, nstep=3000)
+    # the elastic cables sag 5 mm from the design pose, which sets the barely damped pendulum
+    # modes swinging: damp the payload while it settles (damping leaves the rest unchanged),
+    # then take the damping off again (this checks statics)
+    v0 = s.index.payload_qvel
+    s.model.dof_damping[v0 : v0 + 6] = 1.0
+    mujoco.mj_step(s.model, d, nstep=6000)
+    s.model.dof_damping[v0 : v0 + 6] = 0.0
+    mujoco.mj_step(s.model, d, nstep=10)
     tens = cable_tensions(d, s.index)
     # the sensors and the constraint rows are two routes to the same forces
     np.testing.assert_allclose(
@@ -88,7 +95,8 @@ def test_static_tensions_match_statics_with_robots_held():
     att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
     lam, _ = tensions_from_positions(s.targets, att, r, s.team.payload.mass, s.team.gravity)
     np.testing.assert_allclose(tens, lam, rtol=1e-4)
-    np.testing.assert_allclose(tens, s.tensions, rtol=1e-3)
+    # the 0.5 mm sag of the elastic cables moves the geometry, and the tensions by 0.2%
+    np.testing.assert_allclose(tens, s.tensions, rtol=3e-3)
     assert np.abs(r - s.pose.position).max() < 1e-3
 
 
@@ -169,10 +177,15 @@ def test_mujoco_linearisation_agrees_with_the_stability_analysis():
     """A third route to the natural frequencies: MuJoCo's own finite-difference linearisation of
     one step (mjd_transitionFD) at the rest, robots held. The three slowest oscillatory
     eigenvalues of the step map are the stability module's frequencies (the soft cable
-    constraints add faster modes)."""
+    constraints add faster modes). The analysis has rigid rods: the cables here are the stiff
+    constraint (solref 5 ms) and drag is off; tests/test_fidelity.py measures what the elastic
+    cables and drag change."""
+    from aerotow.sim.mjcf import PhysicsConfig
+
     sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
     s = setup(sc)
-    m = s.model
+    rigid = PhysicsConfig(cable_solref=(0.005, 1.0), cable_solimp=(0.95, 0.99, 0.001), drag=False)
+    m, _ = build_model(s.team, s.vehicle, s.targets, s.pose, rigid, robots_fixed=True)
     d = mujoco.MjData(m)
     set_robot_state(d, s.index, s.targets)
     for _ in range(10):  # settle onto the rest of the simulated (slightly elastic) cables

@@ -13,7 +13,7 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
                                     # default: from the shape (aerotow/model/drag.py)
     cables:
       length: 1.0                   # one value for all, or one per attachment point, m
-      axial_stiffness: 2000.0       # EA, N (spring EA / l while taut)
+      axial_stiffness: 200.0        # EA, N (spring EA / l while taut)
       damping_ratio: 0.1            # of the cable's axial vibration
     robots:
       mass: 0.5                     # kg

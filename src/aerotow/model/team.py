@@ -13,12 +13,13 @@ from aerotow.model.payload import Payload, paper_payload
 #: Standard gravity used unless a team says otherwise, m/s^2 (along -z of the world).
 GRAVITY = 9.81
 
-#: Axial stiffness EA of a cable, N (stiffness EA / l per cable): a braided polyester line of about
-#: 1 mm (effective modulus of the braid 2-3 GPa over about 0.7 mm^2 of fibre; 1.5% stretch at
-#: 30 N). Dyneema of the same size is about ten times stiffer, nylon monofilament softer.
-CABLE_AXIAL_STIFFNESS = 2000.0
-#: Damping ratio of a cable's axial vibration (the robot-payload spring): synthetic lines have loss
-#: factors of about 0.1-0.3 at these frequencies (10-20 Hz), i.e. damping ratios of 0.05-0.15.
+#: Axial stiffness EA of a cable, N (stiffness EA / l per cable): a light line of the kind used to
+#: hang a 0.25 kg payload, 0.3 mm nylon monofilament (E about 2.5 GPa over 0.07 mm^2: 180 N; it
+#: stretches 0.5% under the paper's 0.9 N hold tension). A 1 mm braided polyester line is about
+#: ten times stiffer (2 kN), Dyneema of that size about a hundred times (20-30 kN).
+CABLE_AXIAL_STIFFNESS = 200.0
+#: Damping ratio of a cable's axial vibration (the robot-payload spring): polymer lines have loss
+#: factors of about 0.1-0.3 at these frequencies (5-15 Hz), i.e. damping ratios of 0.05-0.15.
 CABLE_DAMPING_RATIO = 0.1
 
 

@@ -151,25 +151,27 @@ def _schedule(
     segs: list[Segment] = []
     t = 0.0
     if sc.start == "ground":
-        # Pick-up (the cables are springs of EA / l, stiff against the robots' position loops, so
-        # once taut a cable's tension follows the force the robot pushes with, not its position):
-        # (A) rise briskly, cables slack, to 1 cm below the height where each cable is taut;
-        # (B) rise slowly (6 s) to 2 cm above it: the cable goes taut at about 5 mm/s and then
-        # holds the robot below its reference at a small tension (m kp times the offset);
-        # (C) hold while the feedforward takes the load (the payload leaves the ground when it
-        # carries the weight); (D) rise to the target (peak 0.35 m/s).
+        # Pick-up (measured, tests/test_fidelity.py): once taut, a cable is a spring far stiffer
+        # than the robot's position loop, so its tension follows the force the robot pushes
+        # with, not its position; and a robot hovering just below the taut height jitters by
+        # about 1 mm at 1 cm/s (motion-capture noise through the loop), so a slow approach taps
+        # the cable again and again. Hence: (A) rise briskly, cables slack, to 3 cm below the
+        # taut height; (B) slowly to 3 mm below it; (C) fade the feedforward in over 0.6 s with
+        # the references held: the robots take up the last 3 mm under a force that grows past
+        # the jitter at once, each cable goes taut once, and the payload leaves the ground
+        # when the cables carry its weight; (D) rise to the target (peak 0.35 m/s).
         ground = start_pose  # the payload at rest on the ground
         q_taut = _taut_positions(team, pose, targets)
-        below, above = q_taut - [0.0, 0.0, 0.01], q_taut + [0.0, 0.0, _PRETENSION_M]
-        below[:, 2] = np.maximum(below[:, 2], initial[:, 2])
-        t1 = max(2.0, 1.875 * float(np.abs(below - initial).max()) / 0.6)
-        segs.append(Segment(0.0, t1, initial, below, 0.0 * ff, 0.0 * ff, ground, -1))
-        t2 = t1 + 6.0
-        segs.append(Segment(t1, t2, below, above, 0.0 * ff, 0.0 * ff, ground, -1))
-        t3 = t2 + 3.0
-        segs.append(Segment(t2, t3, above, above, 0.0 * ff, ff, ground, -1))
-        t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - above).max()) / 0.35)
-        segs.append(Segment(t3, t4, above, targets, ff, ff, pose, -1, pose_from=ground))
+        far, near = q_taut - [0.0, 0.0, 0.03], q_taut - [0.0, 0.0, _PICKUP_GAP_M]
+        far[:, 2] = np.maximum(far[:, 2], initial[:, 2])
+        t1 = max(2.0, 1.875 * float(np.abs(far - initial).max()) / 0.6)
+        segs.append(Segment(0.0, t1, initial, far, 0.0 * ff, 0.0 * ff, ground, -1))
+        t2 = t1 + 2.0
+        segs.append(Segment(t1, t2, far, near, 0.0 * ff, 0.0 * ff, ground, -1))
+        t3 = t2 + _LOAD_S
+        segs.append(Segment(t2, t3, near, near, 0.0 * ff, ff, ground, -1))
+        t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - near).max()) / 0.35)
+        segs.append(Segment(t3, t4, near, targets, ff, ff, pose, -1, pose_from=ground))
         t = t4
     segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
     t = segs[-1].t1
@@ -198,43 +200,49 @@ def _taut_positions(team: Team, pose: Pose, q: np.ndarray) -> np.ndarray:
     return out
 
 
-#: m: how far above the taut height the robots' references sit while the cables are taut on the
-#: ground: the loop then pulls with m kp times this (0.04 N) before the feedforward takes over.
-_PRETENSION_M = 0.02
+#: m: how far below the taut height the robots wait before the feedforward takes the load (more
+#: than their jitter, little enough that they meet the cable slowly), and s: how fast it does.
+_PICKUP_GAP_M, _LOAD_S = 0.003, 0.6
 
 
 def _landing(
     team: Team, believed: Team, pose: Pose, q: np.ndarray, ff: np.ndarray, t: float, rest_s: float
 ) -> list[Segment]:
     """Set the payload down and land, the pick-up in reverse: lower the configuration (level,
-    same yaw, same cables) until the payload hangs 5 cm above the ground (robots 5 cm above the
-    taut height over the grounded payload); fade the feedforward: the team sinks onto the ground
-    and the cables stay taut at the small tension of the reference offset; lower the references
-    briskly 7 cm: each cable goes slack once and stays slack; descend; cut the motors."""
+    same yaw, same cables) until the payload is 1 cm above the ground, then slowly until the
+    robots are at the taut height over the grounded payload (it touches down; the cables still
+    carry the feedforward) and hold 1 s while it settles; fade the feedforward out over 0.4 s with
+    the references 1 cm below the taut height (each cable goes slack once: the robots drop away
+    from it faster than they jitter); lower them 2 cm more; descend; cut the motors."""
     ground = _ground_pose(team, pose)
+    above = Pose(ground.position + [0.0, 0.0, 0.01], ground.rotation)
     # keep each cable's offset from its attachment point, over the lowered, level payload
     offsets = q - pose.to_world(team.payload.attachments, team.payload.com)
     q_ground = ground.to_world(team.payload.attachments, team.payload.com) + offsets
     q_taut = _taut_positions(team, ground, q_ground)
-    q_above = q_taut + [0.0, 0.0, _PRETENSION_M]
-    above = Pose(ground.position + [0.0, 0.0, _PRETENSION_M], ground.rotation)
+    q_above = q_taut + [0.0, 0.0, 0.01]
     ff_above = _feedforward(believed, above, q_above, "land")
     segs = []
     t1 = t + max(4.0, 1.875 * float(np.abs(q_above - q).max()) / 0.3)
     segs.append(Segment(t, t1, q, q_above, ff, ff_above, above, -1, pose_from=pose))
-    t2 = t1 + 3.0
-    segs.append(Segment(t1, t2, q_above, q_above, ff_above, 0.0 * ff, ground, -1, pose_from=above))
-    q_slack = q_taut - [0.0, 0.0, 0.02]
-    t3 = t2 + 1.5
-    segs.append(Segment(t2, t3, q_above, q_slack, 0.0 * ff, 0.0 * ff, ground, -1))
+    t2 = t1 + 2.0
+    segs.append(Segment(t1, t2, q_above, q_taut, ff_above, ff_above, ground, -1, pose_from=above))
+    t2b = t2 + 1.0  # the payload settles on the ground, the cables still carrying the load
+    segs.append(Segment(t2, t2b, q_taut, q_taut, ff_above, ff_above, ground, -1))
+    q_near = q_taut - [0.0, 0.0, 0.01]
+    t3 = t2b + 0.4
+    segs.append(Segment(t2b, t3, q_near, q_near, ff_above, 0.0 * ff, ground, -1))
+    q_slack = q_taut - [0.0, 0.0, 0.03]
+    t4 = t3 + 1.0
+    segs.append(Segment(t3, t4, q_near, q_slack, 0.0 * ff, 0.0 * ff, ground, -1))
     q_land = q_slack.copy()
     q_land[:, 2] = 0.03
-    t4 = t3 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
-    segs.append(Segment(t3, t4, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
+    t5 = t4 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
+    segs.append(Segment(t4, t5, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
     segs.append(
         Segment(
-            t4,
-            t4 + max(rest_s, 1.0),
+            t5,
+            t5 + max(rest_s, 1.0),
             q_land,
             q_land,
             0.0 * ff,

@@ -3,7 +3,7 @@ description: >
   The paper's manipulation experiment (Figs. 7-8): take off with the payload on the ground, lift it
   to a first pose, visit tilted and translated poses (each reached in 4 s and held 5 s), and return
   to the first pose, set it down and land. Every configuration has lambda < m g/2 and robots more than 1 m apart.
-duration: 82.0
+duration: 75.0
 land: true
 seed: 0
 start: ground
