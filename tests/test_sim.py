@@ -70,8 +70,8 @@ def test_closed_form_mapping_property(fx, fy, fz, yaw):
 
 def test_static_tensions_match_statics_with_robots_held():
     """Robots held at the Fig. 9(b) configuration: after settling, tensions equal the statics of
-    the simulated positions to 1e-4 relative and the pose is within 1 mm of the design (the
-    elastic cables, EA = 2 kN, sag 0.5 mm; tests/test_fidelity.py checks the stretch)."""
+    the simulated positions to 1e-4 relative; each cable is stretched by T l / EA (the elastic
+    cables, EA = 200 N, sag 5 mm)."""
     sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
     s = setup(sc)
     d = mujoco.MjData(s.model)
@@ -95,9 +95,14 @@ def test_static_tensions_match_statics_with_robots_held():
     att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
     lam, _ = tensions_from_positions(s.targets, att, r, s.team.payload.mass, s.team.gravity)
     np.testing.assert_allclose(tens, lam, rtol=1e-4)
-    # the 0.5 mm sag of the elastic cables moves the geometry, and the tensions by 0.2%
+    # the 5 mm sag of the elastic cables moves the geometry, and the tensions by 0.2%; each cable
+    # is stretched by T l / EA
     np.testing.assert_allclose(tens, s.tensions, rtol=3e-3)
-    assert np.abs(r - s.pose.position).max() < 1e-3
+    stretch = d.ten_length[s.index.tendon] - s.team.cable_lengths
+    np.testing.assert_allclose(
+        stretch, tens * s.team.cable_lengths / s.team.cable_stiffness, rtol=1e-3
+    )
+    assert np.abs(r - s.pose.position).max() < 1e-2
 
 
 def test_hover_holds_the_design(tmp_path):
