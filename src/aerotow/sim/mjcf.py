@@ -17,13 +17,15 @@ and body rates, the same approximation the paper's model makes.
 Cables: ``limited`` spatial tendons from a site at the robot's centre of mass to the attachment
 site, range [0, l_i], no tendon damping (it would act while slack). The limit is a spring-damper
 of the team's physical axial stiffness EA / l_i (N/m) and damping ratio: MuJoCo's direct form
-solref = (-K / m_eff, -2 zeta sqrt(K / m_eff)) with MuJoCo's smallest constant impedance (solimp
-0.0001 0.0001): a soft constraint accelerates as (1 - d) a0 + d a_ref, so with d -> 0 the
-unconstrained acceleration a0 passes whole and the limit adds exactly -K/m_eff r - 2 zeta w r',
-a spring (with d near 1 the static stretch would be 1 - d times too small and the cable would
-chatter slack at the smallest jolt). m_eff is the effective mass of the cable's two ends along it
-(robot and payload, with the payload's rotation) at the design configuration; a test measures the
-static stretch T l / EA and the axial vibration's frequency and damping. Each cable has a
+solref = (-stiffness, -damping) with MuJoCo's smallest constant impedance (solimp 0.0001 0.0001).
+A soft constraint accelerates as (1 - d) a0 + d a_ref, so with d -> 0 the unconstrained
+acceleration a0 passes whole and the limit's force is -(stiffness r + damping r') / w0, with w0
+MuJoCo's tendon_invweight0 (with d near 1 the static stretch would be 1 - d times too small and
+the cable would chatter slack at the smallest jolt). ``build_model`` therefore sets
+stiffness = K w0 and damping = 2 zeta sqrt(K m_eff) w0, where m_eff is the effective mass of the
+cable's two ends along it (robot and payload, with the payload's rotation) at the design
+configuration: a spring of K = EA / l with damping ratio zeta. Tests measure the static stretch
+T l / EA and the axial vibration's frequency and decay. Each cable has a
 ``tendonlimitfrc`` sensor: its tension is one read of ``sensordata``.
 
 Contact, as explicit contact pairs (no broad phase): robot frames and payload feet with the ground,
@@ -374,6 +376,16 @@ def build_model(
         rq = np.array([[model.joint(f"r{i}_{k}").qposadr[0] for k in names] for i in range(n)])
         rv = np.array([[model.joint(f"r{i}_{k}").dofadr[0] for k in names] for i in range(n)])
         mocap = np.zeros(0, dtype=int)
+    if physics.cable_solref is None:
+        # MuJoCo regularises a tendon limit with tendon_invweight0 (the inverse effective mass at
+        # the model's reference configuration, where free robots sit at the origin), so the
+        # direct solref turns into the force -(stiffness / invweight0) r: scale by it to get the
+        # physical spring EA / l and the damping 2 zeta sqrt(K m_eff) exactly
+        m_eff = cable_effective_masses(team, vehicle, robots, pose, robots_fixed)
+        k = team.cable_stiffness / team.cable_lengths
+        w0 = model.tendon_invweight0[[model.tendon(f"cable{i}").id for i in range(n)]]
+        model.tendon_solref_lim[:, 0] = -k * w0
+        model.tendon_solref_lim[:, 1] = -2.0 * team.cable_damping_ratio * np.sqrt(k * m_eff) * w0
     drag = team.payload_drag if physics.drag else None
     if drag is not None:
         # the payload's linear drag: damping per dof of its free joint (world translation, body
