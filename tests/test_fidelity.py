@@ -367,21 +367,28 @@ def test_velocity_filter_and_attitude_bandwidth_are_data():
         load_quadrotor(drag_linear=[-0.1, 0.0, 0.0])
 
 
-def test_a_slower_velocity_filter_slows_the_disturbance_recovery(tmp_path):
-    """Fig. 10 (disturbance-fig9b, no noise): the recovery's time constant grows with the
-    velocity filter's time constant (the loop's damping comes from the velocity estimate)."""
+def test_the_velocity_filter_moves_the_fig10_result(tmp_path):
+    """Fig. 10 (no noise): a slower velocity estimate (filter 0.16 s against 0.04 s) makes the
+    Fig. 9(b) configuration recover faster and the high-frequency one slower (measured with
+    noise, seed 0: time constants 2.9 -> 1.4 s and 3.6 -> 10.2 s), so which configuration
+    "attenuates the payload error more quickly" depends on the inner loop the paper does not
+    publish."""
     tau = {}
-    for filt in (0.04, 0.16):
-        sc = scenario_from_dict(
-            {
-                **load_scenario("disturbance-fig9b").model_dump(),
-                "rates": {"velocity_filter_s": filt},
-                "noise": {"position_m": 0.0, "attitude_rad": 0.0},
-            }
-        )
-        (rec,) = run(sc, tmp_path / str(filt), progress=False, duration=18.0).summary["recoveries"]
-        tau[filt] = rec["time_constant_s"]
-    assert tau[0.16] > 1.2 * tau[0.04], tau
+    for name in ("disturbance-fig9b", "disturbance-max-frequency"):
+        for filt in (0.04, 0.16):
+            sc = scenario_from_dict(
+                {
+                    **load_scenario(name).model_dump(),
+                    "rates": {"velocity_filter_s": filt},
+                    "noise": {"position_m": 0.0, "attitude_rad": 0.0},
+                }
+            )
+            res = run(sc, tmp_path / f"{name}{filt}", progress=False, duration=18.0)
+            tau[name, filt] = res.summary["recoveries"][0]["time_constant_s"]
+    assert tau["disturbance-fig9b", 0.16] < 0.7 * tau["disturbance-fig9b", 0.04], tau
+    assert tau["disturbance-max-frequency", 0.16] > 1.5 * tau["disturbance-max-frequency", 0.04], (
+        tau
+    )
 
 
 def test_avoidance_does_not_act_on_a_valid_configuration_at_rest():

@@ -3,7 +3,7 @@ description: >
   The payload rests on the ground with the robots landed beside it and the cables slack; the robots
   rise along a smooth reference to the Fig. 9(b) configuration, the cables become taut and the team
   lifts the payload to 1.5 m and holds it.
-duration: 26.0
+duration: 20.0
 seed: 0
 start: ground
 configuration:
