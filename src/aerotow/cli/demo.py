@@ -154,16 +154,21 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
     Fig. 4(b)/Table I picture for the representative configuration."""
     from aerotow.statics.stability import rests
 
+    from aerotow.statics.stability import analyze
+
     table = Table(
-        title="Direct problem: every all-taut rest for the robots held at each configuration"
+        title="Direct problem: every all-taut rest for the robots held at each configuration "
+        "(frequencies: the payload as a uniform plate, and as the paper's rigid frame)"
     )
+    frame_team = paper_team("frame")
     for col in (
         "config",
         "all-taut rests",
         "stable",
         "design unique?",
-        "design f (Hz)",
-        "design f (rad/s)",
+        "design f, plate (Hz)",
+        "design f, plate (rad/s)",
+        "design f, frame (Hz)",
     ):
         table.add_column(col)
     result: dict = {"configs": {}}
@@ -178,6 +183,8 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
             and np.abs(r.equilibrium.rotation - pose.rotation).max() < 1e-8
         ]
         f = mine[0].stability.frequencies_hz if mine else np.array([])
+        # the rest does not depend on the inertia, its frequencies do
+        f_frame = analyze(frame_team, q, mine[0].equilibrium).frequencies_hz if mine else f
         unique = bool(mine and mine[0].stability.stable and len(stable) == 1)
         others = [r for r in stable if not (mine and r is mine[0])]
         note = (
@@ -196,12 +203,14 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
             note,
             " ".join(f"{v:.3f}" for v in f),
             " ".join(f"{2 * np.pi * v:.2f}" for v in f),
+            " ".join(f"{v:.3f}" for v in f_frame),
         )
         result["configs"][name] = {
             "all_taut_rests": len(found),
             "stable": len(stable),
             "design_unique": unique,
             "design_frequencies_hz": f.tolist(),
+            "design_frequencies_frame_hz": f_frame.tolist(),
         }
         if name.startswith("Fig. 4"):
             fig4 = plot_equilibria(
@@ -240,7 +249,8 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
     )
     fig = plot_run(folder / "log.parquet", folder / "run.png", "pose-sequence (dashed: commanded)")
     table = Table(
-        title="The paper's experiments in simulation: configuration-only (paper) | payload-aware"
+        title="The paper's experiments in simulation (payload: the paper's rigid frame): "
+        "configuration-only (paper) | payload-aware"
     )
     for col in (
         "scenario",
