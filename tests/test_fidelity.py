@@ -410,7 +410,7 @@ def test_avoidance_does_not_act_on_a_valid_configuration_at_rest():
 def test_paper_mapping_fails_for_fx_zero_and_fy_positive_at_all_but_three_yaws():
     """With F_x = 0 and F_y > 0 the paper's beta rule meets the tie atan(1) = pi/4 and picks the
     wrong pitch sign at 718 of 721 yaws in [-pi, pi] (all but 0 and +-pi), a thrust error of
-    2 |F_y| at gamma = pm pi/2; F_y < 0, F_x = 0 and F_y = 0 with F_x of either sign are right."""
+    2 |F_y| |sin gamma|; F_x = 0 with F_y < 0, and F_y = 0 with F_x of either sign, are right."""
     yaws = np.linspace(-np.pi, np.pi, 721)
     for F, n_bad in (
         ((0.0, 0.4, 5.0), 718),
@@ -427,4 +427,5 @@ def test_paper_mapping_fails_for_fx_zero_and_fy_positive_at_all_but_three_yaws()
         assert bad.sum() == n_bad, F
         if n_bad:
             np.testing.assert_allclose(yaws[~bad], [-np.pi, 0.0, np.pi], atol=1e-12)
-            assert err.max() == pytest.approx(2 * F[1], rel=1e-6)
+            # the pitch sign flips: the error is 2 |F_y| |sin gamma| at every yaw
+            np.testing.assert_allclose(err, 2 * abs(F[1]) * np.abs(np.sin(yaws)), atol=1e-9)

@@ -12,9 +12,12 @@ The paper's (13) gives the same magnitudes through arccos, with signs chosen pie
 intervals bounded by gamma_1, gamma_2. Measured against the closed form (tests): on random forces
 with F_z > 0 and F_x, F_y != 0 both give the same thrust vector. Where (13) is singular or weak:
 the interval formulas divide by F_y (the paper gives separate rules for F_y = 0, implemented
-here); at F_x = 0 exactly the "otherwise" branch gives the wrong pitch sign for some yaws (e.g.
-F = (0, 0.4, 5) N, gamma = -2 rad: 0.73 N thrust error); and near hover arccos of a number close
-to 1 loses precision (about 1e-9 N at 1e-6 rad tilt). The paper's alpha condition
+here); at F_x = 0 with F_y > 0 the beta rule's test atan(sqrt(1 + Fx^2/Fy^2) - Fx/Fy) > pi/4 is the
+tie atan(1) = pi/4, the "otherwise" interval is taken and the pitch sign is wrong at every yaw
+but 0 and +-pi: 718 of 721 yaws on a 0.5 degree grid of [-pi, pi] (pinned by
+tests/test_fidelity.py), a thrust error of 2 |F_y| |sin gamma| (0.73 N for F = (0, 0.4, 5) N at
+gamma = -2 rad); F_x = 0 with F_y < 0, and F_y = 0, come out right. Near hover arccos of a number
+close to 1 loses precision (about 1e-9 N at 1e-6 rad tilt). The paper's alpha condition
 ``-atan(Fx/Fy) > pi/2`` can never hold (atan lies in (-pi/2, pi/2)). ``force_to_attitude_paper``
 implements (13) literally; the simulator uses the closed form. Everything is vectorised over a leading batch axis.
 """
