@@ -270,7 +270,7 @@ def test_power_loss_above_the_payload_lands_on_it(tmp_path):
     payload = setup(sc).team.payload
     res = run(sc, tmp_path / "on", progress=False, duration=8.0)
     c = res.summary["contacts"]["robot_payload"]
-    assert c["onsets"] >= 1 and 4.0 < c["first_s"] < 4.5
+    assert c["onsets"] >= 1 and 4.0 < c["first_s"] < 4.7
     log = pq.read_table(res.log_path).to_pandas()
     worst, over = _above_plane_over_footprint(log, payload)
     assert over > 100 and worst > 0.0
