@@ -152,9 +152,7 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
 def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict:
     """Problem 2 for the Fig. 9 configurations (is the design the only stable rest?) and the
     Fig. 4(b)/Table I picture for the representative configuration."""
-    from aerotow.statics.stability import rests
-
-    from aerotow.statics.stability import analyze
+    from aerotow.statics.stability import analyze, rests
 
     table = Table(
         title="Direct problem: every all-taut rest for the robots held at each configuration "
