@@ -138,6 +138,26 @@ def test_drag_is_applied_and_leaves_the_hover_statics_alone(tmp_path):
     np.testing.assert_allclose(tens[True], setup(load_scenario("hover")).tensions, rtol=1e-2)
 
 
+def test_compiled_quadratic_drag_matches_the_numpy_form():
+    """The runner's compiled kernel and the batch's vectorised numpy form give the same wrench at a
+    random state (tilted payload, every body moving)."""
+    from aerotow.sim.mjcf import apply_quadratic_drag, quadratic_drag_wrench
+
+    s = setup(load_scenario("hover"))
+    m, ix = s.model, s.index
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(1)
+    d.qpos[3:7] = rng.normal(size=4)
+    d.qpos[3:7] /= np.linalg.norm(d.qpos[3:7])
+    d.qvel[:] = rng.normal(size=m.nv)
+    mujoco.mj_forward(m, d)
+    apply_quadratic_drag(d, ix)
+    w = quadratic_drag_wrench(d.qpos, d.qvel, ix)
+    np.testing.assert_allclose(d.xfrc_applied[ix.payload_body], w[0], atol=1e-15)
+    np.testing.assert_allclose(d.xfrc_applied[ix.robot_body], w[1:], atol=1e-15)
+    assert np.abs(w).max() > 1e-3
+
+
 # -- cables --------------------------------------------------------------------------------------
 
 

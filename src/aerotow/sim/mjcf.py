@@ -53,6 +53,7 @@ from scipy.spatial.transform import Rotation
 from aerotow.model.payload import attachment_plane
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
+from aerotow.sim._drag_kernel import add_quadratic_drag
 from aerotow.vehicle.params import QuadrotorParams
 
 
@@ -451,11 +452,22 @@ def quadratic_drag_wrench(qpos: np.ndarray, qvel: np.ndarray, index: ModelIndex)
 
 
 def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
-    """Add the quadratic drag at the current velocities (``quadratic_drag_wrench``) to
-    ``d.xfrc_applied`` (world force and torque at each body's centre of mass)."""
-    wrench = quadratic_drag_wrench(d.qpos, d.qvel, index)
-    d.xfrc_applied[index.payload_body] += wrench[0]
-    d.xfrc_applied[index.robot_body] += wrench[1:]
+    """Add the quadratic drag at the current velocities (``quadratic_drag_wrench``, compiled:
+    ``_drag_kernel``) to ``d.xfrc_applied`` (world force and torque at each body's centre of
+    mass)."""
+    add_quadratic_drag(
+        d.xfrc_applied,
+        d.qpos,
+        d.qvel,
+        index.payload_qpos,
+        index.payload_qvel,
+        index.payload_body,
+        index.robot_body if not index.fixed else index.robot_body[:0],
+        index.robot_qvel if not index.fixed else np.zeros((0, 3), dtype=np.int64),
+        index.robot_drag,
+        index.payload_drag,
+        index.payload_rot_drag,
+    )
 
 
 def contact_kinds(model: mujoco.MjModel, d: mujoco.MjData, index: ModelIndex) -> np.ndarray:

@@ -28,6 +28,7 @@ from aerotow.io import atomic_write
 from aerotow.model import Pose, Team, load_team, paper_team
 from aerotow.model.payload import Payload
 from aerotow.sim._contact_kernel import pair_contact_possible
+from aerotow.sim._drag_kernel import add_quadratic_drag
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import (
@@ -579,11 +580,26 @@ def run(
 def _load_kernels(vehicle: QuadrotorParams) -> None:
     z = np.zeros((2, 3))
     mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
+    # the argument types of the calls in ``run`` (numba compiles one version per signature)
     ids = np.zeros(1, dtype=np.int32)
     pair_contact_possible(
-        z, ids, ids, np.ones(2), np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1, 0.1
+        z, ids, ids, np.ones(2), np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1.0, 0.1
     )
     repulsion(z, np.ones(2), velocities=z)
+    c3 = np.zeros(3)
+    add_quadratic_drag(
+        np.zeros((2, 6)),
+        np.zeros(7),
+        np.zeros(6),
+        0,
+        0,
+        1,
+        np.zeros(1, dtype=np.int64),
+        np.zeros((1, 6), dtype=np.int32),
+        c3,
+        c3,
+        c3,
+    )
     position_control(vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), z, z, 0.05, 9.81)
 
 
