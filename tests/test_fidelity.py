@@ -12,7 +12,7 @@ from aerotow.errors import AerotowError
 from aerotow.model import Pose, paper_payload, paper_team, team_from_dict
 from aerotow.model.drag import AIR_DENSITY, CD_PLATE, CD_ROD, FRAME_ROD_DIAMETER, payload_drag
 from aerotow.model.payload import Payload
-from aerotow.sim.mjcf import CONTACTS, build_model, set_robot_state
+from aerotow.sim.mjcf import CONTACTS, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.runner import recovery, run, setup
 from aerotow.sim.scenario import load_scenario, scenario_from_dict
 from aerotow.vehicle import force_to_attitude_paper, load_quadrotor, thrust_vector
@@ -259,6 +259,50 @@ def test_floor_restitution_and_friction():
     sel = (vs > 0.2) & (vs < 0.8)
     decel = -np.polyfit(t[sel], vs[sel], 1)[0]
     assert decel == pytest.approx(CONTACTS["floor"].friction * 9.81, rel=0.05)
+
+
+def test_robots_collide_instead_of_passing_through_each_other():
+    """Two robots ordered to swap places head-on on paths 30 cm apart, avoidance off (cables cut):
+    with contact their rotor disks (radius 0.3 m) collide and keep the centres more than 0.45 m
+    apart; without contact they pass within 0.31 m of each other."""
+    from aerotow.control import ControllerState, PIDGains, position_control
+    from aerotow.sim.mjcf import contact_kinds
+
+    team, v = paper_team("frame"), load_quadrotor()
+    q = np.array([[-1.5, 0.0, 1.5], [1.5, 0.0, 1.5], [0.0, 4.0, 1.5]])
+    goal = q[[1, 0, 2]] + [[0, 0.15, 0], [0, -0.15, 0], [0, 0, 0]]
+    seps, touched = {}, {}
+    for contact in (True, False):
+        model, ix = build_model(
+            team, v, q, Pose.from_euler([0, 6, 0.05], 0, 0, 0), PhysicsConfig(contact=contact)
+        )
+        model.tendon_range[:, 1] = 100.0
+        d = mujoco.MjData(model)
+        set_robot_state(d, ix, q)
+        st, sep, hit = ControllerState(np.zeros((3, 3))), np.inf, False
+        for _ in range(int(8 / 0.05)):
+            pos, vel = d.qpos[ix.robot_qpos][:, :3], d.qvel[ix.robot_qvel][:, :3]
+            nu, st, _ = position_control(
+                v,
+                PIDGains(),
+                st,
+                pos,
+                vel,
+                d.qpos[ix.robot_qpos][:, 3],
+                goal,
+                np.zeros((3, 3)),
+                0.05,
+                team.gravity,
+            )
+            d.ctrl[:] = nu.ravel()
+            for _ in range(10):
+                mujoco.mj_step(model, d, nstep=5)
+                p = d.qpos[ix.robot_qpos][:, :3]
+                sep = min(sep, float(np.linalg.norm(p[0] - p[1])))
+                hit = hit or bool(contact_kinds(model, d, ix)[3])
+        seps[contact], touched[contact] = sep, hit
+    assert touched[True] and seps[True] > 0.45
+    assert not touched[False] and seps[False] < 0.31
 
 
 def _above_plane_over_footprint(log, payload) -> tuple[float, int]:
