@@ -360,20 +360,14 @@ def _transitions(log, n, t0, t1):
 
 
 @pytest.mark.parametrize(
-    "name, exact",
-    [
-        ("lift-from-ground", True),
-        ("lift-failure", True),
-        ("pose-sequence", False),
-        (str(EXAMPLES / "square-hover.yaml"), False),
-    ],
+    "name",
+    ["lift-from-ground", "lift-failure", "pose-sequence", str(EXAMPLES / "square-hover.yaml")],
 )
-def test_pick_up_and_set_down_without_snaps(tmp_path, name, exact):
-    """From the logs: at pick-up (until the first hold) each cable goes taut once and stays taut
-    (measured: once in lift-from-ground, lift-failure and pose-sequence; square-hover's fourth
-    cable taps twice), at set-down (after the last hold) it goes slack once (measured: one of
-    three or four cables twice, 0.1 s apart), and the peak tension at both is at most 1.5 times
-    the hold tension (measured 1.27x and 1.44x)."""
+def test_pick_up_and_set_down_without_snaps(tmp_path, name):
+    """From the logs: at pick-up (until the first hold) each cable goes taut once and stays taut,
+    at set-down (after the last hold) it goes slack once and stays slack, and the peak tension at
+    both is at most 1.5 times the hold tension (measured over seeds 0-7: 1.18-1.38x at pick-up,
+    1.02-1.11x at set-down)."""
     sc = load_scenario(name)
     s = setup(sc)
     segs = s.schedule.segments
@@ -385,12 +379,11 @@ def test_pick_up_and_set_down_without_snaps(tmp_path, name, exact):
     n = s.team.n
     hold = max(res.summary["statics_tensions_n"])
     up, down, peak = _transitions(log, n, 0.0, t_hold)
-    assert np.all(down == 0)
-    assert np.all(up == 1) if exact else np.all((up >= 1) & (up <= 2)), up
+    assert np.all(up == 1) and np.all(down == 0), (up, down)
     assert peak <= 1.5 * hold, (peak, hold)
     if sc.land:
         up, down, peak = _transitions(log, n, t_down, log.t.iloc[-1])
-        assert np.all((down >= 1) & (down <= 2)) and np.sum(down) <= n + 1, down
+        assert np.all(down == 1) and np.all(up == 0), (up, down)
         assert peak <= 1.5 * hold
         assert (log[[f"tension{i}" for i in range(n)]].iloc[-100:] == 0).all().all()
 

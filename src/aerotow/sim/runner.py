@@ -204,6 +204,9 @@ def _taut_positions(team: Team, pose: Pose, q: np.ndarray) -> np.ndarray:
 #: m: how far below the taut height the robots wait before the feedforward takes the load (more
 #: than their jitter, little enough that they meet the cable slowly), and s: how fast it does.
 _PICKUP_GAP_M, _LOAD_S = 0.003, 0.6
+#: m and s: at set-down the references wait this far below the taut height while the feedforward
+#: fades out this fast (the robots then drop away from the cables faster than they jitter).
+_SETDOWN_GAP_M, _UNLOAD_S = 0.03, 0.3
 
 
 def _landing(
@@ -212,8 +215,8 @@ def _landing(
     """Set the payload down and land, the pick-up in reverse: lower the configuration (level,
     same yaw, same cables) until the payload is 1 cm above the ground, then slowly until the
     robots are at the taut height over the grounded payload (it touches down; the cables still
-    carry the feedforward) and hold 1 s while it settles; fade the feedforward out over 0.4 s with
-    the references 1 cm below the taut height (each cable goes slack once: the robots drop away
+    carry the feedforward) and hold 1 s while it settles; fade the feedforward out over 0.3 s with
+    the references 3 cm below the taut height (each cable goes slack once: the robots drop away
     from it faster than they jitter); lower them 2 cm more; descend; cut the motors."""
     ground = _ground_pose(team, pose)
     above = Pose(ground.position + [0.0, 0.0, 0.01], ground.rotation)
@@ -230,10 +233,10 @@ def _landing(
     segs.append(Segment(t1, t2, q_above, q_taut, ff_above, ff_above, ground, -1, pose_from=above))
     t2b = t2 + 1.0  # the payload settles on the ground, the cables still carrying the load
     segs.append(Segment(t2, t2b, q_taut, q_taut, ff_above, ff_above, ground, -1))
-    q_near = q_taut - [0.0, 0.0, 0.01]
-    t3 = t2b + 0.4
+    q_near = q_taut - [0.0, 0.0, _SETDOWN_GAP_M]
+    t3 = t2b + _UNLOAD_S
     segs.append(Segment(t2b, t3, q_near, q_near, ff_above, 0.0 * ff, ground, -1))
-    q_slack = q_taut - [0.0, 0.0, 0.03]
+    q_slack = q_taut - [0.0, 0.0, 0.05]
     t4 = t3 + 1.0
     segs.append(Segment(t3, t4, q_near, q_slack, 0.0 * ff, 0.0 * ff, ground, -1))
     q_land = q_slack.copy()
