@@ -345,6 +345,24 @@ def test_power_loss_above_the_payload_lands_on_it(tmp_path):
     assert worst < -0.1
 
 
+def test_skipping_far_contacts_changes_nothing_when_a_robot_hits_the_payload(tmp_path):
+    """The contact gate (capsule rods bounded by their segments, other geoms by spheres) against
+    MuJoCo's contact work at every step, over the fall onto the payload: identical logs."""
+    base = load_scenario("power-loss-above")
+    logs = []
+    for skip in (True, False):
+        physics = base.physics.model_copy(update={"skip_far_contacts": skip})
+        res = run(
+            base.model_copy(update={"physics": physics}),
+            tmp_path / str(skip),
+            progress=False,
+            duration=7.0,
+        )
+        assert res.summary["contacts"]["robot_payload"]["onsets"] >= 1
+        logs.append(pq.read_table(res.log_path).to_pandas())
+    assert logs[0].equals(logs[1])
+
+
 # -- pick-up and set-down ------------------------------------------------------------------------
 
 

@@ -465,7 +465,8 @@ def run(
     pair_plane = m.geom_type[pair_g1] == int(mujoco.mjtGeom.mjGEOM_PLANE)
     contact_arm = float(np.linalg.norm(m.geom_pos[pair_g2], axis=1).max()) if gate else 0.0
     geom_rb = m.geom_rbound.copy()
-    geom_xpos, qvel = d.geom_xpos, d.qvel
+    geom_type, geom_size = m.geom_type.copy(), m.geom_size.copy()
+    geom_xpos, geom_xmat, qvel = d.geom_xpos, d.geom_xmat, d.qvel
     contacts_on = True
     # compiled code loads from numba's cache on first use: not inside the timing
     _load_kernels(s.vehicle)
@@ -500,7 +501,18 @@ def run(
                 gust = _external_forces(d, ix, sc, t, gust, gust_noise, block, flag & _MOCAP)
             if gate and flag & _MOCAP:
                 need = pair_contact_possible(
-                    geom_xpos, pair_g1, pair_g2, geom_rb, pair_plane, qvel, block, contact_arm, 0.1
+                    geom_xpos,
+                    geom_xmat,
+                    geom_type,
+                    geom_size,
+                    pair_g1,
+                    pair_g2,
+                    geom_rb,
+                    pair_plane,
+                    qvel,
+                    block,
+                    contact_arm,
+                    0.1,
                 )
                 if need != contacts_on:
                     m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
@@ -586,7 +598,18 @@ def _load_kernels(vehicle: QuadrotorParams) -> None:
     # the argument types of the calls in ``run`` (numba compiles one version per signature)
     ids = np.zeros(1, dtype=np.int32)
     pair_contact_possible(
-        z, ids, ids, np.ones(2), np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1.0, 0.1
+        z,
+        np.zeros((2, 9)),
+        np.zeros(2, dtype=np.int32),
+        z.copy(),
+        ids,
+        ids,
+        np.ones(2),
+        np.zeros(1, dtype=bool),
+        np.zeros(3),
+        0.01,
+        1.0,
+        0.1,
     )
     repulsion(z, np.ones(2), velocities=z)
     c3 = np.zeros(3)
