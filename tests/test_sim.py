@@ -71,13 +71,21 @@ def test_closed_form_mapping_property(fx, fy, fz, yaw):
 
 def test_static_tensions_match_statics_with_robots_held():
     """Robots held at the Fig. 9(b) configuration: after settling, tensions equal the statics of
-    the simulated positions to 1e-4 relative and the pose is within 0.1 mm of the design."""
+    the simulated positions to 1e-4 relative; each cable is stretched by T l / EA (the elastic
+    cables, EA = 200 N, sag 5 mm)."""
     sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
     s = setup(sc)
     d = mujoco.MjData(s.model)
     set_robot_state(d, s.index, s.targets)
     mujoco.mj_forward(s.model, d)
-    mujoco.mj_step(s.model, d, nstep=3000)
+    # the elastic cables sag 5 mm from the design pose, which sets the barely damped pendulum
+    # modes swinging: damp the payload while it settles (damping leaves the rest unchanged),
+    # then take the damping off again (this checks statics)
+    v0 = s.index.payload_qvel
+    s.model.dof_damping[v0 : v0 + 6] = 1.0
+    mujoco.mj_step(s.model, d, nstep=6000)
+    s.model.dof_damping[v0 : v0 + 6] = 0.0
+    mujoco.mj_step(s.model, d, nstep=10)
     tens = cable_tensions(d, s.index)
     # the sensors and the constraint rows are two routes to the same forces
     np.testing.assert_allclose(
@@ -88,8 +96,14 @@ def test_static_tensions_match_statics_with_robots_held():
     att = r + (s.team.payload.attachments - s.team.payload.com) @ R.T
     lam, _ = tensions_from_positions(s.targets, att, r, s.team.payload.mass, s.team.gravity)
     np.testing.assert_allclose(tens, lam, rtol=1e-4)
-    np.testing.assert_allclose(tens, s.tensions, rtol=1e-3)
-    assert np.abs(r - s.pose.position).max() < 1e-4
+    # the 5 mm sag of the elastic cables moves the geometry, and the tensions by 0.2%; each cable
+    # is stretched by T l / EA
+    np.testing.assert_allclose(tens, s.tensions, rtol=3e-3)
+    stretch = d.ten_length[s.index.tendon] - s.team.cable_lengths
+    np.testing.assert_allclose(
+        stretch, tens * s.team.cable_lengths / s.team.cable_stiffness, rtol=1e-3
+    )
+    assert np.abs(r - s.pose.position).max() < 1e-2
 
 
 def test_hover_holds_the_design(tmp_path):
@@ -169,10 +183,15 @@ def test_mujoco_linearisation_agrees_with_the_stability_analysis():
     """A third route to the natural frequencies: MuJoCo's own finite-difference linearisation of
     one step (mjd_transitionFD) at the rest, robots held. The three slowest oscillatory
     eigenvalues of the step map are the stability module's frequencies (the soft cable
-    constraints add faster modes)."""
+    constraints add faster modes). The analysis has rigid rods: the cables here are the stiff
+    constraint (solref 5 ms) and drag is off; tests/test_fidelity.py measures what the elastic
+    cables and drag change."""
+    from aerotow.sim.mjcf import PhysicsConfig
+
     sc = scenario_from_dict({"robots_fixed": True, "noise": {"position_m": 0, "attitude_rad": 0}})
     s = setup(sc)
-    m = s.model
+    rigid = PhysicsConfig(cable_solref=(0.005, 1.0), cable_solimp=(0.95, 0.99, 0.001), drag=False)
+    m, _ = build_model(s.team, s.vehicle, s.targets, s.pose, rigid, robots_fixed=True)
     d = mujoco.MjData(m)
     set_robot_state(d, s.index, s.targets)
     for _ in range(10):  # settle onto the rest of the simulated (slightly elastic) cables
@@ -569,7 +588,7 @@ def test_four_robot_team_lifts_and_holds(tmp_path):
     from .conftest import EXAMPLES
 
     sc = load_scenario(str(EXAMPLES / "square-hover.yaml"))
-    res = run(sc, tmp_path, progress=False, duration=22.0)
+    res = run(sc, tmp_path, progress=False, duration=28.0)
     (hold,) = res.summary.holds
     assert hold.payload_position_error_m < 0.02
     assert hold.payload_orientation_error_rad < np.radians(2)

@@ -96,23 +96,28 @@ def build_schedule(
     segs: list[Segment] = []
     t = 0.0
     if sc.start == "ground":
-        # Take-off in two moves: up to just below the height where each cable becomes taut (cables
-        # slack, brisk), then a slow rest-to-rest rise during which the cables take the load
-        # gradually (peak speed 0.25 m/s) and the feedforward fades in: no jerk at pick-up.
-        att = ground_attachments(team, pose)
-        horiz = np.linalg.norm(targets[:, :2] - att[:, :2], axis=1)
-        z_taut = att[:, 2] + np.sqrt(np.maximum(team.cable_lengths**2 - horiz**2, 0.0))
-        pre = targets.copy()
-        pre[:, 2] = np.maximum(z_taut - 0.015, initial[:, 2])
-        t1 = max(2.0, 1.875 * float(np.abs(pre - initial).max()) / 0.6)
+        # Pick-up (measured, tests/test_fidelity.py): once taut, a cable is a spring far stiffer
+        # than the robot's position loop, so its tension follows the force the robot pushes
+        # with, not its position; and a robot hovering just below the taut height jitters by
+        # about 1 mm at 1 cm/s (motion-capture noise through the loop), so a slow approach taps
+        # the cable again and again. Hence: (A) rise briskly, cables slack, to 3 cm below the
+        # taut height; (B) slowly to 3 mm below it; (C) fade the feedforward in over 0.6 s with
+        # the references held: the robots take up the last 3 mm under a force that grows past
+        # the jitter at once, each cable goes taut once, and the payload leaves the ground
+        # when the cables carry its weight; (D) rise to the target (peak 0.35 m/s).
         ground = start_pose  # the payload at rest on the ground
-        segs.append(Segment(0.0, t1, initial, pre, 0.0 * ff, 0.0 * ff, ground, -1))
-        t2 = t1 + max(4.0, 1.875 * float(np.abs(targets - pre).max()) / 0.25)
-        # the payload leaves the ground after the first few centimetres: carry its weight by then
-        segs.append(
-            Segment(t1, t2, pre, targets, 0.0 * ff, ff, pose, -1, ff_span=0.1, pose_from=ground)
-        )
-        t = t2
+        q_taut = _taut_positions(team, pose, targets)
+        far, near = q_taut - [0.0, 0.0, 0.03], q_taut - [0.0, 0.0, _PICKUP_GAP_M]
+        far[:, 2] = np.maximum(far[:, 2], initial[:, 2])
+        t1 = max(2.0, 1.875 * float(np.abs(far - initial).max()) / 0.6)
+        segs.append(Segment(0.0, t1, initial, far, 0.0 * ff, 0.0 * ff, ground, -1))
+        t2 = t1 + 2.0
+        segs.append(Segment(t1, t2, far, near, 0.0 * ff, 0.0 * ff, ground, -1))
+        t3 = t2 + _LOAD_S
+        segs.append(Segment(t2, t3, near, near, 0.0 * ff, ff, ground, -1))
+        t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - near).max()) / 0.35)
+        segs.append(Segment(t3, t4, near, targets, ff, ff, pose, -1, pose_from=ground))
+        t = t4
     segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
     t = segs[-1].t1
     q_prev, ff_prev, p_prev = targets, ff, pose
@@ -130,32 +135,62 @@ def build_schedule(
     return Schedule(tuple(segs))
 
 
+def _taut_positions(team: Team, pose: Pose, q: np.ndarray) -> np.ndarray:
+    """(n, 3) m: robots at the horizontal positions of ``q`` at the height where each cable is just
+    taut over the payload resting on the ground under ``pose``."""
+    att = ground_attachments(team, pose)
+    horiz = np.linalg.norm(q[:, :2] - att[:, :2], axis=1)
+    out = q.copy()
+    out[:, 2] = att[:, 2] + np.sqrt(np.maximum(team.cable_lengths**2 - horiz**2, 0.0))
+    return out
+
+
+#: m: how far below the taut height the robots wait before the feedforward takes the load (more
+#: than their jitter, little enough that they meet the cable slowly), and s: how fast it does.
+_PICKUP_GAP_M, _LOAD_S = 0.003, 0.6
+#: m and s: at set-down the references wait this far below the taut height while the feedforward
+#: fades out this fast (the robots then drop away from the cables faster than they jitter).
+_SETDOWN_GAP_M, _UNLOAD_S = 0.03, 0.3
+
+
 def landing(
     team: Team, believed: Team, pose: Pose, q: np.ndarray, ff: np.ndarray, t: float, rest_s: float
 ) -> list[Segment]:
-    """Set the payload down and land: lower the configuration (level, same yaw, same cables) until
-    the payload is 1 cm above the ground, lower the robots 10 cm more while the feedforward fades
-    (the payload settles, the cables go slack), descend to the ground, cut the motors."""
+    """Set the payload down and land, the pick-up in reverse: lower the configuration (level,
+    same yaw, same cables) until the payload is 1 cm above the ground, then slowly until the
+    robots are at the taut height over the grounded payload (it touches down; the cables still
+    carry the feedforward) and hold 1 s while it settles; fade the feedforward out over 0.3 s with
+    the references 3 cm below the taut height (each cable goes slack once: the robots drop away
+    from it faster than they jitter); lower them 2 cm more; descend; cut the motors."""
     ground = ground_pose(team, pose)
     above = Pose(ground.position + [0.0, 0.0, 0.01], ground.rotation)
     # keep each cable's offset from its attachment point, over the lowered, level payload
     offsets = q - pose.to_world(team.payload.attachments, team.payload.com)
-    q_above = above.to_world(team.payload.attachments, team.payload.com) + offsets
+    q_ground = ground.to_world(team.payload.attachments, team.payload.com) + offsets
+    q_taut = _taut_positions(team, ground, q_ground)
+    q_above = q_taut + [0.0, 0.0, 0.01]
     ff_above = feedforward(believed, above, q_above, "land")
     segs = []
     t1 = t + max(4.0, 1.875 * float(np.abs(q_above - q).max()) / 0.3)
     segs.append(Segment(t, t1, q, q_above, ff, ff_above, above, -1, pose_from=pose))
-    q_slack = q_above - [0.0, 0.0, 0.1]
-    t2 = t1 + 3.0
-    segs.append(Segment(t1, t2, q_above, q_slack, ff_above, 0.0 * ff, ground, -1, pose_from=above))
+    t2 = t1 + 2.0
+    segs.append(Segment(t1, t2, q_above, q_taut, ff_above, ff_above, ground, -1, pose_from=above))
+    t2b = t2 + 1.0  # the payload settles on the ground, the cables still carrying the load
+    segs.append(Segment(t2, t2b, q_taut, q_taut, ff_above, ff_above, ground, -1))
+    q_near = q_taut - [0.0, 0.0, _SETDOWN_GAP_M]
+    t3 = t2b + _UNLOAD_S
+    segs.append(Segment(t2b, t3, q_near, q_near, ff_above, 0.0 * ff, ground, -1))
+    q_slack = q_taut - [0.0, 0.0, 0.05]
+    t4 = t3 + 1.0
+    segs.append(Segment(t3, t4, q_near, q_slack, 0.0 * ff, 0.0 * ff, ground, -1))
     q_land = q_slack.copy()
     q_land[:, 2] = 0.03
-    t3 = t2 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
-    segs.append(Segment(t2, t3, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
+    t5 = t4 + max(3.0, 1.875 * float(np.abs(q_land - q_slack).max()) / 0.4)
+    segs.append(Segment(t4, t5, q_slack, q_land, 0.0 * ff, 0.0 * ff, ground, -1))
     segs.append(
         Segment(
-            t3,
-            t3 + max(rest_s, 1.0),
+            t5,
+            t5 + max(rest_s, 1.0),
             q_land,
             q_land,
             0.0 * ff,

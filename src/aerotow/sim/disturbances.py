@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotow.sim.mjcf import apply_quadratic_drag
 from aerotow.sim.sensors import Normals
 
 
@@ -88,8 +89,17 @@ class Disturbances:
 class ExternalForces:
     """Applies pushes and wind through ``xfrc_applied``; holds the gust's state (n, 3), N."""
 
-    def __init__(self, dist: Disturbances, n: int, stream: np.random.SeedSequence, period: float):
-        self.dist, self.period = dist, period
+    def __init__(
+        self,
+        dist: Disturbances,
+        n: int,
+        stream: np.random.SeedSequence,
+        period: float,
+        index=None,
+    ):
+        """index: the model's ``ModelIndex``; with quadratic drag in it, the drag at the current
+        velocities is added at every call (held, like the other forces, until the next)."""
+        self.dist, self.period, self.ix = dist, period, index
         self.noise = Normals(np.random.default_rng(stream), (n, 3))
         self.gust = np.zeros((n, 3))
 
@@ -106,3 +116,5 @@ class ExternalForces:
                 a = np.exp(-self.period / w.gust_tau)
                 self.gust = a * self.gust + w.gust_std * np.sqrt(1 - a * a) * self.noise.next()
             d.xfrc_applied[robot_body, :3] += np.asarray(w.force) + self.gust
+        if self.ix is not None and self.ix.has_quadratic_drag:
+            apply_quadratic_drag(d, self.ix)

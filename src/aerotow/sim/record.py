@@ -13,7 +13,7 @@ import numpy as np
 from aerotow.model.pose import quaternion_from_euler
 from aerotow.sim.columns import columns
 from aerotow.sim.log import RunLog
-from aerotow.sim.mjcf import ModelIndex
+from aerotow.sim.mjcf import ModelIndex, contact_kinds
 from aerotow.sim.schedule import Schedule
 
 __all__ = ["Recorder", "columns"]
@@ -61,6 +61,12 @@ class Recorder:
         self._iu = np.triu_indices(n, 1)
         self._series: list[np.ndarray] = []  # (k, 2): t, payload position error (m)
         self._poses: list[np.ndarray] = []  # robots held: (k, 8) t, payload x y z qw qx qy qz
+        # contacts per kind (robot-floor, payload-floor, robot-payload, robot-robot): samples in
+        # contact, onsets, first onset time
+        self._in_contact = np.zeros(4, dtype=bool)
+        self.contact_samples = np.zeros(4, dtype=int)
+        self.contact_onsets = np.zeros(4, dtype=int)
+        self.contact_first = [None] * 4
 
     def record(self, t: float, d: mujoco.MjData) -> None:
         """Capture a sample at simulated time t (s; the step count times the timestep, exact
@@ -69,6 +75,13 @@ class Recorder:
         mujoco.mj_getState(self.m, d, row, self._spec)
         row[0] = t
         self.sens[self.j] = d.sensordata
+        now = contact_kinds(self.m, d, self.ix) if d.ncon else np.zeros(4, dtype=bool)
+        for k in np.flatnonzero(now & ~self._in_contact):
+            self.contact_onsets[k] += 1
+            if self.contact_first[k] is None:
+                self.contact_first[k] = t
+        self.contact_samples += now
+        self._in_contact = now
         self.j += 1
         if self.j == self.chunk:
             self.flush()
@@ -162,6 +175,16 @@ class Recorder:
             "snap_events": self.snap_events,
             "snaps": self.snaps,
             "log_rows": self.rows,
+            "contacts": {
+                kind: {
+                    "onsets": int(self.contact_onsets[k]),
+                    "samples": int(self.contact_samples[k]),
+                    "first_s": self.contact_first[k],
+                }
+                for k, kind in enumerate(
+                    ("robot_floor", "payload_floor", "robot_payload", "robot_robot")
+                )
+            },
         }
 
     def error_series(self) -> np.ndarray:

@@ -73,6 +73,15 @@ class Frequencies(_Record):
     spectral_resolution_hz: float
 
 
+class ContactCount(_Record):
+    """Contacts of one kind over a run: samples (at the log rate) in contact, onsets, and the time
+    of the first onset (s; None: never)."""
+
+    onsets: int
+    samples: int
+    first_s: float | None = None
+
+
 class RunSummary(_Record):
     """summary.json. Errors are of the payload against its commanded pose, rms over the log;
     ``diverged``: why the physics was stopped (non-finite or unstable state), else None."""
@@ -96,6 +105,8 @@ class RunSummary(_Record):
     recoveries: list[Recovery]
     statics_tensions_n: list[float]
     natural_frequencies_hz: Frequencies | None = None
+    #: per kind: robot_floor, payload_floor, robot_payload, robot_robot
+    contacts: dict[str, ContactCount] = {}
 
     def to_dict(self) -> dict:
         """Plain JSON-ready values (the layout of summary.json)."""

@@ -25,7 +25,9 @@ import numpy as np
 
 from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
-from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
+from aerotow.sim._contact_kernel import pair_contact_possible
+from aerotow.sim._drag_kernel import add_quadratic_drag
+from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.columns import columns
 from aerotow.sim.disturbances import ExternalForces
@@ -206,7 +208,7 @@ def simulate(
         streams[0],
         streams[1],
     )
-    forces = ExternalForces(s.disturbances, n, streams[2], block)
+    forces = ExternalForces(s.disturbances, n, streams[2], block, ix)
     loop = ClosedLoop(
         s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, ks.command * dt
     )
@@ -223,7 +225,7 @@ def simulate(
     pending: deque[tuple[int, np.ndarray]] = deque()  # (step when it applies, nu) in flight
     dist = s.disturbances
     has_faults, use_aware = bool(dist.faults), s.payload_aware.enabled
-    external = dist.external(flying)
+    external = dist.external(flying) or ix.has_quadratic_drag
     robots_q = _robot_qpos_view(d, ix) if flying else None  # (n, 6) view: x y z yaw pitch roll
     robot_body = ix.robot_body if flying else None
     truth_fixed = ix.robot_mocap
@@ -232,13 +234,15 @@ def simulate(
         if flying:
             d.ctrl[:] = (dist.faulted(nu_now, t_now) if has_faults else nu_now).ravel()
 
-    # ground contact: MuJoCo's contact work is skipped while nothing can reach the floor before
-    # the next motion-capture sample (decided there; 10 cm margin): identical results (test)
+    # contact: MuJoCo's contact work is skipped while no pair can touch before the next
+    # motion-capture sample (decided there; 10 cm margin): identical results (test)
     gate = s.skip_far_contacts and m.npair > 0
-    contact_ids = np.unique(m.pair_geom2) if gate else np.zeros(0, dtype=int)
-    contact_rb = m.geom_rbound[contact_ids]
-    contact_arm = float(np.linalg.norm(m.geom_pos[contact_ids], axis=1).max()) if gate else 0.0
-    geom_xpos, qvel = d.geom_xpos, d.qvel
+    pair_g1, pair_g2 = m.pair_geom1.copy(), m.pair_geom2.copy()
+    pair_plane = m.geom_type[pair_g1] == int(mujoco.mjtGeom.mjGEOM_PLANE)
+    contact_arm = float(np.linalg.norm(m.geom_pos[pair_g2], axis=1).max()) if gate else 0.0
+    geom_rb = m.geom_rbound.copy()
+    geom_type, geom_size = m.geom_type.copy(), m.geom_size.copy()
+    geom_xpos, geom_xmat, qvel = d.geom_xpos, d.geom_xmat, d.qvel
     contacts_on = True
     # compiled code loads from numba's cache on first use: not inside the timing
     _load_kernels(s)
@@ -285,9 +289,10 @@ def simulate(
                     diverged = _divergence(m, d, t, warnings)
                     break
                 if gate:
-                    need = floor_contact_possible(
-                        geom_xpos, contact_ids, contact_rb, qvel, block, contact_arm, 0.1
-                    )
+                    need = pair_contact_possible(
+                        geom_xpos, geom_xmat, geom_type, geom_size, pair_g1, pair_g2, geom_rb,
+                        pair_plane, qvel, block, contact_arm, 0.1,
+                    )  # fmt: skip
                     if need != contacts_on:
                         m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
                         contacts_on = need
@@ -414,7 +419,16 @@ def _load_kernels(s: Setup) -> None:
     z = np.zeros((2, 3))
     mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
     # the types the run passes (MuJoCo's geom ids are int32): one specialisation to load
-    floor_contact_possible(z, np.zeros(1, dtype=np.int32), np.ones(1), np.zeros(3), 0.01, 1.0, 0.1)
+    ids = np.zeros(1, dtype=np.int32)
+    pair_contact_possible(
+        z, np.zeros((2, 9)), np.zeros(2, dtype=np.int32), z.copy(), ids, ids, np.ones(2),
+        np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1.0, 0.1,
+    )  # fmt: skip
+    c3 = np.zeros(3)
+    add_quadratic_drag(
+        np.zeros((2, 6)), np.zeros(7), np.zeros(6), 0, 0, 1, np.zeros(1, dtype=np.int64),
+        np.zeros((1, 6), dtype=np.int32), c3, c3, c3,
+    )  # fmt: skip
     repulsion(z, np.ones(2), velocities=z)
     position_control(
         s.vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), Reference(z, z, z, z),

@@ -155,18 +155,25 @@ class Step(_RobotSource):
 
 
 class Avoidance(Strict):
+    """influence_m: clearance below which the field acts (default: d_min - 2R = 1 - 0.6 m, so a
+    configuration that satisfies the paper's separation bound feels nothing at rest)."""
+
     enabled: bool = True
-    influence_m: float = Field(1.2, gt=0, le=100)
+    influence_m: float = Field(0.4, gt=0, le=100)
     gain: float = Field(0.3, ge=0, le=1e3)
 
 
 class Physics(Strict):
-    """skip_far_contacts: skip MuJoCo's ground-contact work while nothing can reach the ground
-    before the next motion-capture sample (same results, fewer operations per step)."""
+    """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
+    next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
+    the team's aerodynamic drag (false: none). contact: robots collide with each other and with
+    the payload (the ground always)."""
 
     timestep: float = Field(0.001, gt=0, le=0.01)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
     skip_far_contacts: bool = True
+    drag: bool = True
+    contact: bool = True
 
 
 class Scenario(Strict):
@@ -182,6 +189,8 @@ class Scenario(Strict):
     duration: float = Field(10.0, gt=0, le=MAX_TIME)
     seed: int = Field(0, ge=0, le=MAX_SEED)
     team: str | TeamSpec | Team | None = None
+    # the built-in paper team's payload (team: null): the paper's "rigid frame" or a uniform plate
+    paper_inertia_model: Literal["plate", "frame"] = "frame"
     vehicle: dict[str, Any] | QuadrotorParams = {}
     physics: Physics = Physics()
     configuration: Configuration = Configuration()
@@ -367,7 +376,7 @@ def scenario_team(sc: Scenario) -> Team:
     from aerotow.model.team import paper_team
 
     if sc.team is None:
-        return paper_team()
+        return paper_team(sc.paper_inertia_model)
     if isinstance(sc.team, Team):
         return sc.team
     if isinstance(sc.team, TeamSpec):

@@ -136,7 +136,12 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         vehicle,
         targets,
         start,
-        PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
+        PhysicsConfig(
+            sc.physics.timestep,
+            sc.physics.integrator,
+            drag=sc.physics.drag,
+            contact=sc.physics.contact,
+        ),
         sc.robots_fixed,
     )
     schedule = build_schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
