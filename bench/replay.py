@@ -1,4 +1,4 @@
-"""Benchmark: frame rate of the 3D replay of a 70 s pose-sequence run (100 Hz log), 800x500, in
+"""Benchmark: frame rate of the 3D replay of a 75 s pose-sequence run (100 Hz log), 800x500, in
 headless chromium with software WebGL (SwiftShader), the way a machine without a GPU shows it.
 
 Replay: frames drawn per second while it plays (every frame updates the robots, cables, payload,
@@ -76,7 +76,7 @@ def main() -> None:
             results["bench_seconds"] = time.perf_counter() - t
             browser.close()
     base = results["baseline_clear_fps"]
-    print(f"replay.html of a 70 s pose-sequence run at 100 Hz: {size / 1e6:.2f} MB")
+    print(f"replay.html of a 75 s pose-sequence run at 100 Hz: {size / 1e6:.2f} MB")
     print(f"baseline (clear a WebGL canvas each frame): {base:.1f} fps")
     for k in ("replay_1x_orbit_fps", "replay_4x_orbit_fps", "replay_1x_follow_fps"):
         print(

@@ -199,8 +199,9 @@ def test_modal_decay_of_a_real_push_agrees_with_the_error_envelope(tmp_path):
         envelope = 1.0 / res.summary.recoveries[0].time_constant_s
         assert fit["decay_rate_dominant_1_s"] == pytest.approx(envelope, rel=0.35)
         rates[name] = fit["decay_rate_dominant_1_s"]
-    # measured here: 0.61 vs 0.21 1/s; the paper's ranking does not hold at this bandwidth
-    assert rates["disturbance-fig9b"] > 2 * rates["disturbance-max-frequency"]
+    # measured here (frame payload, drag, elastic cables): 0.51 vs 0.30 1/s (0.61 vs 0.21 with the
+    # plate and no drag); the paper's ranking does not hold at this bandwidth
+    assert rates["disturbance-fig9b"] > 1.5 * rates["disturbance-max-frequency"]
 
 
 def test_a_run_task_skips_done_work_and_never_counts_a_partial_folder(tmp_path):

@@ -23,7 +23,7 @@ ROBOT_HUE, PAYLOAD_HUE = 27.7, 216.0  # report.replay.COLORS, degrees
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    """The full 70 s pose sequence at 100 Hz, with a 0.3 s thrust fault of robot 1 in hold 2 and a
+    """The full 75 s pose sequence at 100 Hz, with a 0.3 s thrust fault of robot 1 in hold 2 and a
     push on the payload in hold 3."""
     out = tmp_path_factory.mktemp("replay") / "pose"
     sc = load_scenario("pose-sequence").model_copy(
@@ -75,13 +75,13 @@ def _payload(row):
 
 
 def test_size_and_packing(run_dir, log):
-    """70 s at 100 Hz fits in 2 MB at the log's full rate; the inlined data decodes back to the log
+    """75 s at 100 Hz fits in 2 MB at the log's full rate; the inlined data decodes back to the log
     within half a quantisation step; the page refers to no external resource."""
     html = (run_dir / "replay.html").read_text()
     assert len(html.encode()) <= 2_000_000
     assert "<script src" not in html and "<link" not in html
     data = run_data(run_dir)
-    assert data["frames"] == len(log) == 7001 and data["dt"] == pytest.approx(0.01)
+    assert data["frames"] == len(log) == 7501 and data["dt"] == pytest.approx(0.01)
     t, cols = decode(data)
     assert np.allclose(t, log.t, atol=1e-9)
     for name in ("payload_x", "payload_qz", "robot2_z", "tension1"):
@@ -167,7 +167,7 @@ def test_slider_play_speed_and_fps(page, run_dir):
         "() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))"
     )
     t = page.page.evaluate("() => window.aerotowReplay.state.t")
-    assert t == pytest.approx(0.75 * 70.0, abs=2.0)
+    assert t == pytest.approx(0.75 * 75.0, abs=2.0)
     assert f"t = {t:.2f} s" in page.page.locator(".overlay").inner_text()
     after = page.screenshot()
     assert (np.abs(before.astype(int) - after.astype(int)).sum(axis=2) > 30).mean() > 0.005
@@ -219,7 +219,7 @@ def test_cli_replay_json_and_errors(capsys, run_dir, tmp_path):
     code = main(["replay", str(run_dir), "--out", str(tmp_path / "r.html"), "--json"])
     out, _ = capsys.readouterr()
     info = json.loads(out)
-    assert code == 0 and info["frames"] == 7001 and info["bytes"] <= 2_000_000
+    assert code == 0 and info["frames"] == 7501 and info["bytes"] <= 2_000_000
     assert info["bytes"] == (tmp_path / "r.html").stat().st_size
     code = main(["replay", str(tmp_path)])
     _, err = capsys.readouterr()

@@ -8,12 +8,14 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
 
+from aerotow._lazy import LazyModule
 from aerotow.errors import AerotowError
+
+np = LazyModule("numpy")  # not loaded for --help
 
 
 def _emit(obj: dict) -> None:

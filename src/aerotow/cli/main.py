@@ -21,9 +21,9 @@ from rich.table import Table
 
 from aerotow._lazy import LazyModule
 from aerotow.errors import AerotowError, check_int, check_number, fail
-from aerotow.io import MAX_COMPONENT, check_output, read_text
 
 np = LazyModule("numpy")  # loaded by the commands that compute, not for --help
+aio = LazyModule("aerotow.io")  # YAML and pydantic: loaded by the commands that read files
 
 if TYPE_CHECKING:
     from aerotow.model import Pose, Team
@@ -92,7 +92,7 @@ def _lambda_frac(value: float) -> float:
 
 
 def _min_sep(value: float) -> float:
-    return check_number("--min-separation", value, 0.0, MAX_COMPONENT, unit="m")
+    return check_number("--min-separation", value, 0.0, aio.MAX_COMPONENT, unit="m")
 
 
 def _fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room: bool = False):
@@ -107,12 +107,12 @@ def _fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room
 
 
 def _pose(values, option: str = "--pose") -> Pose:
-    """A pose from X Y Z ROLL PITCH YAW, every number finite and within +-MAX_COMPONENT."""
+    """A pose from X Y Z ROLL PITCH YAW, every number finite and within +-aio.MAX_COMPONENT."""
     from aerotow.model import Pose
 
     names = ("x", "y", "z", "roll", "pitch", "yaw")
     v = [
-        check_number(f"{option} {n}", x, -MAX_COMPONENT, MAX_COMPONENT)
+        check_number(f"{option} {n}", x, -aio.MAX_COMPONENT, aio.MAX_COMPONENT)
         for n, x in zip(names, values, strict=True)
     ]
     return Pose.from_vector(np.array(v))
@@ -137,7 +137,7 @@ def _team(payload: Path | None) -> Team:
 
 
 def _read_points(path: Path) -> np.ndarray:
-    text = read_text(path, "robots file")
+    text = aio.read_text(path, "robots file")
     rows = [line.split("#")[0].replace(",", " ").split() for line in text.splitlines()]
     rows = [r for r in rows if r]
     if not rows:
@@ -151,13 +151,13 @@ def _read_points(path: Path) -> np.ndarray:
         q = np.array([[float(v) for v in r] for r in rows], dtype=float)
     except ValueError:
         raise AerotowError(f"{path}: every line must hold three numbers x y z (m)") from None
-    bad = ~np.isfinite(q) | (np.abs(q) > MAX_COMPONENT)
+    bad = ~np.isfinite(q) | (np.abs(q) > aio.MAX_COMPONENT)
     if bad.any():
         k, j = np.argwhere(bad)[0]
         fail(
             f"{path}: position {k + 1} {'xyz'[j]}",
             q[k, j],
-            f"must be finite, |x| <= {MAX_COMPONENT:g} m",
+            f"must be finite, |x| <= {aio.MAX_COMPONENT:g} m",
         )
     return q.ravel()
 
@@ -356,7 +356,7 @@ def workspace(
         fail("--range", [lo, hi], "needs LO < HI")
     for f, option in ((out, "--out"), (plot, "--plot")):
         if f is not None:
-            check_output(f, option)
+            aio.check_output(f, option)
     wmap = workspace_map(team, p, limits, grid=grid, lo=lo, hi=hi, method=method)
     if out is not None:
         wmap.save(out)
@@ -444,7 +444,9 @@ def direct(
     if robots is not None:
         q = np.array(
             [
-                check_number(f"--robots {k + 1}", v, -MAX_COMPONENT, MAX_COMPONENT, unit="m")
+                check_number(
+                    f"--robots {k + 1}", v, -aio.MAX_COMPONENT, aio.MAX_COMPONENT, unit="m"
+                )
                 for k, v in enumerate(robots)
             ]
         )
@@ -460,7 +462,7 @@ def direct(
     design_pose = None if design is None else _pose(design, "--design")
     for f, option in ((plot, "--plot"), (table, "--table")):
         if f is not None:
-            check_output(f, option)
+            aio.check_output(f, option)
     q = q.reshape(team.n, 3)
     found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
     out = direct_json(team, q, found, design_pose)
@@ -569,7 +571,7 @@ def simulate(
     if workers is not None:
         check_int("--workers", workers, 1, MAX_WORKERS)
     check_scenario_team(sc, source=scenario)
-    check_output(out, "--out", "dir")
+    aio.check_output(out, "--out", "dir")
     if seeds is not None:
         from aerotow.cli.campaign_cmd import simulate_seeds
 
@@ -686,7 +688,7 @@ def demo(
     from aerotow.statics.workspace import check_grid
 
     check_grid(grid, "kernel", "--grid")
-    check_output(out, "--out", "dir", create=True)
+    aio.check_output(out, "--out", "dir", create=True)
     # with --json: no tables (the module's console otherwise); run_demo then prints the JSON
     console = JsonOutput() if as_json else globals()["console"]
     run_demo(out, grid, console)

@@ -370,6 +370,7 @@ html, body { margin: 0; height: 100%; font: 13px system-ui, sans-serif; color: #
 #replay .phase.hold { background: #3a8; } #replay .phase.move { background: #8ad; }
 #replay .phase.take-off, #replay .phase.set-down, #replay .phase.landing { background: #cb8; }
 #replay .mark { width: 3px; cursor: pointer; }
+#replay .mark.fault, #replay .mark.push { z-index: 2; }  /* above the snaps they cause */
 #replay .mark.fault { background: #d22; } #replay .mark.push { background: #a3c; }
 #replay .mark.snap { background: #f90; width: 2px; }
 #replay .cbar { display: inline-block; width: 60px; height: 8px; vertical-align: middle;
