@@ -1,0 +1,169 @@
+"""Missions (YAML, pydantic): where the payload starts and ends, the room, obstacles and limits.
+
+A mission states only what differs from the defaults; built-in missions ship in
+``aerotow/data/missions``. Poses are X Y Z ROLL PITCH YAW (m, rad); obstacles are axis-aligned
+boxes (center, size, m). ``normalized`` is (x_hat1, y_hat1, y_hat2) of the three-robot closed form;
+left out, the planner picks a valid configuration at that pose (see ``aerotow.plan.space``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, ValidationError, model_validator
+
+from aerotow.errors import AerotowError
+from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message
+
+PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
+
+
+class Room(Strict):
+    min: Vec3 = [-3.35, -2.2, 0.0]
+    max: Vec3 = [3.35, 2.2, 2.75]
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not all(h > lo for lo, h in zip(self.min, self.max, strict=True)):
+            raise ValueError(f"room: max {self.max} must exceed min {self.min} on x, y and z")
+        return self
+
+
+class Obstacle(Strict):
+    center: Vec3
+    size: Vec3
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if not all(s > 0 for s in self.size):
+            raise ValueError(f"obstacle size {self.size}: every side must be positive")
+        return self
+
+
+class Waypoint(Strict):
+    pose: Vec6
+    normalized: Vec3 | None = None
+
+
+class Goal(Strict):
+    pose: Vec6 | None = None
+    normalized: Vec3 | None = None
+    waypoints: list[Waypoint] | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.pose is None) == (self.waypoints is None):
+            raise ValueError("goal: give exactly one of pose or waypoints")
+        if self.waypoints is not None and not self.waypoints:
+            raise ValueError("goal.waypoints: needs at least one waypoint")
+        return self
+
+
+class Limits(Strict):
+    lambda_max_frac: float = Field(0.5, gt=0)  # of the payload weight m g
+    lambda_min_n: float = Field(0.0, ge=0)
+    min_separation_m: float = Field(1.0, ge=0)
+    clearance_m: float = Field(0.1, ge=0)
+    max_tilt_rad: float = Field(0.5, gt=0, lt=1.5)
+
+
+class RobotLimits(Strict):
+    v_max: float = Field(0.5, gt=0)  # m/s, speed of each robot
+    a_max: float = Field(0.5, gt=0)  # m/s^2, acceleration of each robot
+
+
+class PlannerSpec(Strict):
+    name: Literal["RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar"] = "RRTConnect"
+    time_limit_s: float = Field(1.0, gt=0)
+    seed: int = Field(0, ge=0)
+    simplify: bool = True
+
+
+class Timing(Strict):
+    """How slow the motion is kept relative to the payload's swing (see ``aerotow.plan.timing``)."""
+
+    quasi_static_m: float = Field(0.02, gt=0)  # allowed swing a / omega_min^2, m
+    margin: float = Field(0.9, gt=0, le=1)  # fraction of the limits given to toppra
+    rate_hz: float = Field(100.0, gt=0)  # plan samples per second
+
+
+class Mission(Strict):
+    name: str = "mission"
+    description: str = ""
+    team: str | None = None
+    room: Room = Room()
+    obstacles: list[Obstacle] = []
+    start: Waypoint
+    goal: Goal
+    limits: Limits = Limits()
+    robot_limits: RobotLimits = RobotLimits()
+    planner: PlannerSpec = PlannerSpec()
+    timing: Timing = Timing()
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Room and obstacles as arrays. room: (2, 3) min, max; boxes: (k, 2, 3) min, max corners, m."""
+
+    room: np.ndarray
+    boxes: np.ndarray
+
+    @classmethod
+    def of(cls, mission: Mission) -> Scene:
+        room = np.array([mission.room.min, mission.room.max], dtype=float)
+        boxes = np.array(
+            [
+                [
+                    np.subtract(o.center, np.divide(o.size, 2)),
+                    np.add(o.center, np.divide(o.size, 2)),
+                ]
+                for o in mission.obstacles
+            ],
+            dtype=float,
+        ).reshape(-1, 2, 3)
+        return cls(room, boxes)
+
+
+def mission_from_dict(data: object, source: str = "mission") -> Mission:
+    if not isinstance(data, dict):
+        raise AerotowError(f"{source}: top level must be a mapping of mission fields")
+    try:
+        return Mission.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(pydantic_message(err, source)) from None
+
+
+def builtin_names() -> list[str]:
+    files = resources.files("aerotow.data").joinpath("missions")
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+
+
+def builtin_text(name: str) -> str:
+    if name not in builtin_names():
+        raise AerotowError(
+            f"mission = {name!r}: not a built-in mission (have: {', '.join(builtin_names())})"
+        )
+    return resources.files("aerotow.data").joinpath("missions", f"{name}.yaml").read_text()
+
+
+def load_mission(name_or_path: str) -> Mission:
+    """A built-in mission by name, or a YAML file (a team file it names is found beside it)."""
+    path = Path(name_or_path)
+    if name_or_path in builtin_names() and not path.is_file():
+        text, source = builtin_text(name_or_path), name_or_path
+    else:
+        try:
+            text, source = path.read_text(), str(path)
+        except OSError as err:
+            raise AerotowError(
+                f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
+                f"cannot read it as a file: {err.strerror}"
+            ) from None
+    ms = mission_from_dict(parse_yaml(text, source), source)
+    if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
+        ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
+    return ms

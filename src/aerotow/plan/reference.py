@@ -1,0 +1,256 @@
+"""Plain numpy routes for planning states: geometry through the statics modules, exact Euclidean
+clearances, and validity codes state by state (the baseline of ``bench/plan.py`` and the
+independent check of the compiled kernel in the tests).
+
+Clearances are exact distances between convex pieces and the obstacle boxes: a robot's sphere
+(centre distance minus radius), a cable segment (the distance to a box is convex along the
+segment: golden-section search), and the payload plate (the closest pair between a triangle and a
+box lies on a triangle edge against the box, or on a box edge or corner against the triangle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerotow.model.pose import rotation_from_euler
+from aerotow.model.team import Team
+from aerotow.statics.direct import Equilibrium
+from aerotow.statics.normalized import solve_normalized
+from aerotow.statics.stability import analyze
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """robots, attachments: (N, 3, 3) world, m; tensions: (N, 3) N; position: (N, 3) m;
+    rotation: (N, 3, 3) body to world."""
+
+    robots: np.ndarray
+    attachments: np.ndarray
+    tensions: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+
+
+def geometry(team: Team, states: np.ndarray) -> Geometry:
+    """Robots, attachment points and tensions of states (N, 9) by the closed form."""
+    S = np.asarray(states, dtype=float).reshape(-1, 9)
+    R = rotation_from_euler(S[:, 3], S[:, 4], S[:, 5])
+    sol = solve_normalized(team, S[:, :3], R, S[:, 6], S[:, 7], S[:, 8])
+    return Geometry(sol.robots, sol.attachments, sol.tensions, S[:, :3], R)
+
+
+def point_box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """p: (..., 3); lo, hi: (k, 3). Returns (..., k) Euclidean distances, m."""
+    p = np.asarray(p)[..., None, :]
+    d = np.maximum(np.maximum(lo - p, 0.0), p - hi)
+    return np.linalg.norm(d, axis=-1)
+
+
+def _golden(f, shape, iterations: int = 60) -> np.ndarray:
+    """Minimum over t in [0, 1] of a convex f(t) evaluated elementwise on arrays of ``shape``."""
+    a, b = np.zeros(shape), np.ones(shape)
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    for _ in range(iterations):
+        left = fc < fd
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        c2, d2 = b - g * (b - a), a + g * (b - a)
+        c, d = c2, d2
+        fc, fd = f(c), f(d)
+    return np.minimum(np.minimum(f(np.zeros(shape)), f(np.ones(shape))), np.minimum(fc, fd))
+
+
+def segment_box_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Segments p -> q (..., 3) against boxes (k, 3). Returns (..., k), m."""
+    p, q = np.asarray(p)[..., None, :], np.asarray(q)[..., None, :]
+    shape = np.broadcast_shapes(p.shape[:-1], lo.shape[:-1])
+
+    def f(t):
+        x = p + t[..., None] * (q - p)
+        return np.linalg.norm(np.maximum(np.maximum(lo - x, 0.0), x - hi), axis=-1)
+
+    return _golden(f, shape)
+
+
+def point_triangle_distance(x: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """x: (..., 3); tri: (..., 3, 3) broadcastable. Returns (...), m."""
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    n = np.cross(b - a, c - a)
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    h = np.einsum("...i,...i->...", x - a, n)
+    y = x - h[..., None] * n
+    # inside test by barycentric signs
+    s1 = np.einsum("...i,...i->...", np.cross(b - a, y - a), n)
+    s2 = np.einsum("...i,...i->...", np.cross(c - b, y - b), n)
+    s3 = np.einsum("...i,...i->...", np.cross(a - c, y - c), n)
+    inside = (s1 >= 0) & (s2 >= 0) & (s3 >= 0) | (s1 <= 0) & (s2 <= 0) & (s3 <= 0)
+
+    def seg(u, v):
+        t = np.clip(np.einsum("...i,...i->...", x - u, v - u) / np.sum((v - u) ** 2, -1), 0, 1)
+        return np.linalg.norm(x - (u + t[..., None] * (v - u)), axis=-1)
+
+    edge = np.minimum(np.minimum(seg(a, b), seg(b, c)), seg(c, a))
+    return np.where(inside, np.abs(h), edge)
+
+
+def _box_corners_edges(lo: np.ndarray, hi: np.ndarray):
+    """(k, 8, 3) corners and (k, 12, 2, 3) edges of boxes lo, hi (k, 3)."""
+    bits = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
+    corners = np.where(bits[None], hi[:, None], lo[:, None])
+    pairs = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+    edges = np.stack([corners[:, [i, j]] for i, j in pairs], axis=1)
+    return corners, edges
+
+
+def triangle_box_distance(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """tri: (N, 3, 3) world vertices; boxes lo, hi (k, 3). Returns (N, k), m."""
+    N, k = len(tri), len(lo)
+    out = np.full((N, k), np.inf)
+    for i in range(3):
+        out = np.minimum(out, segment_box_distance(tri[:, i], tri[:, (i + 1) % 3], lo, hi))
+    corners, edges = _box_corners_edges(lo, hi)
+    T = tri[:, None, None]  # (N, 1, 1, 3, 3)
+    out = np.minimum(out, point_triangle_distance(corners[None], T).min(axis=-1))
+    u, v = edges[None, :, :, 0], edges[None, :, :, 1]  # (1, k, 12, 3)
+    shape = (N, k, 12)
+
+    def f(t):
+        return point_triangle_distance(u + t[..., None] * (v - u), T)
+
+    return np.minimum(out, _golden(f, shape).min(axis=-1))
+
+
+def clearances(checker, g: Geometry) -> dict:
+    """Exact clearances (m) of geometry g from the checker's obstacles and room.
+
+    Returns robots (N, n, k), cables (N, n, k), plate (N, 1, k) from the boxes (k of them; the
+    robots' from their sphere surfaces), and room (N,): the smallest distance of a robot sphere or
+    an attachment point from a wall, the floor or the ceiling (negative: outside)."""
+    lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
+    N, n = g.robots.shape[:2]
+    k = len(lo)
+    if k:
+        rob = point_box_distance(g.robots, lo, hi) - checker.radius
+        cab = segment_box_distance(g.robots, g.attachments, lo, hi)
+        plate = triangle_box_distance(g.attachments, lo, hi)[:, None]
+    else:
+        rob = cab = np.full((N, n, 0), np.inf)
+        plate = np.full((N, 1, 0), np.inf)
+    room = checker.scene.room
+    r_room = np.minimum(g.robots - room[0], room[1] - g.robots).min(axis=(1, 2)) - checker.radius
+    p_room = np.minimum(g.attachments - room[0], room[1] - g.attachments).min(axis=(1, 2))
+    return {"robots": rob, "cables": cab, "plate": plate, "room": np.minimum(r_room, p_room)}
+
+
+def min_clearance(checker, g: Geometry) -> np.ndarray:
+    """(N,) the smallest clearance of any robot sphere, cable or the plate from the obstacles and
+    the room, m."""
+    c = clearances(checker, g)
+    parts = [c["room"]]
+    for key in ("robots", "cables", "plate"):
+        if c[key].shape[-1]:
+            parts.append(c[key].min(axis=(1, 2)))
+    return np.min(np.stack(parts), axis=0)
+
+
+def stable_and_frequency(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """(stable (N,) bool, smallest natural frequency (N,) Hz) of the all-taut rest of each state,
+    by ``aerotow.statics.stability.analyze`` (SVD null space, generalised eigenproblem)."""
+    N = len(g.robots)
+    stable = np.zeros(N, bool)
+    fmin = np.full(N, np.nan)
+    for j in range(N):
+        eq = Equilibrium(
+            g.position[j], g.rotation[j], g.attachments[j], g.tensions[j],
+            np.ones(team.n, bool), True, 0.0, 0.0, 0.0,
+        )  # fmt: skip
+        st = analyze(team, g.robots[j], eq)
+        stable[j] = st.stable
+        if len(st.frequencies_hz):
+            fmin[j] = st.frequencies_hz.min()
+    return stable, fmin
+
+
+def reference_codes(checker, states: np.ndarray) -> np.ndarray:
+    """Validity codes (N,) state by state in numpy (same order of tests as the kernel; cables and
+    plate against boxes grown by the clearance along each axis, as the kernel does, by linear
+    feasibility in closed form for segments and by sampling-free separating axes for the plate)."""
+    from aerotow.plan import _validity_kernel as vk
+    from aerotow.statics.normalized import affine_normalized
+
+    team = checker.team
+    out = np.zeros(len(states), dtype=np.int64)
+    for j, s in enumerate(np.asarray(states, dtype=float)):
+        R = rotation_from_euler(s[3], s[4], s[5])
+        try:
+            aff = affine_normalized(team, s[:3], R)
+        except Exception as err:  # the statics refuse flipped or pushing poses
+            out[j] = vk.FLIPPED if "faces down" in str(err) else vk.SLACK
+            continue
+        del aff
+        g = geometry(team, s[None])
+        lam, q, p = g.tensions[0], g.robots[0], g.attachments[0]
+        if np.any(lam <= checker.lambda_min):
+            out[j] = vk.SLACK
+        elif np.any(lam > checker.lambda_max):
+            out[j] = vk.OVERLOAD
+        elif np.min(np.linalg.norm(q[:, None] - q[None], axis=-1)[np.triu_indices(3, 1)]) <= (
+            checker.d_min
+        ):
+            out[j] = vk.SEPARATION
+        elif (
+            np.any(q - checker.radius - checker.clearance < checker.scene.room[0])
+            or np.any(q + checker.radius + checker.clearance > checker.scene.room[1])
+            or np.any(p - checker.clearance < checker.scene.room[0])
+            or np.any(p + checker.clearance > checker.scene.room[1])
+        ):
+            out[j] = vk.ROOM
+        else:
+            out[j] = _obstacle_code(checker, q, p)
+            if out[j] == vk.OK:
+                stable, _ = stable_and_frequency(team, g)
+                out[j] = vk.OK if stable[0] else vk.UNSTABLE
+    return out
+
+
+def _obstacle_code(checker, q: np.ndarray, p: np.ndarray) -> int:
+    from aerotow.plan import _validity_kernel as vk
+
+    c = checker.clearance
+    for lo, hi in checker.scene.boxes:
+        d = point_box_distance(q, lo[None], hi[None])[:, 0]
+        if np.any(d <= checker.radius + c):
+            return vk.OBST_ROBOT
+        L, H = lo - c, hi + c
+        for i in range(len(q)):
+            a, b = q[i], p[i]
+            # t-interval where a + t (b - a) lies in [L, H] on every axis
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d_ = b - a
+                t1 = np.where(d_ != 0, (L - a) / d_, np.where((a >= L) & (a <= H), -np.inf, np.inf))
+                t2 = np.where(d_ != 0, (H - a) / d_, np.where((a >= L) & (a <= H), np.inf, -np.inf))
+            lo_t = max(0.0, float(np.minimum(t1, t2).max()))
+            hi_t = min(1.0, float(np.maximum(t1, t2).min()))
+            if lo_t <= hi_t:
+                return vk.OBST_CABLE
+        if _tri_box_sat(p, L, H):
+            return vk.OBST_PLATE
+    return vk.OK
+
+
+def _tri_box_sat(tri: np.ndarray, L: np.ndarray, H: np.ndarray) -> bool:
+    ctr, h = (L + H) / 2, (H - L) / 2
+    v = tri - ctr
+    e = np.roll(v, -1, axis=0) - v
+    axes = [np.eye(3)[k] for k in range(3)] + [np.cross(e[0], e[1])]
+    axes += [np.cross(e[i], np.eye(3)[k]) for i in range(3) for k in range(3)]
+    for ax in axes:
+        pr = v @ ax
+        r = h @ np.abs(ax)
+        if pr.min() > r or pr.max() < -r:
+            return False
+    return True
