@@ -81,6 +81,7 @@ class PlannerSpec(Strict):
     time_limit_s: float = Field(1.0, gt=0)
     seed: int = Field(0, ge=0)
     simplify: bool = True
+    range: float = Field(0.25, ge=0)  # longest edge the planner grows, state units (0: OMPL's)
 
 
 class Timing(Strict):

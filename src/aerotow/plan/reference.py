@@ -16,6 +16,11 @@ import numpy as np
 
 from aerotow.model.pose import rotation_from_euler
 from aerotow.model.team import Team
+from aerotow.sim.obstacles import (
+    point_box_distance,
+    segment_box_distance,
+    triangle_box_distance,
+)
 from aerotow.statics.direct import Equilibrium
 from aerotow.statics.normalized import solve_normalized
 from aerotow.statics.stability import analyze
@@ -39,89 +44,6 @@ def geometry(team: Team, states: np.ndarray) -> Geometry:
     R = rotation_from_euler(S[:, 3], S[:, 4], S[:, 5])
     sol = solve_normalized(team, S[:, :3], R, S[:, 6], S[:, 7], S[:, 8])
     return Geometry(sol.robots, sol.attachments, sol.tensions, S[:, :3], R)
-
-
-def point_box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """p: (..., 3); lo, hi: (k, 3). Returns (..., k) Euclidean distances, m."""
-    p = np.asarray(p)[..., None, :]
-    d = np.maximum(np.maximum(lo - p, 0.0), p - hi)
-    return np.linalg.norm(d, axis=-1)
-
-
-def _golden(f, shape, iterations: int = 60) -> np.ndarray:
-    """Minimum over t in [0, 1] of a convex f(t) evaluated elementwise on arrays of ``shape``."""
-    a, b = np.zeros(shape), np.ones(shape)
-    g = (np.sqrt(5) - 1) / 2
-    c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = f(c), f(d)
-    for _ in range(iterations):
-        left = fc < fd
-        b = np.where(left, d, b)
-        a = np.where(left, a, c)
-        c2, d2 = b - g * (b - a), a + g * (b - a)
-        c, d = c2, d2
-        fc, fd = f(c), f(d)
-    return np.minimum(np.minimum(f(np.zeros(shape)), f(np.ones(shape))), np.minimum(fc, fd))
-
-
-def segment_box_distance(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-    """Segments p -> q (..., 3) against boxes (k, 3). Returns (..., k), m."""
-    p, q = np.asarray(p)[..., None, :], np.asarray(q)[..., None, :]
-    shape = np.broadcast_shapes(p.shape[:-1], lo.shape[:-1])
-
-    def f(t):
-        x = p + t[..., None] * (q - p)
-        return np.linalg.norm(np.maximum(np.maximum(lo - x, 0.0), x - hi), axis=-1)
-
-    return _golden(f, shape)
-
-
-def point_triangle_distance(x: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """x: (..., 3); tri: (..., 3, 3) broadcastable. Returns (...), m."""
-    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    n = np.cross(b - a, c - a)
-    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
-    h = np.einsum("...i,...i->...", x - a, n)
-    y = x - h[..., None] * n
-    # inside test by barycentric signs
-    s1 = np.einsum("...i,...i->...", np.cross(b - a, y - a), n)
-    s2 = np.einsum("...i,...i->...", np.cross(c - b, y - b), n)
-    s3 = np.einsum("...i,...i->...", np.cross(a - c, y - c), n)
-    inside = (s1 >= 0) & (s2 >= 0) & (s3 >= 0) | (s1 <= 0) & (s2 <= 0) & (s3 <= 0)
-
-    def seg(u, v):
-        t = np.clip(np.einsum("...i,...i->...", x - u, v - u) / np.sum((v - u) ** 2, -1), 0, 1)
-        return np.linalg.norm(x - (u + t[..., None] * (v - u)), axis=-1)
-
-    edge = np.minimum(np.minimum(seg(a, b), seg(b, c)), seg(c, a))
-    return np.where(inside, np.abs(h), edge)
-
-
-def _box_corners_edges(lo: np.ndarray, hi: np.ndarray):
-    """(k, 8, 3) corners and (k, 12, 2, 3) edges of boxes lo, hi (k, 3)."""
-    bits = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
-    corners = np.where(bits[None], hi[:, None], lo[:, None])
-    pairs = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
-    edges = np.stack([corners[:, [i, j]] for i, j in pairs], axis=1)
-    return corners, edges
-
-
-def triangle_box_distance(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """tri: (N, 3, 3) world vertices; boxes lo, hi (k, 3). Returns (N, k), m."""
-    N, k = len(tri), len(lo)
-    out = np.full((N, k), np.inf)
-    for i in range(3):
-        out = np.minimum(out, segment_box_distance(tri[:, i], tri[:, (i + 1) % 3], lo, hi))
-    corners, edges = _box_corners_edges(lo, hi)
-    T = tri[:, None, None]  # (N, 1, 1, 3, 3)
-    out = np.minimum(out, point_triangle_distance(corners[None], T).min(axis=-1))
-    u, v = edges[None, :, :, 0], edges[None, :, :, 1]  # (1, k, 12, 3)
-    shape = (N, k, 12)
-
-    def f(t):
-        return point_triangle_distance(u + t[..., None] * (v - u), T)
-
-    return np.minimum(out, _golden(f, shape).min(axis=-1))
 
 
 def clearances(checker, g: Geometry) -> dict:

@@ -61,8 +61,13 @@ def build_mjcf(
     pose: Pose,
     physics: PhysicsConfig = PhysicsConfig(),
     robots_fixed: bool = False,
+    boxes=None,
 ) -> str:
-    """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose."""
+    """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose; boxes:
+    obstacles and walls (``aerotow.sim.obstacles.Boxes``) or None."""
+    from aerotow.sim.obstacles import Boxes, obstacle_mjcf
+
+    ob = obstacle_mjcf(team, boxes or Boxes(np.zeros((0, 3)), np.zeros((0, 3)), ()), robots_fixed)
     p = team.payload
     a = p.attachments - p.com
     quat = Rotation.from_matrix(pose.rotation).as_quat()[[3, 0, 1, 2]]
@@ -77,7 +82,9 @@ def build_mjcf(
         f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50">',
         '    <flag island="disable"/>',
         "  </option>",
+        *(["  <asset>", *ob.asset, "  </asset>"] if ob.asset else []),
         "  <worldbody>",
+        *ob.world,
     ]
     if physics.ground:
         out.append(
@@ -100,6 +107,7 @@ def build_mjcf(
             f'      <geom name="payload_foot{i}" type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" '
             'contype="0" conaffinity="0"/>'
         )
+    out += ob.payload
     out.append("    </body>")
     for i in range(team.n):
         if robots_fixed:
@@ -122,6 +130,7 @@ def build_mjcf(
                 'contype="0" conaffinity="0"/>'
             )
             out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
+        out += ob.robot[i]
         out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
         out.append("    </body>")
     out.append("  </worldbody>")
@@ -132,6 +141,8 @@ def build_mjcf(
             if not robots_fixed:
                 out.append(f'    <pair geom1="ground" geom2="robot{i}_frame"/>')
         out.append("  </contact>")
+    if ob.contact:
+        out += ["  <contact>", *ob.contact, "  </contact>"]
     out.append("  <tendon>")
     sr, si = _f(physics.cable_solref), _f(physics.cable_solimp)
     for i in range(team.n):
@@ -198,10 +209,11 @@ def build_model(
     pose: Pose,
     physics: PhysicsConfig = PhysicsConfig(),
     robots_fixed: bool = False,
+    boxes=None,
 ) -> tuple[mujoco.MjModel, ModelIndex]:
     """Compile the MJCF and return the model with its address table."""
     model = mujoco.MjModel.from_xml_string(
-        build_mjcf(team, vehicle, robots, pose, physics, robots_fixed)
+        build_mjcf(team, vehicle, robots, pose, physics, robots_fixed, boxes)
     )
     jp = model.joint("payload")
     n = team.n

@@ -31,9 +31,11 @@ from aerotow.sim._estimate_kernel import floor_contact_possible, mocap_update
 from aerotow.sim.log import ParquetLog
 from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.modes import free_oscillation_report
+from aerotow.sim.obstacles import ObstacleGate, scenario_boxes
 from aerotow.sim.record import Recorder, columns
 from aerotow.sim.scenario import Scenario
 from aerotow.sim.schedule import Schedule, Segment
+from aerotow.sim.trajectory import flight_report, trajectory_segments
 from aerotow.statics import solve_normalized, tensions_from_positions
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
@@ -54,6 +56,7 @@ class Setup:
     index: ModelIndex = field(repr=False)
     initial_robots: np.ndarray = field(default=None, repr=False)  # (n, 3) m where the robots start
     schedule: Schedule = field(default=None, repr=False)
+    boxes: object = field(default=None, repr=False)  # obstacles and walls (sim/obstacles.py)
 
 
 def _believed(team: Team, mismatch) -> Team:
@@ -173,6 +176,10 @@ def _schedule(
         segs.append(Segment(t, t + max(step.hold_s, 1e-9), q, q, f, f, p, j + 1))
         t = segs[-1].t1
         q_prev, ff_prev, p_prev = q, f, p
+    if sc.trajectory is not None:
+        segs += trajectory_segments(sc, team, believed, t, q_prev, p_prev, ff_prev, _feedforward)
+        t = segs[-1].t1
+        q_prev, ff_prev, p_prev = segs[-1].q_to, segs[-1].ff_to, segs[-1].pose
     if sc.land:
         segs += _landing(team, believed, p_prev, q_prev, ff_prev, t, sc.hold_s)
     return Schedule(tuple(segs))
@@ -255,6 +262,7 @@ def setup(sc: Scenario) -> Setup:
         # every cable is at its length, so the release starts without a snap (an offset that only
         # slackens cables, such as a lift, is kept: the payload then falls onto them)
         start = project_onto_cables(team, targets, start)
+    boxes = scenario_boxes(sc.obstacles, sc.room) if sc.obstacles or sc.room else None
     model, index = build_model(
         team,
         vehicle,
@@ -262,10 +270,23 @@ def setup(sc: Scenario) -> Setup:
         start,
         PhysicsConfig(sc.physics.timestep, sc.physics.integrator),
         sc.robots_fixed,
+        boxes,
     )
     schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
     return Setup(
-        sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots, schedule
+        sc,
+        team,
+        believed,
+        vehicle,
+        start,
+        targets,
+        lam,
+        ff,
+        model,
+        index,
+        initial_robots,
+        schedule,
+        boxes,
     )
 
 
@@ -417,6 +438,8 @@ def run(
     contact_arm = float(np.linalg.norm(m.geom_pos[contact_ids], axis=1).max()) if gate else 0.0
     geom_xpos, qvel = d.geom_xpos, d.qvel
     contacts_on = True
+    obst = ObstacleGate(m, s.boxes) if s.boxes is not None else None
+    obstacle_contacts = 0
     # compiled code loads from numba's cache on first use: not inside the timing
     _load_kernels(s.vehicle)
     log = ParquetLog(out / "log.parquet", columns(n)) if out is not None else None
@@ -452,6 +475,8 @@ def run(
                 need = floor_contact_possible(
                     geom_xpos, contact_ids, contact_rb, qvel, block, contact_arm, 0.1
                 )
+                if obst is not None and not need:
+                    need = obst.near(geom_xpos, float(np.abs(qvel).max()) * 2.0, block)
                 if need != contacts_on:
                     m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
                     contacts_on = need
@@ -491,6 +516,8 @@ def run(
                         pending.append((k + k_lat, cmd))
             if flag & _LOG:
                 recorder.record(t, d)
+                if obst is not None and contacts_on and obst.touching(d):
+                    obstacle_contacts += 1
             if prog and k >= next_update:
                 prog.update(task, completed=k)
                 next_update = k + 500
@@ -516,6 +543,10 @@ def run(
         "recoveries": _recoveries(sc, series),
         "statics_tensions_n": s.tensions.tolist(),
     }
+    if obst is not None:
+        summary["obstacle_contact_samples"] = obstacle_contacts
+    if out is not None and (sc.trajectory is not None or s.boxes is not None):
+        summary.update(flight_report(s, out / "log.parquet"))
     if ix.fixed and not interrupted:
         # robots held: the payload swings freely; its measured frequencies against the analysis
         report = free_oscillation_report(

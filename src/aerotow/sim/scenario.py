@@ -109,6 +109,26 @@ class Avoidance(Strict):
     gain: float = Field(0.3, ge=0)
 
 
+class Box(Strict):
+    """An axis-aligned box obstacle: center and size, m."""
+
+    center: Vec3
+    size: Vec3
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if not all(v > 0 for v in self.size):
+            raise ValueError(f"size {self.size}: every side must be positive")
+        return self
+
+
+class Room(Strict):
+    """Walls and ceiling (the floor is the ground) as boxes outside min..max, m."""
+
+    min: Vec3
+    max: Vec3
+
+
 class Physics(Strict):
     """skip_far_contacts: skip MuJoCo's ground-contact work while nothing can reach the ground
     before the next motion-capture sample (same results, fewer operations per step)."""
@@ -141,6 +161,11 @@ class Scenario(Strict):
     disturbances: list[Disturbance] = []
     wind: Wind = Wind()
     mismatch: Mismatch = Mismatch()
+    # a planned trajectory (``aerotow plan`` output, plan.parquet or its directory, relative to
+    # the scenario file), flown after the first hold and the ``plan`` steps; obstacles and a room
+    trajectory: str | None = None
+    obstacles: list[Box] = []
+    room: Room | None = None
 
     @model_validator(mode="after")
     def _rates_fit_the_timestep(self):
@@ -203,4 +228,6 @@ def load_scenario(name_or_path: str) -> Scenario:
     if sc.team is not None and path.is_file() and not Path(sc.team).is_absolute():
         # a team file named in a scenario file is found beside it
         sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
+    if sc.trajectory is not None and path.is_file() and not Path(sc.trajectory).is_absolute():
+        sc = sc.model_copy(update={"trajectory": str((path.parent / sc.trajectory).resolve())})
     return sc

@@ -42,6 +42,7 @@ class Segment:
     ff_span: float = 0.0  # m: if > 0, the feedforward is complete once the robots rose this much
     pose_from: Pose | None = None  # payload pose at the start (moves): the command is interpolated
     motors_off: bool = False  # landed: the robots' thrust is cut
+    track: object | None = None  # a planned trajectory (aerotow.sim.trajectory.PlannedTrack)
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,8 @@ class Schedule:
         """(targets (n, 3) m, velocities (n, 3) m/s, accelerations (n, 3) m/s^2, feedforward
         (n, 3) N) at time t (s)."""
         seg = self.segments[self._index(t)]
+        if seg.track is not None:
+            return seg.track.reference(t)
         T = max(seg.t1 - seg.t0, 1e-12)
         x = float((t - seg.t0) / T)
         w = smoothstep(x)
@@ -96,9 +99,13 @@ class Schedule:
         # payload command: the segment's pose, interpolated (position by w, rotation by slerp) on moves
         pos = np.empty((len(times), 3))
         quats = np.empty((len(times), 4))
+        robots = qa + w * (qb - qa)
         for k in np.unique(idx):
             seg = self.segments[k]
             sel = idx == k
+            if seg.track is not None:
+                pos[sel], quats[sel], robots[sel] = seg.track.commanded(times[sel])
+                continue
             end_q = Rotation.from_matrix(seg.pose.rotation)
             if seg.pose_from is None:
                 pos[sel] = seg.pose.position
@@ -113,4 +120,4 @@ class Schedule:
             quats[sel] = (Rotation.from_rotvec(ws[:, None] * rel) * start_q).as_quat()[
                 :, [3, 0, 1, 2]
             ]
-        return pos, quats, qa + w * (qb - qa), np.where(late & (hold >= 0), hold, -1)
+        return pos, quats, robots, np.where(late & (hold >= 0), hold, -1)

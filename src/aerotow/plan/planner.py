@@ -1,0 +1,177 @@
+"""Planning in Q_M with OMPL (PyPI ``ompl`` 2.0.1): a geometric path of states through the
+mission's start and goals.
+
+Space: R^9 (``aerotow.plan.space``), which every planner accepts (BIT* refuses compound SE3 x R^3
+spaces). States are checked by the compiled kernel (a plain Python callable, one state), edges by
+a ``MotionValidator`` subclass that interpolates the whole edge at the checking resolution and
+checks it in one compiled call. Planners: RRTConnect (default), RRTstar, BITstar, AORRTC, PRMstar
+(the asymptotically optimal ones use their whole time limit). Solutions are simplified by OMPL's
+path simplifier, which checks its shortcuts with the same validator.
+
+Seeds: OMPL's generator can be seeded once per process, and every planner and simplifier draws
+its own seed from it. So each planning query runs in a forked child that seeds OMPL first and
+returns the path through a pipe: the same seed gives the same path whatever ran before in the
+parent (which never touches OMPL's generator). Ctrl-C in the parent ends the child and re-raises.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerotow.errors import AerotowError
+from aerotow.plan.space import Space
+from aerotow.plan.validity import Checker
+
+
+class PlanningFailedError(AerotowError):
+    """No path within the time limit (exit status 1 at the CLI)."""
+
+
+@dataclass(frozen=True)
+class GeometricPath:
+    """waypoints: (k, 9) states, the first the start, the last the goal. planning_time_s: OMPL's
+    solve (and simplify) time, summed over the legs."""
+
+    waypoints: np.ndarray
+    planning_time_s: float
+    planner: str
+    edges_checked: int
+
+
+def _solve_leg(
+    checker: Checker,
+    space: Space,
+    s0: np.ndarray,
+    s1: np.ndarray,
+    planner: str,
+    time_limit: float,
+    simplify: bool,
+    step: float,
+) -> tuple[np.ndarray | None, float, int]:
+    """Runs in the child: one OMPL query. Returns (waypoints or None, seconds, edges checked)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    sp = ob.RealVectorStateSpace(9)
+    b = ob.RealVectorBounds(9)
+    for i in range(9):
+        b.setLow(i, float(space.lo[i]))
+        b.setHigh(i, float(space.hi[i]))
+    sp.setBounds(b)
+    si = ob.SpaceInformation(sp)
+    codes = checker.codes
+    edge = checker.edge
+    count = [0]
+
+    def state_valid(s) -> bool:
+        return bool(codes(np.array(s[0:9]))[0] == 0)
+
+    class EdgeValidator(ob.MotionValidator):
+        def checkMotion(self, a, c, *rest) -> bool:  # noqa: N802 - OMPL's name
+            count[0] += 1
+            return edge(np.array(a[0:9]), np.array(c[0:9]))[0] == 0
+
+    si.setStateValidityChecker(state_valid)
+    mv = EdgeValidator(si)
+    si.setMotionValidator(mv)
+    si.setup()
+    ss = og.SimpleSetup(si)
+    st, gl = si.allocState(), si.allocState()
+    for i in range(9):
+        st[i] = float(s0[i])
+        gl[i] = float(s1[i])
+    ss.setStartAndGoalStates(st, gl)
+    pl = getattr(og, planner)(si)
+    if step > 0 and hasattr(pl, "setRange"):
+        pl.setRange(step)  # a short range keeps edges inside narrow passages
+    ss.setPlanner(pl)
+    t0 = time.perf_counter()
+    ss.solve(time_limit)
+    if not ss.haveExactSolutionPath():
+        return None, time.perf_counter() - t0, count[0]
+    if simplify:
+        ss.simplifySolution()
+    path = ss.getSolutionPath()
+    dt = time.perf_counter() - t0
+    W = np.array([path.getState(i)[0:9] for i in range(path.getStateCount())])
+    # the ends are the exact start and goal (OMPL copies them; guard against rounding anyway)
+    W[0], W[-1] = s0, s1
+    return W, dt, count[0]
+
+
+def _child(conn, checker, space, states, planner, time_limit, simplify, seed, step) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides about Ctrl-C
+    try:
+        from ompl import util as ou
+
+        ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+        ou.RNG.setSeed(int(seed) + 1)  # OMPL treats 0 as "no seed"
+        legs, total, edges = [], 0.0, 0
+        for j in range(len(states) - 1):
+            W, dt, n = _solve_leg(
+                checker, space, states[j], states[j + 1], planner, time_limit, simplify, step
+            )
+            total += dt
+            edges += n
+            if W is None:
+                conn.send(("fail", j, total, edges))
+                return
+            legs.append(W if j == 0 else W[1:])
+        conn.send(("ok", np.concatenate(legs), total, edges))
+    except BaseException as err:  # report anything to the parent rather than die silently
+        conn.send(("error", f"{type(err).__name__}: {err}", 0.0, 0))
+    finally:
+        conn.close()
+        os._exit(0)  # skip interpreter teardown (nanobind's leak report, inherited handlers)
+
+
+def plan_path(
+    checker: Checker,
+    space: Space,
+    states: list[np.ndarray],
+    planner: str = "RRTConnect",
+    time_limit: float = 1.0,
+    simplify: bool = True,
+    seed: int = 0,
+    step: float = 0.25,
+) -> GeometricPath:
+    """A path through ``states`` (start, then each goal; (9,) each), leg by leg, each leg within
+    ``time_limit`` s; ``step``: the planner's range (state units; 0: OMPL's default).
+    Raises PlanningFailedError when a leg has no exact solution in time."""
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(
+        target=_child,
+        args=(child, checker, space, states, planner, time_limit, simplify, seed, step),
+        daemon=True,
+    )
+    proc.start()
+    child.close()
+    try:
+        msg = parent.recv()
+    except KeyboardInterrupt:
+        proc.kill()
+        proc.join()
+        raise
+    except EOFError:
+        proc.join()
+        raise AerotowError(
+            f"planner: the planning process died (exit code {proc.exitcode})"
+        ) from None
+    proc.join()
+    kind = msg[0]
+    if kind == "error":
+        raise AerotowError(f"planner: {msg[1]}")
+    if kind == "fail":
+        leg = msg[1]
+        raise PlanningFailedError(
+            f"planner.time_limit_s = {time_limit:g}: {planner} found no path for leg {leg} "
+            f"(state {leg} -> {leg + 1}) within the time limit; raise it or relax the limits"
+        )
+    return GeometricPath(msg[1], msg[2], planner, msg[3])
