@@ -586,6 +586,11 @@ def demo(
     run_demo(out, grid, console)
 
 
+from aerotow.cli.plan_cmd import register as _register_plan  # noqa: E402
+
+_register_plan(app)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""
     cmd = typer.main.get_command(app)

@@ -79,6 +79,56 @@ def min_clearance(checker, g: Geometry) -> np.ndarray:
     return np.min(np.stack(parts), axis=0)
 
 
+def frequencies_batch(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """(positive definite (N,), smallest natural frequency (N,) Hz) of the all-taut rests, batched:
+    the Lagrangian Hessian of ``aerotow.statics.hessian`` and the mass metric reduced to the
+    tangent space dr = K dtheta (K = -E^-1 C, rows e_i and b_i x e_i of the taut constraints),
+    then the generalised eigenproblem by Cholesky."""
+    q, p, r = g.robots, g.attachments, g.position
+    e, b = p - q, p - r[:, None]
+    w = g.tensions / team.cable_lengths
+    N = len(q)
+    C = np.cross(b, e)
+    K = -np.linalg.solve(e, C)  # (N, 3, 3)
+    eye = np.eye(3)
+
+    def skew(v):
+        z = np.zeros(v.shape[:-1])
+        return np.stack(
+            [
+                np.stack([z, -v[..., 2], v[..., 1]], -1),
+                np.stack([v[..., 2], z, -v[..., 0]], -1),
+                np.stack([-v[..., 1], v[..., 0], z], -1),
+            ],
+            -2,
+        )
+
+    Bx = skew(b)  # (N, n, 3, 3)
+    bb = np.einsum("nki,nki->nk", b, b)
+    eb = np.einsum("nki,nki->nk", e, b)
+    Htt = np.einsum("nk,nkij->nij", w, -Bx @ Bx) + np.einsum(
+        "nk,nkij->nij",
+        w,
+        0.5 * (e[..., :, None] * b[..., None, :] + b[..., :, None] * e[..., None, :])
+        - eb[..., None, None] * eye,
+    )
+    del bb
+    Hrt = -np.einsum("nk,nkij->nij", w, Bx)
+    s = w.sum(axis=1)[:, None, None]
+    KT = np.swapaxes(K, 1, 2)
+    Hr = s * KT @ K + KT @ Hrt + np.swapaxes(Hrt, 1, 2) @ K + Htt
+    Hr = 0.5 * (Hr + np.swapaxes(Hr, 1, 2))
+    Iw = g.rotation @ team.payload.inertia @ np.swapaxes(g.rotation, 1, 2)
+    Mr = team.payload.mass * KT @ K + Iw
+    L = np.linalg.cholesky(Mr)
+    Li = np.linalg.inv(L)
+    w2 = np.linalg.eigvalsh(Li @ Hr @ np.swapaxes(Li, 1, 2))
+    pd = np.linalg.eigvalsh(Hr)[:, 0] > 0
+    fmin = np.where(w2[:, 0] > 0, np.sqrt(np.abs(w2[:, 0])) / (2 * np.pi), np.nan)
+    del N
+    return pd, fmin
+
+
 def stable_and_frequency(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
     """(stable (N,) bool, smallest natural frequency (N,) Hz) of the all-taut rest of each state,
     by ``aerotow.statics.stability.analyze`` (SVD null space, generalised eigenproblem)."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import AerotowError
-from aerotow.plan.reference import geometry, stable_and_frequency
+from aerotow.plan.reference import frequencies_batch, geometry
 from aerotow.plan.validity import Checker
 
 
@@ -117,9 +117,7 @@ def time_path(
     if len(P) < 2 or s[-1] <= 0:
         raise AerotowError("plan: start and goal coincide; nothing to time")
     g = geometry(team, P)
-    sub = np.unique(np.linspace(0, len(P) - 1, min(len(P), 80)).round().astype(int))
-    _, f_sub = stable_and_frequency(team, type(g)(*(x[sub] for x in (
-        g.robots, g.attachments, g.tensions, g.position, g.rotation))))  # fmt: skip
+    _, f_sub = frequencies_batch(team, g)
     omega_min = 2 * np.pi * float(np.nanmin(f_sub))
     a_bound = min(a_max, quasi_static_m * omega_min**2)
     n = team.n
@@ -154,7 +152,7 @@ def time_path(
     A = traj(t, 2)[:, : 3 * n].reshape(len(t), n, 3)
     V[0] = V[-1] = 0.0
     A[0] = A[-1] = 0.0
-    _, fmin = stable_and_frequency(team, gk)
+    _, fmin = frequencies_batch(team, gk)
     return TimedPlan(
         t,
         states,

@@ -152,7 +152,7 @@ def point_box_distance(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndar
     return np.linalg.norm(d, axis=-1)
 
 
-def _golden(f, shape, iterations: int = 60) -> np.ndarray:
+def _golden(f, shape, iterations: int = 45) -> np.ndarray:
     """Minimum over t in [0, 1] of a convex f(t), elementwise on arrays of ``shape``."""
     a, b = np.zeros(shape), np.ones(shape)
     g = (np.sqrt(5) - 1) / 2
@@ -208,11 +208,24 @@ def _box_corners_edges(lo: np.ndarray, hi: np.ndarray):
     return corners, edges
 
 
-def triangle_box_distance(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def triangle_box_distance(
+    tri: np.ndarray, lo: np.ndarray, hi: np.ndarray, far_m: float = 1.0
+) -> np.ndarray:
     """tri: (N, 3, 3) world vertices; boxes lo, hi (k, 3). Returns (N, k), m: the smallest of the
     triangle's edges against the box and the box's corners and edges against the triangle (0 when
-    they intersect: then an edge of one crosses the other)."""
+    they intersect: then an edge of one crosses the other). Triangles farther than far_m from
+    every box get a lower bound of their distance instead (at least far_m)."""
     N, k = len(tri), len(lo)
+    # far pieces: a lower bound (centroid distance minus circumradius) where it exceeds far_m
+    ctr = tri.mean(axis=1)
+    rad = np.linalg.norm(tri - ctr[:, None], axis=2).max(axis=1)
+    lb = point_box_distance(ctr, lo, hi) - rad[:, None]
+    near = (lb < far_m).any(axis=1)
+    if not near.all():
+        res = np.maximum(lb, 0.0)
+        if near.any():
+            res[near] = triangle_box_distance(tri[near], lo, hi, np.inf)
+        return res
     out = np.full((N, k), np.inf)
     for i in range(3):
         out = np.minimum(out, segment_box_distance(tri[:, i], tri[:, (i + 1) % 3], lo, hi))

@@ -1,0 +1,133 @@
+"""``aerotow plan`` and ``aerotow missions``: planning in Q_M from the command line."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+console = Console(stderr=True)
+missions_app = typer.Typer(help="Built-in planning missions.", no_args_is_help=True)
+
+
+def plan(
+    mission: Annotated[str, typer.Argument(help="Mission YAML file or built-in mission name.")],
+    out: Annotated[Path, typer.Option("--out", help="Directory for the plan's files.")] = Path(
+        "plan"
+    ),
+    seed: Annotated[int | None, typer.Option(help="Planner seed (overrides the mission).")] = None,
+    planner: Annotated[
+        str | None,
+        typer.Option(
+            help="RRTConnect, RRTstar, BITstar, AORRTC or PRMstar (overrides the mission)."
+        ),
+    ] = None,
+    time_limit: Annotated[
+        float | None, typer.Option(help="Planning time limit per leg, s (overrides the mission).")
+    ] = None,
+    export: Annotated[
+        tuple[str, Path] | None,
+        typer.Option(help="FORMAT DIR: also write per-robot trajectories (FORMAT: crazyswarm)."),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print plan.json on stdout.")] = False,
+) -> None:
+    """Plan a payload motion through Q_M (taut, bounded cables, a stable payload, robots apart,
+    clear of the room and obstacles) with OMPL, time it with toppra, and write DIR/plan.parquet,
+    plan.json, plan.png and scenario.yaml (fly it: aerotow simulate DIR/scenario.yaml --out
+    DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    from aerotow.errors import AerotowError
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.planner import PlanningFailedError
+    from aerotow.plan.run import plan_mission, write_plan
+
+    ms = load_mission(mission)
+    upd = {}
+    if seed is not None:
+        upd["seed"] = seed
+    if planner is not None:
+        upd["name"] = planner
+    if time_limit is not None:
+        upd["time_limit_s"] = time_limit
+    if upd:
+        from aerotow.plan.mission import PlannerSpec, mission_from_dict
+
+        spec = {**ms.planner.model_dump(), **upd}
+        try:
+            PlannerSpec.model_validate(spec)
+        except Exception:
+            data = ms.model_dump()
+            data["planner"] = spec
+            mission_from_dict(data, "command line")  # raises the one-line error
+        ms = ms.model_copy(update={"planner": PlannerSpec.model_validate(spec)})
+    if export is not None and export[0] != "crazyswarm":
+        raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
+    cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
+    with Progress(*cols, console=console, transient=True) as prog:
+        task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+        try:
+            p = plan_mission(ms)
+        except PlanningFailedError as err:
+            prog.stop()
+            sys.stderr.write(f"error: {err}\n")
+            raise typer.Exit(1) from None
+        prog.update(task, description="writing plan files")
+        summary = write_plan(p, out)
+        if export is not None:
+            from aerotow.plan.export import export_crazyswarm
+
+            prog.update(task, description="exporting for crazyswarm")
+            export_crazyswarm(p, export[1])
+    if as_json:
+        sys.stdout.write(json.dumps(summary) + "\n")
+    else:
+        s = summary
+        console.print(
+            f"{ms.name}: {s['planner']} planned in {s['planning_time_s'] * 1e3:.0f} ms, "
+            f"{s['duration_s']:.1f} s long; separation >= {s['min_separation_m']:.3f} m, "
+            f"tensions {s['min_tension_n']:.3f}-{s['max_tension_n']:.3f} N, clearance >= "
+            f"{s['min_clearance_m']:.3f} m, smallest natural frequency "
+            f"{s['min_natural_frequency_hz']:.3f} Hz; files in {out}"
+        )
+
+
+@missions_app.command("list")
+def missions_list(
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Names and descriptions as JSON.")
+    ] = False,
+) -> None:
+    """List the built-in missions with their descriptions."""
+    from aerotow.plan.mission import builtin_names, load_mission
+
+    items = {name: " ".join(load_mission(name).description.split()) for name in builtin_names()}
+    if as_json:
+        sys.stdout.write(json.dumps({"missions": items}) + "\n")
+        return
+    for name, text in items.items():
+        Console().print(f"{name:16s} {text}")
+
+
+@missions_app.command("show")
+def missions_show(
+    name: Annotated[str, typer.Argument(help="Mission name.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Every field as JSON.")] = False,
+) -> None:
+    """Print a built-in mission's YAML (copy it to a file to change it)."""
+    from aerotow.plan.mission import builtin_text, load_mission
+
+    text = builtin_text(name)
+    if as_json:
+        sys.stdout.write(json.dumps(load_mission(name).model_dump()) + "\n")
+        return
+    sys.stdout.write(text)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("plan")(plan)
+    app.add_typer(missions_app, name="missions")

@@ -1,0 +1,193 @@
+"""A mission end to end: validity, OMPL, toppra, and the plan's files.
+
+``plan_mission`` returns a ``Plan`` (samples and the summary of ``plan.json``); ``write_plan``
+writes ``plan.parquet``, ``plan.json``, ``plan.png`` and ``scenario.yaml`` (a scenario that takes
+off, flies the plan with its feedforward, sets down and lands), each through a temporary file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from aerotow.model import load_team, paper_team
+from aerotow.model.team import Team
+from aerotow.plan.mission import Mission
+from aerotow.plan.planner import GeometricPath, plan_path
+from aerotow.plan.reference import geometry, min_clearance
+from aerotow.plan.space import initial_states, require_three, space_bounds
+from aerotow.plan.timing import TimedPlan, time_path
+from aerotow.plan.validity import Checker, load_kernels
+from aerotow.statics.validity import min_separation
+
+UNIQUE_SAMPLES = 11
+
+
+@dataclass(frozen=True)
+class Plan:
+    mission: Mission
+    team: Team
+    checker: Checker
+    path: GeometricPath
+    timed: TimedPlan
+    summary: dict
+    clearance: np.ndarray  # (k,) smallest clearance at each sample, m
+
+
+def mission_team(mission: Mission) -> Team:
+    return paper_team() if mission.team is None else load_team(mission.team)
+
+
+def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan:
+    """Plan, time and summarise a mission (see the module docstring)."""
+    team = mission_team(mission)
+    require_three(team)
+    checker = Checker.of(team, mission)
+    load_kernels(checker)
+    states = initial_states(checker, mission)
+    space = space_bounds(mission, np.array([s[:6] for s in states]))
+    p = mission.planner
+    path = plan_path(checker, space, states, p.name, p.time_limit_s, p.simplify, p.seed, p.range)
+    rl, tm = mission.robot_limits, mission.timing
+    timed = time_path(
+        checker, path.waypoints, rl.v_max, rl.a_max, tm.quasi_static_m, tm.margin, tm.rate_hz
+    )
+    g = geometry(team, timed.states)
+    clear = min_clearance(checker, g)
+    summary = {
+        "mission": mission.name,
+        "solved": True,
+        "planner": path.planner,
+        "seed": p.seed,
+        "planning_time_s": path.planning_time_s,
+        "edges_checked": path.edges_checked,
+        "waypoints": len(path.waypoints),
+        "duration_s": float(timed.t[-1]),
+        "path_length": float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum()),
+        "payload_path_length_m": float(
+            np.linalg.norm(np.diff(timed.states[:, :3], axis=0), axis=1).sum()
+        ),
+        "min_separation_m": float(min_separation(timed.robots).min()),
+        "min_tension_n": float(timed.tensions.min()),
+        "max_tension_n": float(timed.tensions.max()),
+        "lambda_max_n": checker.lambda_max,
+        "min_clearance_m": float(clear.min()),
+        "min_natural_frequency_hz": float(np.nanmin(timed.fmin_hz)),
+        "acceleration_bound_m_s2": timed.a_bound,
+        "max_speed_m_s": float(np.linalg.norm(timed.velocities, axis=2).max()),
+        "max_acceleration_m_s2": float(np.linalg.norm(timed.accelerations, axis=2).max()),
+        "corner_blend": timed.blend,
+        "start": timed.states[0].tolist(),
+        "goal": timed.states[-1].tolist(),
+        "room": {"min": list(mission.room.min), "max": list(mission.room.max)},
+        "obstacles": [{"center": o.center, "size": o.size} for o in mission.obstacles],
+        "robot_radius_m": float(team.radii.max()),
+        "team": mission.team,
+    }
+    summary.update(_uniqueness(team, timed, unique_samples))
+    return Plan(mission, team, checker, path, timed, summary, clear)
+
+
+def _uniqueness(team: Team, timed: TimedPlan, k: int) -> dict:
+    """Share of k evenly spaced plan samples where the planned rest is the only stable rest
+    (the direct problem, ``aerotow.statics.stability.uniqueness``)."""
+    from aerotow.model.pose import Pose
+    from aerotow.statics.stability import uniqueness
+
+    idx = np.unique(np.linspace(0, len(timed.t) - 1, k).round().astype(int))
+    flags = []
+    for j in idx:
+        pose = Pose(timed.states[j, :3], timed.rotation[j])
+        flags.append(uniqueness(team, timed.robots[j], pose, include_slack=False).unique)
+    return {
+        "unique_stable_fraction": float(np.mean(flags)),
+        "unique_checked_samples": len(idx),
+        "unique_checked_times_s": timed.t[idx].tolist(),
+    }
+
+
+def plan_table(plan: Plan) -> dict[str, np.ndarray]:
+    """The columns of ``plan.parquet``."""
+    tp = plan.timed
+    n = plan.team.n
+    quat = Rotation.from_matrix(tp.rotation).as_quat()[:, [3, 0, 1, 2]]
+    cols = {"t": tp.t}
+    for j, k in enumerate("xyz"):
+        cols[f"payload_{k}"] = tp.states[:, j]
+    for j, k in enumerate(("qw", "qx", "qy", "qz")):
+        cols[f"payload_{k}"] = quat[:, j]
+    for j, k in enumerate(("roll", "pitch", "yaw")):
+        cols[f"payload_{k}"] = tp.states[:, 3 + j]
+    for i in range(n):
+        for j, k in enumerate("xyz"):
+            cols[f"robot{i}_{k}"] = tp.robots[:, i, j]
+        for j, k in enumerate("xyz"):
+            cols[f"robot{i}_v{k}"] = tp.velocities[:, i, j]
+        for j, k in enumerate("xyz"):
+            cols[f"robot{i}_a{k}"] = tp.accelerations[:, i, j]
+    for i in range(n):
+        cols[f"tension{i}"] = tp.tensions[:, i]
+    cols["xhat1"], cols["yhat1"], cols["yhat2"] = (tp.states[:, 6 + j] for j in range(3))
+    cols["min_natural_frequency_hz"] = tp.fmin_hz
+    return cols
+
+
+def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
+    """A scenario (as a mapping) that takes off into the plan's start, flies it and lands."""
+    tp = plan.timed
+    s0 = tp.states[0]
+    return {
+        "name": f"fly-{plan.mission.name}",
+        "description": f"take off, fly the plan of mission {plan.mission.name}, set down, land",
+        "team": plan.mission.team,
+        "start": "ground",
+        "configuration": {
+            "pose": [float(x) for x in s0[:6]],
+            "normalized": None,
+            "robots": tp.robots[0].tolist(),
+        },
+        "hold_s": 3.0,
+        "trajectory": plan_file,
+        # landing sets a level payload down: only from a level end pose
+        "land": bool(np.allclose(tp.states[-1, 3:5], 0.0, atol=1e-9)),
+        "obstacles": [{"center": o.center, "size": o.size} for o in plan.mission.obstacles],
+        "room": {"min": list(plan.mission.room.min), "max": list(plan.mission.room.max)},
+        "duration": 1.0,  # set from the schedule below
+    }
+
+
+def write_plan(plan: Plan, out: Path, figure: bool = True) -> dict:
+    """Write the plan's files into ``out``; returns the summary."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    import yaml
+
+    from aerotow.io import atomic_write
+    from aerotow.sim.runner import setup
+    from aerotow.sim.scenario import scenario_from_dict
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = pa.table(plan_table(plan))
+    atomic_write(out / "plan.parquet", lambda f: pq.write_table(table, f))
+    sc = flight_scenario(plan)
+    probe = dict(sc, trajectory=str((out / "plan.parquet").resolve()))
+    if probe["team"] is not None:
+        probe["team"] = str(Path(probe["team"]).resolve())
+    end = setup(scenario_from_dict(probe, "scenario.yaml")).schedule.end
+    sc["duration"] = float(np.ceil(end + 0.5))
+    if sc["team"] is not None:
+        sc["team"] = str(Path(sc["team"]).resolve())
+    text = yaml.safe_dump(sc, sort_keys=False, default_flow_style=None)
+    atomic_write(out / "scenario.yaml", lambda f: f.write(text), "w")
+    summary = dict(plan.summary, flight_duration_s=sc["duration"])
+    atomic_write(out / "plan.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
+    if figure:
+        from aerotow.report.plan_figures import plan_figure
+
+        plan_figure(plan, out / "plan.png")
+    return summary

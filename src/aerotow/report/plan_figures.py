@@ -1,0 +1,79 @@
+"""Figures of a plan: the path in the room with the obstacles (top and side views), and the
+tensions and clearance along time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _boxes(ax, plan, i: int, j: int) -> None:
+    from matplotlib.patches import Rectangle
+
+    for o in plan.mission.obstacles:
+        c, s = np.asarray(o.center), np.asarray(o.size)
+        ax.add_patch(Rectangle((c[i] - s[i] / 2, c[j] - s[j] / 2), s[i], s[j], color="0.6"))
+    lo, hi = plan.mission.room.min, plan.mission.room.max
+    ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fill=False, ec="k"))
+
+
+def plan_figure(plan, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from aerotow.io import atomic_write
+
+    tp = plan.timed
+    clear = plan.clearance
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    for ax, (i, j, name) in zip(
+        axes[0], ((0, 1, "top view (x, y)"), (0, 2, "side view (x, z)")), strict=False
+    ):
+        _boxes(ax, plan, i, j)
+        ax.plot(tp.states[:, i], tp.states[:, j], "k-", lw=2, label="payload")
+        for r in range(plan.team.n):
+            ax.plot(tp.robots[:, r, i], tp.robots[:, r, j], lw=1, label=f"robot {r}")
+        step = max(1, len(tp.t) // 12)
+        for k in range(0, len(tp.t), step):
+            tri = np.vstack([tp.attachments[k], tp.attachments[k][:1]])
+            ax.plot(tri[:, i], tri[:, j], color="tab:orange", lw=0.8)
+            for r in range(plan.team.n):
+                ax.plot(
+                    [tp.attachments[k, r, i], tp.robots[k, r, i]],
+                    [tp.attachments[k, r, j], tp.robots[k, r, j]],
+                    color="0.4",
+                    lw=0.4,
+                )
+        ax.set_aspect("equal")
+        ax.set_title(name)
+        ax.set_xlabel("xyz"[i] + " (m)")
+        ax.set_ylabel("xyz"[j] + " (m)")
+    axes[0, 0].legend(fontsize=7, loc="upper left")
+    ax = axes[1, 0]
+    for r in range(plan.team.n):
+        ax.plot(tp.t, tp.tensions[:, r], label=f"tension {r}")
+    ax.axhline(plan.checker.lambda_max, color="r", ls="--", label="lambda_max")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("N")
+    ax.legend(fontsize=7)
+    ax = axes[1, 1]
+    ax.plot(tp.t, clear, label="clearance (m)")
+    ax.axhline(plan.checker.clearance, color="r", ls="--", label="required")
+    sep = np.linalg.norm(tp.robots[:, :, None] - tp.robots[:, None], axis=-1)
+    sep = sep + np.eye(plan.team.n) * 1e9
+    ax.plot(tp.t, sep.min(axis=(1, 2)), label="robot separation (m)")
+    ax.axhline(plan.checker.d_min, color="k", ls=":", label="d_min")
+    ax.set_xlabel("t (s)")
+    ax.legend(fontsize=7)
+    s = plan.summary
+    fig.suptitle(
+        f"{plan.mission.name}: {s['planner']} {s['planning_time_s'] * 1e3:.0f} ms, "
+        f"{s['duration_s']:.1f} s, min clearance {s['min_clearance_m']:.3f} m"
+    )
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
+    plt.close(fig)
+    return path
