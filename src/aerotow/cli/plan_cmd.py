@@ -68,7 +68,7 @@ def plan(
     if export is not None and export[0] != "crazyswarm":
         raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    with Progress(*cols, console=console, transient=True) as prog:
+    with Progress(*cols, console=console, transient=True, disable=not console.is_terminal) as prog:
         task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
         try:
             p = plan_mission(ms)

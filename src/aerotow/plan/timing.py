@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from aerotow.errors import AerotowError
 from aerotow.plan.reference import frequencies_batch, geometry
@@ -144,9 +145,16 @@ def time_path(
     X = traj(t)
     sv = np.clip(X[:, -1], 0.0, s[-1])
     sv[0], sv[-1] = 0.0, s[-1]
-    # state at s: linear interpolation between the dense samples (1 cm apart, on the blends too)
-    states = np.stack([np.interp(sv, s, P[:, j]) for j in range(9)], axis=1)
+    # state at s: a cubic spline through the dense samples (1 cm apart; linear interpolation
+    # would put kinks into the robots' motion at every sample)
+    states = CubicSpline(s, P, axis=0)(sv)
     states[0], states[-1] = W[0], W[-1]
+    bad = checker.codes(states) != 0
+    if bad.any():
+        raise AerotowError(
+            f"plan: the timed path leaves Q_M at t = {t[np.argmax(bad)]:.3f} s (spline of the "
+            "rounded path); report this mission"
+        )
     gk = geometry(team, states)
     V = traj(t, 1)[:, : 3 * n].reshape(len(t), n, 3)
     A = traj(t, 2)[:, : 3 * n].reshape(len(t), n, 3)

@@ -1,8 +1,8 @@
 name: transport-arena
 description: >-
   Carry the payload from one end of the paper's arena to the other through a 1.4 m gap in a wall;
-  the level Fig. 9(b) formation (robots 1.5 m apart) does not fit, so the team changes
-  configuration (and tilts or turns) to pass.
+  the level Fig. 9(b) formation at the start's heading (robots 1.5 m apart) does not fit, so the
+  team changes configuration (and turns or tilts) to pass.
 team: null
 room: {min: [-3.35, -2.2, 0.0], max: [3.35, 2.2, 2.75]}
 obstacles:

@@ -1,0 +1,210 @@
+"""Planning in Q_M: the compiled checker against the numpy route, every plan sample re-verified
+by independent formulas (cable lengths, wrench balance, bounds, exact clearances, stability by the
+stability module, finite-difference speeds), seeds, the flight in MuJoCo, the export, the CLI."""
+
+from __future__ import annotations
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+
+from aerotow.cli.main import main
+from aerotow.model import paper_team
+from aerotow.plan import _validity_kernel as vk
+from aerotow.plan.mission import Scene, load_mission
+from aerotow.plan.planner import plan_path
+from aerotow.plan.reference import clearances, geometry, reference_codes, stable_and_frequency
+from aerotow.plan.run import plan_mission, write_plan
+from aerotow.plan.space import initial_states, space_bounds
+from aerotow.plan.validity import Checker
+from aerotow.statics.wrench import equilibrium_residual
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory):
+    out = {}
+    for name in ("transport-arena", "reorient"):
+        p = plan_mission(load_mission(name))
+        d = tmp_path_factory.mktemp(name)
+        write_plan(p, d, figure=name == "transport-arena")
+        out[name] = (p, d)
+    return out
+
+
+@pytest.fixture(scope="module")
+def flight(plans):
+    from aerotow.sim.runner import run
+    from aerotow.sim.scenario import load_scenario
+
+    _, d = plans["transport-arena"]
+    res = run(load_scenario(str(d / "scenario.yaml")), d / "flight", progress=False)
+    return res.summary
+
+
+def test_kernel_matches_numpy_route():
+    team = paper_team()
+    ms = load_mission("transport-arena")
+    chk = Checker.of(team, ms)
+    rng = np.random.default_rng(1)
+    N = 1500
+    S = np.column_stack(
+        [
+            rng.uniform(-1.0, 1.0, N),
+            rng.uniform(-1.2, 1.2, N),
+            rng.uniform(0.8, 1.6, N),
+            rng.uniform(-0.5, 0.5, (N, 2)),
+            rng.uniform(-3, 3, N),
+            rng.uniform(-1.0, 1.0, (N, 3)),
+        ]
+    )
+    k = chk.codes(S)
+    assert np.array_equal(k, reference_codes(chk, S))
+    assert {vk.OK, vk.OVERLOAD, vk.OBST_ROBOT} <= set(k.tolist())
+    # stability: no room, no obstacles, loose bounds, so the Hessian test decides
+    loose = Checker.build(
+        team, Scene(np.array([[-9.0] * 3, [9.0] * 3]), np.zeros((0, 2, 3))), 0, 9.0, 0, 0
+    )
+    S[:, 6:] = rng.uniform(-4, 4, (N, 3))
+    k = loose.codes(S)
+    assert np.array_equal(k, reference_codes(loose, S))
+    assert (k == vk.UNSTABLE).sum() > 100 and (k == vk.OK).sum() > 100
+
+
+def _verify(plan):
+    """Every sample of a plan, by routes that do not use the planner's checker."""
+    tp, team, chk, ms = plan.timed, plan.team, plan.checker, plan.mission
+    q, p = tp.robots, tp.attachments
+    # cable lengths and the wrench balance of the planned tensions on the planned geometry
+    assert np.abs(np.linalg.norm(q - p, axis=2) - team.cable_lengths).max() < 1e-9
+    res = equilibrium_residual(q, p, tp.states[:, :3], team.payload.mass, team.gravity, tp.tensions)
+    assert res.max() < 1e-9
+    # the geometry recomputed from the pose and the robots alone
+    from aerotow.model.pose import rotation_from_euler
+
+    R = rotation_from_euler(tp.states[:, 3], tp.states[:, 4], tp.states[:, 5])
+    att = tp.states[:, None, :3] + np.einsum(
+        "kij,nj->kni", R, team.payload.attachments - team.payload.com
+    )
+    assert np.abs(att - p).max() < 1e-12
+    assert tp.tensions.min() > 0 and tp.tensions.max() <= chk.lambda_max
+    d = np.linalg.norm(q[:, :, None] - q[:, None], axis=-1) + 1e9 * np.eye(3)
+    assert d.min() > ms.limits.min_separation_m
+    c = clearances(chk, geometry(team, tp.states))
+    for key in ("robots", "cables", "plate"):
+        if c[key].size:
+            assert c[key].min() >= ms.limits.clearance_m - 1e-9, key
+    assert c["room"].min() >= ms.limits.clearance_m - 1e-9
+    stable, fmin = stable_and_frequency(team, geometry(team, tp.states[::25]))
+    assert stable.all() and np.allclose(fmin, tp.fmin_hz[::25], rtol=1e-9)
+    # speeds and accelerations: the sampled values and finite differences of the positions
+    v_max, a_max = ms.robot_limits.v_max, ms.robot_limits.a_max
+    assert np.linalg.norm(tp.velocities, axis=2).max() <= v_max
+    assert np.linalg.norm(tp.accelerations, axis=2).max() <= a_max
+    dt = np.diff(tp.t)
+    v_fd = np.linalg.norm(np.diff(q, axis=0), axis=2) / dt[:, None]
+    assert v_fd.max() <= v_max
+    vm = np.diff(q, axis=0) / dt[:, None, None]
+    a_fd = np.linalg.norm(np.diff(vm, axis=0), axis=2) / (0.5 * (dt[1:] + dt[:-1]))[:, None]
+    assert a_fd[1:-1].max() <= a_max * 1.05
+    # exactly from the start pose to the goal pose
+    assert np.array_equal(tp.states[0, :6], ms.start.pose)
+    assert np.array_equal(tp.states[-1, :6], ms.goal.pose)
+
+
+@pytest.mark.parametrize("name", ["transport-arena", "reorient"])
+def test_every_sample_reverified(plans, name):
+    plan, d = plans[name]
+    _verify(plan)
+    s = json.loads((d / "plan.json").read_text())
+    assert s["solved"] and s["min_clearance_m"] >= 0.1 and s["min_separation_m"] > 1.0
+    assert 0.3 < s["min_natural_frequency_hz"] < 2.0
+    assert 0.0 <= s["unique_stable_fraction"] <= 1.0
+    import pyarrow.parquet as pq
+
+    cols = pq.read_table(d / "plan.parquet").column_names
+    for c in ("t", "payload_x", "payload_qw", "robot2_vz", "tension0", "xhat1", "yhat2"):
+        assert c in cols
+    assert s["room"]["max"] == [3.35, 2.2, 2.75] and s["robot_radius_m"] == 0.3
+
+
+def test_transport_arena_needs_a_new_configuration(plans):
+    """The level Fig. 9(b) formation at the start's heading does not pass the gap."""
+    plan, _ = plans["transport-arena"]
+    chk = plan.checker
+    yaw = [0.0]
+    S = np.array(
+        [[0.0, y, z, 0, 0, w, -0.2724, -0.3054, -0.3054] for y in (-0.2, 0, 0.2)
+         for z in np.linspace(0.8, 1.6, 9) for w in yaw]
+    )  # fmt: skip
+    assert not chk.valid(S).any()
+    crossing = plan.timed.states[np.argmin(np.abs(plan.timed.states[:, 0]))]
+    assert chk.valid(crossing[None])[0]
+
+
+def test_same_seed_same_plan_any_order():
+    ms = load_mission("transport-arena")
+    chk = Checker.of(paper_team(), ms)
+    st = initial_states(chk, ms)
+    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    a = plan_path(chk, sp, st, seed=3).waypoints
+    b = plan_path(chk, sp, st, seed=4).waypoints
+    c = plan_path(chk, sp, st, seed=3).waypoints
+    assert np.array_equal(a, c)
+    assert a.shape != b.shape or not np.array_equal(a, b)
+    for s1, s2 in itertools.pairwise(a):  # every edge valid at the resolution
+        assert chk.edge(s1, s2)[0] == vk.OK
+
+
+def test_flight_tracks_the_plan(flight):
+    tr = flight["trajectory"]
+    assert tr["payload_position_error_max_m"] < 0.05
+    assert np.degrees(tr["payload_orientation_error_max_rad"]) < 5.0
+    assert tr["min_separation_m"] > 1.0 and flight["min_separation_m"] > 1.0
+    assert flight["obstacle_contact_samples"] == 0
+    assert flight["clearance"]["min_clearance_m"] > 0.0
+    assert not flight["interrupted"]
+
+
+def test_crazyswarm_export_matches_plan(plans, tmp_path):
+    from aerotow.plan.export import evaluate, export_crazyswarm, read_polynomials
+
+    plan, _ = plans["transport-arena"]
+    files = export_crazyswarm(plan, tmp_path)
+    assert len(files) == 6
+    tp = plan.timed
+    for i in range(3):
+        pieces = read_polynomials(tmp_path / f"robot{i}_poly.csv")
+        assert abs(sum(d for d, _ in pieces) - tp.t[-1]) < 1e-9
+        assert np.abs(evaluate(pieces, tp.t) - tp.robots[:, i]).max() < 1e-3
+        rows = np.loadtxt(tmp_path / f"robot{i}.csv", delimiter=",", skiprows=1)
+        assert rows.shape[1] == 11 and np.abs(rows[:, 1:4] - tp.robots[:, i]).max() < 1e-6
+
+
+def test_cli_errors_and_failure(tmp_path, capsys):
+    base = load_mission("transport-arena").model_dump()
+    import yaml
+
+    def mission(**upd):
+        data = dict(base, **upd)
+        f = tmp_path / "m.yaml"
+        f.write_text(yaml.safe_dump(data))
+        return str(f)
+
+    # goal outside Q_M: a tension bound no configuration meets
+    m = mission(limits=dict(base["limits"], lambda_max_frac=0.3))
+    assert main(["plan", m, "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "binding constraint" in err[0] and "lambda_max" in err[0]
+    # start in collision: inside the wall
+    m = mission(start={"pose": [0.0, 0.4, 1.2, 0, 0, 0], "normalized": [-0.2724, -0.3054, -0.3054]})
+    assert main(["plan", m, "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "robot 2 is" in err and "obstacle 0" in err and err.count("\n") == 1
+    # no plan in the time limit: exit 1, one line
+    assert main(["plan", "transport-arena", "--time-limit", "0.0005", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "no path" in err and err.count("\n") == 1
+    assert main(["missions", "list", "--json"]) == 0
+    assert "reorient" in json.loads(capsys.readouterr().out)["missions"]
