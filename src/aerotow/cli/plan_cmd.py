@@ -128,6 +128,64 @@ def missions_show(
     sys.stdout.write(text)
 
 
+def connectivity(
+    grid: Annotated[int, typer.Option(help="Points per normalized axis, in [-1.5, 1.5].")] = 41,
+    angles: Annotated[
+        int, typer.Option(help="Roll and pitch values, each in [-0.5, 0.5] rad.")
+    ] = 11,
+    lambda_max_frac: Annotated[float, typer.Option(help="Tension bound, of m g.")] = 0.5,
+    min_separation: Annotated[float, typer.Option(help="Robot separation, m.")] = 1.0,
+    plot: Annotated[Path | None, typer.Option(help="Write the figure (PNG) here.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the counts as JSON.")] = False,
+) -> None:
+    """Check the paper's claim that Q_M is simply connected: components, cavities and tunnels of
+    Q_M in (x_hat1, y_hat1, y_hat2) for a grid of payload orientations (paper's team)."""
+    import numpy as np
+
+    from aerotow.errors import AerotowError
+    from aerotow.model import paper_team
+    from aerotow.plan.connectivity import connectivity as run_connectivity
+
+    if grid < 5 or angles < 1:
+        raise AerotowError(f"--grid = {grid}, --angles = {angles}: need grid >= 5, angles >= 1")
+    team = paper_team()
+    ang = np.linspace(-0.5, 0.5, angles)
+    res = run_connectivity(team, lambda_max_frac * team.weight, min_separation, ang, ang, grid)
+    if plot is not None:
+        from aerotow.plan.connectivity import q_m_mask
+        from aerotow.plan.mission import Scene
+        from aerotow.plan.validity import Checker
+        from aerotow.report.plan_figures import connectivity_figure
+
+        scene = Scene(np.array([[-1e6] * 3, [1e6] * 3]), np.zeros((0, 2, 3)))
+        chk = Checker.build(team, scene, 0.0, lambda_max_frac * team.weight, min_separation, 0.0)
+        axis = np.linspace(-1.5, 1.5, grid)
+        connectivity_figure(res, plot, q_m_mask(chk, 0.0, 0.0, axis)[0], axis)
+    out = {
+        "grid": grid,
+        "rolls": res.rolls.tolist(),
+        "pitches": res.pitches.tolist(),
+        "components": res.components.tolist(),
+        "grid_components": res.grid_components.tolist(),
+        "cavities": res.cavities.tolist(),
+        "tunnels": res.tunnels.tolist(),
+        "disconnected": res.disconnected(),
+        "with_tunnels": [
+            [float(res.rolls[a]), float(res.pitches[b]), int(res.tunnels[a, b])]
+            for a, b in zip(*np.nonzero(res.tunnels), strict=True)
+        ],
+    }
+    if as_json:
+        sys.stdout.write(json.dumps(out) + "\n")
+        return
+    Console().print(
+        f"Q_M on a {grid}^3 grid at {angles * angles} orientations: disconnected at "
+        f"{len(out['disconnected'])}, tunnels at {len(out['with_tunnels'])} "
+        f"({out['with_tunnels'][:4]}{' ...' if len(out['with_tunnels']) > 4 else ''})"
+    )
+
+
 def register(app: typer.Typer) -> None:
     app.command("plan")(plan)
+    app.command("connectivity")(connectivity)
     app.add_typer(missions_app, name="missions")

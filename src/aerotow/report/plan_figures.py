@@ -77,3 +77,53 @@ def plan_figure(plan, path: Path) -> Path:
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
     plt.close(fig)
     return path
+
+
+def connectivity_figure(result, path: Path, mask=None, axis=None) -> Path:
+    """Counts over the (roll, pitch) grid: raw grid components, components after joining
+    fragments by verified paths, tunnels; and optionally a slice of one Q_M mask."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from aerotow.io import atomic_write
+
+    panels = [
+        (result.grid_components, "grid components (26-neighbourhood)"),
+        (result.components, "components after joining fragments"),
+        (result.tunnels, "tunnels (b1 of the voxel set)"),
+    ]
+    k = len(panels) + (mask is not None)
+    fig, axes = plt.subplots(1, k, figsize=(4.2 * k, 3.8))
+    ext = [result.pitches[0], result.pitches[-1], result.rolls[0], result.rolls[-1]]
+    for ax, (data, title) in zip(axes, panels, strict=False):
+        im = ax.imshow(data, origin="lower", extent=ext, cmap="viridis", vmin=0, vmax=4)
+        for a, r in enumerate(result.rolls):
+            for b, p in enumerate(result.pitches):
+                ax.text(p, r, str(int(data[a, b])), ha="center", va="center", fontsize=6, color="w")
+        ax.set_xlabel("pitch (rad)")
+        ax.set_ylabel("roll (rad)")
+        ax.set_title(title, fontsize=9)
+    fig.colorbar(im, ax=axes[len(panels) - 1], shrink=0.8)
+    if mask is not None:
+        ax = axes[-1]
+        mid = mask.shape[2] // 2
+        j = int(np.argmax(mask.sum(axis=(0, 1))))
+        ax.imshow(
+            mask[:, :, j].T,
+            origin="lower",
+            extent=[axis[0], axis[-1], axis[0], axis[-1]],
+            cmap="Greys",
+        )
+        ax.set_xlabel("x_hat1")
+        ax.set_ylabel("y_hat1")
+        ax.set_title(f"Q_M slice at y_hat2 = {axis[j]:.2f} (level payload)", fontsize=9)
+        del mid
+    fig.suptitle(
+        f"Q_M of the paper's team, lambda <= m g/2, separation > 1 m, grid {result.grid}^3"
+    )
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
+    plt.close(fig)
+    return path
