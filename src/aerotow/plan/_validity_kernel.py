@@ -12,8 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+SCRATCH = 49
 OK, FLIPPED, SLACK, OVERLOAD, SEPARATION, UNSTABLE, ROOM, OBST_ROBOT, OBST_CABLE, OBST_PLATE = (
     range(10)
 )
@@ -48,14 +49,15 @@ def _segment_hits_box(p, q, lo, hi, c):
 
 
 @njit(cache=True)
-def _triangle_hits_box(v, lo, hi, c):
-    """Separating-axis test of the triangle v (3, 3) against the box [lo - c, hi + c]."""
-    ctr = np.empty(3)
-    h = np.empty(3)
+def _triangle_hits_box(v, lo, hi, c, tmp):
+    """Separating-axis test of the triangle v (3, 3) against the box [lo - c, hi + c]; tmp:
+    (9, 3) work space."""
+    ctr = tmp[0]
+    h = tmp[1]
     for k in range(3):
         ctr[k] = 0.5 * (lo[k] + hi[k])
         h[k] = 0.5 * (hi[k] - lo[k]) + c
-    w = np.empty((3, 3))
+    w = tmp[2:5]
     for i in range(3):
         for k in range(3):
             w[i, k] = v[i, k] - ctr[k]
@@ -66,7 +68,7 @@ def _triangle_hits_box(v, lo, hi, c):
         if mn > h[k] or mx < -h[k]:
             return False
     # triangle normal
-    e = np.empty((3, 3))
+    e = tmp[5:8]
     for i in range(3):
         j = (i + 1) % 3
         for k in range(3):
@@ -81,7 +83,8 @@ def _triangle_hits_box(v, lo, hi, c):
     # edge x box-axis cross products
     for i in range(3):
         for k in range(3):
-            ax = np.zeros(3)
+            ax = tmp[8]
+            ax[0] = ax[1] = ax[2] = 0.0
             # axis = e_i x unit_k
             if k == 0:
                 ax[1], ax[2] = e[i, 2], -e[i, 1]
@@ -103,7 +106,8 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     """Validity code of one state s (9,). Rb: (3, 3) body -> B; PB: (3, 3) attachments in B;
     cB: (3,) centre of mass in B; M3inv: (3, 3); L: (3,) cable lengths; att: (3, 3) attachments
     about the centre of mass, body; lim: (weight, lambda_min, lambda_max, d_min, radius,
-    clearance, stability tolerance); room: (2, 3); boxes: (k, 2, 3); scratch: (6, 3) work space."""
+    clearance, stability tolerance); room: (2, 3); boxes: (k, 2, 3); scratch: (SCRATCH, 3) work
+    space (no allocation per state)."""
     weight, lmin, lmax, dmin, rad, clr, stol = (
         lim[0],
         lim[1],
@@ -178,8 +182,8 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
             if q[i, k] - ext < room[0, k] or q[i, k] + ext > room[1, k]:
                 return ROOM
     # attachment points (world) and lever arms b_i = p_i - r
-    b = np.empty((3, 3))
-    p = np.empty((3, 3))
+    b = scratch[6:9]
+    p = scratch[9:12]
     for i in range(3):
         b[i, 0] = R00 * att[i, 0] + R01 * att[i, 1] + R02 * att[i, 2]
         b[i, 1] = R10 * att[i, 0] + R11 * att[i, 1] + R12 * att[i, 2]
@@ -198,14 +202,18 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
         for i in range(3):
             if _segment_hits_box(q[i], p[i], lo, hi, clr):
                 return OBST_CABLE
-        if _triangle_hits_box(p, lo, hi, clr):
+        if _triangle_hits_box(p, lo, hi, clr, scratch[40:49]):
             return OBST_PLATE
     # stability: reduced Hessian on the tangent space dr = K dtheta, K = -E^-1 C
     lam = (l0, l1, l2)
-    E = np.empty((3, 3))
-    C = np.empty((3, 3))
-    Htt = np.zeros((3, 3))
-    beta = np.zeros(3)
+    E = scratch[12:15]
+    C = scratch[15:18]
+    Htt = scratch[18:21]
+    beta = scratch[21]
+    for r in range(3):
+        beta[r] = 0.0
+        for k in range(3):
+            Htt[r, k] = 0.0
     ssum = 0.0
     for i in range(3):
         e0, e1, e2 = p[i, 0] - q[i, 0], p[i, 1] - q[i, 1], p[i, 2] - q[i, 2]
@@ -236,7 +244,7 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     )
     if abs(det) < 1e-9 * L[0] * L[1] * L[2]:
         return UNSTABLE
-    inv = np.empty((3, 3))
+    inv = scratch[22:25]
     inv[0, 0] = (E[1, 1] * E[2, 2] - E[1, 2] * E[2, 1]) / det
     inv[0, 1] = (E[0, 2] * E[2, 1] - E[0, 1] * E[2, 2]) / det
     inv[0, 2] = (E[0, 1] * E[1, 2] - E[0, 2] * E[1, 1]) / det
@@ -246,17 +254,18 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     inv[2, 0] = (E[1, 0] * E[2, 1] - E[1, 1] * E[2, 0]) / det
     inv[2, 1] = (E[0, 1] * E[2, 0] - E[0, 0] * E[2, 1]) / det
     inv[2, 2] = (E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0]) / det
-    K = np.empty((3, 3))
+    K = scratch[25:28]
     for r in range(3):
         for k in range(3):
             K[r, k] = -(inv[r, 0] * C[0, k] + inv[r, 1] * C[1, k] + inv[r, 2] * C[2, k])
     # [beta]x
-    Bx = np.zeros((3, 3))
+    Bx = scratch[28:31]
+    Bx[0, 0] = Bx[1, 1] = Bx[2, 2] = 0.0
     Bx[0, 1], Bx[0, 2] = -beta[2], beta[1]
     Bx[1, 0], Bx[1, 2] = beta[2], -beta[0]
     Bx[2, 0], Bx[2, 1] = -beta[1], beta[0]
     # Hr = s K^T K - K^T [beta]x + [beta]x^T... : H_rt = -[beta]x, H_tr = [beta]x
-    Hr = np.empty((3, 3))
+    Hr = scratch[31:34]
     for r in range(3):
         for k in range(3):
             v = Htt[r, k]
@@ -282,11 +291,24 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
 
 @njit(cache=True)
 def states_codes(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
-    """Codes (N,) of states S (N, 9)."""
+    """Codes (N,) of states S (N, 9), one thread."""
     out = np.empty(S.shape[0], dtype=np.int64)
-    scratch = np.empty((6, 3))
+    scratch = np.empty((SCRATCH, 3))
     for k in range(S.shape[0]):
         out[k] = state_code(S[k], Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def states_codes_parallel(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
+    """Codes (N,) of states S (N, 9) in chunks of 4096 over numba's threads."""
+    n = S.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    chunks = (n + 4095) // 4096
+    for c in prange(chunks):
+        scratch = np.empty((SCRATCH, 3))
+        for k in range(c * 4096, min(n, (c + 1) * 4096)):
+            out[k] = state_code(S[k], Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch)
     return out
 
 
@@ -294,7 +316,7 @@ def states_codes(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
 def edge_code(s1, s2, steps, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     """First non-zero code along s1 -> s2 checked at steps + 1 evenly spaced states (ends
     included), and the index of that state (-1 when the whole edge is valid)."""
-    scratch = np.empty((6, 3))
+    scratch = np.empty((SCRATCH, 3))
     s = np.empty(9)
     for k in range(steps + 1):
         f = k / steps if steps > 0 else 0.0

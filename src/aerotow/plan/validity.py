@@ -122,8 +122,11 @@ class Checker:
         return cls(team, scene, lambda_min, lambda_max, d_min, radius, clearance, consts, res)
 
     def codes(self, states: np.ndarray) -> np.ndarray:
-        """states: (N, 9). Returns (N,) int codes (0 valid; see ``REASONS``)."""
+        """states: (N, 9). Returns (N,) int codes (0 valid; see ``REASONS``). Batches of more
+        than 65536 states run on numba's threads."""
         S = np.ascontiguousarray(np.asarray(states, dtype=float).reshape(-1, 9))
+        if len(S) > 65536:
+            return vk.states_codes_parallel(S, *self.consts)
         return vk.states_codes(S, *self.consts)
 
     def valid(self, states: np.ndarray) -> np.ndarray:
