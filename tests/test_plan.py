@@ -22,11 +22,18 @@ from aerotow.plan.validity import Checker
 from aerotow.statics.wrench import equilibrium_residual
 
 
+def _relaxed_time(ms):
+    """The mission with a 10 s planning limit: on a loaded machine 1 s of wall time can pass
+    before RRTConnect is done; the path does not depend on the limit once it is found."""
+    spec = ms.planner.model_copy(update={"time_limit_s": 10.0})
+    return ms.model_copy(update={"planner": spec})
+
+
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
     out = {}
     for name in ("transport-arena", "reorient"):
-        p = plan_mission(load_mission(name))
+        p = plan_mission(_relaxed_time(load_mission(name)))
         d = tmp_path_factory.mktemp(name)
         write_plan(p, d, figure=name == "transport-arena")
         out[name] = (p, d)
@@ -148,9 +155,9 @@ def test_same_seed_same_plan_any_order():
     chk = Checker.of(paper_team(), ms)
     st = initial_states(chk, ms)
     sp = space_bounds(ms, np.array([s[:6] for s in st]))
-    a = plan_path(chk, sp, st, seed=3).waypoints
-    b = plan_path(chk, sp, st, seed=4).waypoints
-    c = plan_path(chk, sp, st, seed=3).waypoints
+    a = plan_path(chk, sp, st, seed=3, time_limit=10).waypoints
+    b = plan_path(chk, sp, st, seed=4, time_limit=10).waypoints
+    c = plan_path(chk, sp, st, seed=3, time_limit=10).waypoints
     assert np.array_equal(a, c)
     assert a.shape != b.shape or not np.array_equal(a, b)
     for s1, s2 in itertools.pairwise(a):  # every edge valid at the resolution
