@@ -215,3 +215,48 @@ def test_cli_errors_and_failure(tmp_path, capsys):
     assert "no path" in err and err.count("\n") == 1
     assert main(["missions", "list", "--json"]) == 0
     assert "reorient" in json.loads(capsys.readouterr().out)["missions"]
+
+
+@pytest.mark.parametrize("name", ["RRTstar", "BITstar", "AORRTC", "PRMstar"])
+def test_other_planners(name):
+    ms = load_mission("reorient")
+    chk = Checker.of(paper_team(), ms)
+    st = initial_states(chk, ms)
+    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    W = plan_path(chk, sp, st, name, time_limit=0.3).waypoints
+    assert np.array_equal(W[0], st[0]) and np.array_equal(W[-1], st[1])
+    for s1, s2 in itertools.pairwise(W):
+        assert chk.edge(s1, s2)[0] == vk.OK
+        assert (reference_codes(chk, np.linspace(s1, s2, 7)) == vk.OK).all()
+
+
+def test_ctrl_c_ends_planning_cleanly():
+    import os
+    import signal
+    import threading
+    import time
+
+    ms = load_mission("reorient")
+    chk = Checker.of(paper_team(), ms)
+    st = initial_states(chk, ms)
+    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        plan_path(chk, sp, st, "PRMstar", time_limit=60.0)  # uses its whole limit
+    assert time.perf_counter() - t0 < 10.0
+    import multiprocessing
+
+    assert not multiprocessing.active_children()
+
+
+def test_scenario_trajectory_errors(tmp_path, capsys):
+    f = tmp_path / "s.yaml"
+    f.write_text("start: ground\nland: true\ntrajectory: nowhere/plan.parquet\n")
+    assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: trajectory") and err.count("\n") == 1
+    f.write_text("obstacles: [{center: [0, 0, 1], size: [1, -1, 1]}]\n")
+    assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "obstacles.0" in capsys.readouterr().err
