@@ -35,16 +35,22 @@ def plan_figure(plan, path: Path) -> Path:
         _boxes(ax, plan, i, j)
         ax.plot(tp.states[:, i], tp.states[:, j], "k-", lw=2, label="payload")
         for r in range(plan.team.n):
-            ax.plot(tp.robots[:, r, i], tp.robots[:, r, j], lw=1, label=f"robot {r}")
+            ax.plot(
+                tp.robots[:, r, i],
+                tp.robots[:, r, j],
+                lw=1.5,
+                label=f"robot {r}",
+                color=f"C{r + 1}",
+            )
         step = max(1, len(tp.t) // 12)
         for k in range(0, len(tp.t), step):
             tri = np.vstack([tp.attachments[k], tp.attachments[k][:1]])
-            ax.plot(tri[:, i], tri[:, j], color="tab:orange", lw=0.8)
+            ax.plot(tri[:, i], tri[:, j], color="0.15", lw=0.7)
             for r in range(plan.team.n):
                 ax.plot(
                     [tp.attachments[k, r, i], tp.robots[k, r, i]],
                     [tp.attachments[k, r, j], tp.robots[k, r, j]],
-                    color="0.4",
+                    color="0.55",
                     lw=0.4,
                 )
         ax.set_aspect("equal")
@@ -54,7 +60,7 @@ def plan_figure(plan, path: Path) -> Path:
     axes[0, 0].legend(fontsize=7, loc="upper left")
     ax = axes[1, 0]
     for r in range(plan.team.n):
-        ax.plot(tp.t, tp.tensions[:, r], label=f"tension {r}")
+        ax.plot(tp.t, tp.tensions[:, r], label=f"tension {r}", color=f"C{r + 1}")
     ax.axhline(plan.checker.lambda_max, color="r", ls="--", label="lambda_max")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("N")
