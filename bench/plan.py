@@ -17,11 +17,14 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import time
 
+import numba
 import numpy as np
 
 from aerotow.model import paper_team
+from aerotow.plan import _validity_kernel as vk
 from aerotow.plan.mission import load_mission
 from aerotow.plan.planner import PlanningFailedError, plan_path
 from aerotow.plan.reference import reference_codes
@@ -60,12 +63,15 @@ def planning(name: str, seeds: int) -> dict:
     }
 
 
-def rate(fn, n: int, repeat: int = 5) -> float:
+def rate(fn, n: int, repeat: int = 5, clock=time.perf_counter) -> float:
+    """n / best time of ``fn`` (wall clock, or CPU time of all the process's threads with
+    ``clock=time.process_time``: on a machine shared with other work the CPU-time rate is what
+    the kernel achieves per core, the wall-clock rate what it achieved here)."""
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return n / best
 
 
@@ -82,6 +88,7 @@ def validator(res: dict, rng: np.random.Generator) -> dict:
     out = {}
     for label, S in (("path_edges", E), ("uniform", U)):
         kern = rate(lambda S=S: chk.codes(S), len(S))
+        serial = rate(lambda S=S: vk.states_codes(S, *chk.consts), len(S), 3, time.process_time)
         sub = S[rng.choice(len(S), 300, replace=False)]
         t0 = time.perf_counter()
         ref = reference_codes(chk, sub)
@@ -91,6 +98,7 @@ def validator(res: dict, rng: np.random.Generator) -> dict:
             "states": len(S),
             "valid_fraction": float(np.mean(chk.codes(S) == 0)),
             "kernel_states_per_s": kern,
+            "serial_states_per_cpu_s": serial,
             "per_state_numpy_states_per_s": base,
             "ratio": kern / base,
         }
@@ -107,7 +115,7 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    report = {}
+    report = {"threads": numba.get_num_threads(), "load_average": list(os.getloadavg())}
     for name in ("transport-arena", "reorient"):
         res = planning(name, args.seeds)
         if name == "transport-arena":
@@ -123,12 +131,14 @@ def main() -> None:
             f"median {r['planning_time_median_s'] * 1e3:.0f} ms, max "
             f"{r['planning_time_max_s'] * 1e3:.0f} ms; whole plan_mission {r['plan_mission_s']:.2f} s"
         )
+    print(f"load average {report['load_average']}")
     v = report["validator"]
     for label in ("path_edges", "uniform"):
         r = v[label]
         print(
             f"validator on {label} ({r['valid_fraction']:.0%} valid): "
-            f"{r['kernel_states_per_s'] / 1e6:.1f} M states/s vs per-state numpy "
+            f"{r['kernel_states_per_s'] / 1e6:.1f} M states/s on {numba.get_num_threads()} threads "
+            f"({r['serial_states_per_cpu_s'] / 1e6:.1f} M per CPU-second, one thread) vs per-state numpy "
             f"{r['per_state_numpy_states_per_s']:.0f} states/s: {r['ratio']:.0f}x"
         )
     print(f"edges one call each: {v['edge_calls_states_per_s'] / 1e6:.1f} M states/s")

@@ -20,7 +20,7 @@ OK, FLIPPED, SLACK, OVERLOAD, SEPARATION, UNSTABLE, ROOM, OBST_ROBOT, OBST_CABLE
 )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _box_point_dist2(px, py, pz, lo, hi):
     dx = max(lo[0] - px, 0.0, px - hi[0])
     dy = max(lo[1] - py, 0.0, py - hi[1])
@@ -28,7 +28,7 @@ def _box_point_dist2(px, py, pz, lo, hi):
     return dx * dx + dy * dy + dz * dz
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _segment_hits_box(p, q, lo, hi, c):
     """Does the segment p -> q meet the box [lo - c, hi + c] (slab test)?"""
     t0, t1 = 0.0, 1.0
@@ -48,7 +48,7 @@ def _segment_hits_box(p, q, lo, hi, c):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _triangle_hits_box(v, lo, hi, c, tmp):
     """Separating-axis test of the triangle v (3, 3) against the box [lo - c, hi + c]; tmp:
     (9, 3) work space."""
@@ -101,7 +101,7 @@ def _triangle_hits_box(v, lo, hi, c, tmp):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     """Validity code of one state s (9,). Rb: (3, 3) body -> B; PB: (3, 3) attachments in B;
     cB: (3,) centre of mass in B; M3inv: (3, 3); L: (3,) cable lengths; att: (3, 3) attachments
@@ -124,13 +124,17 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     R00, R01, R02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
     R10, R11, R12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
     R20, R21, R22 = -sp, cp * sr, cp * cr
-    # R_WB = R Rb
-    W = scratch[0:3]
-    for j in range(3):
-        W[0, j] = R00 * Rb[0, j] + R01 * Rb[1, j] + R02 * Rb[2, j]
-        W[1, j] = R10 * Rb[0, j] + R11 * Rb[1, j] + R12 * Rb[2, j]
-        W[2, j] = R20 * Rb[0, j] + R21 * Rb[1, j] + R22 * Rb[2, j]
-    Gx, Gy, Gz = weight * W[2, 0], weight * W[2, 1], weight * W[2, 2]
+    # R_WB = R Rb, as scalars
+    W00 = R00 * Rb[0, 0] + R01 * Rb[1, 0] + R02 * Rb[2, 0]
+    W01 = R00 * Rb[0, 1] + R01 * Rb[1, 1] + R02 * Rb[2, 1]
+    W02 = R00 * Rb[0, 2] + R01 * Rb[1, 2] + R02 * Rb[2, 2]
+    W10 = R10 * Rb[0, 0] + R11 * Rb[1, 0] + R12 * Rb[2, 0]
+    W11 = R10 * Rb[0, 1] + R11 * Rb[1, 1] + R12 * Rb[2, 1]
+    W12 = R10 * Rb[0, 2] + R11 * Rb[1, 2] + R12 * Rb[2, 2]
+    W20 = R20 * Rb[0, 0] + R21 * Rb[1, 0] + R22 * Rb[2, 0]
+    W21 = R20 * Rb[0, 1] + R21 * Rb[1, 1] + R22 * Rb[2, 1]
+    W22 = R20 * Rb[0, 2] + R21 * Rb[1, 2] + R22 * Rb[2, 2]
+    Gx, Gy, Gz = weight * W20, weight * W21, weight * W22
     if Gz <= 0.0:
         return FLIPPED
     r1 = cB[0] * Gz - cB[2] * Gx
@@ -155,9 +159,9 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
         return OVERLOAD
     # robots in B, then world: q = P1w + W qB, P1w = r - W cB
     q = scratch[3:6]
-    P1x = s[0] - (W[0, 0] * cB[0] + W[0, 1] * cB[1] + W[0, 2] * cB[2])
-    P1y = s[1] - (W[1, 0] * cB[0] + W[1, 1] * cB[1] + W[1, 2] * cB[2])
-    P1z = s[2] - (W[2, 0] * cB[0] + W[2, 1] * cB[1] + W[2, 2] * cB[2])
+    P1x = s[0] - (W00 * cB[0] + W01 * cB[1] + W02 * cB[2])
+    P1y = s[1] - (W10 * cB[0] + W11 * cB[1] + W12 * cB[2])
+    P1z = s[2] - (W20 * cB[0] + W21 * cB[1] + W22 * cB[2])
     for i in range(3):
         if i == 0:
             f, hx, hy = L[0] / n0, xh1, yh1
@@ -166,9 +170,9 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
         else:
             f, hx, hy = L[2] / n2, xh3, yh3
         bx, by, bz = PB[i, 0] + f * hx, PB[i, 1] + f * hy, PB[i, 2] + f
-        q[i, 0] = P1x + W[0, 0] * bx + W[0, 1] * by + W[0, 2] * bz
-        q[i, 1] = P1y + W[1, 0] * bx + W[1, 1] * by + W[1, 2] * bz
-        q[i, 2] = P1z + W[2, 0] * bx + W[2, 1] * by + W[2, 2] * bz
+        q[i, 0] = P1x + W00 * bx + W01 * by + W02 * bz
+        q[i, 1] = P1y + W10 * bx + W11 * by + W12 * bz
+        q[i, 2] = P1z + W20 * bx + W21 * by + W22 * bz
     d2 = dmin * dmin
     for i in range(3):
         for j in range(i + 1, 3):
@@ -289,7 +293,7 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def states_codes(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     """Codes (N,) of states S (N, 9), one thread."""
     out = np.empty(S.shape[0], dtype=np.int64)
@@ -299,7 +303,7 @@ def states_codes(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def states_codes_parallel(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     """Codes (N,) of states S (N, 9) in chunks of 4096 over numba's threads."""
     n = S.shape[0]
@@ -312,7 +316,7 @@ def states_codes_parallel(S, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def edge_code(s1, s2, steps, Rb, PB, cB, M3inv, L, att, lim, room, boxes):
     """First non-zero code along s1 -> s2 checked at steps + 1 evenly spaced states (ends
     included), and the index of that state (-1 when the whole edge is valid)."""
