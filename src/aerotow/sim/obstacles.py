@@ -209,7 +209,7 @@ def _box_corners_edges(lo: np.ndarray, hi: np.ndarray):
 
 
 def triangle_box_distance(
-    tri: np.ndarray, lo: np.ndarray, hi: np.ndarray, far_m: float = 1.0
+    tri: np.ndarray, lo: np.ndarray, hi: np.ndarray, far_m: float = 0.5
 ) -> np.ndarray:
     """tri: (N, 3, 3) world vertices; boxes lo, hi (k, 3). Returns (N, k), m: the smallest of the
     triangle's edges against the box and the box's corners and edges against the triangle (0 when
