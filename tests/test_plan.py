@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -260,3 +261,46 @@ def test_scenario_trajectory_errors(tmp_path, capsys):
     f.write_text("obstacles: [{center: [0, 0, 1], size: [1, -1, 1]}]\n")
     assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
     assert "obstacles.0" in capsys.readouterr().err
+
+
+def test_obstacles_are_mujoco_geometry(tmp_path):
+    """A box beside robot 0's sphere: MuJoCo reports contact with it and pushes the robot; a box
+    far away gives no contact."""
+    from aerotow.sim.runner import run, setup
+    from aerotow.sim.scenario import scenario_from_dict
+
+    q0 = setup(scenario_from_dict({"duration": 1.0})).targets[0]
+    near = {"center": (q0 + [0.38, 0.0, 0.0]).tolist(), "size": [0.2, 0.4, 0.4]}
+    far = {"center": [2.5, 1.5, 1.0], "size": [0.2, 0.2, 0.2]}
+    res = {}
+    for name, box in (("near", near), ("far", far)):
+        sc = scenario_from_dict(
+            {"duration": 1.0, "obstacles": [box], "avoidance": {"enabled": False}}
+        )
+        res[name] = run(sc, tmp_path / name, progress=False).summary
+    assert res["near"]["obstacle_contact_samples"] > 0
+    assert res["far"]["obstacle_contact_samples"] == 0
+    assert res["near"]["clearance"]["robots_m"] < 0.0 < res["far"]["clearance"]["min_clearance_m"]
+    import pyarrow.parquet as pq
+
+    x = pq.read_table(tmp_path / "near" / "log.parquet").column("robot0_x").to_numpy()
+    assert x.min() < q0[0] - 0.005  # pushed away from the box (toward -x)
+
+
+def test_plan_cli_json_and_refusals(tmp_path, capsys):
+    assert main(["plan", "reorient", "--out", str(tmp_path / "r"), "--json"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    s = json.loads(out[0])
+    assert s["solved"] and (tmp_path / "r" / "scenario.yaml").is_file()
+    assert main(["missions", "show", "reorient", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["goal"]["pose"] == [0, 0, 1.3, -0.3, 0, 1.5]
+    import yaml
+
+    m = load_mission("reorient").model_dump()
+    m["team"] = str(Path(__file__).parents[1] / "examples" / "square.yaml")
+    f = tmp_path / "sq.yaml"
+    f.write_text(yaml.safe_dump(m))
+    assert main(["plan", str(f), "--out", str(tmp_path / "q")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: team: has 4 robots") and err.count("\n") == 1
