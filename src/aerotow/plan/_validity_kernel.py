@@ -196,17 +196,35 @@ def state_code(s, Rb, PB, cB, M3inv, L, att, lim, room, boxes, scratch):
             p[i, k] = s[k] + b[i, k]
             if p[i, k] - clr < room[0, k] or p[i, k] + clr > room[1, k]:
                 return ROOM
-    # obstacles
+    # obstacles; cables and the plate only where their bounding spheres come near the box
     ext2 = ext * ext
+    cx = (p[0, 0] + p[1, 0] + p[2, 0]) / 3.0
+    cy = (p[0, 1] + p[1, 1] + p[2, 1]) / 3.0
+    cz = (p[0, 2] + p[1, 2] + p[2, 2]) / 3.0
+    prad = 0.0
+    for i in range(3):
+        dx, dy, dz = p[i, 0] - cx, p[i, 1] - cy, p[i, 2] - cz
+        prad = max(prad, dx * dx + dy * dy + dz * dz)
+    prad = math.sqrt(prad) + clr * 1.7320508075688772
     for o in range(boxes.shape[0]):
         lo, hi = boxes[o, 0], boxes[o, 1]
         for i in range(3):
             if not _box_point_dist2(q[i, 0], q[i, 1], q[i, 2], lo, hi) > ext2:
                 return OBST_ROBOT
         for i in range(3):
-            if _segment_hits_box(q[i], p[i], lo, hi, clr):
+            mx, my, mz = (
+                0.5 * (q[i, 0] + p[i, 0]),
+                0.5 * (q[i, 1] + p[i, 1]),
+                0.5 * (q[i, 2] + p[i, 2]),
+            )
+            r = 0.5 * L[i] + clr * 1.7320508075688772
+            if _box_point_dist2(mx, my, mz, lo, hi) <= r * r and _segment_hits_box(
+                q[i], p[i], lo, hi, clr
+            ):
                 return OBST_CABLE
-        if _triangle_hits_box(p, lo, hi, clr, scratch[40:49]):
+        if _box_point_dist2(cx, cy, cz, lo, hi) <= prad * prad and _triangle_hits_box(
+            p, lo, hi, clr, scratch[40:49]
+        ):
             return OBST_PLATE
     # stability: reduced Hessian on the tangent space dr = K dtheta, K = -E^-1 C
     lam = (l0, l1, l2)
