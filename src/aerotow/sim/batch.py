@@ -70,6 +70,9 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
         "rates.command_hz": round(1 / (sc.rates.command_hz * dt)) % k_mocap != 0,
         "control.payload_aware": sc.control.payload_aware.enabled,
         "payload_offset": any(sc.payload_offset),
+        "trajectory": sc.trajectory is not None,
+        "obstacles": bool(sc.obstacles),
+        "room": sc.room is not None,
     }
     return [name for name, bad in checks.items() if bad]
 
