@@ -33,7 +33,7 @@ def _relaxed_time(ms):
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
     out = {}
-    for name in ("transport-arena", "reorient"):
+    for name in ("transport-arena", "reorient", "pose-sequence"):
         p = plan_mission(_relaxed_time(load_mission(name)))
         d = tmp_path_factory.mktemp(name)
         write_plan(p, d, figure=name == "transport-arena")
@@ -118,10 +118,13 @@ def _verify(plan):
     assert a_fd[1:-1].max() <= a_max * 1.05
     # exactly from the start pose to the goal pose
     assert np.array_equal(tp.states[0, :6], ms.start.pose)
-    assert np.array_equal(tp.states[-1, :6], ms.goal.pose)
+    goal = ms.goal.pose if ms.goal.waypoints is None else ms.goal.waypoints[-1].pose
+    assert np.array_equal(tp.states[-1, :6], goal)
+    for w in ms.goal.waypoints or []:  # every waypoint pose is visited
+        assert np.abs(tp.states[:, :6] - w.pose).max(axis=1).min() < 1e-3
 
 
-@pytest.mark.parametrize("name", ["transport-arena", "reorient"])
+@pytest.mark.parametrize("name", ["transport-arena", "reorient", "pose-sequence"])
 def test_every_sample_reverified(plans, name):
     plan, d = plans[name]
     _verify(plan)
@@ -241,7 +244,7 @@ def test_ctrl_c_ends_planning_cleanly():
     chk = Checker.of(paper_team(), ms)
     st = initial_states(chk, ms)
     sp = space_bounds(ms, np.array([s[:6] for s in st]))
-    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer = threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):

@@ -42,6 +42,7 @@ class GeometricPath:
     planning_time_s: float
     planner: str
     edges_checked: int
+    leg_ends: tuple[int, ...] = ()  # indices into waypoints of the goals reached by each leg
 
 
 def _solve_leg(
@@ -123,7 +124,8 @@ def _child(conn, checker, space, states, planner, time_limit, simplify, seed, st
                 conn.send(("fail", j, total, edges))
                 return
             legs.append(W if j == 0 else W[1:])
-        conn.send(("ok", np.concatenate(legs), total, edges))
+        ends = tuple(int(x) for x in np.cumsum([len(w) for w in legs]) - 1)
+        conn.send(("ok", np.concatenate(legs), total, edges, ends))
     except BaseException as err:  # report anything to the parent rather than die silently
         conn.send(("error", f"{type(err).__name__}: {err}", 0.0, 0))
     finally:
@@ -174,4 +176,4 @@ def plan_path(
             f"planner.time_limit_s = {time_limit:g}: {planner} found no path for leg {leg} "
             f"(state {leg} -> {leg + 1}) within the time limit; raise it or relax the limits"
         )
-    return GeometricPath(msg[1], msg[2], planner, msg[3])
+    return GeometricPath(msg[1], msg[2], planner, msg[3], msg[4])

@@ -54,7 +54,14 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
     path = plan_path(checker, space, states, p.name, p.time_limit_s, p.simplify, p.seed, p.range)
     rl, tm = mission.robot_limits, mission.timing
     timed = time_path(
-        checker, path.waypoints, rl.v_max, rl.a_max, tm.quasi_static_m, tm.margin, tm.rate_hz
+        checker,
+        path.waypoints,
+        rl.v_max,
+        rl.a_max,
+        tm.quasi_static_m,
+        tm.margin,
+        tm.rate_hz,
+        path.leg_ends,
     )
     g = geometry(team, timed.states)
     clear = min_clearance(checker, g)

@@ -75,10 +75,15 @@ def _blended(W: np.ndarray, delta: np.ndarray, checker: Checker) -> np.ndarray:
     return np.concatenate(pts)
 
 
-def smooth_path(W: np.ndarray, checker: Checker, delta: float = 0.3) -> tuple[np.ndarray, float]:
-    """Dense valid samples of the rounded path and the largest blend half-width kept."""
+def smooth_path(
+    W: np.ndarray, checker: Checker, delta: float = 0.3, fixed: tuple[int, ...] = ()
+) -> tuple[np.ndarray, float]:
+    """Dense valid samples of the rounded path and the largest blend half-width kept; corners
+    listed in ``fixed`` (the mission's waypoints) are kept sharp, so the path passes through
+    them (and the robots stop there)."""
     d = np.full(len(W), float(delta))
     d[0] = d[-1] = 0.0
+    d[list(fixed)] = 0.0
     for _ in range(12):
         P = _blended(W, d, checker)
         bad = checker.codes(P) != 0
@@ -101,6 +106,7 @@ def time_path(
     quasi_static_m: float = 0.02,
     margin: float = 0.9,
     rate_hz: float = 100.0,
+    fixed: tuple[int, ...] = (),
 ) -> TimedPlan:
     """Time the planned polyline W (k, 9) (see the module docstring)."""
     import toppra as ta
@@ -109,7 +115,7 @@ def time_path(
 
     ta.setup_logging("WARNING")
     team = checker.team
-    P, blend = smooth_path(W, checker)
+    P, blend = smooth_path(W, checker, fixed=fixed)
     # drop repeated samples, parameter = cumulative chord length in state units
     step = np.linalg.norm(np.diff(P, axis=0), axis=1)
     keep = np.concatenate([[True], step > 1e-12])
