@@ -147,6 +147,8 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
     """A scenario (as a mapping) that takes off into the plan's start, flies it and lands."""
     tp = plan.timed
     s0 = tp.states[0]
+    gap = plan.mission.limits.min_separation_m - 2 * float(plan.team.radii.max())
+    influence = max(0.05, gap - 0.1)
     return {
         "name": f"fly-{plan.mission.name}",
         "description": f"take off, fly the plan of mission {plan.mission.name}, set down, land",
@@ -159,6 +161,9 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
         },
         "hold_s": 3.0,
         "trajectory": plan_file,
+        # the plan keeps the robots min_separation_m apart; collision avoidance acts only below
+        # 0.1 m less than that, as a safety net, instead of pushing the planned formation apart
+        "avoidance": {"influence_m": influence},
         # landing sets a level payload down: only from a level end pose
         "land": bool(np.allclose(tp.states[-1, 3:5], 0.0, atol=1e-9)),
         "obstacles": [{"center": o.center, "size": o.size} for o in plan.mission.obstacles],
