@@ -307,3 +307,32 @@ def test_plan_cli_json_and_refusals(tmp_path, capsys):
     assert main(["plan", str(f), "--out", str(tmp_path / "q")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: team: has 4 robots") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        (
+            "start: {pose: [0, 0, 1, 0, 0, 0]}\ngoal: {pose: [1, 0, 1, 0, 0, 0]}\nspeed: 3\n",
+            "speed",
+        ),
+        ("start: {pose: [0, 0, 1]}\ngoal: {pose: [1, 0, 1, 0, 0, 0]}\n", "start.pose"),
+        ("start: {pose: [0, 0, 1, 0, 0, 0]}\ngoal: {}\n", "goal"),
+        (
+            "start: {pose: [0, 0, 1, 0, 0, 0]}\ngoal: {pose: [1, 0, 1, 0, 0, 0]}\n"
+            "obstacles: [{center: [0, 0, 0], size: [1, 0, 1]}]\n",
+            "obstacles.0",
+        ),
+        (
+            "start: {pose: [0, 0, 1.3, 0.7, 0, 0]}\ngoal: {pose: [1, 0, 1.3, 0, 0, 0]}\n",
+            "max_tilt_rad",
+        ),
+    ],
+)
+def test_bad_missions_one_line(tmp_path, capsys, text, field):
+    f = tmp_path / "m.yaml"
+    f.write_text(text)
+    assert main(["plan", str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and field in err
+    assert not (tmp_path / "o" / "plan.json").exists()
