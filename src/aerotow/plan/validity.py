@@ -123,9 +123,10 @@ class Checker:
 
     def codes(self, states: np.ndarray) -> np.ndarray:
         """states: (N, 9). Returns (N,) int codes (0 valid; see ``REASONS``). Batches of more
-        than 65536 states run on numba's threads."""
+        than 2^18 states run on numba's threads (a separate kernel, compiled on first use:
+        about 40 s, so smaller batches do not pay for it)."""
         S = np.ascontiguousarray(np.asarray(states, dtype=float).reshape(-1, 9))
-        if len(S) > 65536:
+        if len(S) > 1 << 18:
             return vk.states_codes_parallel(S, *self.consts)
         return vk.states_codes(S, *self.consts)
 
