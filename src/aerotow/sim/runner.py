@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
@@ -273,21 +273,10 @@ def setup(sc: Scenario) -> Setup:
         boxes,
     )
     schedule = _schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
-    return Setup(
-        sc,
-        team,
-        believed,
-        vehicle,
-        start,
-        targets,
-        lam,
-        ff,
-        model,
-        index,
-        initial_robots,
-        schedule,
-        boxes,
+    made = Setup(
+        sc, team, believed, vehicle, start, targets, lam, ff, model, index, initial_robots, schedule
     )
+    return replace(made, boxes=boxes)
 
 
 _MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
