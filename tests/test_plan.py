@@ -336,3 +336,14 @@ def test_bad_missions_one_line(tmp_path, capsys, text, field):
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and field in err
     assert not (tmp_path / "o" / "plan.json").exists()
+
+
+def test_same_seed_same_files(tmp_path):
+    """Two CLI runs with one seed write the same plan (sample for sample)."""
+    import pyarrow.parquet as pq
+
+    for k in range(2):
+        assert main(["plan", "reorient", "--seed", "5", "--out", str(tmp_path / str(k))]) == 0
+    a = pq.read_table(tmp_path / "0" / "plan.parquet")
+    b = pq.read_table(tmp_path / "1" / "plan.parquet")
+    assert a.equals(b)

@@ -2,7 +2,7 @@
 
 Per robot: ``robot{i}.csv`` with the samples (t, x, y, z, vx, vy, vz, ax, ay, az, yaw; s, m, m/s,
 m/s^2, rad) and ``robot{i}_poly.csv``, piecewise 7th-order polynomials in the layout Crazyswarm's
-``uav_trajectory`` reads: one row per piece, ``duration, x^0..x^7, y^0..y^7, z^0..z^7,
+``uav_trajectory`` reads: one row per piece, ``Duration, x^0..x^7, y^0..y^7, z^0..z^7,
 yaw^0..yaw^7`` (coefficients of ascending powers of the time since the piece's start). Each piece
 matches the plan's position, velocity and acceleration at both of its ends (so the pieces join
 with continuous acceleration) and fits the positions between them by least squares; a piece is
@@ -86,7 +86,7 @@ def export_crazyswarm(plan, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     tp = plan.timed
     written = []
-    head = "duration," + ",".join(f"{ax}^{k}" for ax in ("x", "y", "z", "yaw") for k in range(8))
+    head = "Duration," + ",".join(f"{ax}^{k}" for ax in ("x", "y", "z", "yaw") for k in range(8))
     for i in range(plan.team.n):
         x, v, a = tp.robots[:, i], tp.velocities[:, i], tp.accelerations[:, i]
         table = np.column_stack([tp.t, x, v, a, np.zeros(len(tp.t))])
