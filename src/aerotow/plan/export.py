@@ -12,10 +12,14 @@ halved until it reproduces every plan sample within 0.5 mm. Robots do not yaw (y
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aerotow.io import atomic_write
+
+if TYPE_CHECKING:
+    from aerotow.plan.run import Plan
 
 TOLERANCE_M = 5e-4
 
@@ -80,7 +84,7 @@ def read_polynomials(path: Path) -> list[tuple[float, np.ndarray]]:
     return [(float(r[0]), np.stack([r[1:9], r[9:17], r[17:25]], axis=1)) for r in rows]
 
 
-def export_crazyswarm(plan, out: Path) -> list[Path]:
+def export_crazyswarm(plan: Plan, out: Path) -> list[Path]:
     """Write both files per robot into ``out``; returns their paths."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -4,8 +4,13 @@ tensions and clearance along time."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from aerotow.plan.connectivity import Connectivity
+    from aerotow.plan.run import Plan
 
 
 def _boxes(ax, plan, i: int, j: int) -> None:
@@ -18,7 +23,7 @@ def _boxes(ax, plan, i: int, j: int) -> None:
     ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fill=False, ec="k"))
 
 
-def plan_figure(plan, path: Path) -> Path:
+def plan_figure(plan: Plan, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,7 +90,9 @@ def plan_figure(plan, path: Path) -> Path:
     return path
 
 
-def connectivity_figure(result, path: Path, mask=None, axis=None) -> Path:
+def connectivity_figure(
+    result: Connectivity, path: Path, mask: np.ndarray | None = None, axis: np.ndarray | None = None
+) -> Path:
     """Counts over the (roll, pitch) grid: raw grid components, components after joining
     fragments by verified paths, tunnels; and optionally a slice of one Q_M mask."""
     import matplotlib

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotow.model.team import Team
+
 WALL = 0.2
 
 
@@ -33,7 +35,7 @@ class Boxes:
     names: tuple[str, ...]
 
 
-def scenario_boxes(obstacles, room) -> Boxes:
+def scenario_boxes(obstacles: list, room: object | None) -> Boxes:
     """Boxes of a scenario's ``obstacles`` (objects with center, size) and ``room`` (min, max, or
     None): obstacles first, then the walls and the ceiling."""
     lo, hi, names = [], [], []
@@ -79,7 +81,7 @@ class ObstacleMjcf:
     contact: list[str]
 
 
-def obstacle_mjcf(team, boxes: Boxes, robots_fixed: bool) -> ObstacleMjcf:
+def obstacle_mjcf(team: Team, boxes: Boxes, robots_fixed: bool) -> ObstacleMjcf:
     """The geometry and contact pairs for ``boxes`` (empty lists when there are none)."""
     n = team.n
     if len(boxes.lo) == 0:
@@ -240,7 +242,9 @@ def triangle_box_distance(
     return np.minimum(out, _golden(f, (N, k, 12)).min(axis=-1))
 
 
-def flight_clearance(team, boxes: Boxes, robots, position, quat) -> dict:
+def flight_clearance(
+    team: Team, boxes: Boxes, robots: np.ndarray, position: np.ndarray, quat: np.ndarray
+) -> dict:
     """Clearances over a flight log. robots: (k, n, 3) m; position: (k, 3) m; quat: (k, 4) w x y z.
     Returns the smallest distance of any robot sphere, cable and the plate (the attachment
     triangle; for n > 3 the fan of triangles from the first point) from the boxes, m."""

@@ -162,7 +162,7 @@ def trajectory_segments(sc, team, believed, t: float, q_prev, p_prev, ff_prev, f
     ]
 
 
-def flight_report(setup, log_path: Path) -> dict:
+def flight_report(setup: object, log_path: Path) -> dict:
     """From a run's log: how the payload tracked the planned trajectory (position and orientation
     errors against the plan, the robots' separation, over the track), and the clearance of the
     robots' spheres, cables and plate from the obstacles and walls over the whole flight."""
