@@ -34,6 +34,8 @@ def test_inverse_json_is_an_equilibrium(capsys, team):
         "0.1",
         "-0.2",
         "-0.5",
+        "--lambda-max",  # the default bound is m g/2 (Fig. 9(a)); robot 2 carries 1.46 N here
+        "2.0",
         "--json",
     )
     assert code == 0
@@ -317,14 +319,17 @@ def test_console_script_entry_point(tmp_path):
 
 
 def test_demo_writes_everything(capsys, tmp_path):
-    code, out, _ = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
+    code, out, err = run(capsys, "demo", "--out", str(tmp_path), "--grid", "41")
     assert code == 0
+    # not a terminal here: a status line per stage on stderr says what the demo is doing
+    assert "aerotow demo [" in err and "simulating pose-sequence" in err
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == [
         "fig3.png",
         "fig4b.png",
         "fig9a.png",
         "pose-sequence",
+        "report.html",
         "summary.json",
         "table1.md",
         "workspace_fig9a.npz",
@@ -332,8 +337,11 @@ def test_demo_writes_everything(capsys, tmp_path):
     assert sorted(p.name for p in (tmp_path / "pose-sequence").iterdir()) == [
         "log.parquet",
         "run.png",
+        "scenario.yaml",
         "summary.json",
     ]
+    report = (tmp_path / "report.html").read_text()
+    assert report.count("<iframe class='replay'") == 1 and "fig9a.png" in report
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
     direct = summary["direct"]["configs"]
@@ -492,69 +500,3 @@ def test_simulate_and_scenarios(capsys, tmp_path):
     assert code == 2 and "not a built-in scenario" in err
     code, _, err = run(capsys, "scenarios", "show", "nosuch")
     assert code == 2 and "not a built-in scenario" in err
-
-
-def test_simulate_seeds_runs_in_parallel_and_matches_single_runs(capsys, tmp_path):
-    """--seeds: each seed's run in a worker process equals the same seed run in this process,
-    and seeds.json holds the statistics over the seeds."""
-    import pyarrow.parquet as pq
-
-    from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import load_scenario
-
-    out = tmp_path / "s"
-    code, text, _ = run(
-        capsys, "simulate", "hover", "--out", str(out), "--duration", "1", "--seeds", "3",
-        "--seed", "4", "--workers", "2", "--json",
-    )  # fmt: skip
-    assert code == 0
-    d = json.loads(text)
-    assert d["seeds"] == [4, 5, 6]
-    report = json.loads((out / "seeds.json").read_text())
-    errs = [report["runs"][str(k)]["payload_position_error_rms_m"] for k in (4, 5, 6)]
-    st = d["statistics"]["payload_position_error_rms_m"]
-    assert st["median"] == pytest.approx(np.median(errs)) and st["min"] == min(errs)
-    here = run_scenario(
-        load_scenario("hover"), tmp_path / "here", progress=False, duration=1.0, seed=5
-    )
-    assert here.summary["payload_position_error_rms_m"] == errs[1]
-    a = pq.read_table(out / "seed5" / "log.parquet").to_pandas()
-    assert a.equals(pq.read_table(here.log_path).to_pandas())
-    code, _, err = run(capsys, "simulate", "hover", "--out", str(out), "--seeds", "0")
-    assert code == 2 and "--seeds = 0" in err
-
-
-def test_interrupted_seed_campaign_keeps_what_is_done(tmp_path):
-    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during --seeds: exit 130,
-    the runs in progress keep their logs (summaries marked interrupted), queued runs are
-    dropped, seeds.json lists the finished ones, and no temporary file is left behind."""
-    import os
-    import signal
-    import time
-
-    out = tmp_path / "camp"
-    cmd = [sys.executable, "-m", "aerotow.cli.main", "simulate", "hover", "--out", str(out)]
-    cmd += ["--duration", "600", "--seeds", "4", "--workers", "2", "--no-plot"]
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    deadline = time.time() + 90
-    while time.time() < deadline and not all((out / f"seed{k}").exists() for k in (0, 1)):
-        time.sleep(0.2)
-    time.sleep(2.0)  # both workers are inside their runs
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=90)
-    why = err.decode()[-2000:]
-    assert proc.returncode == 130, why
-    report = json.loads((out / "seeds.json").read_text())
-    assert report["seeds"] == [], why
-    assert not (out / "seed3").exists(), why
-    for k in (0, 1):
-        summary = json.loads((out / f"seed{k}" / "summary.json").read_text())
-        assert summary["interrupted"] and 0 < summary["sim_time_s"] < 600, (summary, why)
-        assert (out / f"seed{k}" / "log.parquet").exists(), why
-    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")], why

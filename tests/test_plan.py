@@ -169,13 +169,13 @@ def test_same_seed_same_plan_any_order():
 
 
 def test_flight_tracks_the_plan(flight):
-    tr = flight["trajectory"]
-    assert tr["payload_position_error_max_m"] < 0.05
-    assert np.degrees(tr["payload_orientation_error_max_rad"]) < 5.0
-    assert tr["min_separation_m"] > 1.0 and flight["min_separation_m"] > 1.0
-    assert flight["obstacle_contact_samples"] == 0
-    assert flight["clearance"]["min_clearance_m"] > 0.0
-    assert not flight["interrupted"]
+    tr = flight.trajectory
+    assert tr.payload_position_error_max_m < 0.05
+    assert np.degrees(tr.payload_orientation_error_max_rad) < 5.0
+    assert tr.min_separation_m > 1.0 and flight.min_separation_m > 1.0
+    assert flight.obstacle_contact_samples == 0
+    assert flight.clearance.min_clearance_m > 0.0
+    assert not flight.interrupted
 
 
 def test_crazyswarm_export_matches_plan(plans, tmp_path):
@@ -281,9 +281,9 @@ def test_obstacles_are_mujoco_geometry(tmp_path):
             {"duration": 1.0, "obstacles": [box], "avoidance": {"enabled": False}}
         )
         res[name] = run(sc, tmp_path / name, progress=False).summary
-    assert res["near"]["obstacle_contact_samples"] > 0
-    assert res["far"]["obstacle_contact_samples"] == 0
-    assert res["near"]["clearance"]["robots_m"] < 0.0 < res["far"]["clearance"]["min_clearance_m"]
+    assert res["near"].obstacle_contact_samples > 0
+    assert res["far"].obstacle_contact_samples == 0
+    assert res["near"].clearance.robots_m < 0.0 < res["far"].clearance.min_clearance_m
     import pyarrow.parquet as pq
 
     x = pq.read_table(tmp_path / "near" / "log.parquet").column("robot0_x").to_numpy()
@@ -347,3 +347,15 @@ def test_same_seed_same_files(tmp_path):
     a = pq.read_table(tmp_path / "0" / "plan.parquet")
     b = pq.read_table(tmp_path / "1" / "plan.parquet")
     assert a.equals(b)
+
+
+def test_plan_folder_replays(plans):
+    """The replay reads a plan folder as ``aerotow plan`` writes it: the room, the obstacles and
+    the robots' radius of plan.json."""
+    from aerotow.report.replay import plan_data
+
+    plan, d = plans["transport-arena"]
+    data = plan_data(d)
+    assert data["kind"] == "plan"
+    assert data["room"]["max"] == [3.35, 2.2, 2.75]
+    assert len(data["obstacles"]) == len(plan.mission.obstacles) > 0

@@ -1,1 +1,44 @@
-"""Command-line interface (typer); wiring only, no physics here."""
+"""Command-line interface (typer); wiring only, no physics here.
+
+Until ``main`` runs (while the command's modules load), Ctrl-C and SIGTERM end the process at
+once with status 130 / 143 and one line, not a traceback: nothing has been started yet."""
+
+import os
+import signal
+import sys
+from contextlib import contextmanager
+
+
+def _early(signum, frame) -> None:
+    sys.stderr.write("interrupted\n")
+    sys.stderr.flush()
+    os._exit(143 if signum == signal.SIGTERM else 130)
+
+
+# only as the program itself (the console script, or ``python -m aerotow.cli.main``), never
+# when a library user, another program or a test imports the CLI
+_orig = getattr(sys, "orig_argv", [])
+_program = (sys.argv and os.path.basename(sys.argv[0]) == "aerotow") or (
+    "-m" in _orig and "aerotow.cli.main" in _orig
+)
+if _program and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    signal.signal(signal.SIGINT, _early)
+    signal.signal(signal.SIGTERM, _early)
+
+
+@contextmanager
+def exit_on_interrupt():
+    """While a command only loads (modules, its input), Ctrl-C and SIGTERM end the process at once
+    with one line: an interrupt raised inside an import can be swallowed or turned into another
+    error by the module being loaded. Main thread only; elsewhere nothing changes."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.signal(sig, _early) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +37,48 @@ FIG4_CONFIG = (-0.04, -0.31, -0.48)
 FIG3_POSES = (("level", 0.0, 0.0), ("roll 0.3 rad", 0.3, 0.0), ("pitch -0.3 rad", 0.0, -0.3))
 
 
-def run_demo(out: Path, grid: int, console: Console) -> dict:
+#: The compiled kernels the demo uses: (package folder, module).
+KERNELS = (
+    ("statics", "_workspace_kernel"),
+    ("statics", "_direct_kernel"),
+    ("control", "_kernels"),
+    ("sim", "_estimate_kernel"),
+)
+
+
+def kernels_compiled() -> bool:
+    """Whether numba's cache holds every kernel already (else the first use compiles them)."""
+    root = Path(__file__).resolve().parent.parent
+    return all(any((root / pkg / "__pycache__").glob(f"{mod}.*.nbi")) for pkg, mod in KERNELS)
+
+
+class JsonOutput(Console):
+    """The console of ``demo --json``: prints no tables; ``run_demo`` then writes the summary as
+    one JSON object on stdout."""
+
+    def __init__(self) -> None:
+        super().__init__(quiet=True)
+
+
+class Status:
+    """One line on stderr per stage of the demo, with the seconds since the start, so a first run
+    that compiles, or a run whose output is piped (no progress bars then), says what it does."""
+
+    def __init__(self) -> None:
+        self.t0 = time.perf_counter()
+
+    def __call__(self, what: str) -> None:
+        sys.stderr.write(f"aerotow demo [{time.perf_counter() - self.t0:5.1f} s]: {what}\n")
+        sys.stderr.flush()
+
+
+def run_demo(out: Path, grid: int, console: Console, status: Status | None = None) -> dict:
     """Solve, check and draw; writes fig9a.png, fig3.png, fig4b.png, table1.md, workspace_fig9a.npz
-    and summary.json in ``out``."""
+    and summary.json in ``out``. status: called with a line per stage (default: on stderr)."""
+    status = Status() if status is None else status
+    if not kernels_compiled():
+        status("first run: compiling the numerical kernels (about a minute; later runs reuse them)")
+    status("inverse problem for the Fig. 9(b)-(d) configurations")
     team = paper_team()
     pose = Pose.from_euler([0.0, 0.0, 1.5], 0.0, 0.0, 0.0)
     limits = Limits.fig9(team)
@@ -87,6 +128,7 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     console.print(f"m g = {team.weight:.4f} N, bound m g/2 = {limits.lambda_max:.4f} N")
 
     maps = {}
+    status(f"workspace maps, {grid}^3 points each (Figs. 9(a) and 3)")
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("workspace maps", total=1 + len(FIG3_POSES))
         fig9 = workspace_map(team, pose, limits, grid=grid)
@@ -116,9 +158,10 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
             suptitle="Fig. 3: positive, bounded tensions (no collision limit)",
         ),
     ]
+    status("direct problem: every rest for the Fig. 9 and Fig. 4(b) robot positions")
     direct = _direct_part(team, pose, out, console, configs)
     files += direct.pop("files")
-    experiments, sim_files = _simulation_part(out, console)
+    experiments, sim_files = _simulation_part(out, console, status)
     files += sim_files
     summary = {
         "configs": configs,
@@ -140,12 +183,19 @@ def run_demo(out: Path, grid: int, console: Console) -> dict:
     files.append(
         atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
     )
+    # one page with everything above, the pose sequence's 3D replay included
+    from aerotow.report.html import write_report
+
+    files.append(write_report(out, title="aerotow demo: the paper reproduced and checked"))
     console.print(
         f"Fig. 9(a) map: {100 * fig9.valid_fraction:.2f}% of {fig9.points:,} points valid "
         f"({fig9.seconds * 1e3:.1f} ms)"
     )
     for f in files:
         console.print(f"wrote {f}")
+    status(f"done; wrote {len(files)} files in {out}")
+    if isinstance(console, JsonOutput):
+        sys.stdout.write(json.dumps(summary) + "\n")
     return summary
 
 
@@ -226,7 +276,7 @@ def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict
 EXPERIMENTS = ("lift-failure", "disturbance-fig9b", "disturbance-max-frequency", "pose-sequence")
 
 
-def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
+def _simulation_part(out: Path, console: Console, status: Status) -> tuple[dict, list[Path]]:
     """Run the pose sequence end to end (log, summary, figure) and compare both control modes on
     the paper's experiments."""
     from aerotow.report import plot_run
@@ -235,8 +285,11 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
     from aerotow.sim.scenario import load_scenario
 
     folder = out / "pose-sequence"
+    status("simulating pose-sequence (take off, lift, four poses, set down, land)")
     res = run_scenario(
-        with_mode(load_scenario("pose-sequence"), "configuration_only"), folder, progress=True
+        with_mode(load_scenario("pose-sequence"), "configuration_only"),
+        folder,
+        progress=not console.quiet,
     )
     fig = plot_run(folder / "log.parquet", folder / "run.png", "pose-sequence (dashed: commanded)")
     table = Table(
@@ -254,7 +307,8 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
     results = {}
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("experiments", total=len(EXPERIMENTS))
-        for name in EXPERIMENTS:
+        for k, name in enumerate(EXPERIMENTS):
+            status(f"experiment {k + 1}/{len(EXPERIMENTS)}: {name}, both control modes")
             results[name] = compare_modes(load_scenario(name))
             progress.advance(task)
 
@@ -273,11 +327,11 @@ def _simulation_part(out: Path, console: Console) -> tuple[dict, list[Path]]:
         )
     console.print(table)
     sm = res.summary
-    worst_p = max(h["payload_position_error_m"] for h in sm["holds"])
-    worst_a = max(h["payload_orientation_error_rad"] for h in sm["holds"])
+    worst_p = max(h.payload_position_error_m for h in sm.holds)
+    worst_a = max(h.payload_orientation_error_rad for h in sm.holds)
     console.print(
-        f"pose-sequence: {len(sm['holds'])} holds, worst {100 * worst_p:.1f} cm / "
-        f"{np.degrees(worst_a):.2f} deg; robots at least {sm['min_separation_m']:.2f} m apart; "
-        f"{sm['real_time_factor']:.0f}x real time"
+        f"pose-sequence: {len(sm.holds)} holds, worst {100 * worst_p:.1f} cm / "
+        f"{np.degrees(worst_a):.2f} deg; robots at least {sm.min_separation_m:.2f} m apart; "
+        f"{sm.real_time_factor:.0f}x real time"
     )
     return results, [folder / "log.parquet", folder / "summary.json", fig]

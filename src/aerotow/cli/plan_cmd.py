@@ -41,11 +41,19 @@ def plan(
     DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    from aerotow.errors import AerotowError
+    from aerotow.errors import AerotowError, check_int, check_number
+    from aerotow.io import check_output
     from aerotow.plan.mission import load_mission
     from aerotow.plan.planner import PlanningFailedError
     from aerotow.plan.run import plan_mission, write_plan
 
+    if seed is not None:
+        check_int("--seed", seed, 0, 2**63 - 1)
+    if time_limit is not None:
+        check_number("--time-limit", time_limit, 0.0, 3600.0, lo_open=True, unit="s")
+    check_output(out, "--out", "dir")
+    if export is not None:
+        check_output(export[1], "--export DIR", "dir")
     ms = load_mission(mission)
     upd = {}
     if seed is not None:
@@ -142,12 +150,18 @@ def connectivity(
     Q_M in (x_hat1, y_hat1, y_hat2) for a grid of payload orientations (paper's team)."""
     import numpy as np
 
-    from aerotow.errors import AerotowError
+    from aerotow.errors import check_int, check_number
+    from aerotow.io import check_output
     from aerotow.model import paper_team
     from aerotow.plan.connectivity import connectivity as run_connectivity
 
-    if grid < 5 or angles < 1:
-        raise AerotowError(f"--grid = {grid}, --angles = {angles}: need grid >= 5, angles >= 1")
+    # the grid's cells are labelled at every orientation: 201^3 x 4 bytes, 32 MB each
+    check_int("--grid", grid, 5, 201)
+    check_int("--angles", angles, 1, 41)
+    check_number("--lambda-max-frac", lambda_max_frac, 0.0, 1e3, lo_open=True)
+    check_number("--min-separation", min_separation, 0.0, 1e3, unit="m")
+    if plot is not None:
+        check_output(plot, "--plot", "file")
     team = paper_team()
     ang = np.linspace(-0.5, 0.5, angles)
     res = run_connectivity(team, lambda_max_frac * team.weight, min_separation, ang, ang, grid)

@@ -93,6 +93,7 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         "room": {"min": list(mission.room.min), "max": list(mission.room.max)},
         "obstacles": [{"center": o.center, "size": o.size} for o in mission.obstacles],
         "robot_radius_m": float(team.radii.max()),
+        "radius": team.radii.tolist(),  # per robot, m (what the replay draws)
         "team": mission.team,
     }
     summary.update(_uniqueness(team, timed, unique_samples))

@@ -1,4 +1,4 @@
-"""Many runs at once, two ways.
+"""Many copies of one scenario at once.
 
 ``run_batch``: many copies of one scenario stepped together with ``mujoco.rollout`` (threads in
 C), closed loop. Each environment has its own motion-capture noise. Physics runs in rollouts of one
@@ -8,34 +8,26 @@ vectorised call over environments x robots), with collision avoidance per team. 
 and zero-order hold are as in ``runner``; scenarios with what this mode does not simulate
 (schedules, faults, pushes, wind, latency, the payload-aware loop) are refused, naming the fields.
 
-``run_many``: any list of scenarios (seeds, parameters, other teams), each a full ``runner.run``
-with every feature and its own log and summary, spread over worker processes (each run at the
-single-run speed; a worker's start costs about a second).
+Any list of scenarios (seeds, parameters, other teams), each a full ``runner.run`` with every
+feature, is a campaign: ``aerotow.campaign.run`` (Dask workers).
 """
 
 from __future__ import annotations
 
-import os
-import signal
 import time
-from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
-from multiprocessing import active_children, get_context
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from mujoco import rollout
-from rich.progress import Progress
 
-from aerotow.control.avoidance import repulsion
-from aerotow.control.position import ControllerState, position_control
+from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
+from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.mjcf import set_robot_state
-from aerotow.sim.runner import hover_inputs, pid_gains, run, setup, velocity_filter
 from aerotow.sim.scenario import Scenario
+from aerotow.sim.sensors import velocity_filter
+from aerotow.sim.setup import hover_inputs, setup
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -55,9 +47,9 @@ def _offsets(model):
 
 
 def _lockstep_unsupported(sc: Scenario) -> list[str]:
-    """Fields of ``sc`` that lock-step batch mode does not simulate (``run_many`` does)."""
+    """Fields of ``sc`` that lock-step batch mode does not simulate (a campaign does)."""
     dt = sc.physics.timestep
-    k_mocap = round(1 / (sc.rates.mocap_hz * dt))
+    ks = sc.rates.steps(dt)
     checks = {
         "robots_fixed": sc.robots_fixed,
         "start": sc.start != "configuration",
@@ -67,7 +59,7 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
         "disturbances": bool(sc.disturbances),
         "wind": any(sc.wind.force) or sc.wind.gust_std > 0,
         "rates.latency_s": sc.rates.latency_s > 0,
-        "rates.command_hz": round(1 / (sc.rates.command_hz * dt)) % k_mocap != 0,
+        "rates.command_hz": ks.command % ks.mocap != 0,
         "control.payload_aware": sc.control.payload_aware.enabled,
         "payload_offset": any(sc.payload_offset),
         "trajectory": sc.trajectory is not None,
@@ -81,12 +73,12 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     """Simulate ``n_env`` copies of ``sc`` (the team holding its configuration, with motion-capture
     noise, collision avoidance, the 20 Hz PID) for ``duration`` s. Returns final payload positions
     (n_env, 3), robot-steps per second and the wall time. Scenarios that need more (schedules,
-    faults, pushes, wind, latency, the payload-aware loop) are refused: use ``run_many``."""
+    faults, pushes, wind, latency, the payload-aware loop) are refused: run a campaign instead."""
     unsupported = _lockstep_unsupported(sc)
     if unsupported:
         raise AerotowError(
             f"{', '.join(unsupported)}: not simulated in lock-step batch mode (run_batch); "
-            "run_many runs every feature"
+            "a campaign (aerotow.campaign) runs every feature"
         )
     if n_env < 1:
         raise AerotowError(f"n_env = {n_env}: must be at least 1")
@@ -100,20 +92,20 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     states = np.tile(state, (n_env, 1))
     (q0, _), (v0, _) = _offsets(m)
     dt = m.opt.timestep
-    k_mocap = max(1, round(1 / (sc.rates.mocap_hz * dt)))
-    k_cmd = max(1, round(1 / (sc.rates.command_hz * dt)))
+    k_mocap, k_cmd = s.steps.mocap, s.steps.command
     per_cmd = max(1, k_cmd // k_mocap)
-    gains = pid_gains(sc)
+    loop = ClosedLoop(s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, k_cmd * dt)
     rng = np.random.default_rng(seed)
     sigma = np.array([sc.noise.position_m] * 3 + [sc.noise.attitude_rad])
     targets = np.tile(s.targets, (n_env, 1))
     ff = np.tile(s.feedforward, (n_env, 1))
-    nu0, cstate = hover_inputs(s, gains)
+    reference = Reference(targets, feedforward=ff)
+    nu0, cstate = hover_inputs(s)
     nu = np.tile(nu0, (n_env, 1))
     cstate = ControllerState(np.tile(cstate.integral, (n_env, 1)))
     # the motion-capture estimate of every robot of every environment, filtered as in ``run``
     meas, est_vel, yaw = targets.copy(), np.zeros_like(targets), np.zeros(n_env * n)
-    a, c_v = velocity_filter(k_mocap * dt)
+    a, c_v = velocity_filter(k_mocap * dt, s.velocity_tau_s)
     datas = [mujoco.MjData(m) for _ in range(nthread)]
     ticks = round(duration / (k_mocap * dt))
     qpos_cols = q0 + ix.robot_qpos
@@ -126,29 +118,7 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         noise = rng.standard_normal((n_env * n, 4)) * sigma
         mocap_update(robot, noise, meas, est_vel, yaw, a, c_v)
         if (tick + 1) % per_cmd == 0:
-            extra = None
-            if sc.avoidance.enabled:
-                extra = np.concatenate(
-                    [
-                        repulsion(p, s.team.radii, sc.avoidance.influence_m, sc.avoidance.gain, v)
-                        for p, v in zip(
-                            meas.reshape(n_env, n, 3), est_vel.reshape(n_env, n, 3), strict=True
-                        )
-                    ]
-                )
-            nu, cstate, _ = position_control(
-                s.vehicle,
-                gains,
-                cstate,
-                meas,
-                est_vel,
-                yaw,
-                targets,
-                ff,
-                k_cmd * dt,
-                s.team.gravity,
-                extra,
-            )
+            nu, cstate = loop.command(cstate, meas, est_vel, yaw, reference)
     wall = time.perf_counter() - t0
     steps = ticks * k_mocap
     return {
@@ -160,97 +130,3 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
         "payload_positions": states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
         "v0": v0,
     }
-
-
-# Per worker process (never in the parent): Ctrl-C interrupts the run in progress once (it keeps
-# its log, as a single run does) and the worker skips the runs queued after it.
-_stop = False
-_running = False
-
-
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, _on_interrupt)
-
-
-def _on_interrupt(signum, frame) -> None:
-    global _stop
-    first = not _stop
-    _stop = True
-    if _running and first:
-        raise KeyboardInterrupt
-
-
-def _run_one(sc: Scenario, out: Path | None, duration: float | None) -> dict | None:
-    global _running
-    if _stop:
-        return None
-    _running = True
-    try:
-        return run(sc, out, progress=False, duration=duration).summary
-    except KeyboardInterrupt:
-        return None
-    finally:
-        _running = False
-
-
-def run_many(
-    scenarios: Sequence[Scenario],
-    outs: Sequence[Path | None] | None = None,
-    workers: int | None = None,
-    duration: float | None = None,
-    progress: bool = True,
-) -> list[dict | None]:
-    """Run every scenario (in worker processes) and return their summaries in order.
-
-    outs: one folder per scenario for its log.parquet and summary.json (None: no files).
-    workers: processes (default: the CPU count). duration: s, overrides each scenario's. On
-    Ctrl-C the runs in progress stop (keeping their logs so far, summaries marked interrupted),
-    queued runs are dropped, and the summaries of the runs that finished are returned (``None``
-    for the others).
-    """
-    if workers is None:
-        workers = os.cpu_count() or 1
-    if workers < 1:
-        raise AerotowError(f"workers = {workers}: must be at least 1")
-    dirs = list(outs) if outs is not None else [None] * len(scenarios)
-    if len(dirs) != len(scenarios):
-        raise AerotowError(f"outs: {len(dirs)} folders for {len(scenarios)} scenarios")
-    results: list[dict | None] = [None] * len(scenarios)
-    prog = Progress(transient=True) if progress else None
-    task = prog.add_task("runs", total=len(scenarios)) if prog else None
-    # spawn, not fork: the parent may hold threads (numba, BLAS, rollout pools); the workers are
-    # the parent's children, so an interrupt of the parent alone can be passed on to them
-    pool = ProcessPoolExecutor(
-        max(1, min(workers, len(scenarios))),
-        mp_context=get_context("spawn"),
-        initializer=_worker_init,
-    )
-    futures = {pool.submit(_run_one, sc, dirs[k], duration): k for k, sc in enumerate(scenarios)}
-    try:
-        if prog:
-            prog.start()
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in done:
-                results[futures[fut]] = fut.result()
-                if prog:
-                    prog.advance(task)
-    except KeyboardInterrupt:
-        for fut in futures:
-            fut.cancel()
-        for child in active_children():  # a Ctrl-C at a terminal reached them already
-            if child.pid is not None:
-                os.kill(child.pid, signal.SIGINT)
-        # the runs in progress close their logs; what finished before the interrupt is kept
-        for fut, k in futures.items():
-            if not fut.cancelled():
-                try:
-                    results[k] = fut.result()
-                except (KeyboardInterrupt, BrokenProcessPool):
-                    results[k] = None
-    finally:
-        if prog:
-            prog.stop()
-        pool.shutdown(wait=True, cancel_futures=True)
-    return results

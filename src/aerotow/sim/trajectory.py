@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from aerotow.control.position import Reference
 from aerotow.errors import AerotowError
 
 
@@ -49,8 +50,9 @@ class PlannedTrack:
             t0,
         )
 
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(targets, velocities, accelerations, feedforward), each (n, 3), at schedule time t."""
+    def reference(self, t: float) -> Reference:
+        """The robots' reference at schedule time t: targets, velocities, accelerations,
+        feedforward, each (n, 3)."""
         x = min(max(t - self.t0, 0.0), self.duration)
         k = min(int(np.searchsorted(self.t, x, side="right")) - 1, len(self.t) - 2)
         k = max(k, 0)
@@ -59,7 +61,7 @@ class PlannedTrack:
         def lerp(a: np.ndarray) -> np.ndarray:
             return a[k] + w * (a[k + 1] - a[k])
 
-        return (
+        return Reference(
             lerp(self.robots),
             lerp(self.velocities),
             lerp(self.accelerations),
@@ -178,9 +180,11 @@ def flight_report(setup: object, log_path: Path) -> dict:
     quat = log[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
     rob = np.stack([log[[f"robot{i}_{k}" for k in "xyz"]].to_numpy() for i in range(n)], 1)
     tracks = [s for s in setup.schedule.segments if s.track is not None]
+    sel = np.zeros(len(t), dtype=bool)
     if tracks:
         seg = tracks[0]
         sel = (t >= seg.t0) & (t <= seg.t1)
+    if sel.any():  # a run stopped before the track began has nothing to compare
         want_p, want_q, _ = seg.track.commanded(t[sel])
         perr = np.linalg.norm(pos[sel] - want_p, axis=1)
         dq = np.minimum(np.abs(np.sum(quat[sel] * want_q, axis=1)), 1.0)
