@@ -18,6 +18,20 @@ def _is_number(token: str) -> bool:
     return True
 
 
+def _numeric(p) -> bool:
+    """An option whose values are all numbers (click's float and integer types, ranges too); an
+    option of other values (``--export FORMAT DIR``) is left to click."""
+    import typing
+
+    ann = getattr(getattr(p, "type_descriptor", None), "annotation", None)
+    if ann is None:
+        return True
+    for alt in (ann, *typing.get_args(ann)):  # the tuple, or the tuple of an Optional
+        if typing.get_origin(alt) is tuple:
+            return all(t in (int, float) for t in typing.get_args(alt))
+    return True
+
+
 def check_arity(cmd, argv: list[str]) -> None:
     """Options that take several numbers (--pose X Y Z ROLL PITCH YAW, ...): count the numbers
     that follow each one, so five or seven values are named as such instead of click reading the
@@ -37,7 +51,7 @@ def check_arity(cmd, argv: list[str]) -> None:
     arity = {
         name: p
         for p in cmd.params
-        if p.param_type_name == "option" and p.nargs > 1
+        if p.param_type_name == "option" and p.nargs > 1 and _numeric(p)
         for name in p.opts
     }
     has_arguments = any(p.param_type_name == "argument" for p in cmd.params)

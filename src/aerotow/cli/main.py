@@ -703,6 +703,11 @@ from aerotow.cli.campaign_cmd import campaign as _campaign  # noqa: E402
 
 app.command("campaign")(_campaign)
 
+# planning in Q_M, missions, Crazyswarm export (aerotow/cli/plan_cmd.py)
+from aerotow.cli.plan_cmd import register as _register_plan  # noqa: E402
+
+_register_plan(app)
+
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: runs the typer app and turns bad input into one error line."""

@@ -130,6 +130,12 @@ def build_schedule(
         segs.append(Segment(t, t + max(step.hold_s, 1e-9), q, q, f, f, p, j + 1))
         t = segs[-1].t1
         q_prev, ff_prev, p_prev = q, f, p
+    if sc.trajectory is not None:
+        from aerotow.sim.trajectory import trajectory_segments
+
+        segs += trajectory_segments(sc, team, believed, t, q_prev, p_prev, ff_prev, feedforward)
+        t = segs[-1].t1
+        q_prev, ff_prev, p_prev = segs[-1].q_to, segs[-1].ff_to, segs[-1].pose
     if sc.land:
         segs += landing(team, believed, p_prev, q_prev, ff_prev, t, sc.hold_s)
     return Schedule(tuple(segs))

@@ -162,8 +162,13 @@ def build_mjcf(
     pose: Pose,
     physics: PhysicsConfig = PhysicsConfig(),
     robots_fixed: bool = False,
+    boxes=None,
 ) -> str:
-    """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose."""
+    """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose; boxes:
+    obstacles and walls (``aerotow.sim.obstacles.Boxes``) or None."""
+    from aerotow.sim.obstacles import Boxes, obstacle_mjcf
+
+    ob = obstacle_mjcf(team, boxes or Boxes(np.zeros((0, 3)), np.zeros((0, 3)), ()), robots_fixed)
     p = team.payload
     a = p.attachments - p.com
     quat = quaternion_from_rotation(pose.rotation)
@@ -182,14 +187,17 @@ def build_mjcf(
     frame = p.inertia_model == "frame"
     contact = physics.contact and not robots_fixed and p.n >= 3
     ring_idx = _hull_indices(p) if contact else []
+    assets = list(ob.asset)
     if contact and not frame:
         # the plate: a slab over the outline, as a convex mesh (body frame, about the com)
         ring = p.attachments[ring_idx] - p.com
         nrm = p.normal * SLAB_HALF_THICKNESS
         verts = np.concatenate([ring + nrm, ring - nrm])
-        out += ["  <asset>", f'    <mesh name="payload_slab" vertex="{_f(verts.ravel())}"/>']
-        out.append("  </asset>")
+        assets.append(f'    <mesh name="payload_slab" vertex="{_f(verts.ravel())}"/>')
+    if assets:
+        out += ["  <asset>", *assets, "  </asset>"]
     out.append("  <worldbody>")
+    out += ob.world
     if physics.ground:
         out.append(
             '    <geom name="ground" type="plane" size="50 50 0.1" contype="0" conaffinity="0"/>'
@@ -211,6 +219,7 @@ def build_mjcf(
             f'      <geom name="payload_foot{i}" type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" '
             'contype="0" conaffinity="0"/>'
         )
+    out += ob.payload
     if contact and frame:
         for k, (i0, i1) in enumerate(zip(ring_idx, np.roll(ring_idx, -1), strict=True)):
             out.append(
@@ -261,6 +270,7 @@ def build_mjcf(
                     'contype="0" conaffinity="0"/>'
                 )
             out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
+        out += ob.robot[i]
         out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
         out.append("    </body>")
     out.append("  </worldbody>")
@@ -277,6 +287,7 @@ def build_mjcf(
                 pairs.append(_pair(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
             for g in body:
                 pairs.append(_pair(f"robot{i}_disk", g, "robot_payload"))
+    pairs += ob.contact
     if pairs:
         out += ["  <contact>", *pairs, "  </contact>"]
     out.append("  <tendon>")
@@ -345,7 +356,7 @@ class ModelIndex:
     robot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
     payload_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
     payload_rot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    # geom id -> contact kind (0 none, 1 robot-floor, 2 payload-floor, 3 robot-payload,
+    # geom id -> contact kind (-1 obstacle or wall, 0 none, 1 robot-floor, 2 payload-floor, 3 robot-payload,
     # 4 robot-robot), for counting contacts
     contact_kind: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
@@ -361,10 +372,11 @@ def build_model(
     pose: Pose,
     physics: PhysicsConfig = PhysicsConfig(),
     robots_fixed: bool = False,
+    boxes=None,
 ) -> tuple[mujoco.MjModel, ModelIndex]:
     """Compile the MJCF and return the model with its address table."""
     model = mujoco.MjModel.from_xml_string(
-        build_mjcf(team, vehicle, robots, pose, physics, robots_fixed)
+        build_mjcf(team, vehicle, robots, pose, physics, robots_fixed, boxes)
     )
     jp = model.joint("payload")
     n = team.n
@@ -396,7 +408,9 @@ def build_model(
     kind = np.zeros(model.ngeom, dtype=int)
     for g in range(model.ngeom):
         name = model.geom(g).name
-        if name.startswith("robot") and name.endswith("_frame"):
+        if model.geom_bodyid[g] == 0 and model.geom_type[g] == int(mujoco.mjtGeom.mjGEOM_BOX):
+            kind[g] = -1  # an obstacle or a wall: counted apart (obstacle_contact_samples)
+        elif name.startswith("robot") and name.endswith("_frame"):
             kind[g] = 1
         elif name.startswith("payload_foot"):
             kind[g] = 2
@@ -475,7 +489,7 @@ def contact_kinds(model: mujoco.MjModel, d: mujoco.MjData, index: ModelIndex) ->
     for c in range(d.ncon):
         k1 = index.contact_kind[d.contact.geom1[c]]
         k2 = index.contact_kind[d.contact.geom2[c]]
-        if d.contact.dist[c] > 0:
+        if d.contact.dist[c] > 0 or k1 < 0 or k2 < 0:
             continue
         if k1 == 4 and k2 == 4:
             out[3] = True

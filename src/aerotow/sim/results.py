@@ -82,6 +82,30 @@ class ContactCount(_Record):
     first_s: float | None = None
 
 
+class TrajectoryFlight(_Record):
+    """How the payload tracked a planned trajectory (``Scenario.trajectory``) over its segment
+    (``t_start_s`` to ``t_end_s``): errors against the planned pose, the robots' least separation."""
+
+    t_start_s: float
+    t_end_s: float
+    samples: int
+    payload_position_error_max_m: float
+    payload_position_error_rms_m: float
+    payload_orientation_error_max_rad: float
+    payload_orientation_error_rms_rad: float
+    min_separation_m: float
+
+
+class Clearance(_Record):
+    """Least distance (m) of the robots' spheres, the cables and the plate from the obstacles and
+    walls over the airborne part of a run."""
+
+    robots_m: float
+    cables_m: float
+    plate_m: float
+    min_clearance_m: float
+
+
 class RunSummary(_Record):
     """summary.json. Errors are of the payload against its commanded pose, rms over the log;
     ``diverged``: why the physics was stopped (non-finite or unstable state), else None."""
@@ -107,6 +131,11 @@ class RunSummary(_Record):
     natural_frequencies_hz: Frequencies | None = None
     #: per kind: robot_floor, payload_floor, robot_payload, robot_robot
     contacts: dict[str, ContactCount] = {}
+    # runs with obstacles or a planned trajectory (None otherwise): log samples with a contact
+    # against a box, the tracking of the plan, the clearance from the boxes
+    obstacle_contact_samples: int | None = None
+    trajectory: TrajectoryFlight | None = None
+    clearance: Clearance | None = None
 
     def to_dict(self) -> dict:
         """Plain JSON-ready values (the layout of summary.json)."""

@@ -141,7 +141,7 @@ def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signal
 
         log = RunLog(out, columns(s.team.n))
     loop = simulate(s, T, seed, log, progress, signals)
-    summary = _summary(s, loop, seed)
+    summary = _summary(s, loop, seed, out)
     if out is not None:
         summary.write(out)
     if loop.diverged is not None:
@@ -169,6 +169,7 @@ class LoopResult:
     recorder: Recorder
     interrupted: bool
     diverged: str | None
+    obstacle_contacts: int | None = None  # log samples in contact with a box (None: no boxes)
 
 
 def simulate(
@@ -244,6 +245,9 @@ def simulate(
     geom_type, geom_size = m.geom_type.copy(), m.geom_size.copy()
     geom_xpos, geom_xmat, qvel = d.geom_xpos, d.geom_xmat, d.qvel
     contacts_on = True
+    # obstacles and walls: their contacts are needed near a box too (sim/obstacles.py)
+    obst = obstacle_gate(m, s.boxes) if s.boxes is not None else None
+    obstacle_contacts = 0
     # compiled code loads from numba's cache on first use: not inside the timing
     _load_kernels(s)
     recorder = Recorder(m, ix, n, s.schedule, log)
@@ -293,6 +297,8 @@ def simulate(
                         geom_xpos, geom_xmat, geom_type, geom_size, pair_g1, pair_g2, geom_rb,
                         pair_plane, qvel, block, contact_arm, 0.1,
                     )  # fmt: skip
+                    if obst is not None and not need:
+                        need = obst.near(geom_xpos, float(np.abs(qvel).max()) * 2.0, block)
                     if need != contacts_on:
                         m.opt.disableflags ^= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
                         contacts_on = need
@@ -324,6 +330,8 @@ def simulate(
                         pending.append((k + k_lat, cmd))
             if flag & _LOG:
                 recorder.record(t, d)
+                if obst is not None and contacts_on and obst.touching(d):
+                    obstacle_contacts += 1
             if signals.signum is not None:
                 interrupted = True
                 break
@@ -345,7 +353,16 @@ def simulate(
         finally:
             if log is not None:
                 log.close()
-    return LoopResult(k, dt, wall, recorder, interrupted, diverged)
+    return LoopResult(
+        k, dt, wall, recorder, interrupted, diverged, None if obst is None else obstacle_contacts
+    )
+
+
+def obstacle_gate(m: mujoco.MjModel, boxes):
+    """The contact gate and counter of a model's obstacle and wall boxes."""
+    from aerotow.sim.obstacles import ObstacleGate
+
+    return ObstacleGate(m, boxes)
 
 
 def _divergence(m: mujoco.MjModel, d: mujoco.MjData, t: float, warnings: list[str]) -> str:
@@ -382,7 +399,7 @@ def _payload_aware(s: Setup, ref: Reference, t: float, mocap: MotionCapture) -> 
     return ref._replace(target=ref.target + shift)
 
 
-def _summary(s: Setup, loop: LoopResult, seed: int) -> RunSummary:
+def _summary(s: Setup, loop: LoopResult, seed: int, out: Path | None = None) -> RunSummary:
     # the run's metrics are the report layer's functions of the recorded series
     from aerotow.report.metrics import hold_metrics, recoveries
 
@@ -409,7 +426,22 @@ def _summary(s: Setup, loop: LoopResult, seed: int) -> RunSummary:
         data["natural_frequencies_hz"] = free_oscillation_report(
             s.team, s.targets, poses[:, 0], poses[:, 1:4], poses[:, 4:8]
         )
+    data.update(_flight_metrics(s, loop, out))
     return RunSummary.model_validate(data)
+
+
+def _flight_metrics(s: Setup, loop: LoopResult, out: Path | None) -> dict:
+    """Obstacle contacts, and (with a log) how a planned flight tracked its plan and cleared the
+    boxes (``aerotow.sim.trajectory.flight_report``)."""
+    data: dict = {}
+    if loop.obstacle_contacts is not None:
+        data["obstacle_contact_samples"] = loop.obstacle_contacts
+    planned = any(seg.track is not None for seg in s.schedule.segments)
+    if out is not None and (planned or s.boxes is not None) and (out / "log.parquet").is_file():
+        from aerotow.sim.trajectory import flight_report
+
+        data.update(flight_report(s, out / "log.parquet"))
+    return data
 
 
 def _load_kernels(s: Setup) -> None:

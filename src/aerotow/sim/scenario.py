@@ -163,6 +163,32 @@ class Avoidance(Strict):
     gain: float = Field(0.3, ge=0, le=1e3)
 
 
+class Box(Strict):
+    """An axis-aligned box obstacle: center and size, m."""
+
+    center: Vec3
+    size: Vec3
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if not all(v > 0 for v in self.size):
+            raise ValueError(f"size {self.size}: every side must be positive")
+        return self
+
+
+class Room(Strict):
+    """Walls and ceiling (the floor is the ground) as boxes outside min..max, m."""
+
+    min: Vec3
+    max: Vec3
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not all(a < b for a, b in zip(self.min, self.max, strict=True)):
+            raise ValueError(f"min {self.min}, max {self.max}: min must be below max on every axis")
+        return self
+
+
 class Physics(Strict):
     """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
     next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
@@ -209,6 +235,11 @@ class Scenario(Strict):
     disturbances: list[Disturbance] = Field([], max_length=MAX_ITEMS)
     wind: Wind = Wind()
     mismatch: Mismatch = Mismatch()
+    # a planned trajectory (``aerotow plan`` output, plan.parquet or its directory, relative to
+    # the scenario file), flown after the first hold and the ``plan`` steps; obstacles and a room
+    trajectory: str | None = Field(None, min_length=1, max_length=4096)
+    obstacles: list[Box] = Field([], max_length=MAX_ITEMS)
+    room: Room | None = None
 
     @field_validator("vehicle")
     @classmethod
@@ -356,6 +387,8 @@ def load_scenario(name_or_path: str) -> Scenario:
     if isinstance(sc.team, str) and path.is_file() and not Path(sc.team).is_absolute():
         # a team file named in a scenario file is found beside it
         sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
+    if sc.trajectory is not None and path.is_file() and not Path(sc.trajectory).is_absolute():
+        sc = sc.model_copy(update={"trajectory": str((path.parent / sc.trajectory).resolve())})
     return sc
 
 

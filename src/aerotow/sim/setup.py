@@ -59,6 +59,7 @@ class Setup:
     disturbances: Disturbances = field(default_factory=Disturbances)
     from_ground: bool = False
     skip_far_contacts: bool = True
+    boxes: object = field(default=None, repr=False)  # obstacles and walls (sim/obstacles.py)
 
 
 def believed_team(team: Team, mismatch) -> Team:
@@ -131,6 +132,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         # every cable is at its length, so the release starts without a snap (an offset that only
         # slackens cables, such as a lift, is kept: the payload then falls onto them)
         start = project_onto_cables(team, targets, start)
+    boxes = obstacle_boxes(sc)
     model, index = build_model(
         team,
         vehicle,
@@ -143,6 +145,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
             contact=sc.physics.contact,
         ),
         sc.robots_fixed,
+        boxes,
     )
     schedule = build_schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
     return Setup(
@@ -167,7 +170,18 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         disturbances=Disturbances.from_scenario(sc),
         from_ground=sc.start == "ground",
         skip_far_contacts=sc.physics.skip_far_contacts,
+        boxes=boxes,
     )
+
+
+def obstacle_boxes(sc: Scenario):
+    """The scenario's obstacles and room walls as boxes (``aerotow.sim.obstacles.Boxes``), or None
+    when it has neither."""
+    if not sc.obstacles and sc.room is None:
+        return None
+    from aerotow.sim.obstacles import scenario_boxes
+
+    return scenario_boxes(sc.obstacles, sc.room)
 
 
 def hover_inputs(s: Setup, gains: PIDGains | None = None) -> tuple[np.ndarray, ControllerState]:
