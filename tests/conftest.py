@@ -5,6 +5,9 @@ import pytest
 
 from aerotow.model import Pose, load_team, paper_team
 
+# the browser fixtures of the replay tests (one chromium per module, a checked page)
+pytest_plugins = ["tests.replay_browser"]
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 

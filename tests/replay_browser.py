@@ -117,3 +117,25 @@ def hue_share(
         d = abs(360 * h - hue_deg)
         hits += s > min_saturation and min(d, 360 - d) < tol
     return hits / max(len(win), 1)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """One chromium per test module (import this fixture with ``page``)."""
+    from playwright import sync_api
+
+    with sync_api.sync_playwright() as p:
+        b = launch(p)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser):
+    """A fresh page; afterwards it must have logged no console error and made no request but the
+    file itself."""
+    pg = Page(browser)
+    yield pg
+    assert pg.errors == []
+    assert pg.blocked == []
+    pg.close()

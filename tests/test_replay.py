@@ -14,9 +14,9 @@ from aerotow.report.replay import decode, run_data, write_replay
 from aerotow.sim.runner import run as run_scenario
 from aerotow.sim.scenario import Disturbance, Fault, load_scenario
 
-from .replay_browser import Page, hue_share, launch, project
+from .replay_browser import hue_share, project
 
-playwright_api = pytest.importorskip("playwright.sync_api")
+pytest.importorskip("playwright.sync_api")
 
 ROBOT_HUE, PAYLOAD_HUE = 27.7, 216.0  # report.replay.COLORS, degrees
 
@@ -42,24 +42,6 @@ def run_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def log(run_dir):
     return pq.read_table(run_dir / "log.parquet").to_pandas()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_api.sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser):
-    pg = Page(browser)
-    yield pg
-    # every page: no console error, no request but the file itself
-    assert pg.errors == []
-    assert pg.blocked == []
-    pg.close()
 
 
 def _at(log, t):

@@ -18,9 +18,9 @@ from aerotow.sim.runner import run as run_scenario
 from aerotow.sim.scenario import load_scenario
 from aerotow.statics import solve_normalized
 
-from .replay_browser import Page, hue_share, launch, project
+from .replay_browser import hue_share, project
 
-playwright_api = pytest.importorskip("playwright.sync_api")
+pytest.importorskip("playwright.sync_api")
 
 ROBOT_HUE, PAYLOAD_HUE, OBSTACLE_HUE = 27.7, 216.0, 0.0
 FIG9B = (-0.2724, -0.3054, -0.3054)
@@ -29,23 +29,6 @@ OBSTACLE = {"center": [2.2, 1.6, 0.6], "size": [0.5, 0.5, 1.2]}
 
 def _ready(frame_or_page):
     frame_or_page.wait_for_selector("body[data-ready='1']", timeout=30_000)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with playwright_api.sync_playwright() as p:
-        b = launch(p)
-        yield b
-        b.close()
-
-
-@pytest.fixture
-def page(browser):
-    pg = Page(browser)
-    yield pg
-    assert pg.errors == []
-    assert pg.blocked == []
-    pg.close()
 
 
 @pytest.fixture(scope="module")
