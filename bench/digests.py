@@ -10,6 +10,8 @@ log column (float64 bytes) and the summary's numbers (wall-clock ones left out).
 
 ``bench/digests_a888afa.json`` holds the digests recorded at commit a888afa (before the simulator
 was split into parts) on the development machine; every commit of that refactoring matched it.
+The physics changed after it (issue 14: contact pairs, drag, elastic cables, the frame payload, the
+new pick-up), so ``bench/digests_f80975e.json`` is the reference for refactorings from f80975e on.
 Another machine or MuJoCo build may round differently: record a reference there first.
 """
 

@@ -141,7 +141,7 @@ def run_demo(out: Path, grid: int, console: Console, status: Status | None = Non
                 (label, workspace_map(team, p, Limits(limits.lambda_max, d_min=0.0), grid=grid))
             )
             progress.advance(task)
-    highlights = np.array(list(FIG9_CONFIGS.values()))
+    highlights = FIG9_CONFIGS  # labelled dots: Fig. 9(b)-(d)
     files = [
         fig9.save(out / "workspace_fig9a.npz"),
         plot_workspace(

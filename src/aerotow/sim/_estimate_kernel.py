@@ -4,9 +4,6 @@ numpy operations (at 100 Hz inside a ~100x real-time loop the chain costs as muc
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 from numba import njit
 
 
@@ -25,22 +22,3 @@ def mocap_update(truth, noise, est_pos, est_vel, est_yaw, a, c):
             est_pos[i, k] = meas
         if noise.shape[1] > 3:
             est_yaw[i] = truth[i, 3] + noise[i, 3]
-
-
-@njit(cache=True)
-def floor_contact_possible(geom_xpos, ids, rbound, qvel, horizon, arm, margin):
-    """Whether a geom in ``ids`` could reach the floor (z = 0) within ``horizon`` s.
-
-    No point of the model moves down faster than max |qvel| (1 + sqrt(3) arm): translational
-    dofs are world velocities, and a geom centre ``arm`` m from its body's origin adds at most
-    |omega| arm, with |omega| <= sqrt(3) max |qvel|. A geom can touch only if its bounding sphere
-    (centre height minus ``rbound``) is lower than ``margin`` plus ``horizon`` times that speed.
-    geom_xpos: (ngeom, 3) m; ids: (k,) geoms; rbound: (k,) m; qvel: (nv,)."""
-    v = 0.0
-    for k in range(qvel.shape[0]):
-        v = max(v, abs(qvel[k]))
-    reach = margin + horizon * v * (1.0 + math.sqrt(3.0) * arm)
-    lowest = np.inf
-    for j in range(ids.shape[0]):
-        lowest = min(lowest, geom_xpos[ids[j], 2] - rbound[j])
-    return lowest < reach
