@@ -64,7 +64,8 @@ def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario |
 
 def phases(sc: Scenario) -> list[Phase]:
     """The schedule's segments named: take-off before the first hold, moves and holds, then set-down
-    (lowering the payload, releasing the cables) and landing (descent, motors off)."""
+    (lowering the payload until the feedforward has faded out: the cables released) and landing
+    (descent, motors off)."""
     from aerotow.sim.runner import setup
 
     segs = setup(sc).schedule.segments
@@ -77,8 +78,8 @@ def phases(sc: Scenario) -> list[Phase]:
         elif k < first_hold:
             kind, label = "take-off", "take-off"
         elif k > last_hold:
-            landing_k = k - last_hold - 1
-            kind = "set-down" if landing_k < 2 else "landing"
+            # set-down while the cables still carry (some of) the payload's weight, landing after
+            kind = "set-down" if (s.ff_from.any() or s.ff_to.any()) else "landing"
             label = kind
         else:
             kind, label = "move", f"move to pose {segs[k + 1].hold if k + 1 < len(segs) else ''}"
