@@ -12,7 +12,7 @@ import tempfile
 import typing
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -50,6 +50,9 @@ def _holds_bool(value: Any) -> bool:
     if isinstance(value, bool):
         return True
     return isinstance(value, (list, tuple)) and any(_holds_bool(v) for v in value)
+
+
+_M = TypeVar("_M", bound=BaseModel)
 
 
 class Strict(BaseModel):
@@ -205,6 +208,36 @@ def pydantic_message(err: ValidationError, source: str) -> str:
     if len(shown) > 80:
         shown = shown[:77] + "..."
     return " ".join(f"{source}: {loc} = {shown}: {msg}".split())
+
+
+def validate_mapping(model: type[_M], data: object, source: str, what: str) -> _M:
+    """``model`` validated from parsed YAML ``data``; a top level that is not a mapping ("must be
+    a mapping ``what``") or a validation error becomes one ``AerotowError`` line naming ``source``."""
+    if not isinstance(data, dict):
+        raise AerotowError(f"{source}: top level must be a mapping {what}")
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise AerotowError(pydantic_message(err, source)) from None
+
+
+def builtin_yaml_names(folder: str) -> list[str]:
+    """Names of the YAML files shipped in ``aerotow/data/<folder>`` (scenarios, missions, ...)."""
+    from importlib import resources
+
+    files = resources.files("aerotow.data").joinpath(folder)
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+
+
+def builtin_yaml_text(folder: str, kind: str, name: str) -> str:
+    """The text of the built-in ``aerotow/data/<folder>/<name>.yaml``, or one error line naming the
+    ``kind`` and the names there are."""
+    from importlib import resources
+
+    names = builtin_yaml_names(folder)
+    if name not in names:
+        raise AerotowError(f"{kind} = {name!r}: not a built-in {kind} (have: {', '.join(names)})")
+    return resources.files("aerotow.data").joinpath(folder, f"{name}.yaml").read_text()
 
 
 def shown_path(path: str | Path) -> str:

@@ -16,10 +16,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, parse_yaml, pydantic_message
+from aerotow.io import Strict, builtin_yaml_names, parse_yaml, validate_mapping
 from aerotow.sim.scenario import Scenario, load_scenario
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
@@ -202,17 +202,11 @@ def check_spec(spec: CampaignSpec, source: str = "campaign") -> Scenario:
 
 
 def builtin_names() -> list[str]:
-    files = resources.files("aerotow.data").joinpath("campaigns")
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+    return builtin_yaml_names("campaigns")
 
 
 def spec_from_dict(data: object, source: str = "campaign") -> CampaignSpec:
-    if not isinstance(data, dict):
-        raise AerotowError(f"{source}: top level must be a mapping of campaign fields")
-    try:
-        spec = CampaignSpec.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, source)) from None
+    spec = validate_mapping(CampaignSpec, data, source, "of campaign fields")
     check_spec(spec, source)
     return spec
 

@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError
+from pydantic import Field
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, parse_yaml, pydantic_message, read_text
+from aerotow.io import Strict, Vec3, parse_yaml, read_text, validate_mapping
 from aerotow.model.drag import Drag, payload_drag
 from aerotow.model.payload import Payload
 from aerotow.model.team import (
@@ -115,12 +115,7 @@ def _check_distinct(att: np.ndarray, source: str) -> None:
 
 def team_from_dict(data: object, source: str = "team") -> Team:
     """Build a validated ``Team`` from parsed YAML/JSON data."""
-    if not isinstance(data, dict):
-        raise AerotowError(f"{source}: top level must be a mapping with a 'payload' key")
-    try:
-        spec = TeamSpec.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, source)) from None
+    spec = validate_mapping(TeamSpec, data, source, "with a 'payload' key")
     p = spec.payload
     att = np.array(p.attachments, dtype=float)
     _check_distinct(att, source)

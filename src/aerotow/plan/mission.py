@@ -9,15 +9,22 @@ left out, the planner picks a valid configuration at that pose (see ``aerotow.pl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message
+from aerotow.io import (
+    Strict,
+    Vec3,
+    Vec6,
+    builtin_yaml_names,
+    builtin_yaml_text,
+    parse_yaml,
+    validate_mapping,
+)
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
 
@@ -130,25 +137,15 @@ class Scene:
 
 
 def mission_from_dict(data: object, source: str = "mission") -> Mission:
-    if not isinstance(data, dict):
-        raise AerotowError(f"{source}: top level must be a mapping of mission fields")
-    try:
-        return Mission.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, source)) from None
+    return validate_mapping(Mission, data, source, "of mission fields")
 
 
 def builtin_names() -> list[str]:
-    files = resources.files("aerotow.data").joinpath("missions")
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+    return builtin_yaml_names("missions")
 
 
 def builtin_text(name: str) -> str:
-    if name not in builtin_names():
-        raise AerotowError(
-            f"mission = {name!r}: not a built-in mission (have: {', '.join(builtin_names())})"
-        )
-    return resources.files("aerotow.data").joinpath("missions", f"{name}.yaml").read_text()
+    return builtin_yaml_text("missions", "mission", name)
 
 
 def load_mission(name_or_path: str) -> Mission:

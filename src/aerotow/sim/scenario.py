@@ -8,14 +8,22 @@ from __future__ import annotations
 
 import os
 from dataclasses import asdict, dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, Vec6, parse_yaml, pydantic_message, read_text
+from aerotow.io import (
+    Strict,
+    Vec3,
+    Vec6,
+    builtin_yaml_names,
+    builtin_yaml_text,
+    parse_yaml,
+    read_text,
+    validate_mapping,
+)
 from aerotow.model.io import TeamSpec
 from aerotow.model.team import Team
 from aerotow.vehicle.params import QuadrotorParams
@@ -349,25 +357,15 @@ def _check_thrust(sc: Scenario, team, specs, source: str) -> None:
 
 
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
-    if not isinstance(data, dict):
-        raise AerotowError(f"{source}: top level must be a mapping of scenario fields")
-    try:
-        return Scenario.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, source)) from None
+    return validate_mapping(Scenario, data, source, "of scenario fields")
 
 
 def builtin_names() -> list[str]:
-    files = resources.files("aerotow.data").joinpath("scenarios")
-    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".yaml"))
+    return builtin_yaml_names("scenarios")
 
 
 def builtin_text(name: str) -> str:
-    if name not in builtin_names():
-        raise AerotowError(
-            f"scenario = {name!r}: not a built-in scenario (have: {', '.join(builtin_names())})"
-        )
-    return resources.files("aerotow.data").joinpath("scenarios", f"{name}.yaml").read_text()
+    return builtin_yaml_text("scenarios", "scenario", name)
 
 
 def load_scenario(name_or_path: str) -> Scenario:

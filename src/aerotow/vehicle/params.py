@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import Field, ValidationError
 
 from aerotow.errors import AerotowError, fail, require_finite
-from aerotow.io import Strict, parse_yaml, pydantic_message, read_text
+from aerotow.io import Strict, parse_yaml, pydantic_message, read_text, validate_mapping
 
 Positive = Annotated[float, Field(gt=0, le=1e6)]
 Positive3 = Annotated[list[Positive], Field(min_length=3, max_length=3)]
@@ -151,12 +151,7 @@ def load_quadrotor(path: str | Path | None = None, **overrides) -> QuadrotorPara
         text = read_text(path, "vehicle file")
         source = str(path)
     data = parse_yaml(text, source)
-    if not isinstance(data, dict):
-        raise AerotowError(f"{source}: must be a mapping of vehicle parameters")
-    try:
-        spec = VehicleSpec.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, source)) from None
+    spec = validate_mapping(VehicleSpec, data, source, "of vehicle parameters")
     base = {k: tuple(v) if isinstance(v, list) else v for k, v in spec.model_dump().items()}
     params = QuadrotorParams(**base)
     return params.with_overrides(**overrides) if overrides else params
