@@ -7,6 +7,11 @@ log column (float64 bytes) and the summary's numbers (wall-clock ones left out).
 
     python bench/digests.py OUT.json              # record
     python bench/digests.py OUT.json --against REF.json   # compare: exits 1 on any difference
+    python bench/digests.py OUT.json --keep DIR           # also keep the run folders in DIR
+    python bench/digests.py OUT.json --near DIR [--tol 1e-9]   # largest difference from kept logs
+
+Where a change must reorder floating-point operations (bits differ), ``--near`` names every log
+column whose largest absolute difference from the kept logs exceeds ``--tol`` and exits 1 then.
 
 ``bench/digests_a888afa.json`` holds the digests recorded at commit a888afa (before the simulator
 was split into parts) on the development machine; every commit of that refactoring matched it.
@@ -76,7 +81,7 @@ def _logs(path: Path) -> dict:
     } | {"_rows": len(table)}
 
 
-def record() -> dict:
+def record(keep: Path | None = None) -> dict:
     from aerotow.sim.batch import run_batch
     from aerotow.sim.runner import run
     from aerotow.sim.scenario import builtin_names, load_scenario, scenario_from_dict
@@ -87,7 +92,7 @@ def record() -> dict:
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, sc in scenarios.items():
-            d = Path(tmp) / name
+            d = (keep or Path(tmp)) / name
             res = run(sc, d, progress=False)
             summary = json.loads((d / "summary.json").read_text())
             out[name] = {"log": _logs(d), "summary": _digest_summary(summary)}
@@ -95,16 +100,84 @@ def record() -> dict:
             del res
     b = run_batch(load_scenario("hover"), 4, 1.0, seed=0)
     out["batch"] = hashlib.sha256(np.asarray(b["payload_positions"]).tobytes()).hexdigest()[:16]
+    if keep is not None:
+        np.save(keep / "batch_payload_positions.npy", np.asarray(b["payload_positions"]))
     return out
+
+
+def _leaves(v, key: str = "") -> dict[str, object]:
+    """Every leaf of a parsed summary, by its dotted path."""
+    if isinstance(v, dict):
+        return {
+            p: x for k, y in v.items() for p, x in _leaves(y, f"{key}.{k}" if key else k).items()
+        }
+    if isinstance(v, list):
+        return {p: x for i, y in enumerate(v) for p, x in _leaves(y, f"{key}.{i}").items()}
+    return {key: v}
+
+
+def _close(a: object, b: object, tol: float) -> bool:
+    numbers = (int, float)
+    if isinstance(a, numbers) and isinstance(b, numbers) and not isinstance(a, bool):
+        return abs(a - b) <= tol
+    return a == b
+
+
+def near(got_dir: Path, ref_dir: Path, tol: float) -> list[str]:
+    """Columns (and the batch) whose largest absolute difference between the logs kept in
+    ``got_dir`` and ``ref_dir`` exceeds ``tol``; prints the largest difference of each run."""
+    from aerotow.sim import load_run
+
+    bad = []
+    for ref in sorted(p for p in ref_dir.iterdir() if p.is_dir()):
+        a, _ = load_run(ref)
+        b, _ = load_run(got_dir / ref.name)
+        if len(a) != len(b) or list(a.columns) != list(b.columns):
+            bad.append(f"{ref.name}: shape")
+            continue
+        worst = 0.0
+        for c in a.columns:
+            d = float(np.max(np.abs(a[c].to_numpy(float) - b[c].to_numpy(float)), initial=0.0))
+            worst = max(worst, d)
+            if not d <= tol:
+                bad.append(f"{ref.name}: {c} ({d:.2g})")
+        sa = _leaves(json.loads((ref / "summary.json").read_text()))
+        sb = _leaves(json.loads((got_dir / ref.name / "summary.json").read_text()))
+        for k in sorted(set(sa) | set(sb)):
+            if k.split(".")[0] not in WALL and not _close(sa.get(k), sb.get(k), tol):
+                bad.append(f"{ref.name}: summary {k} ({sa.get(k)} vs {sb.get(k)})")
+        print(f"{ref.name}: largest difference {worst:.3g}", file=sys.stderr)
+    d = np.max(
+        np.abs(
+            np.load(got_dir / "batch_payload_positions.npy")
+            - np.load(ref_dir / "batch_payload_positions.npy")
+        )
+    )
+    print(f"batch: largest difference {d:.3g}", file=sys.stderr)
+    if not d <= tol:
+        bad.append(f"batch ({d:.2g})")
+    return bad
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--against", type=Path)
+    ap.add_argument("--keep", type=Path, help="keep the run folders here")
+    ap.add_argument("--near", type=Path, help="compare against run folders kept here")
+    ap.add_argument("--tol", type=float, default=1e-9)
     args = ap.parse_args()
-    got = record()
+    keep = args.keep
+    if args.near is not None and keep is None:
+        keep = Path(tempfile.mkdtemp())
+    if keep is not None:
+        keep.mkdir(parents=True, exist_ok=True)
+    got = record(keep)
     args.out.write_text(json.dumps(got, indent=1))
+    if args.near:
+        bad = near(keep, args.near, args.tol)
+        print(f"within {args.tol:g}" if not bad else "DIFFERENT: " + ", ".join(bad))
+        sys.exit(1 if bad else 0)
     if args.against:
         ref = json.loads(args.against.read_text())
         bad = []

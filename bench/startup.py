@@ -8,9 +8,13 @@
    the same model from the hover state (ground contact off, as in the air), measured in the same
    run before and after it.
 
-Each command is a fresh process (warm caches: one untimed start first); times are the best of
-``--repeat`` tries, as wall time and as the process's CPU time (user + system), which is what a
-quiet machine shows as wall time for these single-threaded commands.
+Each command is a fresh process (warm caches: one untimed start first, which also writes Python's
+bytecode cache, as a user's Python does: ``PYTHONDONTWRITEBYTECODE`` is removed from the commands'
+environment where the machine sets it); times are the best of ``--repeat`` tries, as wall time
+and as CPU time (user + system, of the command and the processes it waited for). ``simulate``
+draws run.png in a second process started before the run (``aerotow.report.figure_process``), so
+with the figure its CPU time exceeds its wall time on two cores; on one core wall time would be
+about the CPU time.
 
     python bench/startup.py [--repeat 5]
 """
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import shutil
 import subprocess
@@ -37,14 +42,16 @@ def _children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _best(cmd: list[str], repeat: int) -> tuple[float, float]:
-    """Best wall time and best CPU time (user + system, s) of fresh runs of ``cmd``; the CPU time
-    is what a quiet machine would show as wall time for a single-threaded command."""
-    subprocess.run(cmd, check=True, capture_output=True)  # warm caches
+    """Best wall time and best CPU time (user + system, s) of fresh runs of ``cmd``."""
+    subprocess.run(cmd, check=True, capture_output=True, env=ENV)  # warm caches
     wall = cpu = float("inf")
     for _ in range(repeat):
         c0, t0 = _children_cpu(), time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=ENV)
         wall = min(wall, time.perf_counter() - t0)
         cpu = min(cpu, _children_cpu() - c0)
     return wall, cpu
@@ -70,7 +77,9 @@ def main() -> None:
         physics, rtf = [], []
         for _ in range(3):
             physics.append(_physics_ceiling(sc))
-            out = subprocess.run([*user, "--no-plot", "--json"], check=True, capture_output=True)
+            out = subprocess.run(
+                [*user, "--no-plot", "--json"], check=True, capture_output=True, env=ENV
+            )
             rtf.append(json.loads(out.stdout)["real_time_factor"])
         physics.append(_physics_ceiling(sc))
     finally:

@@ -133,3 +133,54 @@ def test_workspace_figure_states_pose_labels_dots_and_clears_corners(team):
         assert len(ticks) >= 2 and np.all(
             (ticks > lo + 0.05 * (hi - lo)) & (ticks < hi - 0.05 * (hi - lo))
         )
+
+
+def test_figure_process_draws_what_this_process_draws(pose_run, tmp_path):
+    """The second process (started before the run, as ``simulate`` does) writes the same PNG, byte
+    for byte, as ``plot_run`` here, from the run's own schedule; errors come back as one line."""
+    from aerotow.errors import AerotowError
+    from aerotow.report import FigureProcess
+
+    sc, out = pose_run
+    ph = phases(sc)
+    here = plot_run(out / "log.parquet", tmp_path / "here.png", "pose", phases=ph)
+    with FigureProcess() as fp:
+        there = fp.draw(out / "log.parquet", tmp_path / "there.png", "pose", ph)
+    assert there == tmp_path / "there.png"
+    assert there.read_bytes() == here.read_bytes()
+    assert not list(tmp_path.glob(".*.tmp"))
+    with FigureProcess() as fp, pytest.raises(AerotowError) as err:
+        fp.draw(tmp_path / "missing" / "log.parquet", tmp_path / "x.png")
+    assert "\n" not in str(err.value) and "missing" in str(err.value)
+    assert not (tmp_path / "x.png").exists()
+    # closed without a request: the process ends and writes nothing
+    fp = FigureProcess()
+    proc = fp._proc
+    fp.close()
+    assert proc.poll() is not None
+
+
+def test_figure_process_stopped_mid_figure_leaves_nothing(pose_run, tmp_path):
+    """Stopped while it writes run.png (the caller interrupted), the process removes the
+    half-written file: no run.png, no temporary file."""
+    import json as _json
+    import time
+
+    from aerotow.report import FigureProcess
+
+    _, out = pose_run
+    fp = FigureProcess()
+    proc = fp._proc
+    png = tmp_path / "run.png"
+    proc.stdin.write(
+        _json.dumps({"log": str(out / "log.parquet"), "png": str(png), "title": "", "phases": None})
+        + "\n"
+    )
+    proc.stdin.flush()
+    deadline = time.monotonic() + 60
+    while not list(tmp_path.glob(".run.png.*.tmp")) and time.monotonic() < deadline:
+        time.sleep(0.002)
+    assert list(tmp_path.glob(".run.png.*.tmp")), "the figure was never being written"
+    fp.close()
+    assert proc.returncode == 143
+    assert list(tmp_path.iterdir()) == []

@@ -6,6 +6,7 @@ with one ``error: ...`` line on stderr and exit status 2, never a traceback.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -552,6 +553,23 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
+
+    # first of all: the figure's process imports matplotlib while this one loads and simulates
+    figure = _figure_process() if plot and seeds is None else None
+    try:
+        _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figure)
+    finally:
+        if figure is not None:
+            figure.close()
+
+
+def _figure_process():
+    from aerotow.report.figure_process import FigureProcess
+
+    return FigureProcess()
+
+
+def _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figure) -> None:
     from aerotow.cli import exit_on_interrupt
 
     with exit_on_interrupt():  # nothing is written yet: an interrupt while loading ends at once
@@ -583,9 +601,14 @@ def simulate(
         with claim(out):
             result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
             if plot:
-                from aerotow.report import plot_run
+                from aerotow.report.timeline import phases
 
-                plot_run(out / "log.parquet", out / "run.png", f"{sc.name} (dashed: commanded)")
+                figure.draw(
+                    out / "log.parquet",
+                    out / "run.png",
+                    f"{sc.name} (dashed: commanded)",
+                    phases(sc, result.schedule),
+                )
     except KeyboardInterrupt as err:
         log = out / "log.parquet"
         where = f"the log so far is in {log}" if log.is_file() else "before the run, no log written"
@@ -783,6 +806,9 @@ def run() -> None:
         from aerotow.cli.guard import stdout_closed
 
         code = stdout_closed()
+    # everything is written and closed: the collections while the interpreter shuts down would
+    # only walk the objects numba, MuJoCo and pydantic left (a tenth of a second after a run)
+    gc.freeze()
     sys.exit(code)
 
 

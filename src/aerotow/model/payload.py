@@ -36,7 +36,6 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from aerotow.errors import fail, require_finite
 
@@ -77,16 +76,52 @@ def _plane_basis(normal: np.ndarray) -> np.ndarray:
     return np.stack([u, np.cross(normal, u)])
 
 
+def convex_hull_2d(uv: np.ndarray) -> np.ndarray:
+    """Indices of the vertices of the convex hull of points ``uv`` (n, 2), counter-clockwise,
+    starting from the lowest index. Points on an edge (within 1e-12 of the points' extent) are
+    not vertices. Raises ValueError when the points do not enclose an area.
+
+    Andrew's monotone chain: sort by (u, v), then keep left turns going along the lower chain and
+    back along the upper one; n is small here (attachment points), so plain Python is enough."""
+    uv = np.asarray(uv, dtype=float)
+    scale = float(np.ptp(uv, axis=0).max()) if len(uv) else 0.0
+    tol = 1e-12 * scale * scale
+    order = sorted(range(len(uv)), key=lambda k: (uv[k, 0], uv[k, 1]))
+
+    def turn(o: int, a: int, b: int) -> float:
+        return float(
+            (uv[a, 0] - uv[o, 0]) * (uv[b, 1] - uv[o, 1])
+            - (uv[a, 1] - uv[o, 1]) * (uv[b, 0] - uv[o, 0])
+        )
+
+    def chain(ids: list[int]) -> list[int]:
+        out: list[int] = []
+        for k in ids:
+            while len(out) >= 2 and turn(out[-2], out[-1], k) <= tol:
+                out.pop()
+            out.append(k)
+        return out[:-1]
+
+    ring = chain(order) + chain(order[::-1])
+    if scale == 0.0 or len(ring) < 3:
+        raise ValueError("the points do not enclose an area")
+    start = ring.index(min(ring))
+    return np.array(ring[start:] + ring[:start])
+
+
+def hull_indices(outline: np.ndarray) -> np.ndarray:
+    """Indices of the points of coplanar ``outline`` (n, 3) on its convex hull, counter-clockwise
+    about the plane's normal (:func:`attachment_plane`), starting from the lowest index."""
+    centroid, normal, _ = attachment_plane(outline)
+    return convex_hull_2d((outline - centroid) @ _plane_basis(normal).T)
+
+
 def plate_mass_properties(outline: np.ndarray, mass: float) -> tuple[np.ndarray, np.ndarray]:
     """Centre of mass and inertia of a uniform flat plate bounded by the convex hull of ``outline``.
 
     outline: (n, 3) coplanar points, m; mass: kg. Returns (com (3,), inertia (3, 3) about com, kg m^2).
     """
-    centroid, normal, _ = attachment_plane(outline)
-    basis = _plane_basis(normal)
-    uv = (outline - centroid) @ basis.T
-    hull = ConvexHull(uv)
-    ring = outline[hull.vertices]  # counter-clockwise in the plane basis
+    ring = outline[hull_indices(outline)]
     a0 = ring[0]
     area_total = 0.0
     first = np.zeros(3)
@@ -127,9 +162,7 @@ def frame_mass_properties(outline: np.ndarray, mass: float) -> tuple[np.ndarray,
 
 def hull_ring(outline: np.ndarray) -> np.ndarray:
     """(k, 3) the vertices of the convex hull of coplanar ``outline`` (n, 3), in order around it."""
-    centroid, normal, _ = attachment_plane(outline)
-    uv = (outline - centroid) @ _plane_basis(normal).T
-    return outline[ConvexHull(uv).vertices]
+    return outline[hull_indices(outline)]
 
 
 #: How a payload's inertia was obtained: a uniform plate, a frame of rods, or given explicitly.
@@ -207,12 +240,15 @@ class Payload:
         uv = (att - att.mean(axis=0)) @ basis.T
         c = (com - att.mean(axis=0)) @ basis.T
         try:
-            hull = ConvexHull(uv)
-        except QhullError:
+            ring = uv[convex_hull_2d(uv)]
+        except ValueError:
             fail("payload.attachments", att, "points do not enclose an area")
         scale = np.ptp(uv, axis=0).max()
-        # hull.equations: a . x + b <= 0 inside; margin > 0 means strictly inside.
-        margin = -(hull.equations[:, :2] @ c + hull.equations[:, 2]).max()
+        # distance of c from each edge, positive on the inner (left) side of the counter-clockwise
+        # ring; margin > 0 means strictly inside.
+        edge = np.roll(ring, -1, axis=0) - ring
+        rel = c - ring
+        margin = ((edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0]) / np.hypot(*edge.T)).min()
         if margin <= 1e-9 * scale:
             fail(
                 "payload.com",

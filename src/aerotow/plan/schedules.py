@@ -11,10 +11,10 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team
+from aerotow.model.pose import rotation_from_rotvec
 from aerotow.sim.schedule import Schedule, Segment
 from aerotow.statics import solve_normalized, tensions_from_positions
 
@@ -50,7 +50,7 @@ def project_onto_cables(team: Team, robots: np.ndarray, pose: Pose, iterations: 
         J = np.concatenate([u, np.cross(b, u)], axis=1)
         step = -np.linalg.pinv(J) @ g
         r = r + step[:3]
-        R = Rotation.from_rotvec(step[3:]).as_matrix() @ R
+        R = rotation_from_rotvec(step[3:]) @ R
     return Pose(r, R)
 
 

@@ -6,6 +6,7 @@ from aerotow._lazy import lazy_exports
 
 _MODULES = {
     "aerotow.report.direct_figures": ["plot_equilibria", "table_markdown", "table_rows"],
+    "aerotow.report.figure_process": ["FigureProcess"],
     "aerotow.report.run_figures": ["plot_run", "run_figure", "swing_spectrum"],
     "aerotow.report.workspace_figures": ["boundary_points", "plot_workspace", "workspace_figure"],
 }

@@ -7,14 +7,21 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pyarrow.parquet as pq
 from matplotlib.figure import Figure
-from scipy.spatial.transform import Rotation
 
 from aerotow.io import atomic_write
-from aerotow.model.pose import euler_from_quaternion
+from aerotow.model.pose import (
+    euler_from_quaternion,
+    normalized_quaternion,
+    quaternion_inverse,
+    quaternion_multiply,
+    rotation_angle,
+    rotvec_from_quaternion,
+)
+from aerotow.sim.log import column, read_parquet
 
 if TYPE_CHECKING:
+    from aerotow.report.timeline import Phase
     from aerotow.sim.scenario import Scenario
 
 
@@ -36,8 +43,8 @@ def swing_spectrum(
     the mid-run attitude), each about its mean. time: (k,) s, evenly spaced; pos: (k, 3) m;
     quat_wxyz: (k, 4). Returns frequencies (f,) Hz in (0, f_max] and name -> (f,) amplitudes."""
     dt = float(np.median(np.diff(time)))
-    rot = Rotation.from_quat(quat_wxyz[:, [1, 2, 3, 0]])
-    rv = (rot * Rotation.from_quat(quat_wxyz[len(quat_wxyz) // 2, [1, 2, 3, 0]]).inv()).as_rotvec()
+    q = normalized_quaternion(quat_wxyz)
+    rv = rotvec_from_quaternion(quaternion_multiply(q, quaternion_inverse(q[len(q) // 2])))
     nfft = 8 * len(time)
     freq = np.fft.rfftfreq(nfft, dt)
     keep = (freq > 0) & (freq <= f_max)
@@ -81,9 +88,10 @@ def plot_run(
     title: str = "",
     scenario: Scenario | None = None,
     summary: dict | None = None,
+    phases: list[Phase] | None = None,
 ) -> Path:
     """Write :func:`run_figure` of a run's log to ``path`` (PNG)."""
-    fig = run_figure(log_path, title, scenario, summary)
+    fig = run_figure(log_path, title, scenario, summary, phases)
     return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
 
 
@@ -92,6 +100,7 @@ def run_figure(
     title: str = "",
     scenario: Scenario | None = None,
     summary: dict | None = None,
+    phases: list[Phase] | None = None,
 ) -> Figure:
     """Payload pose against its command, payload errors, robot control errors and tensions.
 
@@ -99,24 +108,28 @@ def run_figure(
     vertical lines, from ``scenario`` (default: the run folder's scenario.yaml, else the built-in
     scenario its summary names); the tension axis spans the hold tensions, with the snaps marked
     (their peaks named when clipped). With the robots held the robot-error panel, flat there, shows
-    the spectrum of the swing against the predicted natural frequencies instead.
+    the spectrum of the swing against the predicted natural frequencies instead. phases: the run's
+    (:func:`aerotow.report.timeline.phases`), by default from the scenario.
     """
-    from aerotow.report.timeline import events, phases, run_scenario
+    from aerotow.report.timeline import events, run_scenario
+    from aerotow.report.timeline import phases as phases_of
 
     log_path = Path(log_path)
     if summary is None:
         f = log_path.parent / "summary.json"
         summary = json.loads(f.read_text()) if f.is_file() else {}
     sc = scenario if scenario is not None else run_scenario(log_path.parent, summary)
-    t = pq.read_table(log_path).to_pandas()
-    n = sum(1 for c in t.columns if c.startswith("tension"))
-    time = t.t.to_numpy()
-    pos = t[["payload_x", "payload_y", "payload_z"]].to_numpy()
-    ref = t[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
-    quat = t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
-    quat_ref = t[
-        ["payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz"]
-    ].to_numpy()
+    table = read_parquet(log_path)
+
+    def cols(*names: str) -> np.ndarray:
+        return np.stack([column(table, c) for c in names], axis=-1)
+
+    n = sum(1 for c in table.column_names if c.startswith("tension"))
+    time = column(table, "t")
+    pos = cols("payload_x", "payload_y", "payload_z")
+    ref = cols("payload_ref_x", "payload_ref_y", "payload_ref_z")
+    quat = cols("payload_qw", "payload_qx", "payload_qy", "payload_qz")
+    quat_ref = cols("payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz")
     ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
     fig = Figure(figsize=(11, 9), dpi=100)
     axes = fig.subplots(3, 2, sharex=True)
@@ -132,20 +145,21 @@ def run_figure(
     axes[0, 1].legend(fontsize=8, ncol=3)
     axes[1, 0].plot(time, np.linalg.norm(pos - ref, axis=1), color="black", lw=1.0)
     axes[1, 0].set_ylabel("payload position error (m)")
-    rot_err = (
-        Rotation.from_quat(quat[:, [1, 2, 3, 0]])
-        * Rotation.from_quat(quat_ref[:, [1, 2, 3, 0]]).inv()
-    ).magnitude()
+    rot_err = rotation_angle(
+        quaternion_multiply(
+            normalized_quaternion(quat), quaternion_inverse(normalized_quaternion(quat_ref))
+        )
+    )
     axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
     axes[1, 1].set_ylabel("payload orientation error (rad)")
     held = (sc is not None and sc.robots_fixed) or all(
-        np.ptp(t[f"robot{i}_{a}"].to_numpy()) < 1e-9 for i in range(n) for a in "xyz"
+        np.ptp(column(table, f"robot{i}_{a}")) < 1e-9 for i in range(n) for a in "xyz"
     )
-    tension = np.stack([t[f"tension{i}"].to_numpy() for i in range(n)], axis=1)
+    tension = cols(*(f"tension{i}" for i in range(n)))
     for i in range(n):
         if not held:
-            q = t[[f"robot{i}_x", f"robot{i}_y", f"robot{i}_z"]].to_numpy()
-            qr = t[[f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z"]].to_numpy()
+            q = cols(f"robot{i}_x", f"robot{i}_y", f"robot{i}_z")
+            qr = cols(f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z")
             axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
         axes[2, 1].plot(time, tension[:, i], lw=1.0, label=f"cable {i}")
     if held:
@@ -153,13 +167,12 @@ def run_figure(
         axes[1, 0].tick_params(labelbottom=True)
         axes[1, 0].set_xlabel("t (s)")
         spec_ax = fig.add_subplot(3, 2, 5)
-        quat = t[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
         _spectrum_panel(spec_ax, time, pos, quat, summary)
     else:
         axes[2, 0].set_ylabel("robot control error (m)")
         axes[2, 0].legend(fontsize=8)
         axes[2, 0].set_xlabel("t (s)")
-    ph = phases(sc) if sc is not None else []
+    ph = phases if phases is not None else phases_of(sc) if sc is not None else []
     # the tension axis: the range held in the holds (snaps would squash it), snaps marked on top
     in_hold = np.zeros(len(time), bool)
     for p in ph:

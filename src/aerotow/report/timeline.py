@@ -6,10 +6,14 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from aerotow.errors import AerotowError
 from aerotow.io import parse_yaml
 from aerotow.sim.scenario import Scenario, builtin_names, load_scenario, scenario_from_dict
+
+if TYPE_CHECKING:
+    from aerotow.sim.schedule import Schedule
 
 
 @dataclass(frozen=True)
@@ -62,13 +66,16 @@ def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario |
     return None
 
 
-def phases(sc: Scenario) -> list[Phase]:
+def phases(sc: Scenario, schedule: Schedule | None = None) -> list[Phase]:
     """The schedule's segments named: take-off before the first hold, moves and holds, then set-down
     (lowering the payload until the feedforward has faded out: the cables released) and landing
-    (descent, motors off)."""
-    from aerotow.sim.runner import setup
+    (descent, motors off). schedule: the run's (``RunResult.schedule``); by default it is built
+    again from ``sc`` (with the run's model: a few tens of ms)."""
+    if schedule is None:
+        from aerotow.sim.setup import setup
 
-    segs = setup(sc).schedule.segments
+        schedule = setup(sc).schedule
+    segs = schedule.segments
     first_hold = next((k for k, s in enumerate(segs) if s.hold >= 0), len(segs))
     last_hold = max((k for k, s in enumerate(segs) if s.hold >= 0), default=-1)
     out = []

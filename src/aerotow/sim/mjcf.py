@@ -47,9 +47,8 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull
 
-from aerotow.model.payload import attachment_plane
+from aerotow.model.payload import hull_indices
 from aerotow.model.pose import Pose, quaternion_from_rotation
 from aerotow.model.team import Team
 from aerotow.sim._drag_kernel import add_quadratic_drag
@@ -145,16 +144,6 @@ def _f(v) -> str:
     return " ".join(f"{x:.12g}" for x in np.atleast_1d(v))
 
 
-def _hull_indices(p) -> list[int]:
-    """Indices of the attachment points on the outline's convex hull, in order around it."""
-    centroid, normal, _ = attachment_plane(p.attachments)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(normal, helper)
-    u /= np.linalg.norm(u)
-    uv = (p.attachments - centroid) @ np.stack([u, np.cross(normal, u)]).T
-    return [int(k) for k in ConvexHull(uv).vertices]
-
-
 def build_mjcf(
     team: Team,
     vehicle: QuadrotorParams,
@@ -186,7 +175,7 @@ def build_mjcf(
     ]
     frame = p.inertia_model == "frame"
     contact = physics.contact and not robots_fixed and p.n >= 3
-    ring_idx = _hull_indices(p) if contact else []
+    ring_idx = [int(k) for k in hull_indices(p.attachments)] if contact else []
     assets = list(ob.asset)
     if contact and not frame:
         # the plate: a slab over the outline, as a convex mesh (body frame, about the com)

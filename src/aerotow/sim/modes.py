@@ -10,8 +10,14 @@ the peaks (the analysis is linear).
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
+from aerotow.model.pose import (
+    normalized_quaternion,
+    quaternion_from_rotation,
+    quaternion_inverse,
+    quaternion_multiply,
+    rotvec_from_quaternion,
+)
 from aerotow.model.team import Team
 from aerotow.statics.direct import equilibria
 from aerotow.statics.stability import analyze
@@ -33,8 +39,9 @@ def measured_frequencies(
     (3,) m and rest_rotation (3, 3) of the rest; modes: (d, 6) shapes (dr, dtheta); mass kg;
     inertia: (3, 3) body frame, kg m^2."""
     q = np.asarray(quat_wxyz, dtype=float)
-    rot = Rotation.from_quat(q[:, [1, 2, 3, 0]]) * Rotation.from_matrix(rest_rotation).inv()
-    disp = np.concatenate([position - rest_position, rot.as_rotvec()], axis=1)
+    rest = quaternion_inverse(quaternion_from_rotation(rest_rotation))
+    rot = rotvec_from_quaternion(quaternion_multiply(normalized_quaternion(q), rest))
+    disp = np.concatenate([position - rest_position, rot], axis=1)
     M = np.zeros((6, 6))
     M[:3, :3] = mass * np.eye(3)
     M[3:, 3:] = rest_rotation @ inertia @ rest_rotation.T

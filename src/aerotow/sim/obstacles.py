@@ -248,9 +248,9 @@ def flight_clearance(
     """Clearances over a flight log. robots: (k, n, 3) m; position: (k, 3) m; quat: (k, 4) w x y z.
     Returns the smallest distance of any robot sphere, cable and the plate (the attachment
     triangle; for n > 3 the fan of triangles from the first point) from the boxes, m."""
-    from scipy.spatial.transform import Rotation
+    from aerotow.model.pose import rotation_from_quaternion
 
-    R = Rotation.from_quat(np.asarray(quat)[:, [1, 2, 3, 0]]).as_matrix()
+    R = rotation_from_quaternion(quat)
     att = position[:, None] + np.einsum(
         "kij,nj->kni", R, team.payload.attachments - team.payload.com
     )

@@ -43,6 +43,7 @@ from aerotow.sim.scenario import (
     scenario_team,
     scenario_vehicle,
 )
+from aerotow.sim.schedule import Schedule
 from aerotow.sim.sensors import MotionCapture, noise_streams, velocity_filter
 from aerotow.sim.setup import Setup, hover_inputs, pid_gains, setup
 
@@ -84,10 +85,12 @@ def _events(steps: int, k: RateSteps, edges: list[float], dt: float):
 
 @dataclass
 class RunResult:
-    """summary: the run's ``RunSummary``; log_path: its log.parquet (None without a folder)."""
+    """summary: the run's ``RunSummary``; log_path: its log.parquet (None without a folder);
+    schedule: the ``Schedule`` it followed (its phases: ``aerotow.report.timeline.phases``)."""
 
     summary: RunSummary
     log_path: Path | None
+    schedule: Schedule | None = None
 
 
 def run(
@@ -149,7 +152,7 @@ def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signal
         raise DivergenceError(loop.diverged + where)
     if loop.interrupted or signals.signum is not None:
         raise signals.exception() if signals.signum is not None else KeyboardInterrupt()
-    return RunResult(summary, None if out is None else out / "log.parquet")
+    return RunResult(summary, None if out is None else out / "log.parquet", s.schedule)
 
 
 def _yaml(data: dict) -> str:

@@ -11,10 +11,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow.control.position import Reference
-from aerotow.model.pose import Pose
+from aerotow.model.pose import (
+    Pose,
+    quaternion_from_rotation,
+    quaternion_from_rotvec,
+    quaternion_inverse,
+    quaternion_multiply,
+    rotvec_from_quaternion,
+)
 
 
 def smoothstep(s: np.ndarray | float) -> np.ndarray | float:
@@ -107,18 +113,16 @@ class Schedule:
             if seg.track is not None:
                 pos[sel], quats[sel], robots[sel] = seg.track.commanded(times[sel])
                 continue
-            end_q = Rotation.from_matrix(seg.pose.rotation)
+            end_q = quaternion_from_rotation(seg.pose.rotation)
             if seg.pose_from is None:
                 pos[sel] = seg.pose.position
-                quats[sel] = end_q.as_quat()[[3, 0, 1, 2]]
+                quats[sel] = end_q
                 continue
             ws = wk[sel]
             pos[sel] = seg.pose_from.position + ws[:, None] * (
                 seg.pose.position - seg.pose_from.position
             )
-            start_q = Rotation.from_matrix(seg.pose_from.rotation)
-            rel = (end_q * start_q.inv()).as_rotvec()
-            quats[sel] = (Rotation.from_rotvec(ws[:, None] * rel) * start_q).as_quat()[
-                :, [3, 0, 1, 2]
-            ]
+            start_q = quaternion_from_rotation(seg.pose_from.rotation)
+            rel = rotvec_from_quaternion(quaternion_multiply(end_q, quaternion_inverse(start_q)))
+            quats[sel] = quaternion_multiply(quaternion_from_rotvec(ws[:, None] * rel), start_q)
         return pos, quats, robots, np.where(late & (hold >= 0), hold, -1)

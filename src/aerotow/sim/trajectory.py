@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from aerotow.control.position import Reference
 from aerotow.errors import AerotowError
+from aerotow.model.pose import rotation_from_quaternion, slerp
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ class PlannedTrack:
         """Payload position (k, 3), quaternion w x y z (k, 4) and robots (k, n, 3) at times."""
         x = np.clip(np.asarray(times) - self.t0, 0.0, self.duration)
         pos = np.stack([np.interp(x, self.t, self.payload_position[:, j]) for j in range(3)], 1)
-        rot = Slerp(self.t, Rotation.from_quat(self.payload_quat[:, [1, 2, 3, 0]]))(x)
+        quat = slerp(self.t, self.payload_quat, x)
         n = self.robots.shape[1]
         rob = np.stack(
             [
@@ -81,7 +81,7 @@ class PlannedTrack:
             ],
             axis=1,
         )
-        return pos, rot.as_quat()[:, [3, 0, 1, 2]], rob
+        return pos, quat, rob
 
 
 def load_track(path: Path, n: int, attachments_of) -> PlannedTrack:
@@ -132,7 +132,7 @@ def _attachments_of(team):
     a = team.payload.attachments - team.payload.com
 
     def f(pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        R = Rotation.from_quat(quat[:, [1, 2, 3, 0]]).as_matrix()
+        R = rotation_from_quaternion(quat)
         return pos[:, None] + np.einsum("kij,nj->kni", R, a)
 
     return f
@@ -152,7 +152,7 @@ def trajectory_segments(sc, team, believed, t: float, q_prev, p_prev, ff_prev, f
             "it (the configuration or the last plan step); it must start there"
         )
     q_end = track.robots[-1]
-    R_end = Rotation.from_quat(track.payload_quat[-1, [1, 2, 3, 0]]).as_matrix()
+    R_end = rotation_from_quaternion(track.payload_quat[-1])
     p_end = Pose(track.payload_position[-1].copy(), R_end)
     feedforward(team, p_end, q_end, "trajectory (its end)")
     ff_end = feedforward(believed, p_end, q_end, "trajectory (its end)")

@@ -1,0 +1,147 @@
+"""A run's figure drawn by a second Python process that starts before the run.
+
+Importing the plotting stack (matplotlib and the figure code) takes about as long as simulating a
+10 s hover. ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once: it
+imports while the caller sets up and runs the simulation on another core, then waits for one
+request on its standard input, draws ``run.png`` (written to a temporary file, then renamed) and
+answers with one JSON line on its standard output. Closing it without a request (the run failed
+or was interrupted) ends it and writes nothing.
+
+The caller owns the process: Ctrl-C reaches both (the terminal signals the whole process group),
+and this process ignores it, so that the caller alone decides; the caller ends it with SIGTERM,
+on which a figure half-written is removed; a caller that dies closes this process's input, which
+ends it. On a single core the two processes take turns and nothing is
+gained; where no process can be started the figure is drawn in the caller's process.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from dataclasses import asdict
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from aerotow.errors import AerotowError
+
+if TYPE_CHECKING:
+    from aerotow.report.timeline import Phase
+
+
+class FigureProcess:
+    """The process drawing one run figure (see the module's text); use it as a context manager,
+    or call :meth:`close`."""
+
+    def __init__(self) -> None:
+        import aerotow
+
+        env = dict(os.environ)
+        # the child imports aerotow from where this process did (a checkout on sys.path, say)
+        root = str(Path(aerotow.__file__).resolve().parents[1])
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+        try:
+            self._proc: subprocess.Popen | None = subprocess.Popen(
+                [sys.executable, "-m", __name__],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=env,
+            )
+        except OSError:
+            self._proc = None
+
+    def draw(
+        self,
+        log_path: str | Path,
+        png: str | Path,
+        title: str = "",
+        phases: list[Phase] | None = None,
+    ) -> Path:
+        """Write the figure of the run whose log is ``log_path`` to ``png`` (as
+        :func:`aerotow.report.run_figures.plot_run`) and wait for it; errors: ``AerotowError``."""
+        if self._proc is None:
+            from aerotow.report.run_figures import plot_run
+
+            return plot_run(log_path, png, title, phases=phases)
+        request = {
+            "log": str(log_path),
+            "png": str(png),
+            "title": title,
+            "phases": None if phases is None else [asdict(p) for p in phases],
+        }
+        proc, self._proc = self._proc, None
+        try:
+            out, err = proc.communicate(json.dumps(request) + "\n")
+        finally:
+            _end(proc)
+        lines = out.strip().splitlines()
+        reply = json.loads(lines[-1]) if lines else {}
+        if "ok" in reply:
+            return Path(reply["ok"])
+        if "error" in reply:
+            raise AerotowError(reply["error"])
+        why = (err.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+        raise AerotowError(f"{png}: the figure process failed: {why}")
+
+    def close(self) -> None:
+        """End the process if it is still waiting (nothing is written)."""
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            _end(proc)
+
+    def __enter__(self) -> FigureProcess:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _end(proc: subprocess.Popen) -> None:
+    """Stop the child if it still runs: SIGTERM (it removes a half-written figure), then, if it
+    has not ended within two seconds, SIGKILL."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.communicate(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    proc.communicate()
+
+
+def _terminated(signum: int, frame: object) -> None:
+    # raised where the figure is being written: atomic_write removes its temporary file
+    raise SystemExit(128 + signum)
+
+
+def _serve() -> int:
+    """The child: import, wait for one request, draw, answer."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
+    signal.signal(signal.SIGTERM, _terminated)
+    from aerotow.report.run_figures import plot_run
+    from aerotow.report.timeline import Phase
+
+    line = sys.stdin.readline()
+    if not line:
+        return 0
+    req: dict = {}
+    try:
+        req = json.loads(line)
+        phases = None if req["phases"] is None else [Phase(**p) for p in req["phases"]]
+        reply = {"ok": str(plot_run(req["log"], req["png"], req["title"], phases=phases))}
+    except AerotowError as err:
+        reply = {"error": str(err)}
+    except Exception as err:  # one line back to the caller, not a traceback in this process
+        reply = {"error": f"{req.get('png', 'run.png')}: {type(err).__name__}: {err}"}
+    sys.stdout.write(json.dumps(reply) + "\n")
+    sys.stdout.flush()
+    # the figure is written and renamed: skip the interpreter's shutdown (matplotlib's objects
+    # would take a tenth of a second to collect while the caller waits)
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    sys.exit(_serve())
