@@ -17,6 +17,9 @@ column whose largest absolute difference from the kept logs exceeds ``--tol`` an
 was split into parts) on the development machine; every commit of that refactoring matched it.
 The physics changed after it (issue 14: contact pairs, drag, elastic cables, the frame payload, the
 new pick-up), so ``bench/digests_f80975e.json`` is the reference for refactorings from f80975e on.
+At 686a06a the payload's convex hull began at its lowest index instead of where Qhull began: the
+rounding changed (every log within 1.6e-12 of f80975e's but power-loss-above's, 1.5e-4 N there,
+measured with ``--near``), and ``bench/digests_686a06a.json`` is the reference from then on.
 Another machine or MuJoCo build may round differently: record a reference there first.
 """
 
