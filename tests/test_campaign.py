@@ -257,3 +257,44 @@ def test_crossover_is_found_where_the_difference_changes_sign():
     flat = Compare(path="alt", values=("a", "b"), metric="m", x="x")
     one = crossover(pd.DataFrame([r for r in rows if r["s"] == 0.0]), flat)
     assert one["curves"][0]["series"] is None and one["curves"][0]["crossover"] == pytest.approx(10)
+
+
+def test_a_second_campaign_into_the_same_folder_is_refused(tmp_path, capsys):
+    """While another process holds the folder (a run or a campaign writing there), a campaign
+    into it, or ``simulate --seeds``, exits 2 with one line naming that process; nothing is
+    written. Once it ends, the folder is free."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "c"
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys\nfrom aerotow.sim.outdir import claim\nwith claim(sys.argv[1]):\n"
+            "    print('held', flush=True)\n    sys.stdin.read()\n",
+            str(out),
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        spec = tmp_path / "c.yaml"
+        spec.write_text("name: c\nscenario: hover\nset: {duration: 0.5}\n")
+        for args in (
+            ["campaign", str(spec), "--out", str(out)],
+            ["simulate", "hover", "--out", str(out), "--seeds", "2", "--duration", "0.5"],
+        ):
+            code = main(args)
+            err = capsys.readouterr().err
+            assert code == 2 and err.count("\n") == 1 and f"pid {holder.pid}" in err, err
+        assert sorted(p.name for p in out.iterdir()) == [".aerotow.lock"]
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    from aerotow.campaign import run as campaign_run
+
+    df = campaign_run(str(spec), out, workers=1)
+    assert list(df["status"]) == ["ok"] and not (out / ".aerotow.lock").exists()

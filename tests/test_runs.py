@@ -88,6 +88,30 @@ def test_scenario_yaml_reruns_the_same_run(tmp_path):
     assert again.summary.seed == 3
 
 
+def test_a_team_of_different_robots_is_written_out_and_reruns(tmp_path):
+    """Robots of different sizes (a list in the team file, one per attachment point): the run's
+    scenario.yaml lists them, and running it again gives the same log; a list of the wrong
+    length is refused in one line naming the counts."""
+    from aerotow.errors import AerotowError
+    from aerotow.model.io import team_from_dict
+    from aerotow.sim.scenario import team_to_dict
+
+    square = _square_in_code()
+    robots = (Robot(0.5, 0.3), Robot(0.6, 0.25), Robot(0.5, 0.3), Robot(0.4, 0.2))
+    team = Team(square.payload, square.cable_lengths, robots)
+    assert team_from_dict(team_to_dict(team)).robots == robots
+    assert isinstance(team_to_dict(square)["robots"], dict)  # alike: one mapping, as files say it
+    first = run(_hover(team=team, duration=0.6), tmp_path / "a", progress=False)
+    resolved = load_scenario(str(tmp_path / "a" / "scenario.yaml"))
+    assert [r.radius for r in resolved.team.robots] == [0.3, 0.25, 0.3, 0.2]
+    again = run(resolved, tmp_path / "b", progress=False)
+    assert pq.read_table(first.log_path).equals(pq.read_table(again.log_path))
+    bad = team_to_dict(team) | {"robots": [{"radius": 0.3}] * 3}
+    with pytest.raises(AerotowError, match="3 entries for 4 attachment points") as err:
+        team_from_dict(bad, "t.yaml")
+    assert "\n" not in str(err.value) and str(err.value).startswith("t.yaml: robots")
+
+
 def test_load_run_returns_the_schema_and_the_typed_summary(tmp_path):
     res = run("hover", tmp_path, progress=False, duration=1.2)
     log, summary = load_run(tmp_path)

@@ -555,10 +555,10 @@ def test_payload_aware_mode_damps_the_swing():
 
     cmp = compare_modes(load_scenario("disturbance-fig9b"))
     paper, aware = cmp["configuration_only"], cmp["payload_aware"]
-    assert aware["within_1cm_after_s"] < 0.6 * paper["within_1cm_after_s"]
-    assert aware["time_constant_s"] < paper["time_constant_s"]
-    assert aware["peak_error_m"] < 1.1 * paper["peak_error_m"]
-    assert aware["max_tension_n"] < 1.1 * paper["max_tension_n"]
+    assert aware.within_1cm_after_s < 0.6 * paper.within_1cm_after_s
+    assert aware.time_constant_s < paper.time_constant_s
+    assert aware.peak_error_m < 1.1 * paper.peak_error_m
+    assert aware.max_tension_n < 1.1 * paper.max_tension_n
 
 
 @pytest.mark.parametrize(

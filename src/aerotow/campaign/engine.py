@@ -225,7 +225,22 @@ def run(
     spec = _as_spec(spec)
     if workers is not None and workers < 1:
         raise AerotowError(f"workers = {workers}: must be at least 1")
-    out = Path(out)
+    from aerotow.sim.outdir import claim
+
+    # the folder is this campaign's until its table is written: a second one is refused at once,
+    # naming the first (both would run the same runs and write one table)
+    with claim(out):
+        return _run(spec, Path(out), scheduler, workers, progress, t0)
+
+
+def _run(
+    spec: CampaignSpec,
+    out: Path,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    t0: float,
+) -> pd.DataFrame:
     runs = expand(spec)
     unique = _unique(runs)
     results: dict[str, dict] = {}

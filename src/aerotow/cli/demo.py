@@ -321,7 +321,7 @@ def _simulation_part(out: Path, console: Console, status: Status) -> tuple[dict,
             progress.advance(task)
 
     def pair(name, key, scale=1.0, fmt="{:.2f}"):
-        vals = [results[name][m][key] for m in ("configuration_only", "payload_aware")]
+        vals = [getattr(results[name][m], key) for m in ("configuration_only", "payload_aware")]
         return " | ".join("-" if v is None else fmt.format(v * scale) for v in vals)
 
     for name in EXPERIMENTS:
@@ -342,4 +342,5 @@ def _simulation_part(out: Path, console: Console, status: Status) -> tuple[dict,
         f"{np.degrees(worst_a):.2f} deg; robots at least {sm.min_separation_m:.2f} m apart; "
         f"{sm.real_time_factor:.0f}x real time"
     )
-    return results, [folder / "log.parquet", folder / "summary.json", fig]
+    by_mode = {name: {m: r.to_dict() for m, r in modes.items()} for name, modes in results.items()}
+    return by_mode, [folder / "log.parquet", folder / "summary.json", fig]

@@ -18,6 +18,7 @@ Format (every key but ``payload.mass`` and ``payload.attachments`` is optional):
     robots:
       mass: 0.5                     # kg
       radius: 0.3                   # bounding sphere, m
+                                    # (or a list: one {mass, radius} per attachment point)
     gravity: 9.81                   # m/s^2
 """
 
@@ -95,7 +96,9 @@ class TeamSpec(Strict):
     name: str = Field("team", max_length=200)
     payload: PayloadSpec
     cables: CableSpec = CableSpec()
-    robots: RobotSpec = RobotSpec()
+    robots: RobotSpec | Annotated[list[RobotSpec], Field(min_length=1, max_length=MAX_ROBOTS)] = (
+        RobotSpec()
+    )
     gravity: float = Field(GRAVITY, ge=MIN_GRAVITY, le=1e3)
 
 
@@ -138,11 +141,16 @@ def team_from_dict(data: object, source: str = "team") -> Team:
             given = {k: v for k, v in p.drag.model_dump().items() if v is not None}
             drag = Drag(**{**drag.__dict__, **given})
         lengths = np.asarray(spec.cables.length, dtype=float)
-        robot = Robot(spec.robots.mass, spec.robots.radius)
+        specs = spec.robots if isinstance(spec.robots, list) else [spec.robots]
+        if len(specs) not in (1, len(att)):
+            raise AerotowError(
+                f"{source}: robots: {len(specs)} entries for {len(att)} attachment points (give "
+                "one {mass, radius} per point, or one mapping for all)"
+            )
         return Team(
             payload,
             lengths,
-            (robot,),
+            tuple(Robot(r.mass, r.radius) for r in specs),
             spec.gravity,
             spec.cables.axial_stiffness,
             spec.cables.damping_ratio,

@@ -3,6 +3,7 @@ payload-aware mode, same scenario and seed, with the numbers that compare them."
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from aerotow.sim.runner import run
@@ -20,27 +21,49 @@ def with_mode(sc: Scenario, mode: str) -> Scenario:
     )
 
 
-def compare_modes(sc: Scenario, out: Path | None = None) -> dict:
-    """Run ``sc`` in both modes; returns per mode: peak error, settling (5 cm, 1 cm), time constant
-    of the first recovery, payload error rms, max tension, min separation, worst hold errors."""
+@dataclass(frozen=True)
+class ModeResult:
+    """One control mode's run of an experiment. The first four are of its first recovery (None
+    without a fault or push): peak payload error (m), time until the error stays within 5 cm and
+    1 cm (s, None if it never does), fitted time constant (s); then the run's payload error rms
+    (m), largest tension (N), smallest robot separation (m), and the worst hold's payload
+    position (m) and orientation (rad) errors (None without holds)."""
+
+    peak_error_m: float | None
+    within_5cm_after_s: float | None
+    within_1cm_after_s: float | None
+    time_constant_s: float | None
+    payload_position_error_rms_m: float
+    max_tension_n: float
+    min_separation_m: float
+    worst_hold_position_error_m: float | None
+    worst_hold_orientation_error_rad: float | None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def compare_modes(sc: Scenario, out: Path | None = None) -> dict[str, ModeResult]:
+    """Run ``sc`` in both modes (``MODES``, same seed; with ``out``, into ``out/<mode>``); returns
+    mode -> :class:`ModeResult`."""
     result = {}
     for mode in MODES:
         res = run(with_mode(sc, mode), None if out is None else out / mode, progress=False)
         sm = res.summary
         rec = sm.recoveries[0] if sm.recoveries else None
-        result[mode] = {
-            "peak_error_m": rec and rec.peak_error_m,
-            "within_5cm_after_s": rec and rec.within_5cm_after_s,
-            "within_1cm_after_s": rec and rec.within_1cm_after_s,
-            "time_constant_s": rec and rec.time_constant_s,
-            "payload_position_error_rms_m": sm.payload_position_error_rms_m,
-            "max_tension_n": sm.max_tension_n,
-            "min_separation_m": sm.min_separation_m,
-            "worst_hold_position_error_m": max(
+        result[mode] = ModeResult(
+            peak_error_m=rec and rec.peak_error_m,
+            within_5cm_after_s=rec and rec.within_5cm_after_s,
+            within_1cm_after_s=rec and rec.within_1cm_after_s,
+            time_constant_s=rec and rec.time_constant_s,
+            payload_position_error_rms_m=sm.payload_position_error_rms_m,
+            max_tension_n=sm.max_tension_n,
+            min_separation_m=sm.min_separation_m,
+            worst_hold_position_error_m=max(
                 (h.payload_position_error_m for h in sm.holds), default=None
             ),
-            "worst_hold_orientation_error_rad": max(
+            worst_hold_orientation_error_rad=max(
                 (h.payload_orientation_error_rad for h in sm.holds), default=None
             ),
-        }
+        )
     return result

@@ -1,7 +1,8 @@
-"""A run's output folder, taken for the run's whole life: a lock file (``.aerotow.lock``, holding
-the pid, under an advisory ``flock`` that the kernel releases when the process ends, however it
-ends) so a second run into the same folder is refused, naming the first; then the previous run's
-outputs are removed, so the folder never holds a mix of two runs."""
+"""A run's (or a campaign's) output folder, taken for its whole life: a lock file
+(``.aerotow.lock``, holding the pid, under an advisory ``flock`` that the kernel releases when the
+process ends, however it ends) so a second run or campaign into the same folder is refused, naming
+the first; then the previous run's outputs are removed, so the folder never holds a mix of two
+runs (``clear_outputs``; a campaign keeps its finished runs, which it resumes)."""
 
 from __future__ import annotations
 
@@ -53,8 +54,8 @@ def claim(folder: str | Path) -> Iterator[Path]:
             other = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
             os.close(fd)
             raise AerotowError(
-                f"--out {folder}: another run (pid {other}) is writing there; wait for it to end "
-                "or choose another folder"
+                f"--out {folder}: another run or campaign (pid {other}) is writing there; wait "
+                "for it to end or choose another folder"
             ) from None
         try:
             same = os.fstat(fd).st_ino == os.stat(path).st_ino

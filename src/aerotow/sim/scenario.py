@@ -429,9 +429,7 @@ def team_to_dict(team: Team) -> dict:
     """A team as the mapping of a team file (every field explicit: com, inertia, one length per
     cable), which ``team_from_dict`` turns back into the same team."""
     p = team.payload
-    robot = team.robots[0]
-    if any(r != robot for r in team.robots):
-        raise AerotowError("team: robots of different masses or radii cannot be written to YAML")
+    robots = [{"mass": float(r.mass), "radius": float(r.radius)} for r in team.robots]
     return {
         "name": p.name,
         "payload": {
@@ -441,7 +439,8 @@ def team_to_dict(team: Team) -> dict:
             "inertia": p.inertia.tolist(),
         },
         "cables": {"length": team.cable_lengths.tolist()},
-        "robots": {"mass": float(robot.mass), "radius": float(robot.radius)},
+        # one mapping when the robots are alike (as a team file usually says it), else one each
+        "robots": robots[0] if all(r == robots[0] for r in robots) else robots,
         "gravity": float(team.gravity),
     }
 
