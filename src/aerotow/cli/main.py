@@ -28,6 +28,7 @@ aio = LazyModule("aerotow.io")  # YAML and pydantic: loaded by the commands that
 
 if TYPE_CHECKING:
     from aerotow.model import Pose, Team
+    from aerotow.report.figure_process import FigureProcess
 
 app = typer.Typer(
     help="Cooperative aerial manipulation and transport with cable-suspended payloads.",
@@ -553,23 +554,27 @@ def simulate(
     as_json: JsonOpt = False,
 ) -> None:
     """Simulate a scenario in MuJoCo: team, cables, payload, the paper's controllers at their rates."""
+    from aerotow.report.figure_process import FigureProcess
 
     # first of all: the figure's process imports matplotlib while this one loads and simulates
-    figure = _figure_process() if plot and seeds is None else None
+    figure = FigureProcess() if plot and seeds is None else None
     try:
-        _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figure)
+        _simulate(scenario, out, duration, seed, seeds, workers, as_json, figure)
     finally:
         if figure is not None:
             figure.close()
 
 
-def _figure_process():
-    from aerotow.report.figure_process import FigureProcess
-
-    return FigureProcess()
-
-
-def _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figure) -> None:
+def _simulate(
+    scenario: str,
+    out: Path,
+    duration: float | None,
+    seed: int | None,
+    seeds: int | None,
+    workers: int | None,
+    as_json: bool,
+    figure: FigureProcess | None,
+) -> None:
     from aerotow.cli import exit_on_interrupt
 
     with exit_on_interrupt():  # nothing is written yet: an interrupt while loading ends at once
@@ -600,7 +605,7 @@ def _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figu
         # the folder is this run's until its figure is written: a second run is refused
         with claim(out):
             result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
-            if plot:
+            if figure is not None:
                 from aerotow.report.timeline import phases
 
                 figure.draw(
@@ -637,7 +642,7 @@ def _simulate(scenario, out, duration, seed, plot, seeds, workers, as_json, figu
         )
     console.print(
         f"wrote {out / 'scenario.yaml'}, {out / 'log.parquet'}, {out / 'summary.json'}"
-        + (f", {out / 'run.png'}" if plot else "")
+        + (f", {out / 'run.png'}" if figure is not None else "")
     )
 
 
