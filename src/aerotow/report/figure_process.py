@@ -76,8 +76,9 @@ class FigureProcess:
         proc, self._proc = self._proc, None
         try:
             out, err = proc.communicate(json.dumps(request) + "\n")
-        finally:
+        except BaseException:  # interrupted while it draws: stop it (it removes the partial file)
             _end(proc)
+            raise
         lines = out.strip().splitlines()
         reply = json.loads(lines[-1]) if lines else {}
         if "ok" in reply:
