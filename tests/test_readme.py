@@ -52,10 +52,10 @@ NOT_RUN = (
 SHORT_DURATION = "0.5"
 
 
-def blocks(lang: str) -> list[tuple[int, str]]:
-    """(line number, text) of every fenced block of ``lang`` in the README."""
+def blocks(lang: str, page: Path = README) -> list[tuple[int, str]]:
+    """(line number, text) of every fenced block of ``lang`` in ``page`` (the README)."""
     out, current, start = [], None, 0
-    for k, line in enumerate(README.read_text().splitlines(), 1):
+    for k, line in enumerate(page.read_text().splitlines(), 1):
         fence = re.match(r"^```(\w*)\s*$", line)
         if fence and current is None:
             current, start, kind = [], k, fence.group(1)
@@ -70,17 +70,17 @@ def blocks(lang: str) -> list[tuple[int, str]]:
     return out
 
 
-def command_lines() -> list[tuple[str, str]]:
-    """(id, command) for every shell command of the ```bash blocks (comments dropped, ``&&``
-    chains split)."""
+def command_lines(page: Path = README) -> list[tuple[str, str]]:
+    """(id, command) for every shell command of the ```bash blocks of ``page`` (comments dropped,
+    ``&&`` chains split)."""
     out = []
-    for start, text in blocks("bash"):
+    for start, text in blocks("bash", page):
         for k, line in enumerate(text.splitlines()):
             words = shlex.split(line, comments=True)
             if not words:
                 continue
             for j, part in enumerate(" ".join(shlex.quote(w) for w in words).split(" '&&' ")):
-                out.append((f"README.md:{start + k + 1}.{j}", part))
+                out.append((f"{page.name}:{start + k + 1}.{j}", part))
     return out
 
 

@@ -153,7 +153,7 @@ def classify_grid(
 ) -> np.ndarray:
     """Validity on the tensor grid axes[0] x axes[1] x axes[2] of (x_hat1, y_hat1, y_hat2).
 
-    Returns (N1, N2, N3) bool with mask[i, j, k] for (axes[0][i], axes[1][j], axes[2][k]).
+    Returns (N1, N2, N3) bool with `mask[i, j, k]` for `(axes[0][i], axes[1][j], axes[2][k])`.
     Compiled and parallel; equal to ``classify_points`` on the same points.
     """
     from aerotow.statics._workspace_kernel import classify_grid_kernel

@@ -1,0 +1,58 @@
+site_name: aerotow
+site_description: Cooperative aerial manipulation and transport with cable-suspended payloads
+docs_dir: docs
+site_dir: site
+# the site opens from the file system: plain .html links, no web fonts, search bundled offline
+use_directory_urls: false
+theme:
+  name: material
+  font: false
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+  palette:
+    - scheme: default
+      primary: indigo
+plugins:
+  - search
+  - offline
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: google
+            show_source: false
+            show_signature_annotations: true
+            separate_signature: true
+            members_order: source
+            filters: ["!^_"]
+hooks:
+  - docs/hooks/reference.py
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.highlight
+  - pymdownx.superfences
+exclude_docs: |
+  hooks/
+nav:
+  - Home: index.md
+  - API reference:
+      - aerotow: reference/index.md
+      - model: reference/model.md
+      - statics: reference/statics.md
+      - vehicle: reference/vehicle.md
+      - control: reference/control.md
+      - sim: reference/sim.md
+      - plan: reference/plan.md
+      - campaign: reference/campaign.md
+      - report: reference/report.md
+extra:
+  # the offline plugin would add this shim from a CDN; the vendored copy keeps the site offline
+  polyfills:
+    - assets/iframe-worker-shim.js

@@ -1,0 +1,128 @@
+"""The documentation site: it builds strictly (no warning), works from the file system with no
+network (no external script, style sheet, font or image), its API reference holds every public
+name of every package, and every code block of its pages runs as written (the README's rules,
+tests/test_readme.py, applied to each page)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+
+from tests.test_readme import NOT_RUN, _run_line, blocks, command_lines
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+PAGES = sorted(p for p in DOCS.rglob("*.md") if "hooks" not in p.parts)
+REQUIRE = os.environ.get("AEROTOW_REQUIRE_DOCS") == "1" or os.environ.get("CI") == "true"
+
+sys.path.insert(0, str(DOCS / "hooks"))
+import reference  # noqa: E402  (the hook that generates the reference pages)
+
+sys.path.pop(0)
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    """The site, built once with ``mkdocs build --strict`` into a scratch folder."""
+    try:
+        importlib.import_module("mkdocs")
+    except ImportError:
+        if REQUIRE:
+            raise
+        pytest.skip('mkdocs is not installed (pip install -e ".[docs]")')
+    out = tmp_path_factory.mktemp("site")
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    proc = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "WARNING" not in proc.stderr, proc.stderr[-3000:]
+    return out
+
+
+def test_site_builds_strictly(site):
+    assert (site / "index.html").is_file()
+    assert (site / "reference" / "sim.html").is_file()
+
+
+EXTERNAL_ASSET = re.compile(
+    r"""<(?:script|img|iframe|source)[^>]*\ssrc=["']?(?:https?:)?//"""
+    r"""|<link[^>]*\shref=["']?(?:https?:)?//|url\(["']?(?:https?:)?//|@import\s+["'](?:https?:)?//""",
+    re.IGNORECASE,
+)
+
+
+def test_site_needs_no_network(site):
+    """Nothing the browser loads comes from another host: pages, style sheets and scripts refer
+    only to files of the site (links a reader may follow are allowed)."""
+    offenders = []
+    for path in site.rglob("*"):
+        if path.suffix in {".html", ".css", ".js"}:
+            text = path.read_text(errors="replace")
+            for m in EXTERNAL_ASSET.finditer(text):
+                offenders.append(f"{path.relative_to(site)}: {text[m.start():m.end() + 60]!r}")
+    assert not offenders, offenders[:10]
+
+
+def test_reference_has_every_public_name(site):
+    packages = [p for p, _ in reference.available()]
+    missing = []
+    for package in packages:
+        html = (site / reference.page_uri(package).replace(".md", ".html")).read_text()
+        for name, module in reference.public_names(package):
+            owner = reference.home(module, packages)
+            page = (site / reference.page_uri(owner).replace(".md", ".html")).read_text()
+            if f'id="{module}.{name}"' not in page or f"{package}.{name}" not in html:
+                missing.append(f"{package}.{name}")
+    assert not missing, missing
+
+
+def test_reference_page_fails_on_a_name_it_lacks():
+    """The check above can fail: a page lists exactly the names of ``__all__``."""
+    text = reference.page("aerotow.sim", [p for p, _ in reference.available()])
+    assert "::: aerotow.sim.runner.run" in text
+    assert "aerotow.sim.not_a_name" not in text
+
+
+@pytest.fixture
+def scratch(tmp_path, monkeypatch):
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _page_id(page: Path) -> str:
+    return str(page.relative_to(DOCS))
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if command_lines(p)], ids=_page_id)
+def test_docs_command_lines(scratch, page):
+    """Every command line of a page, in page order, with the README's substitutions."""
+    for where, line in command_lines(page):
+        if any(re.search(pat, line) for pat, _ in NOT_RUN):
+            continue
+        code, out, err = _run_line(line)
+        assert code == 0, f"{_page_id(page)} {where}: `{line}` exited {code}: {err[-500:]}"
+        if "--json" in shlex.split(line):
+            json.loads(out)
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if blocks("python", p)], ids=_page_id)
+def test_docs_python_blocks(scratch, page):
+    """Every ```python block of a page, in order, in one namespace (a tutorial builds on its
+    earlier blocks)."""
+    namespace = {"__name__": "docs"}
+    for start, text in blocks("python", page):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            exec(compile(text, f"{_page_id(page)}:{start}", "exec"), namespace)
