@@ -43,7 +43,11 @@ def site(tmp_path_factory) -> Path:
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "WARNING" not in proc.stderr, proc.stderr[-3000:]
@@ -70,7 +74,7 @@ def test_site_needs_no_network(site):
         if path.suffix in {".html", ".css", ".js"}:
             text = path.read_text(errors="replace")
             for m in EXTERNAL_ASSET.finditer(text):
-                offenders.append(f"{path.relative_to(site)}: {text[m.start():m.end() + 60]!r}")
+                offenders.append(f"{path.relative_to(site)}: {text[m.start() : m.end() + 60]!r}")
     assert not offenders, offenders[:10]
 
 

@@ -64,8 +64,14 @@ def page(package: str, packages: list[str]) -> str:
         owner = home(module, packages)
         lines += [f"## `{package}.{name}`", ""]
         if owner == package:
-            lines += [f"::: {module}.{name}", "    options:", "      show_root_heading: false",
-                      "      show_root_toc_entry: false", "      heading_level: 3", ""]
+            lines += [
+                f"::: {module}.{name}",
+                "    options:",
+                "      show_root_heading: false",
+                "      show_root_toc_entry: false",
+                "      heading_level: 3",
+                "",
+            ]
         else:
             target = page_uri(owner).removeprefix("reference/")
             lines += [f"Re-exported: documented in [`{owner}`]({target}#{module}.{name}).", ""]
