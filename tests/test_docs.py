@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.test_readme import NOT_RUN, _run_line, blocks, command_lines
+from tests.test_readme import NOT_RUN, _run_line
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -98,6 +98,36 @@ def test_reference_page_fails_on_a_name_it_lacks():
     assert "aerotow.sim.not_a_name" not in text
 
 
+#: Lines of the pages that are not run, beside the README's (NOT_RUN), each with its reason.
+DOCS_NOT_RUN = NOT_RUN + (
+    (r"^mkdocs ", "the site's own build: test_site_builds_strictly runs it"),
+    (r"^python3? bench/", "a benchmark: minutes of measurement, run by hand (see benchmarks.md)"),
+    (r"^python3? examples/train_", "training a policy: minutes to hours, needs the train extra"),
+    (r"^(cd|npm|git|bash|viewer/)", "not an aerotow command: shown for the reader's shell"),
+)
+
+FENCE = re.compile(r"^```(\w*)(?:\s+title=\"([^\"]+)\")?\s*$")
+
+
+def fenced(page: Path) -> list[tuple[int, str, str | None, str]]:
+    """(line, language, title, text) of every fenced block of ``page``, in page order."""
+    out, current = [], None
+    for k, line in enumerate(page.read_text().splitlines(), 1):
+        m = FENCE.match(line)
+        if m and current is None:
+            current, start, lang, title = [], k, m.group(1), m.group(2)
+        elif line.strip() == "```" and current is not None:
+            out.append((start, lang, title, "\n".join(current)))
+            current = None
+        elif current is not None:
+            current.append(line)
+    return out
+
+
+def _runnable(page: Path) -> bool:
+    return any(lang in {"python", "bash"} for _, lang, _, _ in fenced(page))
+
+
 @pytest.fixture
 def scratch(tmp_path, monkeypatch):
     (tmp_path / "examples").symlink_to(ROOT / "examples")
@@ -109,24 +139,34 @@ def _page_id(page: Path) -> str:
     return str(page.relative_to(DOCS))
 
 
-@pytest.mark.parametrize("page", [p for p in PAGES if command_lines(p)], ids=_page_id)
-def test_docs_command_lines(scratch, page):
-    """Every command line of a page, in page order, with the README's substitutions."""
-    for where, line in command_lines(page):
-        if any(re.search(pat, line) for pat, _ in NOT_RUN):
-            continue
-        code, out, err = _run_line(line)
-        assert code == 0, f"{_page_id(page)} {where}: `{line}` exited {code}: {err[-500:]}"
-        if "--json" in shlex.split(line):
-            json.loads(out)
-
-
-@pytest.mark.parametrize("page", [p for p in PAGES if blocks("python", p)], ids=_page_id)
-def test_docs_python_blocks(scratch, page):
-    """Every ```python block of a page, in order, in one namespace (a tutorial builds on its
-    earlier blocks)."""
+@pytest.mark.parametrize("page", [p for p in PAGES if _runnable(p)], ids=_page_id)
+def test_page_runs_as_written(scratch, page):
+    """A page's blocks in page order, as a reader follows it: a ``yaml title="FILE"`` block is
+    written to FILE, a ``python`` block runs (one namespace per page), every ``aerotow`` line of a
+    ``bash`` block runs through the entry point with the README's substitutions
+    (tests/test_readme.py) and exits 0; ``--json`` lines print one JSON object."""
     namespace = {"__name__": "docs"}
-    for start, text in blocks("python", page):
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
-            exec(compile(text, f"{_page_id(page)}:{start}", "exec"), namespace)
+    where = _page_id(page)
+    for start, lang, title, text in fenced(page):
+        if lang == "yaml" and title:
+            Path(title).parent.mkdir(parents=True, exist_ok=True)
+            Path(title).write_text(text + "\n")
+        elif lang == "python":
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", RuntimeWarning)
+                exec(compile(text, f"{where}:{start}", "exec"), namespace)
+        elif lang == "bash":
+            for k, raw in enumerate(text.splitlines()):
+                words = shlex.split(raw, comments=True)
+                if not words:
+                    continue
+                line = " ".join(shlex.quote(w) for w in words)
+                for part in line.split(" '&&' "):
+                    if any(re.search(pat, part) for pat, _ in DOCS_NOT_RUN):
+                        continue
+                    code, out, err = _run_line(part)
+                    assert code == 0, (
+                        f"{where}:{start + k + 1}: `{part}` exited {code}: {err[-500:]}"
+                    )
+                    if "--json" in shlex.split(part):
+                        json.loads(out)
