@@ -42,6 +42,25 @@ exclude_docs: |
   hooks/
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
+  - Tutorials:
+      - Reproduce the paper: tutorials/reproduce-the-paper.md
+      - Plan and fly your own transport: tutorials/plan-and-fly.md
+      - Sweep a parameter: tutorials/sweep.md
+      - Use aerotow from Python: tutorials/python.md
+  - Guide:
+      - Command line: cli.md
+      - Mechanics: mechanics.md
+      - The simulator: simulator.md
+      - The paper's experiments: experiments.md
+      - Planning in Q_M: planning.md
+      - 3D replay and reports: replay.md
+      - Campaigns: campaigns.md
+      - File formats: formats.md
+      - Bad input and limits: bad-input.md
+  - Benchmarks: benchmarks.md
+  - Findings about the paper: findings.md
+  - Design: design.md
   - API reference:
       - aerotow: reference/index.md
       - model: reference/model.md
