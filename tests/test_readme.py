@@ -39,6 +39,7 @@ NOT_RUN = (
     (r"^pip install", "installation: CI installs the package before the tests"),
     (r"^python3? -m pytest", "the test suite itself"),
     (r"^aerotow demo\b", "runs in tests/test_cli.py::test_demo_writes_everything (--grid 41)"),
+    (r"^mkdocs ", "the documentation site's build: tests/test_docs.py builds it strictly"),
     (
         r"^aerotow campaign fig10-sensitivity\b",
         "72 runs, minutes on two workers; tests/test_campaign.py checks and expands the built-in spec",
@@ -124,7 +125,14 @@ def _run_line(line: str) -> tuple[int, str, str]:
 
 
 def test_readme_has_snippets():
-    assert len(blocks("python")) >= 1 and len(command_lines()) >= 10
+    """The landing page keeps its quick start (the two commands, exactly) and a few runnable
+    lines; the manual lives in docs/ (tests/test_docs.py runs its pages)."""
+    lines = [line for _, line in command_lines()]
+    quick = README.read_text().split("## Quick start", 1)[1]
+    assert 'pip install -e ".[test]" && aerotow demo ' in quick
+    assert 'pip install -e ".[test]" && python3 -m pytest ' in quick
+    assert len(blocks("python")) >= 1 and len(lines) >= 5
+    assert len(README.read_text().splitlines()) <= 250
 
 
 def test_readme_command_lines(scratch):
@@ -141,7 +149,7 @@ def test_readme_command_lines(scratch):
         if "--json" in shlex.split(line):
             json.loads(out)  # one object, nothing else on stdout
         ran.append(where)
-    assert len(ran) >= 10, (ran, skipped)
+    assert len(ran) >= 3, (ran, skipped)
     assert "..." not in " ".join(line for _, line in command_lines())  # no placeholders
 
 

@@ -62,19 +62,26 @@ def page(package: str, packages: list[str]) -> str:
     lines = [f"# `{package}`", "", doc, ""]
     for name, module in public_names(package):
         owner = home(module, packages)
-        lines += [f"## `{package}.{name}`", ""]
+        public = f"{package}.{name}"
         if owner == package:
+            # the heading reads as the public name; its anchor is the defining path
             lines += [
                 f"::: {module}.{name}",
                 "    options:",
-                "      show_root_heading: false",
-                "      show_root_toc_entry: false",
-                "      heading_level: 3",
+                "      show_root_heading: true",
+                f'      heading: "{public}"',
+                f'      toc_label: "{name}"',
+                "      heading_level: 2",
                 "",
             ]
         else:
             target = page_uri(owner).removeprefix("reference/")
-            lines += [f"Re-exported: documented in [`{owner}`]({target}#{module}.{name}).", ""]
+            lines += [
+                f"## `{public}`",
+                "",
+                f"Re-exported: documented in [`{owner}`]({target}#{module}.{name}).",
+                "",
+            ]
     return "\n".join(lines)
 
 
