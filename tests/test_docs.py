@@ -110,18 +110,76 @@ FENCE = re.compile(r"^```(\w*)(?:\s+title=\"([^\"]+)\")?\s*$")
 
 
 def fenced(page: Path) -> list[tuple[int, str, str | None, str]]:
-    """(line, language, title, text) of every fenced block of ``page``, in page order."""
-    out, current = [], None
+    """(line, language, title, text) of every fenced block of ``page``, in page order; the text
+    between blocks comes as language ``""`` with title ``"text"``."""
+    out, current, prose, start = [], None, [], 1
     for k, line in enumerate(page.read_text().splitlines(), 1):
         m = FENCE.match(line)
         if m and current is None:
+            out.append((start, "", "text", "\n".join(prose)))
             current, start, lang, title = [], k, m.group(1), m.group(2)
         elif line.strip() == "```" and current is not None:
             out.append((start, lang, title, "\n".join(current)))
-            current = None
+            current, prose, start = None, [], k + 1
         elif current is not None:
             current.append(line)
+        else:
+            prose.append(line)
+    out.append((start, "", "text", "\n".join(prose)))
     return out
+
+
+def key_tables(text: str) -> list[set[str]]:
+    """The keys of every table in ``text`` whose first header cell is ``key``: the backticked
+    names of each row's first cell."""
+    tables, rows = [], None
+    for line in text.splitlines() + [""]:
+        cells = (
+            [c.strip() for c in line.strip().strip("|").split("|")]
+            if line.startswith("|")
+            else None
+        )
+        if cells and cells[0] == "key":
+            rows = set()
+        elif cells is not None and rows is not None:
+            if not set(cells[0]) <= {"-", ":"}:
+                rows |= set(re.findall(r"`([^`]+)`", cells[0]))
+        elif rows is not None:
+            tables.append(rows)
+            rows = None
+    return tables
+
+
+def key_paths(obj: object, prefix: str = "") -> set[str]:
+    """Documented-style paths of a JSON value: ``a``, ``a.b`` (an object's field), ``a[].b`` (a
+    field of a list's object elements)."""
+    out = set()
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            path = f"{prefix}.{k}" if prefix else k
+            out.add(path)
+            out |= key_paths(v, path)
+    elif isinstance(obj, list):
+        for item in obj:
+            if isinstance(item, dict):
+                out |= key_paths(item, prefix + "[]")
+    return out
+
+
+def _check_keys(where: str, documented: set[str], outputs: list[object]) -> None:
+    """Every documented key exists; every top-level key, and every key under a documented
+    object, is documented (objects whose fields the table does not name are left whole)."""
+    actual = set().union(*(key_paths(o) for o in outputs))
+    missing = documented - actual
+    parents = {d.rsplit(".", 1)[0] for d in documented if "." in d}
+    undocumented = {
+        a
+        for a in actual
+        if ("." not in a or a.rsplit(".", 1)[0] in parents) and a not in documented
+    }
+    assert not missing and not undocumented, (
+        f"{where}: documented but absent {sorted(missing)}; present but undocumented {sorted(undocumented)}"
+    )
 
 
 def _runnable(page: Path) -> bool:
@@ -147,8 +205,12 @@ def test_page_runs_as_written(scratch, page):
     (tests/test_readme.py) and exits 0; ``--json`` lines print one JSON object."""
     namespace = {"__name__": "docs"}
     where = _page_id(page)
+    outputs: list[object] = []  # the JSON printed by the last bash block
     for start, lang, title, text in fenced(page):
-        if lang == "yaml" and title:
+        if lang == "" and outputs:
+            for documented in key_tables(text):
+                _check_keys(f"{where}:{start}", documented, outputs)
+        elif lang == "yaml" and title:
             Path(title).parent.mkdir(parents=True, exist_ok=True)
             Path(title).write_text(text + "\n")
         elif lang == "python":
@@ -156,6 +218,7 @@ def test_page_runs_as_written(scratch, page):
                 warnings.simplefilter("error", RuntimeWarning)
                 exec(compile(text, f"{where}:{start}", "exec"), namespace)
         elif lang == "bash":
+            outputs = []
             for k, raw in enumerate(text.splitlines()):
                 words = shlex.split(raw, comments=True)
                 if not words:
@@ -169,4 +232,18 @@ def test_page_runs_as_written(scratch, page):
                         f"{where}:{start + k + 1}: `{part}` exited {code}: {err[-500:]}"
                     )
                     if "--json" in shlex.split(part):
-                        json.loads(out)
+                        outputs.append(json.loads(out))
+
+
+def test_key_tables_are_checked():
+    """The key check can fail: a missing and an undocumented key are both caught."""
+    out = {"a": 1, "b": {"c": 2}, "d": [{"e": 3}]}
+    _check_keys("ok", {"a", "b", "d", "d[].e"}, [out])
+    with pytest.raises(AssertionError, match="absent"):
+        _check_keys("x", {"a", "b", "d", "z"}, [out])
+    with pytest.raises(AssertionError, match="undocumented"):
+        _check_keys("x", {"a", "d"}, [out])
+    with pytest.raises(AssertionError, match="undocumented"):
+        _check_keys("x", {"a", "b", "d", "d[].f"}, [out])
+    text = "| key | meaning |\n|---|---|\n| `a` | x |\n| `b` / `c` | y |\n\nprose"
+    assert key_tables(text) == [{"a", "b", "c"}]
