@@ -31,6 +31,7 @@ plugins:
             filters: ["!^_"]
 hooks:
   - docs/hooks/reference.py
+  - docs/hooks/benchmarks.py
 markdown_extensions:
   - admonition
   - tables
