@@ -1,5 +1,6 @@
-"""Plan layer: configuration choice in the valid set Q_M; the team's schedules (take-off, moves,
-holds, set-down, landing: ``aerotow.plan.schedules``). Names are imported on first use."""
+"""Plan layer: configuration choice in the valid set Q_M, motion planning, time scaling (the team's
+schedules of take-off, moves, holds, set-down and landing are the sim layer's
+``aerotow.sim.phases``). Names are imported on first use."""
 
 from aerotow._lazy import lazy_exports
 

@@ -3,7 +3,7 @@ in), vehicle, MuJoCo model, start state, schedule, gains, rates in steps, noise,
 
 This is the one place where a ``Scenario`` is read; the event loop (``runner.simulate``) receives
 a ``Setup``. The schedule's take-off, moves, holds and landing come from
-``aerotow.plan.schedules`` (the scenario names a schedule; the plan layer builds it).
+``aerotow.sim.phases`` (the scenario names a schedule; phases.py builds it).
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def pid_gains(sc: Scenario) -> PIDGains:
 
 def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | None = None) -> Setup:
     """The run's fixed values from ``sc`` (``team``, ``vehicle``: already resolved from it)."""
-    from aerotow.plan.schedules import (
+    from aerotow.sim.phases import (
         build_schedule,
         configuration,
         feedforward,
