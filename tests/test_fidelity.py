@@ -12,7 +12,7 @@ from aerotow.errors import AerotowError
 from aerotow.model import Pose, paper_payload, paper_team, team_from_dict
 from aerotow.model.drag import AIR_DENSITY, CD_PLATE, CD_ROD, FRAME_ROD_DIAMETER, payload_drag
 from aerotow.model.payload import Payload
-from aerotow.report.metrics import recovery
+from aerotow.sim.metrics import recovery
 from aerotow.sim.mjcf import CONTACTS, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario, scenario_from_dict

@@ -442,7 +442,7 @@ def test_lift_failure_recovers_with_the_papers_time_constant(tmp_path):
 
 
 def test_recovery_fit_on_a_known_decay():
-    from aerotow.report.metrics import recovery
+    from aerotow.sim.metrics import recovery
 
     t = np.arange(0, 20, 0.01)
     err = 0.002 + np.where(

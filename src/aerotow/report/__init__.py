@@ -1,5 +1,5 @@
 """Report layer: figures and tables from statics results and runs (matplotlib, no pyplot state),
-the metrics of a run, the 3D replay (replay.py) and the HTML reports (html.py). Names are imported
+the 3D replay (replay.py) and the HTML reports (html.py). Names are imported
 on first use (matplotlib loads only for a figure)."""
 
 from aerotow._lazy import lazy_exports

@@ -50,7 +50,7 @@ class Hold(_Record):
 
 class Recovery(_Record):
     """How the payload came back after ``event`` (ending at ``t``, s); see
-    ``aerotow.report.metrics.recovery``."""
+    ``aerotow.sim.metrics.recovery``."""
 
     event: str
     t: float

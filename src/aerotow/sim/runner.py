@@ -403,8 +403,8 @@ def _payload_aware(s: Setup, ref: Reference, t: float, mocap: MotionCapture) -> 
 
 
 def _summary(s: Setup, loop: LoopResult, seed: int, out: Path | None = None) -> RunSummary:
-    # the run's metrics are the report layer's functions of the recorded series
-    from aerotow.report.metrics import hold_metrics, recoveries
+    # the run's metrics are functions of the recorded series
+    from aerotow.sim.metrics import hold_metrics, recoveries
 
     rec = loop.recorder
     sim_t = loop.steps * loop.dt
