@@ -18,6 +18,7 @@ from aerotow.plan.mission import Scene, load_mission
 from aerotow.plan.planner import plan_path
 from aerotow.plan.reference import clearances, geometry, reference_codes, stable_and_frequency
 from aerotow.plan.run import plan_mission, write_plan
+from aerotow.report.plan_figures import plan_figure
 from aerotow.plan.space import initial_states, space_bounds
 from aerotow.plan.validity import Checker
 from aerotow.statics.wrench import equilibrium_residual
@@ -36,7 +37,9 @@ def plans(tmp_path_factory):
     for name in ("transport-arena", "reorient", "pose-sequence"):
         p = plan_mission(_relaxed_time(load_mission(name)))
         d = tmp_path_factory.mktemp(name)
-        write_plan(p, d, figure=name == "transport-arena")
+        write_plan(p, d)
+        if name == "transport-arena":
+            plan_figure(p, d / "plan.png")
         out[name] = (p, d)
     return out
 

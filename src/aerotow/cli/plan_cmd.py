@@ -86,6 +86,10 @@ def plan(
             raise typer.Exit(1) from None
         prog.update(task, description="writing plan files")
         summary = write_plan(p, out)
+        from aerotow.report.plan_figures import plan_figure
+
+        prog.update(task, description="drawing plan.png")
+        plan_figure(p, Path(out) / "plan.png")
         if export is not None:
             from aerotow.plan.export import export_crazyswarm
 

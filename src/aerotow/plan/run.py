@@ -1,8 +1,9 @@
 """A mission end to end: validity, OMPL, toppra, and the plan's files.
 
 ``plan_mission`` returns a ``Plan`` (samples and the summary of ``plan.json``); ``write_plan``
-writes ``plan.parquet``, ``plan.json``, ``plan.png`` and ``scenario.yaml`` (a scenario that takes
-off, flies the plan with its feedforward, sets down and lands), each through a temporary file.
+writes ``plan.parquet``, ``plan.json`` and ``scenario.yaml`` (a scenario that takes off, flies the
+plan with its feedforward, sets down and lands), each through a temporary file; the figure
+``plan.png`` is drawn by the caller (``aerotow.report.plan_figures.plan_figure``).
 """
 
 from __future__ import annotations
@@ -176,8 +177,9 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
     }
 
 
-def write_plan(plan: Plan, out: Path, figure: bool = True) -> dict:
-    """Write the plan's files into ``out``; returns the summary."""
+def write_plan(plan: Plan, out: Path) -> dict:
+    """Write the plan's data files into ``out`` (plan.parquet, plan.json, scenario.yaml); returns
+    the summary. The figure (plan.png) is the report layer's: ``report.plan_figures.plan_figure``."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     import yaml
@@ -202,8 +204,4 @@ def write_plan(plan: Plan, out: Path, figure: bool = True) -> dict:
     atomic_write(out / "scenario.yaml", lambda f: f.write(text), "w")
     summary = dict(plan.summary, flight_duration_s=sc["duration"])
     atomic_write(out / "plan.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
-    if figure:
-        from aerotow.report.plan_figures import plan_figure
-
-        plan_figure(plan, out / "plan.png")
     return summary
