@@ -198,8 +198,9 @@ def test_the_checks_can_fail(tmp_path):
         "aerotow.sim.runner:5 -> aerotow.report.metrics",
     ]
     assert same_rank_cycles(graph) == [["aerotow.model.a", "aerotow.model.b"]]
-    (pkg / "model" / "b.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
-                                         "    from .a import x\n")
+    (pkg / "model" / "b.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .a import x\n"
+    )
     assert same_rank_cycles(import_graph(tmp_path)) == []
 
 
