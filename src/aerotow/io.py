@@ -18,10 +18,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from aerotow.errors import AerotowError, fmt
-
-#: Largest absolute value of any coordinate, force or vector component in a file, beyond any team,
-#: room or push this model describes (keeps squares and sums far from overflow).
-MAX_COMPONENT = 1e6
+from aerotow.limits import MAX_COMPONENT
 
 Component = Annotated[float, Field(ge=-MAX_COMPONENT, le=MAX_COMPONENT)]
 Vec3 = Annotated[list[Component], Field(min_length=3, max_length=3)]

@@ -43,12 +43,13 @@ def plan(
 
     from aerotow.errors import AerotowError, check_int, check_number
     from aerotow.io import check_output
+    from aerotow.limits import MAX_SEED
     from aerotow.plan.mission import load_mission
     from aerotow.plan.planner import PlanningFailedError
     from aerotow.plan.run import plan_mission, write_plan
 
     if seed is not None:
-        check_int("--seed", seed, 0, 2**63 - 1)
+        check_int("--seed", seed, 0, MAX_SEED)
     if time_limit is not None:
         check_number("--time-limit", time_limit, 0.0, 3600.0, lo_open=True, unit="s")
     check_output(out, "--out", "dir")

@@ -24,17 +24,16 @@ from aerotow.io import (
     read_text,
     validate_mapping,
 )
+from aerotow.limits import MAX_NORMALIZED, MAX_SEED, MAX_TIME
 from aerotow.model.io import TeamSpec
 from aerotow.model.team import Team
 from aerotow.vehicle.params import QuadrotorParams
 
 #: Upper bounds of the schema (every number is also finite: NaN and inf are refused). Times: a
-#: day of simulated time. Forces: 100 N, 40 times the paper's payload weight. Noise: 1 m / 1 rad.
-MAX_TIME = 86_400.0
+#: day of simulated time, seeds and normalized coordinates: ``aerotow.limits``. Forces: 100 N, 40
+#: times the paper's payload weight. Noise: 1 m / 1 rad.
 MAX_FORCE = 100.0
-MAX_NORMALIZED = 1e3
 MAX_ITEMS = 10_000
-MAX_SEED = 2**63 - 1
 
 Time = Annotated[float, Field(ge=0, le=MAX_TIME)]
 Force = Annotated[float, Field(ge=-MAX_FORCE, le=MAX_FORCE)]

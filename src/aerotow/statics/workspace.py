@@ -23,6 +23,7 @@ import numpy as np
 
 from aerotow.errors import check_memory, check_number, fail, human_bytes, require_finite
 from aerotow.io import atomic_write
+from aerotow.limits import MAX_LAMBDA, MAX_NORMALIZED, MAX_SEPARATION
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.normalized import AffineNormalized, affine_normalized, paper_frame
@@ -34,12 +35,6 @@ CHUNK = 1 << 19
 MAX_GRID = 1290
 #: Bytes per grid point: the mask (kernel); mask, meshgrid and stacked points (numpy).
 BYTES_PER_POINT = {"kernel": 1, "numpy": 1 + 3 * 8 + 3 * 8}
-#: Largest tension bound, N, and separation, m, a limit may hold (far beyond any team; keeps
-#: their squares finite).
-MAX_LAMBDA = 1e6
-#: Largest |normalized coordinate| of a map's range.
-MAX_NORMALIZED = 1e3
-MAX_SEPARATION = 1e6
 
 
 @dataclass(frozen=True)
