@@ -126,6 +126,11 @@ def campaign(
         raise typer.Exit(1)
 
 
+def register(app: typer.Typer) -> None:
+    """Add the campaign command to the aerotow app."""
+    app.command("campaign")(campaign)
+
+
 def simulate_seeds(
     scenario: str,
     out: Path,

@@ -10,6 +10,7 @@ _MODULES = {
     "aerotow.errors": ["AerotowError", "InfeasibleError"],
     "aerotow.statics.allocation": ["Allocation", "allocate"],
     "aerotow.statics.direct": ["Equilibrium", "equilibria", "settle", "solve_taut_set"],
+    "aerotow.statics.inverse": ["InverseResult", "solve_inverse"],
     "aerotow.statics.normalized": [
         "NormalizedSolution",
         "affine_normalized",

@@ -1,0 +1,392 @@
+"""``aerotow inverse``, ``workspace``, ``direct`` and ``choose``: the statics from the command line
+(the library computes, these parse, call and print)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from aerotow.cli import options as opt
+from aerotow.cli.options import (
+    DEFAULT_GRID,
+    DEFAULT_LAMBDA_MAX_FRAC,
+    DEFAULT_MIN_SEPARATION,
+    DEFAULT_POSE,
+    MAX_CHOOSE_GRID,
+    JsonOpt,
+    LambdaFracOpt,
+    MinSepOpt,
+    PayloadOpt,
+    PoseOpt,
+    SeedOpt,
+    aio,
+    console,
+    emit_json,
+    np,
+)
+from aerotow.errors import AerotowError, check_int, check_number, fail
+from aerotow.limits import MAX_COMPONENT, MAX_NORMALIZED, MAX_SEED
+
+
+def inverse(
+    pose: PoseOpt,
+    normalized: Annotated[
+        tuple[float, float, float] | None,
+        typer.Option(
+            "--normalized",
+            metavar="XH1 YH1 YH2",
+            help="Free normalized coordinates XH1 YH1 YH2 (three robots, "
+            "closed form of the paper's (6)).",
+        ),
+    ] = None,
+    allocate: Annotated[
+        bool,
+        typer.Option(
+            "--allocate",
+            help="Any n >= 3: choose tensions by a convex "
+            "program, then place the robots along the cables.",
+        ),
+    ] = False,
+    lambda_max: Annotated[
+        float | None,
+        typer.Option(
+            "--lambda-max",
+            help="Upper tension bound, N, checked and (with --allocate) imposed "
+            "(default: --lambda-max-frac times m g).",
+        ),
+    ] = None,
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
+    lambda_min: Annotated[
+        float | None,
+        typer.Option(
+            "--lambda-min", help="Lower tension bound for --allocate, N (default: 1% of m g)."
+        ),
+    ] = None,
+    max_angle: Annotated[
+        float,
+        typer.Option(
+            "--max-angle",
+            help="Largest cable angle from the vertical for --allocate, rad.",
+            show_default="pi/3",
+        ),
+    ] = math.pi / 3,
+    objective: Annotated[
+        str,
+        typer.Option(
+            "--objective",
+            help="--allocate objective: sum_squares (sum of squared tensions) or max_tension.",
+        ),
+    ] = "sum_squares",
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
+    payload: PayloadOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Problem 1: robot positions that hold the payload at a pose, with tensions and validity.
+
+    Validity uses the same limits as workspace and choose (the paper's Fig. 9(a)): every tension
+    at most m g/2 and robots more than 1 m apart, unless --lambda-max / --min-separation say
+    otherwise.
+    """
+    from aerotow.statics import allocate as run_allocation
+    from aerotow.statics import equilibrium_residual, solve_normalized, violations
+    from aerotow.statics import min_separation as min_sep
+
+    team = opt.team(payload)
+    p = opt.pose(pose)
+    if allocate == (normalized is not None):
+        raise AerotowError("inverse: give exactly one of --normalized XH1 YH1 YH2 or --allocate")
+    if lambda_max is None:
+        lambda_max = opt.lambda_frac(lambda_max_frac) * team.weight
+    lambda_max = check_number("--lambda-max", lambda_max, 0.0, 1e6, lo_open=True, unit="N")
+    if lambda_min is not None:
+        lambda_min = check_number(
+            "--lambda-min", lambda_min, 0.0, lambda_max, hi_open=True, unit="N (below --lambda-max)"
+        )
+    max_angle = check_number("--max-angle", max_angle, 0.0, np.pi / 2, lo_open=True, hi_open=True)
+    if objective not in ("sum_squares", "max_tension"):
+        fail("--objective", objective, "must be sum_squares or max_tension")
+    d_min = opt.min_sep(min_separation)
+    if allocate:
+        sol = run_allocation(
+            team,
+            p,
+            lambda_min=lambda_min,
+            lambda_max=lambda_max,
+            max_angle=max_angle,
+            objective=objective,
+        )
+        robots, att, tens = sol.robots, sol.attachments, sol.tensions
+        method, extra = "allocation", {"objective": objective, "objective_value": sol.objective}
+        qh = None
+        if team.n == 3:
+            from aerotow.statics import normalized_from_robots
+
+            qh = normalized_from_robots(team, p.position, p.rotation, robots)
+    else:
+        sol = solve_normalized(team, p.position, p.rotation, *opt.normalized(normalized))
+        robots, att, tens, qh = sol.robots, sol.attachments, sol.tensions, sol.normalized
+        method, extra = "closed-form", {}
+    res = float(
+        equilibrium_residual(robots, att, p.position, team.payload.mass, team.gravity, tens)
+    )
+    viol = violations(robots, tens, lambda_max=lambda_max, d_min=d_min)
+    out = {
+        "method": method,
+        "robots": robots,
+        "attachments": att,
+        "tensions": tens,
+        "normalized": qh,
+        "residual": res,
+        "valid": not viol,
+        "violations": viol,
+        "min_separation_m": float(min_sep(robots)),
+        "limits": {"lambda_max": lambda_max, "d_min": d_min},
+        **extra,
+    }
+    if as_json:
+        emit_json(out)
+        return
+    table = Table(title=f"inverse problem ({method}), payload {team.payload.name}")
+    for col in ("robot", "x (m)", "y (m)", "z (m)", "tension (N)", "x_hat", "y_hat"):
+        table.add_column(col, justify="right")
+    for i in range(team.n):
+        nh = ("-", "-") if qh is None else (f"{qh[i, 0]:.4f}", f"{qh[i, 1]:.4f}")
+        table.add_row(str(i), *(f"{v:.4f}" for v in robots[i]), f"{tens[i]:.4f}", *nh)
+    console.print(table)
+    console.print(
+        f"residual {res:.2e} (relative to m g = {team.weight:.4g} N); "
+        f"min separation {out['min_separation_m']:.4f} m"
+    )
+    console.print("valid" if not viol else "not valid:\n  " + "\n  ".join(viol))
+
+
+def workspace(
+    pose: PoseOpt = DEFAULT_POSE,
+    grid: Annotated[
+        int,
+        typer.Option(
+            "--grid",
+            help="Points per axis of the cube of normalized coordinates (x_hat1, y_hat1, y_hat2).",
+        ),
+    ] = DEFAULT_GRID,
+    range_: Annotated[
+        tuple[float, float], typer.Option("--range", metavar="LO HI", help="LO HI of each axis.")
+    ] = (-1.5, 1.5),
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
+    room: Annotated[
+        bool,
+        typer.Option(
+            "--room",
+            help="Also keep every robot's sphere inside the "
+            "paper's 6.7 x 4.4 x 2.75 m room (floor z = 0).",
+        ),
+    ] = False,
+    method: Annotated[
+        str, typer.Option("--method", help="kernel (compiled) or numpy (plain reference).")
+    ] = "kernel",
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Write the mask and axes (.npz).")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a Fig. 9(a)-style figure (.png).")
+    ] = None,
+    payload: PayloadOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Workspace map: valid normalized coordinates at a pose (tension bound, collisions, room)."""
+    from aerotow.statics import workspace_map
+    from aerotow.statics.workspace import check_grid
+
+    team = opt.team(payload)
+    p = opt.pose(pose)
+    limits = opt.fig9_limits(team, lambda_max_frac, min_separation, room)
+    if method not in ("kernel", "numpy"):
+        fail("--method", method, "must be kernel or numpy")
+    check_grid(grid, method, "--grid")
+    lo, hi = (check_number("--range", v, -MAX_NORMALIZED, MAX_NORMALIZED) for v in range_)
+    if not hi > lo:
+        fail("--range", [lo, hi], "needs LO < HI")
+    for f, option in ((out, "--out"), (plot, "--plot")):
+        if f is not None:
+            aio.check_output(f, option)
+    wmap = workspace_map(team, p, limits, grid=grid, lo=lo, hi=hi, method=method)
+    if out is not None:
+        wmap.save(out)
+    if plot is not None:
+        from aerotow.report import plot_workspace
+
+        plot_workspace(
+            [wmap], plot, [f"lambda <= {lambda_max_frac:g} m g, d > {min_separation:g} m"]
+        )
+    result = {
+        "points": wmap.points,
+        "valid_points": wmap.valid_points,
+        "valid_fraction": wmap.valid_fraction,
+        "valid_volume": wmap.valid_volume,
+        "seconds": wmap.seconds,
+        "points_per_second": wmap.points / max(wmap.seconds, 1e-12),
+        "lambda_max": limits.lambda_max,
+        "d_min": limits.d_min,
+    }
+    if as_json:
+        emit_json(result)
+        return
+    console.print(
+        f"{wmap.valid_points:,} of {wmap.points:,} points valid "
+        f"({100 * wmap.valid_fraction:.3f}%), volume {wmap.valid_volume:.4f} "
+        f"(normalized units^3), {wmap.seconds * 1e3:.1f} ms"
+    )
+    for f in (out, plot):
+        if f is not None:
+            console.print(f"wrote {f}")
+
+
+def direct(
+    robots: Annotated[
+        tuple[float, float, float, float, float, float, float, float, float] | None,
+        typer.Option(
+            "--robots",
+            metavar="X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3",
+            help="Three robot positions X1 Y1 Z1 X2 Y2 Z2 X3 Y3 Z3 (m, world).",
+        ),
+    ] = None,
+    robots_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--robots-file",
+            help="Any n: a text file with one robot position 'x y z' (m) per line, in cable order.",
+        ),
+    ] = None,
+    payload: PayloadOpt = None,
+    samples: Annotated[
+        int,
+        typer.Option(
+            "--samples", help="Sampled orientations per taut set (more: slower, more certain)."
+        ),
+    ] = 128,
+    seed: SeedOpt = 0,
+    taut_only: Annotated[
+        bool, typer.Option("--taut-only", help="Only rests with every cable taut.")
+    ] = False,
+    design: Annotated[
+        tuple[float, float, float, float, float, float] | None,
+        typer.Option(
+            "--design",
+            metavar="X Y Z ROLL PITCH YAW",
+            help="Intended pose X Y Z ROLL PITCH YAW: say whether it is the only stable rest.",
+        ),
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a Fig. 4(b)-style figure (.png).")
+    ] = None,
+    table: Annotated[
+        Path | None, typer.Option("--table", help="Write a Table I-style table (.md).")
+    ] = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Problem 2: every rest of the payload for robots held still, with stability and frequencies."""
+    from aerotow.cli.direct_output import direct_json, print_direct
+    from aerotow.statics.direct import check_direct_size
+    from aerotow.statics.stability import rests as find_rests
+
+    team = opt.team(payload)
+    if (robots is None) == (robots_file is None):
+        raise AerotowError("direct: give exactly one of --robots (three robots) or --robots-file")
+    if robots is not None:
+        q = np.array(
+            [
+                check_number(
+                    f"--robots {k + 1}", v, -MAX_COMPONENT, MAX_COMPONENT, unit="m"
+                )
+                for k, v in enumerate(robots)
+            ]
+        )
+    else:
+        q = opt.read_points(robots_file)
+    if q.size != 3 * team.n:
+        raise AerotowError(
+            f"--robots: got {q.size} numbers; the payload has {team.n} cables, so give "
+            f"{3 * team.n} (X Y Z per robot)"
+        )
+    check_int("--seed", seed, 0, MAX_SEED)
+    check_direct_size(team.n, samples, include_slack=not taut_only, field="--samples")
+    design_pose = None if design is None else opt.pose(design, "--design")
+    for f, option in ((plot, "--plot"), (table, "--table")):
+        if f is not None:
+            aio.check_output(f, option)
+    q = q.reshape(team.n, 3)
+    found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
+    out = direct_json(team, q, found, design_pose)
+    if plot is not None:
+        from aerotow.report import plot_equilibria
+
+        plot_equilibria(q, found, plot)
+    if table is not None:
+        from aerotow.io import atomic_write
+        from aerotow.report import table_markdown
+
+        atomic_write(table, lambda f: f.write(table_markdown(found)), "w")
+    if as_json:
+        emit_json(out)
+        return
+    print_direct(console, team, out)
+
+
+
+
+def choose(
+    pose: PoseOpt = DEFAULT_POSE,
+    lambda_max_frac: LambdaFracOpt = DEFAULT_LAMBDA_MAX_FRAC,
+    min_separation: MinSepOpt = DEFAULT_MIN_SEPARATION,
+    grid: Annotated[
+        int,
+        typer.Option(
+            "--grid",
+            help="Points per axis of the coarse search over Q_M (each point solves a direct "
+            "problem, so far fewer than a workspace map's).",
+        ),
+    ] = 21,
+    payload: PayloadOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Choose the configuration in Q_M whose smallest natural frequency is largest."""
+    from aerotow.plan import choose_configuration
+
+    team = opt.team(payload)
+    p = opt.pose(pose)
+    limits = opt.fig9_limits(team, lambda_max_frac, min_separation)
+    check_int("--grid", grid, 2, MAX_CHOOSE_GRID)
+    c = choose_configuration(team, p, limits, grid=grid)
+    out = {
+        "normalized": c.normalized,
+        "robots": c.robots,
+        "tensions": c.tensions,
+        "natural_frequencies_hz": c.frequencies_hz,
+        "natural_frequencies_rad_s": 2 * np.pi * c.frequencies_hz,
+        "paper_hessian_min_eigenvalue": c.paper_min_eigenvalue,
+        "unique_stable_rest": c.unique,
+        "evaluated": c.evaluated,
+    }
+    if as_json:
+        emit_json(out)
+        return
+    console.print(
+        f"normalized (x_hat1, y_hat1, y_hat2) = {np.round(c.normalized, 4).tolist()}; natural "
+        f"frequencies {np.round(c.frequencies_hz, 4).tolist()} Hz; tensions "
+        f"{np.round(c.tensions, 4).tolist()} N; only stable rest: {'yes' if c.unique else 'no'}"
+    )
+
+
+
+
+def register(app: typer.Typer) -> None:
+    """Add the statics commands to the aerotow app."""
+    app.command("inverse")(inverse)
+    app.command("workspace")(workspace)
+    app.command("direct")(direct)
+    app.command("choose")(choose)
