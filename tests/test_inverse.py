@@ -185,3 +185,37 @@ def test_closed_form_needs_three_points(square):
 def test_nan_normalized_rejected(team):
     with pytest.raises(AerotowError, match=r"normalized\.y_hat1"):
         solve_normalized(team, np.zeros(3), np.eye(3), 0, np.nan, 0)
+
+
+def test_solve_inverse_is_what_the_cli_prints(capsys):
+    """statics.inverse.solve_inverse (the library) gives the inverse command's --json object, and
+    its residual and violations are the statics' own: the closed form holds the payload (residual
+    at rounding), a 0.5 N tension bound is broken by every cable (0.88-0.96 N), and the
+    allocation's tensions agree with the least-squares tensions of the positions it returns."""
+    import json
+
+    from aerotow.cli.main import main
+    from aerotow.model import Pose, paper_team
+    from aerotow.statics.inverse import solve_inverse
+
+    team = paper_team()
+    pose = Pose.from_vector(np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0]))
+    free = (-0.2724, -0.3054, -0.3054)
+    r = solve_inverse(team, pose, normalized=free, lambda_max=team.weight / 2, d_min=1.0)
+    assert r.method == "closed-form" and r.valid and r.residual < 1e-12
+    assert (
+        main(
+            ["inverse", "--pose", "0", "0", "1.5", "0", "0", "0", "--normalized", *map(str, free)]
+            + ["--json"]
+        )
+        == 0
+    )
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(r.to_dict()))
+    tight = solve_inverse(team, pose, normalized=free, lambda_max=0.5, d_min=1.0)
+    assert len(tight.violations) == 3 and all("exceeds lambda_max" in v for v in tight.violations)
+    alloc = solve_inverse(team, pose, lambda_max=team.weight, d_min=0.5)
+    assert alloc.method == "allocation" and alloc.normalized is not None and alloc.residual < 1e-9
+    lam, _ = tensions_from_positions(
+        alloc.robots, alloc.attachments, pose.position, team.payload.mass, team.gravity
+    )
+    np.testing.assert_allclose(lam, alloc.tensions, atol=1e-7)

@@ -44,8 +44,6 @@ def demo(
     run_demo(out, grid, JsonOutput() if as_json else console)
 
 
-
-
 def register(app: typer.Typer) -> None:
     """Add the demo command to the aerotow app."""
     app.command("demo")(demo)

@@ -98,7 +98,9 @@ def min_sep(value: float) -> float:
     return check_number("--min-separation", value, 0.0, MAX_COMPONENT, unit="m")
 
 
-def fig9_limits(team: Team, lambda_max_frac: float, min_separation: float, room: bool = False) -> Limits:
+def fig9_limits(
+    team: Team, lambda_max_frac: float, min_separation: float, room: bool = False
+) -> Limits:
     """Limits from the CLI's fraction-of-weight tension bound (defaults: the paper's Fig. 9(a))."""
     from aerotow.statics import Box, Limits
 

@@ -183,8 +183,6 @@ def _simulate(
     )
 
 
-
-
 def register(app: typer.Typer) -> None:
     """Add simulate and the scenarios group to the aerotow app."""
     app.add_typer(scenarios_app, name="scenarios")

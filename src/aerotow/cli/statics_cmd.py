@@ -29,7 +29,7 @@ from aerotow.cli.options import (
     np,
 )
 from aerotow.errors import AerotowError, check_int, check_number, fail
-from aerotow.limits import MAX_COMPONENT, MAX_NORMALIZED, MAX_SEED
+from aerotow.limits import MAX_COMPONENT, MAX_LAMBDA, MAX_NORMALIZED, MAX_SEED
 
 
 def inverse(
@@ -91,9 +91,7 @@ def inverse(
     at most m g/2 and robots more than 1 m apart, unless --lambda-max / --min-separation say
     otherwise.
     """
-    from aerotow.statics import allocate as run_allocation
-    from aerotow.statics import equilibrium_residual, solve_normalized, violations
-    from aerotow.statics import min_separation as min_sep
+    from aerotow.statics.inverse import solve_inverse
 
     team = opt.team(payload)
     p = opt.pose(pose)
@@ -101,7 +99,7 @@ def inverse(
         raise AerotowError("inverse: give exactly one of --normalized XH1 YH1 YH2 or --allocate")
     if lambda_max is None:
         lambda_max = opt.lambda_frac(lambda_max_frac) * team.weight
-    lambda_max = check_number("--lambda-max", lambda_max, 0.0, 1e6, lo_open=True, unit="N")
+    lambda_max = check_number("--lambda-max", lambda_max, 0.0, MAX_LAMBDA, lo_open=True, unit="N")
     if lambda_min is not None:
         lambda_min = check_number(
             "--lambda-min", lambda_min, 0.0, lambda_max, hi_open=True, unit="N (below --lambda-max)"
@@ -109,59 +107,32 @@ def inverse(
     max_angle = check_number("--max-angle", max_angle, 0.0, np.pi / 2, lo_open=True, hi_open=True)
     if objective not in ("sum_squares", "max_tension"):
         fail("--objective", objective, "must be sum_squares or max_tension")
-    d_min = opt.min_sep(min_separation)
-    if allocate:
-        sol = run_allocation(
-            team,
-            p,
-            lambda_min=lambda_min,
-            lambda_max=lambda_max,
-            max_angle=max_angle,
-            objective=objective,
-        )
-        robots, att, tens = sol.robots, sol.attachments, sol.tensions
-        method, extra = "allocation", {"objective": objective, "objective_value": sol.objective}
-        qh = None
-        if team.n == 3:
-            from aerotow.statics import normalized_from_robots
-
-            qh = normalized_from_robots(team, p.position, p.rotation, robots)
-    else:
-        sol = solve_normalized(team, p.position, p.rotation, *opt.normalized(normalized))
-        robots, att, tens, qh = sol.robots, sol.attachments, sol.tensions, sol.normalized
-        method, extra = "closed-form", {}
-    res = float(
-        equilibrium_residual(robots, att, p.position, team.payload.mass, team.gravity, tens)
+    r = solve_inverse(
+        team,
+        p,
+        normalized=None if allocate else opt.normalized(normalized),
+        lambda_max=lambda_max,
+        d_min=opt.min_sep(min_separation),
+        lambda_min=lambda_min,
+        max_angle=max_angle,
+        objective=objective,
     )
-    viol = violations(robots, tens, lambda_max=lambda_max, d_min=d_min)
-    out = {
-        "method": method,
-        "robots": robots,
-        "attachments": att,
-        "tensions": tens,
-        "normalized": qh,
-        "residual": res,
-        "valid": not viol,
-        "violations": viol,
-        "min_separation_m": float(min_sep(robots)),
-        "limits": {"lambda_max": lambda_max, "d_min": d_min},
-        **extra,
-    }
     if as_json:
-        emit_json(out)
+        emit_json(r.to_dict())
         return
-    table = Table(title=f"inverse problem ({method}), payload {team.payload.name}")
+    qh = r.normalized
+    table = Table(title=f"inverse problem ({r.method}), payload {team.payload.name}")
     for col in ("robot", "x (m)", "y (m)", "z (m)", "tension (N)", "x_hat", "y_hat"):
         table.add_column(col, justify="right")
     for i in range(team.n):
         nh = ("-", "-") if qh is None else (f"{qh[i, 0]:.4f}", f"{qh[i, 1]:.4f}")
-        table.add_row(str(i), *(f"{v:.4f}" for v in robots[i]), f"{tens[i]:.4f}", *nh)
+        table.add_row(str(i), *(f"{v:.4f}" for v in r.robots[i]), f"{r.tensions[i]:.4f}", *nh)
     console.print(table)
     console.print(
-        f"residual {res:.2e} (relative to m g = {team.weight:.4g} N); "
-        f"min separation {out['min_separation_m']:.4f} m"
+        f"residual {r.residual:.2e} (relative to m g = {team.weight:.4g} N); "
+        f"min separation {r.min_separation_m:.4f} m"
     )
-    console.print("valid" if not viol else "not valid:\n  " + "\n  ".join(viol))
+    console.print("valid" if r.valid else "not valid:\n  " + "\n  ".join(r.violations))
 
 
 def workspace(
@@ -300,9 +271,7 @@ def direct(
     if robots is not None:
         q = np.array(
             [
-                check_number(
-                    f"--robots {k + 1}", v, -MAX_COMPONENT, MAX_COMPONENT, unit="m"
-                )
+                check_number(f"--robots {k + 1}", v, -MAX_COMPONENT, MAX_COMPONENT, unit="m")
                 for k, v in enumerate(robots)
             ]
         )
@@ -335,8 +304,6 @@ def direct(
         emit_json(out)
         return
     print_direct(console, team, out)
-
-
 
 
 def choose(
@@ -380,8 +347,6 @@ def choose(
         f"frequencies {np.round(c.frequencies_hz, 4).tolist()} Hz; tensions "
         f"{np.round(c.tensions, 4).tolist()} N; only stable rest: {'yes' if c.unique else 'no'}"
     )
-
-
 
 
 def register(app: typer.Typer) -> None:

@@ -114,7 +114,10 @@ def solve_inverse(
             objective=objective,
         )
         robots, att, tens = sol.robots, sol.attachments, sol.tensions
-        method, extra = "allocation", {"objective": objective, "objective_value": float(sol.objective)}
+        method, extra = (
+            "allocation",
+            {"objective": objective, "objective_value": float(sol.objective)},
+        )
         qh = None
         if team.n == 3:
             qh = normalized_from_robots(team, pose.position, pose.rotation, robots)
