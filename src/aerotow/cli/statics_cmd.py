@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
@@ -30,6 +30,9 @@ from aerotow.cli.options import (
 )
 from aerotow.errors import AerotowError, check_int, check_number, fail
 from aerotow.limits import MAX_COMPONENT, MAX_LAMBDA, MAX_NORMALIZED, MAX_SEED
+
+if TYPE_CHECKING:
+    from aerotow.model import Team
 
 
 def inverse(
@@ -261,8 +264,8 @@ def direct(
     as_json: JsonOpt = False,
 ) -> None:
     """Problem 2: every rest of the payload for robots held still, with stability and frequencies."""
-    from aerotow.cli.direct_output import direct_json, print_direct
     from aerotow.statics.direct import check_direct_size
+    from aerotow.statics.direct_result import direct_json
     from aerotow.statics.stability import rests as find_rests
 
     team = opt.team(payload)
@@ -303,7 +306,7 @@ def direct(
     if as_json:
         emit_json(out)
         return
-    print_direct(console, team, out)
+    print_direct(team, out)
 
 
 def choose(
@@ -347,6 +350,60 @@ def choose(
         f"frequencies {np.round(c.frequencies_hz, 4).tolist()} Hz; tensions "
         f"{np.round(c.tensions, 4).tolist()} N; only stable rest: {'yes' if c.unique else 'no'}"
     )
+
+
+def print_direct(team: Team, out: dict) -> None:
+    """Terminal table, one row per equilibrium."""
+    table = Table(
+        title=f"direct problem: {len(out['equilibria'])} equilibria, "
+        f"{out['stable_count']} stable (payload {team.payload.name})"
+    )
+    for col in (
+        "#",
+        "taut",
+        "centre of mass (m)",
+        "roll pitch yaw (rad)",
+        "tensions (N)",
+        "valid",
+        "sig (+,-)",
+        "stable",
+        "f min (Hz)",
+    ):
+        table.add_column(col)
+    for k, e in enumerate(out["equilibria"]):
+        taut = "".join("T" if t else "s" for t in e["taut"])
+        fam = " *" if e["family"] else ""
+        fmin = (
+            f"{min(e['natural_frequencies_hz']):.3f}" if len(e["natural_frequencies_hz"]) else "-"
+        )
+        table.add_row(
+            str(k),
+            taut + fam,
+            " ".join(f"{v:+.3f}" for v in e["position"]),
+            " ".join(f"{v:+.3f}" for v in e["euler_rpy_rad"]),
+            " ".join(f"{v:.3f}" for v in e["tensions"]),
+            # "no flip" read as "not flipped": say flipped in words of its own
+            ("yes" if e["valid"] else "no") + (", flipped" if e["flipped"] else ""),
+            str(tuple(e["signature"])),
+            "YES" if e["stable"] else "no",
+            fmin,
+        )
+    console.print(table)
+    console.print("taut: T taut, s slack; * a family with free yaw about the vertical (one shown)")
+    if "design" in out:
+        d = out["design"]
+        if not d["found"]:
+            console.print("design pose: not an equilibrium for these robot positions")
+        else:
+            console.print(
+                f"design pose: equilibrium #{d['index']}, "
+                f"{'stable' if d['stable'] else 'not stable'}; "
+                + (
+                    "it is the only stable rest"
+                    if d["unique"]
+                    else f"other stable rests: {d['other_stable_indices']}"
+                )
+            )
 
 
 def register(app: typer.Typer) -> None:

@@ -1,12 +1,11 @@
-"""Formatting of ``aerotow direct`` results: the JSON object and the terminal table."""
+"""The result of the direct problem as data: every rest with its stability, and whether a design
+pose is the only stable one (the ``aerotow direct --json`` contract)."""
 
 from __future__ import annotations
 
 import warnings
 
 import numpy as np
-from rich.console import Console
-from rich.table import Table
 
 from aerotow.model import Pose, Team
 from aerotow.model.pose import euler_from_rotation
@@ -74,57 +73,3 @@ def direct_json(team: Team, robots: np.ndarray, found: list[Rest], design: Pose 
             "other_stable_indices": [k for k in stable_idx if k != mine],
         }
     return out
-
-
-def print_direct(console: Console, team: Team, out: dict) -> None:
-    """Terminal table, one row per equilibrium."""
-    table = Table(
-        title=f"direct problem: {len(out['equilibria'])} equilibria, "
-        f"{out['stable_count']} stable (payload {team.payload.name})"
-    )
-    for col in (
-        "#",
-        "taut",
-        "centre of mass (m)",
-        "roll pitch yaw (rad)",
-        "tensions (N)",
-        "valid",
-        "sig (+,-)",
-        "stable",
-        "f min (Hz)",
-    ):
-        table.add_column(col)
-    for k, e in enumerate(out["equilibria"]):
-        taut = "".join("T" if t else "s" for t in e["taut"])
-        fam = " *" if e["family"] else ""
-        fmin = (
-            f"{min(e['natural_frequencies_hz']):.3f}" if len(e["natural_frequencies_hz"]) else "-"
-        )
-        table.add_row(
-            str(k),
-            taut + fam,
-            " ".join(f"{v:+.3f}" for v in e["position"]),
-            " ".join(f"{v:+.3f}" for v in e["euler_rpy_rad"]),
-            " ".join(f"{v:.3f}" for v in e["tensions"]),
-            # "no flip" read as "not flipped": say flipped in words of its own
-            ("yes" if e["valid"] else "no") + (", flipped" if e["flipped"] else ""),
-            str(tuple(e["signature"])),
-            "YES" if e["stable"] else "no",
-            fmin,
-        )
-    console.print(table)
-    console.print("taut: T taut, s slack; * a family with free yaw about the vertical (one shown)")
-    if "design" in out:
-        d = out["design"]
-        if not d["found"]:
-            console.print("design pose: not an equilibrium for these robot positions")
-        else:
-            console.print(
-                f"design pose: equilibrium #{d['index']}, "
-                f"{'stable' if d['stable'] else 'not stable'}; "
-                + (
-                    "it is the only stable rest"
-                    if d["unique"]
-                    else f"other stable rests: {d['other_stable_indices']}"
-                )
-            )
