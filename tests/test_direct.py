@@ -312,3 +312,26 @@ def test_morse_check_repairs_a_sparse_search(team):
         if _morse_complete(team, q, sparse):
             assert len(sparse) == len(full)
     assert repaired >= 1
+
+
+def test_direct_result_is_typed_and_matches_the_design():
+    """statics.direct_result.DirectResult: the Fig. 9(b) robots' rests, the level design pose found
+    as the only stable one (the paper's claim for Fig. 9(b)), and to_dict() plain JSON."""
+    import json
+
+    from aerotow.model import Pose, paper_team
+    from aerotow.statics import rests, solve_normalized
+    from aerotow.statics.direct_result import DirectResult
+
+    team = paper_team()
+    pose = Pose.from_vector(np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0]))
+    q = solve_normalized(team, pose.position, pose.rotation, -0.2724, -0.3054, -0.3054).robots
+    found = rests(team, q, samples=32, include_slack=False)
+    res = DirectResult.of(q, found, pose)
+    assert res.design is not None and res.design.found and res.design.unique
+    assert res.design.distance < 1e-8 and res.stable_count == 1
+    far = DirectResult.of(q, found, Pose.from_vector(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])))
+    assert not far.design.found and far.design.other_stable_indices == [res.design.index]
+    d = json.loads(json.dumps(res.to_dict()))  # no numpy left in it
+    assert d["stable_count"] == 1 and len(d["equilibria"]) == len(found)
+    assert d["design"]["index"] == res.design.index

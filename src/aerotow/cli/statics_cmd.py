@@ -265,7 +265,7 @@ def direct(
 ) -> None:
     """Problem 2: every rest of the payload for robots held still, with stability and frequencies."""
     from aerotow.statics.direct import check_direct_size
-    from aerotow.statics.direct_result import direct_json
+    from aerotow.statics.direct_result import DirectResult
     from aerotow.statics.stability import rests as find_rests
 
     team = opt.team(payload)
@@ -293,7 +293,7 @@ def direct(
             aio.check_output(f, option)
     q = q.reshape(team.n, 3)
     found = find_rests(team, q, samples=samples, seed=seed, include_slack=not taut_only)
-    out = direct_json(team, q, found, design_pose)
+    out = DirectResult.of(q, found, design_pose).to_dict()
     if plot is not None:
         from aerotow.report import plot_equilibria
 
