@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import typer
 
-from aerotow.cli import campaign_cmd, demo_cmd, plan_cmd, replay_cmd, sim_cmd, statics_cmd
+from aerotow.cli import (
+    campaign_cmd,
+    demo_cmd,
+    plan_cmd,
+    replay_cmd,
+    sim_cmd,
+    statics_cmd,
+    workspace_cmd,
+)
 
 app = typer.Typer(
     help="Cooperative aerial manipulation and transport with cable-suspended payloads.",
@@ -18,9 +26,10 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
-# the order of --help's list: statics, simulation, the paper's demo, replay and reports,
-# campaigns, planning
+# the order of --help's list: the statics' problems and the valid set, simulation, the paper's
+# demo, replay and reports, campaigns, planning
 statics_cmd.register(app)
+workspace_cmd.register(app)
 sim_cmd.register(app)
 demo_cmd.register(app)
 replay_cmd.register(app)
