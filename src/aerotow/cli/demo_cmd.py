@@ -35,7 +35,7 @@ def demo(
     rest of the payload with stability (Figure 4(b), Table I), the pose-sequence experiment in the
     simulator, and both control modes on the paper's experiments.
     """
-    from aerotow.cli.demo import JsonOutput, run_demo
+    from aerotow.report.demo import JsonOutput, run_demo
     from aerotow.statics.workspace import check_grid
 
     check_grid(grid, "kernel", "--grid")

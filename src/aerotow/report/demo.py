@@ -1,4 +1,5 @@
-"""``aerotow demo``: the paper's Fig. 9 configurations and workspace figures, end to end."""
+"""The paper reproduced and checked (what ``aerotow demo`` runs): the Fig. 9 configurations, the
+workspace figures, the direct problem's rests and the experiments in the simulator, end to end."""
 
 from __future__ import annotations
 
