@@ -7,11 +7,7 @@ from typing import Annotated
 
 import typer
 
-from aerotow.cli.options import (
-    DEFAULT_GRID,
-    aio,
-    console,
-)
+from aerotow.cli.options import DEFAULT_GRID, aio, console, emit_json
 
 
 def demo(
@@ -35,13 +31,17 @@ def demo(
     rest of the payload with stability (Figure 4(b), Table I), the pose-sequence experiment in the
     simulator, and both control modes on the paper's experiments.
     """
-    from aerotow.report.demo import JsonOutput, run_demo
+    from rich.console import Console
+
+    from aerotow.report.demo import run_demo
     from aerotow.statics.workspace import check_grid
 
     check_grid(grid, "kernel", "--grid")
     aio.check_output(out, "--out", "dir", create=True)
-    # with --json: no tables (the shared console otherwise); run_demo then prints the JSON
-    run_demo(out, grid, JsonOutput() if as_json else console)
+    # with --json: no tables (the shared console otherwise), then summary.json's object
+    result = run_demo(out, grid, Console(quiet=True) if as_json else console)
+    if as_json:
+        emit_json(result.to_dict())
 
 
 def register(app: typer.Typer) -> None:

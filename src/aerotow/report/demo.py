@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -53,12 +54,34 @@ def kernels_compiled() -> bool:
     return all(any((root / pkg / "__pycache__").glob(f"{mod}.*.nbi")) for pkg, mod in KERNELS)
 
 
-class JsonOutput(Console):
-    """The console of ``demo --json``: prints no tables; ``run_demo`` then writes the summary as
-    one JSON object on stdout."""
+@dataclass(frozen=True)
+class DemoResult:
+    """What the reproduction found (summary.json) and the files it wrote.
 
-    def __init__(self) -> None:
-        super().__init__(quiet=True)
+    Attributes:
+        configs: the Fig. 9(b)-(d) configurations: normalized coordinates, robots, tensions,
+            separation, residual, validity.
+        direct: the direct problem per configuration (rests, stable ones, whether the design is
+            the only stable rest, its natural frequencies).
+        experiments: per experiment and control mode, the recovery and hold metrics.
+        workspace: the Fig. 9(a) and Fig. 3 maps' valid fractions and volumes.
+        files: every file written, summary.json and report.html included.
+    """
+
+    configs: dict
+    direct: dict
+    experiments: dict
+    workspace: dict
+    files: list[Path] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The object of summary.json (what ``aerotow demo --json`` prints)."""
+        return {
+            "configs": self.configs,
+            "direct": self.direct,
+            "experiments": self.experiments,
+            "workspace": self.workspace,
+        }
 
 
 class Status:
@@ -73,9 +96,18 @@ class Status:
         sys.stderr.flush()
 
 
-def run_demo(out: Path, grid: int, console: Console, status: Status | None = None) -> dict:
-    """Solve, check and draw; writes fig9a.png, fig3.png, fig4b.png, table1.md, workspace_fig9a.npz
-    and summary.json in ``out``. status: called with a line per stage (default: on stderr)."""
+def run_demo(out: Path, grid: int, console: Console, status: Status | None = None) -> DemoResult:
+    """Solve, check and draw the paper's results.
+
+    Args:
+        out: folder for fig9a.png, fig3.png, fig4b.png, table1.md, workspace_fig9a.npz, the
+            pose-sequence run, summary.json and report.html (created).
+        grid: points per axis of the workspace maps.
+        console: where the tables and progress go (``Console(quiet=True)``: nowhere).
+        status: called with a line per stage (default: on stderr).
+
+    Returns:
+        The summary and the files written."""
     status = Status() if status is None else status
     if not kernels_compiled():
         status("first run: compiling the numerical kernels (about a minute; later runs reuse them)")
@@ -164,11 +196,11 @@ def run_demo(out: Path, grid: int, console: Console, status: Status | None = Non
     files += direct.pop("files")
     experiments, sim_files = _simulation_part(out, console, status)
     files += sim_files
-    summary = {
-        "configs": configs,
-        "direct": direct,
-        "experiments": experiments,
-        "workspace": {
+    result = DemoResult(
+        configs=configs,
+        direct=direct,
+        experiments=experiments,
+        workspace={
             "fig9a": {
                 "grid": grid,
                 "valid_fraction": fig9.valid_fraction,
@@ -180,7 +212,9 @@ def run_demo(out: Path, grid: int, console: Console, status: Status | None = Non
                 for label, m in fig3
             },
         },
-    }
+        files=files,
+    )
+    summary = result.to_dict()
     files.append(
         atomic_write(out / "summary.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
     )
@@ -195,9 +229,7 @@ def run_demo(out: Path, grid: int, console: Console, status: Status | None = Non
     for f in files:
         console.print(f"wrote {f}")
     status(f"done; wrote {len(files)} files in {out}")
-    if isinstance(console, JsonOutput):
-        sys.stdout.write(json.dumps(summary) + "\n")
-    return summary
+    return result
 
 
 def _direct_part(team, pose, out: Path, console: Console, configs: dict) -> dict:
