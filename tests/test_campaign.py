@@ -298,3 +298,21 @@ def test_a_second_campaign_into_the_same_folder_is_refused(tmp_path, capsys):
 
     df = campaign_run(str(spec), out, workers=1)
     assert list(df["status"]) == ["ok"] and not (out / ".aerotow.lock").exists()
+
+
+def test_table_statistics_and_number_columns():
+    """campaign.table.statistics: median, min, max over the ok rows with NaN left out (a failed
+    row's numbers never count); number_columns: what follows the leading and varied columns."""
+    from aerotow.campaign.table import make_table, number_columns, statistics
+
+    rows = [
+        {"run_id": "a", "status": "ok", "error": "", "seed": 0, "x": 1, "m": 3.0},
+        {"run_id": "b", "status": "ok", "error": "", "seed": 1, "x": 2, "m": float("nan")},
+        {"run_id": "c", "status": "ok", "error": "", "seed": 2, "x": 3, "m": 1.0},
+        {"run_id": "d", "status": "failed", "error": "boom", "seed": 3, "x": 4, "m": 100.0},
+    ]
+    df = make_table(rows, ["x"])
+    assert number_columns(df, ["x"]) == ["m"]
+    assert statistics(df, ["m"]) == {"m": {"median": 2.0, "min": 1.0, "max": 3.0}}
+    empty = make_table([{**rows[0], "m": float("nan")}], ["x"])
+    assert statistics(empty, ["m"]) == {}

@@ -22,6 +22,8 @@ from aerotow.io import atomic_write
 
 #: Columns that differ between two runs of the same scenario (not results).
 TIMING_COLUMNS = ("wall_time_s", "real_time_factor")
+#: The leading columns of every results table, before the varied paths and the numbers.
+LEAD_COLUMNS = ("run_id", "status", "error", "seed")
 
 
 def _number(v: Any) -> bool:
@@ -76,7 +78,7 @@ def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
 def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
     """Rows in order; missing numbers are NaN; the leading columns first."""
     df = pd.DataFrame(rows)
-    lead = ["run_id", "status", "error", "seed", *varied]
+    lead = [*LEAD_COLUMNS, *varied]
     for col in lead:
         if col not in df:
             df[col] = pd.Series(dtype=object)
@@ -108,6 +110,33 @@ def median_range(df: pd.DataFrame, by: list[str], metric: str) -> pd.DataFrame:
     ok = df[df["status"] == "ok"]
     g = ok.groupby(by, sort=True, dropna=False)[metric]
     return pd.DataFrame({"median": g.median(), "min": g.min(), "max": g.max(), "n": g.count()})
+
+
+def number_columns(df: pd.DataFrame, varied: list[str]) -> list[str]:
+    """The result columns of a table made by ``make_table`` with ``varied``: everything after the
+    leading columns and the varied paths (the summaries' and modal fits' numbers)."""
+    lead = {*LEAD_COLUMNS, *varied}
+    return [c for c in df.columns if c not in lead]
+
+
+def statistics(df: pd.DataFrame, columns: list[str]) -> dict[str, dict[str, float]]:
+    """Median, min and max of each of ``columns`` over the ok rows, NaN left out; a column with
+    no finite value is left out.
+
+    Args:
+        df: a results table.
+        columns: the columns to summarise.
+
+    Returns:
+        column -> {"median", "min", "max"}."""
+    ok = df[df["status"] == "ok"]
+    out = {}
+    for c in columns:
+        v = ok[c].to_numpy(float)
+        v = v[np.isfinite(v)]
+        if v.size:
+            out[c] = {"median": float(np.median(v)), "min": float(v.min()), "max": float(v.max())}
+    return out
 
 
 def as_float(values) -> np.ndarray | None:

@@ -12,25 +12,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from aerotow._lazy import LazyModule
+from aerotow.cli.options import emit_json
 from aerotow.errors import AerotowError
-
-np = LazyModule("numpy")  # not loaded for --help
-
-
-def _emit(obj: dict) -> None:
-    sys.stdout.write(json.dumps(obj, default=str) + "\n")
-
-
-def _stats(df, columns: list[str]) -> dict[str, dict[str, float]]:
-    ok = df[df["status"] == "ok"]
-    out = {}
-    for c in columns:
-        v = ok[c].to_numpy(float)
-        v = v[np.isfinite(v)]
-        if v.size:
-            out[c] = {"median": float(np.median(v)), "min": float(v.min()), "max": float(v.max())}
-    return out
 
 
 def campaign(
@@ -76,26 +59,27 @@ def campaign(
     """
     from aerotow.campaign import load_campaign
     from aerotow.campaign import run as run_campaign
-    from aerotow.campaign.table import metric_column
+    from aerotow.campaign.table import metric_column, statistics
+    from aerotow.sim.interrupts import Terminated
 
     sp = load_campaign(spec)
     if scheduler is not None and workers is not None:
         raise AerotowError("--workers: sets a local cluster's size; not with --scheduler")
     try:
         df = run_campaign(sp, out, scheduler=scheduler, workers=workers, progress=not as_json)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         info = json.loads((out / "campaign.json").read_text())
         sys.stderr.write(
             f"interrupted: {info['ok'] + info['failed']} of {info['runs']} runs done, in {out}; "
             "run the same command again to finish\n"
         )
-        raise typer.Exit(130) from None
+        raise typer.Exit(143 if isinstance(err, Terminated) else 130) from None
     info = json.loads((out / "campaign.json").read_text())
     if info.get("missing_metrics"):
         names = ", ".join(info["missing_metrics"])
         sys.stderr.write(f"warning: metrics = {names}: not columns of the results table\n")
     if as_json:
-        _emit(info)
+        emit_json(info)
     else:
         console = Console()
         cols = [metric_column(m) for m in sp.metrics if metric_column(m) in df]
@@ -104,7 +88,7 @@ def campaign(
         )
         for c in ("metric", "median", "min", "max"):
             table.add_column(c)
-        for c, st in _stats(df, cols).items():
+        for c, st in statistics(df, cols).items():
             table.add_row(c, *(f"{st[k]:.4g}" for k in ("median", "min", "max")))
         console.print(table)
         for cv in (info.get("crossover") or {}).get("curves", []):
@@ -141,67 +125,39 @@ def simulate_seeds(
     as_json: bool,
     console: Console,
 ) -> None:
-    """``simulate SCENARIO --seeds N``: a campaign over seeds first..first+N-1 into ``out`` (runs/,
-    results.parquet, campaign.json) and ``out/seeds.json``: the median, min and max of every
-    number, each seed's summary and its folder."""
-    from aerotow.campaign import CampaignSpec, expand
-    from aerotow.campaign import run as run_campaign
-    from aerotow.campaign.table import TIMING_COLUMNS
-    from aerotow.io import atomic_write
+    """``simulate SCENARIO --seeds N``: ``campaign.seeds.run_seeds`` (runs/, results.parquet,
+    campaign.json, seeds.json) and its statistics printed."""
+    from aerotow.campaign.seeds import run_seeds
 
-    if count < 1:
-        raise AerotowError(f"--seeds = {count}: must be at least 1")
-    seeds = list(range(first, first + count))
-    spec = CampaignSpec(
-        name="seeds",
-        scenario=scenario,
-        seeds=seeds,
-        set={} if duration is None else {"duration": duration},
+    res = run_seeds(
+        scenario,
+        out,
+        first=first,
+        count=count,
+        duration=duration,
+        workers=workers,
+        progress=not as_json,
     )
-    interrupted = False
-    try:
-        df = run_campaign(spec, out, workers=workers, progress=not as_json)
-    except KeyboardInterrupt:
-        import pandas as pd
-
-        interrupted = True
-        df = pd.read_parquet(out / "results.parquet")
-    folders = {r.seed: r.run_id for r in expand(spec)}
-    ok = df[df["status"] == "ok"]
-    numbers = [c for c in df.columns[4:] if c not in TIMING_COLUMNS or c == "wall_time_s"]
-    stats = _stats(df, numbers)
-    runs = {}
-    for rid, seed in zip(ok["run_id"], ok["seed"], strict=True):
-        runs[str(int(seed))] = json.loads((out / "runs" / rid / "summary.json").read_text())
-    name = runs[next(iter(runs))]["scenario"] if runs else scenario
-    report = {
-        "scenario": name,
-        "seeds": [int(s) for s in ok["seed"]],
-        "statistics": stats,
-        "folders": {str(k): f"runs/{v}" for k, v in folders.items()},
-        "runs": runs,
-    }
-    atomic_write(out / "seeds.json", lambda f: f.write(json.dumps(report, indent=2)), "w")
-    if interrupted:
+    if res.interrupted_by is not None:
         sys.stderr.write(
-            f"interrupted: {len(ok)} of {count} runs finished, in {out}; run the same command "
-            "again to finish\n"
+            f"interrupted: {len(res.seeds)} of {count} runs finished, in {out}; run the same "
+            "command again to finish\n"
         )
-        raise typer.Exit(130)
-    failed = df[df["status"] == "failed"]
-    for line in failed.itertuples():
-        sys.stderr.write(f"failed: seed {line.seed}: {line.error}\n")
+        raise typer.Exit(143 if res.interrupted_by == "SIGTERM" else 130)
+    for seed, error in res.failed:
+        sys.stderr.write(f"failed: seed {seed}: {error}\n")
     if as_json:
-        _emit({k: v for k, v in report.items() if k != "runs"})
+        emit_json(res.to_dict(runs=False))
     else:
-        table = Table(title=f"{name}: {len(ok)} seeds ({seeds[0]}-{seeds[-1]})")
+        first_seed, last_seed = res.requested[0], res.requested[-1]
+        table = Table(title=f"{res.scenario}: {len(res.seeds)} seeds ({first_seed}-{last_seed})")
         for col in ("", "median", "min", "max"):
             table.add_column(col)
-        for key, st in stats.items():
+        for key, st in res.statistics.items():
             table.add_row(key, *(f"{st[c]:.4g}" for c in ("median", "min", "max")))
         console.print(table)
         console.print(
-            f"wrote {out / 'seeds.json'}, {out / 'results.parquet'} and {len(ok)} run folders"
+            f"wrote {out / 'seeds.json'}, {out / 'results.parquet'} and {len(res.seeds)} run folders"
         )
-    if len(failed):
+    if res.failed:
         raise typer.Exit(1)
