@@ -47,7 +47,6 @@ def _main(argv: list[str] | None) -> int:
     from typer._click.exceptions import NoArgsIsHelpError
 
     from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
-    from aerotow.io import os_error_message
     from aerotow.sim.interrupts import Terminated
 
     printable_streams()
@@ -70,6 +69,8 @@ def _main(argv: list[str] | None) -> int:
         return 0
     except OSError as err:
         # a file system refusal not caught where it happened (disk full, a path that vanished)
+        from aerotow.io import os_error_message
+
         sys.stderr.write(f"error: {' '.join(os_error_message(err).split())}\n")
         return 2
     except MemoryError:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+
+from aerotow.cli.options import emit_json
 
 console = Console(stderr=True)
 missions_app = typer.Typer(help="Built-in planning missions.", no_args_is_help=True)
@@ -97,7 +98,7 @@ def plan(
             prog.update(task, description="exporting for crazyswarm")
             export_crazyswarm(p, export[1])
     if as_json:
-        sys.stdout.write(json.dumps(summary) + "\n")
+        emit_json(summary)
     else:
         s = summary
         console.print(
@@ -120,7 +121,7 @@ def missions_list(
 
     items = {name: " ".join(load_mission(name).description.split()) for name in builtin_names()}
     if as_json:
-        sys.stdout.write(json.dumps({"missions": items}) + "\n")
+        emit_json({"missions": items})
         return
     for name, text in items.items():
         Console().print(f"{name:16s} {text}")
@@ -136,7 +137,7 @@ def missions_show(
 
     text = builtin_text(name)
     if as_json:
-        sys.stdout.write(json.dumps(load_mission(name).model_dump()) + "\n")
+        emit_json(load_mission(name).model_dump())
         return
     sys.stdout.write(text)
 
@@ -195,7 +196,7 @@ def connectivity(
         ],
     }
     if as_json:
-        sys.stdout.write(json.dumps(out) + "\n")
+        emit_json(out)
         return
     Console().print(
         f"Q_M on a {grid}^3 grid at {angles * angles} orientations: disconnected at "

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+
+from aerotow.cli.options import JsonOpt, emit_json
 
 console = Console(soft_wrap=True)
 
@@ -24,11 +24,6 @@ DirArg = Annotated[
 OutOpt = Annotated[
     Path | None, typer.Option("--out", help="Write the page here instead of into DIR.")
 ]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
-
-
-def _emit(obj: dict) -> None:
-    sys.stdout.write(json.dumps(obj) + "\n")
 
 
 def replay(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None:
@@ -60,7 +55,7 @@ def replay(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None
         "events": len(data["events"]),
     }
     if as_json:
-        _emit(info)
+        emit_json(info)
         return
     console.print(
         f"wrote {target} ({info['bytes'] / 1e6:.2f} MB, {info['frames']} frames every "
@@ -81,7 +76,7 @@ def report(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None
     target = write_report(folder, out)
     info = {"path": str(target), "bytes": target.stat().st_size}
     if as_json:
-        _emit(info)
+        emit_json(info)
         return
     console.print(f"wrote {target} ({info['bytes'] / 1e6:.2f} MB)")
 

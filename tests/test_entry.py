@@ -1,0 +1,99 @@
+"""The command line's entry point: SIGTERM acts as Ctrl-C does in every command, exiting 143
+(SIGINT 130) with one stderr line naming what was interrupted, never a traceback."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from aerotow.cli.main import _command_name
+from aerotow.sim import load_run
+
+CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+def _start(*args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "aerotow.cli.main", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        # a test runner may ignore SIGINT in its children: the command must see it as a user would
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _wait(proc: subprocess.Popen, cond, timeout: float = 90.0) -> None:
+    deadline = time.time() + timeout
+    while not cond():
+        assert proc.poll() is None and time.time() < deadline, proc.communicate()
+        time.sleep(0.02)
+
+
+def _stream_bytes(out: Path) -> int:
+    try:
+        return (out / "log.partial.arrows").stat().st_size
+    except FileNotFoundError:
+        return 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_to_a_running_simulation(tmp_path, sig):
+    """The user's run with its figure process (no --no-plot): a signal while it steps ends it
+    with 143 / 130 and one line naming the log kept; the log and summary are complete."""
+    out = tmp_path / "run"
+    proc = _start("simulate", "hover", "--duration", "60", "--out", str(out))
+    # the first block of the log (500 rows, 0.3 MB) is written: the run is stepping
+    _wait(proc, lambda: _stream_bytes(out) > 300_000)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    err = err.decode()
+    assert proc.returncode == CODES[sig], err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted: ") and "Traceback" not in err
+    assert str(out / "log.parquet") in lines[0]
+    log, summary = load_run(out)
+    assert summary.interrupted and 0 < summary.sim_time_s < 60 and summary.log_rows == len(log)
+    assert not (out / "run.png").exists()  # no figure of an interrupted run
+
+
+def test_sigterm_in_a_command_that_does_not_catch_it(tmp_path):
+    """A command with no interrupt handling of its own (a long connectivity study): SIGTERM,
+    once it computes, exits 143 with the one line of the entry point, naming the command."""
+    proc = _start("connectivity", "--grid", "201", "--angles", "41", "--json")
+    # the study imports numpy, numba and the statics before it computes: give it time to start
+    time.sleep(6.0)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    err = err.decode()
+    assert proc.returncode == 143, err
+    assert err.splitlines() == ["interrupted: aerotow connectivity"], err
+    assert out == b""
+
+
+def test_the_interrupt_line_names_the_command():
+    from typer.main import get_command
+
+    from aerotow.cli.app import app
+
+    cmd = get_command(app)
+    assert _command_name(cmd, ["scenarios", "list", "--json"]) == "aerotow scenarios list"
+    assert _command_name(cmd, ["simulate", "hover", "--out", "x"]) == "aerotow simulate"
+    assert _command_name(cmd, ["--help"]) == "aerotow"
+
+
+def test_help_does_not_load_numpy(tmp_path: Path):
+    """``aerotow --help`` builds every command group without numpy, YAML or pydantic (the
+    start-up bar: heavy imports stay inside the commands)."""
+    code = (
+        "import sys; from aerotow.cli.main import main; main(['--help']);"
+        "bad = [m for m in ('numpy', 'yaml', 'pydantic', 'mujoco') if m in sys.modules];"
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
