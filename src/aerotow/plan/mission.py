@@ -25,30 +25,9 @@ from aerotow.io import (
     parse_yaml,
     validate_mapping,
 )
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
-
-
-class Room(Strict):
-    min: Vec3 = [-3.35, -2.2, 0.0]
-    max: Vec3 = [3.35, 2.2, 2.75]
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(h > lo for lo, h in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"room: max {self.max} must exceed min {self.min} on x, y and z")
-        return self
-
-
-class Obstacle(Strict):
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(s > 0 for s in self.size):
-            raise ValueError(f"obstacle size {self.size}: every side must be positive")
-        return self
 
 
 class Waypoint(Strict):
@@ -103,8 +82,8 @@ class Mission(Strict):
     name: str = "mission"
     description: str = ""
     team: str | None = None
-    room: Room = Room()
-    obstacles: list[Obstacle] = []
+    room: RoomSpec = RoomSpec()
+    obstacles: list[ObstacleSpec] = []
     start: Waypoint
     goal: Goal
     limits: Limits = Limits()

@@ -26,6 +26,7 @@ from aerotow.io import (
 )
 from aerotow.limits import MAX_NORMALIZED, MAX_SEED, MAX_TIME
 from aerotow.model.io import TeamSpec
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 from aerotow.model.team import Team
 from aerotow.vehicle.params import QuadrotorParams
 
@@ -170,32 +171,6 @@ class Avoidance(Strict):
     gain: float = Field(0.3, ge=0, le=1e3)
 
 
-class Box(Strict):
-    """An axis-aligned box obstacle: center and size, m."""
-
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(v > 0 for v in self.size):
-            raise ValueError(f"size {self.size}: every side must be positive")
-        return self
-
-
-class Room(Strict):
-    """Walls and ceiling (the floor is the ground) as boxes outside min..max, m."""
-
-    min: Vec3
-    max: Vec3
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(a < b for a, b in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"min {self.min}, max {self.max}: min must be below max on every axis")
-        return self
-
-
 class Physics(Strict):
     """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
     next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
@@ -245,8 +220,8 @@ class Scenario(Strict):
     # a planned trajectory (``aerotow plan`` output, plan.parquet or its directory, relative to
     # the scenario file), flown after the first hold and the ``plan`` steps; obstacles and a room
     trajectory: str | None = Field(None, min_length=1, max_length=4096)
-    obstacles: list[Box] = Field([], max_length=MAX_ITEMS)
-    room: Room | None = None
+    obstacles: list[ObstacleSpec] = Field([], max_length=MAX_ITEMS)
+    room: RoomSpec | None = None
 
     @field_validator("vehicle")
     @classmethod

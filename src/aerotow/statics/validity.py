@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import fail, require_finite
+from aerotow.model.scene import PAPER_ROOM_MAX, PAPER_ROOM_MIN
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,8 @@ class Box:
 
     @classmethod
     def paper_room(cls) -> Box:
-        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume, centred in x and y, floor at z = 0."""
-        return cls(np.array([-3.35, -2.2, 0.0]), np.array([3.35, 2.2, 2.75]))
+        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume (``model.scene.PAPER_ROOM_MIN/MAX``)."""
+        return cls(np.array(PAPER_ROOM_MIN), np.array(PAPER_ROOM_MAX))
 
 
 def pairwise_distances(points: np.ndarray) -> np.ndarray:
