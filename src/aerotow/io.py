@@ -237,6 +237,54 @@ def builtin_yaml_text(folder: str, kind: str, name: str) -> str:
     return resources.files("aerotow.data").joinpath(folder, f"{name}.yaml").read_text()
 
 
+class NamedYaml(typing.NamedTuple):
+    """A YAML document read by ``load_named_yaml``: its parsed data, the source its errors name,
+    and the folder of its file (None for a built-in)."""
+
+    data: object
+    source: str
+    folder: Path | None
+
+    def beside(self, value: str | None) -> str | None:
+        """A path named in this document, relative to the file that names it: made absolute
+        against the file's folder. None, absolute paths and paths in a built-in are unchanged."""
+        if value is None or self.folder is None or Path(value).is_absolute():
+            return value
+        return str((self.folder / value).resolve())
+
+
+def load_named_yaml(name_or_path: str | Path, folder: str | None, kind: str) -> NamedYaml:
+    """A built-in ``aerotow/data/<folder>/<name>.yaml`` by name, or a YAML file, parsed.
+
+    The one loader of named-or-file YAML (scenarios, missions, campaigns, teams): a file is read
+    through ``read_text`` (size, UTF-8) and parsed through ``parse_yaml`` (depth, aliases); a file
+    of the same name as a built-in wins. Paths the document names are resolved with
+    ``NamedYaml.beside`` (relative to the file).
+
+    Args:
+        name_or_path: a built-in name or a path.
+        folder: the built-ins' folder under aerotow/data (None: files only, e.g. teams).
+        kind: what the document is, for error lines ("scenario", "mission", ...).
+
+    Returns:
+        The parsed document, its source name and the file's folder.
+
+    Raises:
+        AerotowError: neither a built-in nor a readable file, or the YAML is refused.
+    """
+    path = Path(name_or_path)
+    names = builtin_yaml_names(folder) if folder is not None else []
+    if str(name_or_path) in names and not path.is_file():
+        source = str(name_or_path)
+        return NamedYaml(parse_yaml(builtin_yaml_text(folder, kind, source), source), source, None)
+    if names and not os.path.exists(path):
+        raise AerotowError(
+            f"{shown_path(path)}: not a built-in {kind} ({', '.join(names)}) and no such file"
+        )
+    text = read_text(path, f"{kind} file")
+    return NamedYaml(parse_yaml(text, str(path)), str(path), path.parent)
+
+
 def shown_path(path: str | Path) -> str:
     """A path as text that prints anywhere (bytes that are not UTF-8 shown as escapes)."""
     return os.fsencode(str(path)).decode("utf-8", "backslashreplace")

@@ -12,14 +12,19 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import fields as dc_fields
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, builtin_yaml_names, parse_yaml, validate_mapping
+from aerotow.io import (
+    NamedYaml,
+    Strict,
+    builtin_yaml_names,
+    load_named_yaml,
+    validate_mapping,
+)
 from aerotow.sim.scenario import Scenario, load_scenario
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
@@ -214,31 +219,20 @@ def spec_from_dict(data: object, source: str = "campaign") -> CampaignSpec:
 def load_campaign(name_or_path: str | Path) -> CampaignSpec:
     """A built-in campaign by name (``aerotow/data/campaigns``) or a YAML file. A scenario file
     named in a campaign file is found beside it."""
-    path = Path(name_or_path)
-    if str(name_or_path) in builtin_names() and not path.is_file():
-        text = resources.files("aerotow.data").joinpath("campaigns", f"{name_or_path}.yaml")
-        text, source, here = text.read_text(), str(name_or_path), None
-    else:
-        try:
-            text, source, here = path.read_text(), str(path), path.parent
-        except OSError as err:
-            raise AerotowError(
-                f"{name_or_path}: not a built-in campaign ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
-    data = parse_yaml(text, source)
-    if here is not None and isinstance(data, dict):
-        data = {**data, **_beside(data, here)}
-    return spec_from_dict(data, source)
+    doc = load_named_yaml(name_or_path, "campaigns", "campaign")
+    data = doc.data
+    if isinstance(data, dict):
+        data = {**data, **_beside(data, doc)}
+    return spec_from_dict(data, doc.source)
 
 
-def _beside(data: dict, here: Path) -> dict:
-    """Scenario files named relative to the campaign file, made absolute."""
+def _beside(data: dict, doc: NamedYaml) -> dict:
+    """Scenario files named in the campaign file, relative to it (built-in names unchanged)."""
     out: dict = {}
 
     def fix(v):
-        if isinstance(v, str) and v.endswith((".yaml", ".yml")) and not Path(v).is_absolute():
-            return str((here / v).resolve())
+        if isinstance(v, str) and v.endswith((".yaml", ".yml")):
+            return doc.beside(v)
         return v
 
     if "scenario" in data:

@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import Field
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, parse_yaml, read_text, validate_mapping
+from aerotow.io import Strict, Vec3, load_named_yaml, validate_mapping
 from aerotow.model.drag import Drag, payload_drag
 from aerotow.model.payload import Payload
 from aerotow.model.team import (
@@ -164,7 +164,5 @@ def team_from_dict(data: object, source: str = "team") -> Team:
 
 def load_team(path: str | Path) -> Team:
     """Read a team YAML file; every problem is reported as one ``AerotowError`` line."""
-    path = Path(path)
-    text = read_text(path, "team file")
-    data = parse_yaml(text, str(path))
-    return team_from_dict(data, str(path))
+    doc = load_named_yaml(path, None, "team")
+    return team_from_dict(doc.data, doc.source)

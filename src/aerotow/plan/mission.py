@@ -9,20 +9,18 @@ left out, the planner picks a valid configuration at that pose (see ``aerotow.pl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from aerotow.errors import AerotowError
 from aerotow.io import (
     Strict,
     Vec3,
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
+    load_named_yaml,
     validate_mapping,
 )
 from aerotow.model.scene import ObstacleSpec, RoomSpec
@@ -128,19 +126,7 @@ def builtin_text(name: str) -> str:
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a YAML file (a team file it names is found beside it)."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        try:
-            text, source = path.read_text(), str(path)
-        except OSError as err:
-            raise AerotowError(
-                f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
-    ms = mission_from_dict(parse_yaml(text, source), source)
-    if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
-        ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
-    return ms
+    """A built-in mission by name, or a YAML file (a team file it names is found relative to it)."""
+    doc = load_named_yaml(name_or_path, "missions", "mission")
+    ms = mission_from_dict(doc.data, doc.source)
+    return ms if ms.team is None else ms.model_copy(update={"team": doc.beside(ms.team)})

@@ -6,7 +6,6 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 
 from __future__ import annotations
 
-import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -20,8 +19,7 @@ from aerotow.io import (
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
-    read_text,
+    load_named_yaml,
     validate_mapping,
 )
 from aerotow.limits import MAX_NORMALIZED, MAX_SEED, MAX_TIME
@@ -343,25 +341,16 @@ def builtin_text(name: str) -> str:
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    """A built-in scenario by name, or a YAML file."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        if not os.path.exists(path):
-            names = ", ".join(builtin_names())
-            raise AerotowError(
-                f"{name_or_path}: not a built-in scenario ({names}) and no such file"
-            )
-        text, source = read_text(path, "scenario file"), str(path)
-    data = parse_yaml(text, source)
-    sc = scenario_from_dict(data, source)
-    if isinstance(sc.team, str) and path.is_file() and not Path(sc.team).is_absolute():
-        # a team file named in a scenario file is found beside it
-        sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
-    if sc.trajectory is not None and path.is_file() and not Path(sc.trajectory).is_absolute():
-        sc = sc.model_copy(update={"trajectory": str((path.parent / sc.trajectory).resolve())})
-    return sc
+    """A built-in scenario by name, or a YAML file (a team file or trajectory it names is found
+    relative to it)."""
+    doc = load_named_yaml(name_or_path, "scenarios", "scenario")
+    sc = scenario_from_dict(doc.data, doc.source)
+    update = {}
+    if isinstance(sc.team, str):
+        update["team"] = doc.beside(sc.team)
+    if sc.trajectory is not None:
+        update["trajectory"] = doc.beside(sc.trajectory)
+    return sc.model_copy(update=update) if update else sc
 
 
 def as_scenario(scenario: Scenario | str | Path) -> Scenario:
