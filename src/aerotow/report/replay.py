@@ -23,6 +23,8 @@ from scipy.spatial.transform import Rotation
 from aerotow.errors import AerotowError, fail
 from aerotow.io import atomic_write
 from aerotow.model import Team, load_team, paper_team
+from aerotow.model.payload import hull_indices
+from aerotow.sim import columns as logcols
 
 #: Bytes of base64 data the replay may hold; longer logs are decimated to stay under it, so a
 #: replay stays below 2 MB with the 0.58 MB viewer (a 70 s, 100 Hz, 3-robot log needs 0.8 MB).
@@ -43,12 +45,8 @@ class Geometry:
     @classmethod
     def of(cls, team: Team) -> Geometry:
         att = team.payload.attachments - team.payload.com
-        # order the points around their centroid in the plate's plane (the outline of the plate)
-        centered = team.payload.attachments - team.payload.attachments.mean(axis=0)
-        basis = np.linalg.svd(centered)[2][:2]
-        uv = centered @ basis.T
-        order = np.argsort(np.arctan2(uv[:, 1], uv[:, 0]))
-        return cls(att, att[order], team.radii)
+        # the plate the physics simulates: the convex hull of the attachments, in its order
+        return cls(att, att[hull_indices(team.payload.attachments)], team.radii)
 
 
 def viewer_script() -> str:
@@ -119,7 +117,7 @@ def replay_data(
         raise AerotowError(f"replay: column {bad} holds NaN or infinite values")
     codes, lo, scale = _quantise(values)
     n = geometry.attachments.shape[0]
-    tensions = np.stack([cols[f"tension{i}"] for i in range(n)])
+    tensions = np.stack([cols[logcols.tension(i)] for i in range(n)])
     if tension_scale is None:
         tension_scale = float(np.percentile(tensions, 99.5)) if tensions.size else 1.0
     return {
@@ -158,10 +156,11 @@ def decode(data: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
 
 def _errors(frame: pd.DataFrame) -> dict[str, np.ndarray]:
-    p = frame[["payload_x", "payload_y", "payload_z"]].to_numpy()
-    r = frame[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
-    q = frame[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy()
-    qr = frame[["payload_ref_qx", "payload_ref_qy", "payload_ref_qz", "payload_ref_qw"]].to_numpy()
+    p = frame[logcols.PAYLOAD_POSITION].to_numpy()
+    r = frame[logcols.PAYLOAD_REF_POSITION].to_numpy()
+    # scipy's order: x, y, z, w
+    q = frame[logcols.PAYLOAD_QUATERNION[1:] + logcols.PAYLOAD_QUATERNION[:1]].to_numpy()
+    qr = frame[logcols.PAYLOAD_REF_QUATERNION[1:] + logcols.PAYLOAD_REF_QUATERNION[:1]].to_numpy()
     ang = (Rotation.from_quat(q) * Rotation.from_quat(qr).inv()).magnitude()
     return {"position_error": np.linalg.norm(p - r, axis=1), "orientation_error": ang}
 
@@ -179,10 +178,6 @@ def _vec3(value: object, field: str) -> list[float]:
             "must be three finite numbers [x, y, z] (m)",
         )
     return v.tolist()
-
-
-def _robot_count(columns) -> int:
-    return sum(1 for c in columns if c.startswith("tension"))
 
 
 def _load_team(spec, base: Path, n: int, where: str) -> Team:
@@ -236,22 +231,21 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
 
     run_dir = Path(run_dir)
     frame = _read_parquet(run_dir / "log.parquet")
-    n = _robot_count(frame.columns)
-    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    n = logcols.robot_count(frame.columns)
+    need = ["t", *logcols.PAYLOAD_POSITION, *logcols.PAYLOAD_QUATERNION]
     for i in range(n):
-        need += [f"robot{i}_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
-        need += [f"tension{i}", f"taut{i}"]
+        need += logcols.robot_position(i) + logcols.robot_quaternion(i)
+        need += [logcols.tension(i), logcols.taut(i)]
     _require(frame, need, run_dir / "log.parquet")
     summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else {}
     sc = run_scenario(run_dir, summary)
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
-    has_ref = all(
-        f"payload_ref_{a}" in frame.columns for a in ("x", "y", "z", "qw", "qx", "qy", "qz")
-    )
+    ref = logcols.PAYLOAD_REF_POSITION + logcols.PAYLOAD_REF_QUATERNION
+    has_ref = all(c in frame.columns for c in ref)
     if has_ref:
-        for a in ("x", "y", "z", "qw", "qx", "qy", "qz"):
-            cols[f"payload_ref_{a}"] = frame[f"payload_ref_{a}"].to_numpy(dtype=float)
+        for c in ref:
+            cols[c] = frame[c].to_numpy(dtype=float)
         cols.update(_errors(frame))
     ph = [] if sc is None else [p.__dict__ for p in phases(sc)]
     ev = [{k: v for k, v in e.__dict__.items() if v is not None} for e in events(sc, summary)]
@@ -274,10 +268,10 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     plan_dir = Path(plan_dir)
     frame = _read_parquet(plan_dir / "plan.parquet")
     meta = read_json(plan_dir / "plan.json") if (plan_dir / "plan.json").is_file() else {}
-    n = _robot_count(frame.columns)
-    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    n = logcols.robot_count(frame.columns)
+    need = ["t", *logcols.PAYLOAD_POSITION, *logcols.PAYLOAD_QUATERNION]
     for i in range(n):
-        need += [f"robot{i}_{a}" for a in ("x", "y", "z")] + [f"tension{i}"]
+        need += logcols.robot_position(i) + [logcols.tension(i)]
     _require(frame, need, plan_dir / "plan.parquet")
     team = _load_team(meta.get("team"), plan_dir, n, str(plan_dir / "plan.json"))
     geo = Geometry.of(team)
@@ -291,7 +285,7 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         )
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
     for i in range(n):
-        cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
+        cols[logcols.taut(i)] = (cols[logcols.tension(i)] > 1e-9).astype(float)
     room = meta.get("room")
     if room is not None:
         room = {

@@ -18,6 +18,7 @@ from aerotow.model.pose import (
     rotation_angle,
     rotvec_from_quaternion,
 )
+from aerotow.sim import columns as logcols
 from aerotow.sim.log import column, read_parquet
 
 if TYPE_CHECKING:
@@ -124,12 +125,12 @@ def run_figure(
     def cols(*names: str) -> np.ndarray:
         return np.stack([column(table, c) for c in names], axis=-1)
 
-    n = sum(1 for c in table.column_names if c.startswith("tension"))
+    n = logcols.robot_count(table.column_names)
     time = column(table, "t")
-    pos = cols("payload_x", "payload_y", "payload_z")
-    ref = cols("payload_ref_x", "payload_ref_y", "payload_ref_z")
-    quat = cols("payload_qw", "payload_qx", "payload_qy", "payload_qz")
-    quat_ref = cols("payload_ref_qw", "payload_ref_qx", "payload_ref_qy", "payload_ref_qz")
+    pos = cols(*logcols.PAYLOAD_POSITION)
+    ref = cols(*logcols.PAYLOAD_REF_POSITION)
+    quat = cols(*logcols.PAYLOAD_QUATERNION)
+    quat_ref = cols(*logcols.PAYLOAD_REF_QUATERNION)
     ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
     fig = Figure(figsize=(11, 9), dpi=100)
     axes = fig.subplots(3, 2, sharex=True)
@@ -153,13 +154,13 @@ def run_figure(
     axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
     axes[1, 1].set_ylabel("payload orientation error (rad)")
     held = (sc is not None and sc.robots_fixed) or all(
-        np.ptp(column(table, f"robot{i}_{a}")) < 1e-9 for i in range(n) for a in "xyz"
+        np.ptp(column(table, c)) < 1e-9 for i in range(n) for c in logcols.robot_position(i)
     )
-    tension = cols(*(f"tension{i}" for i in range(n)))
+    tension = cols(*(logcols.tension(i) for i in range(n)))
     for i in range(n):
         if not held:
-            q = cols(f"robot{i}_x", f"robot{i}_y", f"robot{i}_z")
-            qr = cols(f"robot{i}_ref_x", f"robot{i}_ref_y", f"robot{i}_ref_z")
+            q = cols(*logcols.robot_position(i))
+            qr = cols(*logcols.robot_reference(i))
             axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
         axes[2, 1].plot(time, tension[:, i], lw=1.0, label=f"cable {i}")
     if held:

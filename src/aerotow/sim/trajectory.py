@@ -170,15 +170,16 @@ def flight_report(setup: object, log_path: Path) -> dict:
     robots' spheres, cables and plate from the obstacles and walls over the whole flight."""
     import pyarrow.parquet as pq
 
+    from aerotow.sim import columns as logcols
     from aerotow.sim.obstacles import flight_clearance
 
     n = setup.team.n
     log = pq.read_table(log_path).to_pandas()
     out: dict = {}
     t = log["t"].to_numpy()
-    pos = log[["payload_x", "payload_y", "payload_z"]].to_numpy()
-    quat = log[["payload_qw", "payload_qx", "payload_qy", "payload_qz"]].to_numpy()
-    rob = np.stack([log[[f"robot{i}_{k}" for k in "xyz"]].to_numpy() for i in range(n)], 1)
+    pos = log[logcols.PAYLOAD_POSITION].to_numpy()
+    quat = log[logcols.PAYLOAD_QUATERNION].to_numpy()
+    rob = np.stack([log[logcols.robot_position(i)].to_numpy() for i in range(n)], 1)
     tracks = [s for s in setup.schedule.segments if s.track is not None]
     sel = np.zeros(len(t), dtype=bool)
     if tracks:
