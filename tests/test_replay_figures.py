@@ -98,17 +98,17 @@ def test_held_robots_show_the_swing_spectrum(tmp_path):
 def test_scenario_of_a_run_folder(tmp_path):
     """scenario.yaml first; else the built-in scenario the summary names, in the control mode that
     aerotow.sim.experiments.with_mode put in the name (as the demo's runs are named)."""
-    from aerotow.report.timeline import run_scenario
+    from aerotow.report.timeline import scenario_of_run
 
-    assert run_scenario(tmp_path, {"scenario": "hover"}).name == "hover"
-    aware = run_scenario(tmp_path, {"scenario": "pose-sequence (payload aware)"})
+    assert scenario_of_run(tmp_path, {"scenario": "hover"}).name == "hover"
+    aware = scenario_of_run(tmp_path, {"scenario": "pose-sequence (payload aware)"})
     assert aware.control.payload_aware.enabled and aware.plan == load_scenario("pose-sequence").plan
-    only = run_scenario(tmp_path, {"scenario": "lift-failure (configuration only)"})
+    only = scenario_of_run(tmp_path, {"scenario": "lift-failure (configuration only)"})
     assert not only.control.payload_aware.enabled and len(only.faults) == 1
-    assert run_scenario(tmp_path, {"scenario": "no-such (payload aware)"}) is None
+    assert scenario_of_run(tmp_path, {"scenario": "no-such (payload aware)"}) is None
     sc = load_scenario("hover").model_copy(update={"seed": 7})
     (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump()))
-    assert run_scenario(tmp_path, {"scenario": "pose-sequence"}).seed == 7
+    assert scenario_of_run(tmp_path, {"scenario": "pose-sequence"}).seed == 7
 
 
 def test_workspace_figure_states_pose_labels_dots_and_clears_corners(team):

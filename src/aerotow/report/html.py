@@ -127,7 +127,7 @@ _json = read_json
 
 def run_section(folder: Path, level: int = 2) -> str:
     """Scenario, summary, figures and the replay of a run folder."""
-    from aerotow.report.timeline import run_scenario
+    from aerotow.report.timeline import scenario_of_run
 
     h = f"h{level}"
     summary = _json(folder / "summary.json") if (folder / "summary.json").is_file() else {}
@@ -137,7 +137,7 @@ def run_section(folder: Path, level: int = 2) -> str:
         scenario_text = (folder / "scenario.yaml").read_text()
         source = "scenario.yaml (the resolved scenario of the run)"
     else:
-        sc = run_scenario(folder, summary)
+        sc = scenario_of_run(folder, summary)
         if sc is not None:
             scenario_text = yaml.safe_dump(
                 sc.model_dump(), sort_keys=False, default_flow_style=None
@@ -147,7 +147,7 @@ def run_section(folder: Path, level: int = 2) -> str:
             scenario_text = _fmt(summary.get("scenario", "unknown"))
             source = "summary.json"
     if sc is None:
-        sc = run_scenario(folder, summary)
+        sc = scenario_of_run(folder, summary)
     if sc is not None:
         mode = "payload-aware" if sc.control.payload_aware.enabled else "configuration-only (paper)"
         parts.append(

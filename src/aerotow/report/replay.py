@@ -227,7 +227,7 @@ def _read_parquet(path: Path) -> pd.DataFrame:
 
 def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present)."""
-    from aerotow.report.timeline import events, phases, run_scenario
+    from aerotow.report.timeline import events, phases, scenario_of_run
 
     run_dir = Path(run_dir)
     frame = _read_parquet(run_dir / "log.parquet")
@@ -238,7 +238,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         need += [logcols.tension(i), logcols.taut(i)]
     _require(frame, need, run_dir / "log.parquet")
     summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else {}
-    sc = run_scenario(run_dir, summary)
+    sc = scenario_of_run(run_dir, summary)
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
     ref = logcols.PAYLOAD_REF_POSITION + logcols.PAYLOAD_REF_QUATERNION

@@ -112,14 +112,14 @@ def run_figure(
     the spectrum of the swing against the predicted natural frequencies instead. phases: the run's
     (:func:`aerotow.report.timeline.phases`), by default from the scenario.
     """
-    from aerotow.report.timeline import events, run_scenario
+    from aerotow.report.timeline import events, scenario_of_run
     from aerotow.report.timeline import phases as phases_of
 
     log_path = Path(log_path)
     if summary is None:
         f = log_path.parent / "summary.json"
         summary = json.loads(f.read_text()) if f.is_file() else {}
-    sc = scenario if scenario is not None else run_scenario(log_path.parent, summary)
+    sc = scenario if scenario is not None else scenario_of_run(log_path.parent, summary)
     table = read_parquet(log_path)
 
     def cols(*names: str) -> np.ndarray:

@@ -36,7 +36,7 @@ class Event:
     t_end: float | None = None
 
 
-def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
+def scenario_of_run(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
     built-in scenario named in summary['scenario'], in the control mode the name gives if it came
     from ``with_mode`` (None when neither is available)."""
