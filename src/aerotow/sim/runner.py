@@ -51,11 +51,11 @@ __all__ = [
     "DivergenceError",
     "RunResult",
     "Terminated",
+    "event_loop",
     "hover_inputs",
     "pid_gains",
     "run",
     "setup",
-    "simulate",
     "velocity_filter",
 ]
 
@@ -143,7 +143,7 @@ def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signal
         from aerotow.sim.log import RunLog
 
         log = RunLog(out, columns(s.team.n))
-    loop = simulate(s, T, seed, log, progress, signals)
+    loop = event_loop(s, T, seed, log, progress, signals)
     summary = _summary(s, loop, seed, out)
     if out is not None:
         summary.write(out)
@@ -175,7 +175,7 @@ class LoopResult:
     obstacle_contacts: int | None = None  # log samples in contact with a box (None: no boxes)
 
 
-def simulate(
+def event_loop(
     s: Setup,
     duration: float,
     seed: int,
