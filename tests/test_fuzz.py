@@ -610,7 +610,7 @@ def test_scenario_schema_mutations(path, value):
 def test_team_schema_mutations(path, value):
     import numpy as np
 
-    from aerotow.model.io import team_from_dict
+    from aerotow.model import team_from_dict
     from aerotow.statics import tensions_from_positions
 
     data = _mutate(TEAM, path, value)

@@ -93,7 +93,7 @@ def test_a_team_of_different_robots_is_written_out_and_reruns(tmp_path):
     scenario.yaml lists them, and running it again gives the same log; a list of the wrong
     length is refused in one line naming the counts."""
     from aerotow.errors import AerotowError
-    from aerotow.model.io import team_from_dict
+    from aerotow.model import team_from_dict
     from aerotow.sim.scenario import team_to_dict
 
     square = _square_in_code()

@@ -1,9 +1,9 @@
 """Model layer: payload, cables, robots, team and pose (SI units, radians)."""
 
-from aerotow.model.io import load_team, team_from_dict
 from aerotow.model.payload import Payload, paper_payload, regular_polygon_payload
 from aerotow.model.pose import Pose, check_no_flip, rotation_from_euler
 from aerotow.model.team import GRAVITY, Robot, Team, paper_team
+from aerotow.model.team_file import load_team, team_from_dict
 
 __all__ = [
     "GRAVITY",

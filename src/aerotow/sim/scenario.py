@@ -23,9 +23,9 @@ from aerotow.io import (
     validate_mapping,
 )
 from aerotow.limits import MAX_NORMALIZED, MAX_SEED, MAX_TIME
-from aerotow.model.io import TeamSpec
 from aerotow.model.scene import ObstacleSpec, RoomSpec
 from aerotow.model.team import Team
+from aerotow.model.team_file import TeamSpec
 from aerotow.vehicle.params import QuadrotorParams
 
 #: Upper bounds of the schema (every number is also finite: NaN and inf are refused). Times: a
@@ -366,8 +366,8 @@ def as_scenario(scenario: Scenario | str | Path) -> Scenario:
 
 def scenario_team(sc: Scenario) -> Team:
     """The team a scenario simulates (the paper's team when it names none)."""
-    from aerotow.model.io import load_team, team_from_dict
     from aerotow.model.team import paper_team
+    from aerotow.model.team_file import load_team, team_from_dict
 
     if sc.team is None:
         return paper_team(sc.paper_inertia_model)
