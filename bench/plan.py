@@ -30,7 +30,7 @@ from aerotow.plan.planner import PlanningFailedError, plan_path
 from aerotow.plan.reference import reference_codes
 from aerotow.plan.run import plan_mission
 from aerotow.plan.space import initial_states, space_bounds
-from aerotow.plan.validity import Checker, load_kernels
+from aerotow.plan.validator import Checker, load_kernels
 
 
 def planning(name: str, seeds: int) -> dict:

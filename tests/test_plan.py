@@ -19,7 +19,7 @@ from aerotow.plan.planner import plan_path
 from aerotow.plan.reference import clearances, geometry, reference_codes, stable_and_frequency
 from aerotow.plan.run import plan_mission, write_plan
 from aerotow.plan.space import initial_states, space_bounds
-from aerotow.plan.validity import Checker
+from aerotow.plan.validator import Checker
 from aerotow.report.plan_figures import plan_figure
 from aerotow.statics.wrench import equilibrium_residual
 

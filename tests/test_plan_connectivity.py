@@ -10,7 +10,7 @@ from aerotow.model import Pose, paper_team
 from aerotow.plan import _validity_kernel as vk
 from aerotow.plan.connectivity import connectivity, euler_characteristic, q_m_mask
 from aerotow.plan.mission import Scene
-from aerotow.plan.validity import Checker
+from aerotow.plan.validator import Checker
 from aerotow.statics.workspace import Limits, classify_grid
 
 

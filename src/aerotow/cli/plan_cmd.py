@@ -174,7 +174,7 @@ def connectivity(
     if plot is not None:
         from aerotow.plan.connectivity import q_m_mask
         from aerotow.plan.mission import Scene
-        from aerotow.plan.validity import Checker
+        from aerotow.plan.validator import Checker
         from aerotow.report.plan_figures import connectivity_figure
 
         scene = Scene(np.array([[-1e6] * 3, [1e6] * 3]), np.zeros((0, 2, 3)))

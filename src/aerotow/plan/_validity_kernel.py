@@ -2,7 +2,7 @@
 
 A state is s = (x, y, z, roll, pitch, yaw, x_hat1, y_hat1, y_hat2) (m, rad, normalized units).
 The constants (frame B, the closed form's matrix, limits, room and boxes) come packed from
-``aerotow.plan.validity.Checker``; the formulas are those of ``aerotow.statics.normalized`` and
+``aerotow.plan.validator.Checker``; the formulas are those of ``aerotow.statics.normalized`` and
 ``aerotow.statics.hessian``, written out per state. ``tests/test_plan.py`` compares every code
 with the numpy reference on random states.
 """

@@ -29,7 +29,7 @@ from scipy import ndimage
 
 from aerotow.model.team import Team
 from aerotow.plan.mission import Scene
-from aerotow.plan.validity import Checker
+from aerotow.plan.validator import Checker
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import numpy as np
 
 from aerotow.errors import AerotowError
 from aerotow.plan.space import Space
-from aerotow.plan.validity import Checker
+from aerotow.plan.validator import Checker
 
 
 class PlanningFailedError(AerotowError):

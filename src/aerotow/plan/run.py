@@ -22,7 +22,7 @@ from aerotow.plan.planner import GeometricPath, plan_path
 from aerotow.plan.reference import geometry, min_clearance
 from aerotow.plan.space import initial_states, require_three, space_bounds
 from aerotow.plan.timing import TimedPlan, time_path
-from aerotow.plan.validity import Checker, load_kernels
+from aerotow.plan.validator import Checker, load_kernels
 from aerotow.statics.validity import min_separation
 
 UNIQUE_SAMPLES = 11

@@ -24,7 +24,7 @@ from aerotow.errors import AerotowError, InfeasibleError, fmt
 from aerotow.model.team import Team
 from aerotow.plan import _validity_kernel as vk
 from aerotow.plan.mission import Mission, Scene
-from aerotow.plan.validity import NAMES, Checker, reason
+from aerotow.plan.validator import NAMES, Checker, reason
 
 COORD_RANGE = 1.5
 GRID = 31

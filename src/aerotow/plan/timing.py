@@ -28,7 +28,7 @@ from scipy.interpolate import CubicSpline
 
 from aerotow.errors import AerotowError
 from aerotow.plan.reference import frequencies_batch, geometry
-from aerotow.plan.validity import Checker
+from aerotow.plan.validator import Checker
 
 
 @dataclass(frozen=True)
