@@ -47,7 +47,7 @@ class Goal(Strict):
         return self
 
 
-class Limits(Strict):
+class MissionLimits(Strict):
     lambda_max_frac: float = Field(0.5, gt=0)  # of the payload weight m g
     lambda_min_n: float = Field(0.0, ge=0)
     min_separation_m: float = Field(1.0, ge=0)
@@ -84,7 +84,7 @@ class Mission(Strict):
     obstacles: list[ObstacleSpec] = []
     start: Waypoint
     goal: Goal
-    limits: Limits = Limits()
+    limits: MissionLimits = MissionLimits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
