@@ -34,7 +34,7 @@ COLORS = {"payload": 0x1F5FBF, "robot": 0xF08020}
 
 
 @dataclass(frozen=True)
-class Geometry:
+class ViewerGeometry:
     """What the viewer draws of the team: attachments (n, 3) relative to the centre of mass in the
     body frame, m; the plate's outline (k, 3), same frame, ordered around it; radius (n,), m."""
 
@@ -43,7 +43,7 @@ class Geometry:
     radius: np.ndarray
 
     @classmethod
-    def of(cls, team: Team) -> Geometry:
+    def of(cls, team: Team) -> ViewerGeometry:
         att = team.payload.attachments - team.payload.com
         # the plate the physics simulates: the convex hull of the attachments, in its order
         return cls(att, att[hull_indices(team.payload.attachments)], team.radii)
@@ -74,7 +74,7 @@ def _quantise(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def replay_data(
     t: np.ndarray,
     columns: dict[str, np.ndarray],
-    geometry: Geometry,
+    geometry: ViewerGeometry,
     *,
     kind: str,
     title: str,
@@ -253,7 +253,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     return replay_data(
         frame["t"].to_numpy(dtype=float),
         cols,
-        Geometry.of(team),
+        ViewerGeometry.of(team),
         kind="run",
         tension_scale=team.weight,
         title=f"{name} ({run_dir.name})",
@@ -274,13 +274,13 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         need += logcols.robot_position(i) + [logcols.tension(i)]
     _require(frame, need, plan_dir / "plan.parquet")
     team = _load_team(meta.get("team"), plan_dir, n, str(plan_dir / "plan.json"))
-    geo = Geometry.of(team)
+    geo = ViewerGeometry.of(team)
     radius = meta.get("radius", meta.get("robot_radius"))
     if radius is not None:
         r = np.asarray(radius, dtype=float) if isinstance(radius, int | float | list) else None
         if r is None or r.shape not in ((), (n,)) or not np.all(np.isfinite(r)) or np.any(r < 0):
             fail("plan.json: radius", radius, f"must be one non-negative number or {n} (m)")
-        geo = Geometry(
+        geo = ViewerGeometry(
             geo.attachments, geo.outline, np.broadcast_to(np.asarray(radius, float), (n,))
         )
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
