@@ -9,8 +9,8 @@ import pytest
 from aerotow.errors import AerotowError
 from aerotow.model import Pose
 from aerotow.statics import (
-    Box,
     Limits,
+    RoomBounds,
     classify_grid,
     classify_points,
     solve_normalized,
@@ -45,7 +45,7 @@ def test_kernel_equals_reference(team, offset_triangle, case):
     pose = Pose.from_euler(
         rng.uniform(-1, 1, 3) + [0, 0, 1.5], *rng.uniform(-0.5, 0.5, 2), rng.uniform(-np.pi, np.pi)
     )
-    box = Box(np.array([-2.0, -1.5, 0.0]), np.array([2.5, 2.0, 2.8])) if case >= 3 else None
+    box = RoomBounds(np.array([-2.0, -1.5, 0.0]), np.array([2.5, 2.0, 2.8])) if case >= 3 else None
     limits = Limits(
         lambda_max=rng.uniform(0.4, 0.7) * t.weight,
         d_min=rng.uniform(0.5, 1.2),
@@ -66,7 +66,7 @@ def test_reference_equals_pointwise_inverse_and_violations(team):
     """Each point checked through the full inverse solution in world coordinates."""
     rng = np.random.default_rng(5)
     pose = Pose.from_euler([0.3, -0.2, 1.4], 0.2, -0.15, 0.7)
-    box = Box.paper_room()
+    box = RoomBounds.paper_room()
     limits = Limits(lambda_max=0.55 * team.weight, d_min=0.9, box=box)
     pts = rng.uniform(-1.5, 1.5, (3000, 3))
     ok = classify_points(team, pose, pts, limits)
@@ -105,7 +105,7 @@ def test_tighter_limits_shrink_the_valid_set(team, level):
     room = workspace_map(
         team,
         Pose.from_euler([3.0, 0, 0.6], 0, 0, 0),
-        Limits(0.5 * team.weight, 1.0, box=Box.paper_room()),
+        Limits(0.5 * team.weight, 1.0, box=RoomBounds.paper_room()),
         grid=61,
     )
     free = workspace_map(team, Pose.from_euler([3.0, 0, 0.6], 0, 0, 0), Limits.fig9(team), grid=61)

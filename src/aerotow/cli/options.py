@@ -102,12 +102,12 @@ def fig9_limits(
     team: Team, lambda_max_frac: float, min_separation: float, room: bool = False
 ) -> Limits:
     """Limits from the CLI's fraction-of-weight tension bound (defaults: the paper's Fig. 9(a))."""
-    from aerotow.statics import Box, Limits
+    from aerotow.statics import Limits, RoomBounds
 
     return Limits(
         lambda_max=lambda_frac(lambda_max_frac) * team.weight,
         d_min=min_sep(min_separation),
-        box=Box.paper_room() if room else None,
+        box=RoomBounds.paper_room() if room else None,
     )
 
 

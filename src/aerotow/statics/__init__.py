@@ -26,7 +26,7 @@ _MODULES = {
         "rests",
         "uniqueness",
     ],
-    "aerotow.statics.validity": ["Box", "min_separation", "violations"],
+    "aerotow.statics.validity": ["RoomBounds", "min_separation", "violations"],
     "aerotow.statics.workspace": [
         "Limits",
         "WorkspaceMap",

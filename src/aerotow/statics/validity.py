@@ -11,7 +11,7 @@ from aerotow.model.scene import PAPER_ROOM_MAX, PAPER_ROOM_MIN
 
 
 @dataclass(frozen=True)
-class Box:
+class RoomBounds:
     """Axis-aligned room the robots (spheres of their radius) must stay inside. lo, hi: (3,) m."""
 
     lo: np.ndarray
@@ -28,7 +28,7 @@ class Box:
         object.__setattr__(self, "hi", hi)
 
     @classmethod
-    def paper_room(cls) -> Box:
+    def paper_room(cls) -> RoomBounds:
         """The paper's 6.7 m x 4.4 m x 2.75 m flight volume (``model.scene.PAPER_ROOM_MIN/MAX``)."""
         return cls(np.array(PAPER_ROOM_MIN), np.array(PAPER_ROOM_MAX))
 
@@ -55,7 +55,7 @@ def violations(
     lambda_max: float | None = None,
     d_min: float | None = None,
     radii: np.ndarray | None = None,
-    box: Box | None = None,
+    box: RoomBounds | None = None,
 ) -> list[str]:
     """Human-readable list of what a single configuration breaks; empty when it is valid.
 

@@ -27,7 +27,7 @@ from aerotow.limits import MAX_LAMBDA, MAX_NORMALIZED, MAX_SEPARATION
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.normalized import AffineNormalized, affine_normalized, paper_frame
-from aerotow.statics.validity import Box
+from aerotow.statics.validity import RoomBounds
 
 #: Points per chunk of the reference classifier (about 60 MB of temporaries each).
 CHUNK = 1 << 19
@@ -44,7 +44,7 @@ class Limits:
     lambda_max: float
     d_min: float
     lambda_min: float = 0.0
-    box: Box | None = None
+    box: RoomBounds | None = None
 
     def __post_init__(self) -> None:
         lmax = check_number("lambda_max", self.lambda_max, 0.0, MAX_LAMBDA, lo_open=True, unit="N")
