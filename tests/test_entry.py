@@ -14,6 +14,8 @@ import pytest
 from aerotow.cli.main import _command_name
 from aerotow.sim import load_run
 
+from .test_runs import _stream_bytes, _wait
+
 CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
@@ -25,20 +27,6 @@ def _start(*args: str) -> subprocess.Popen:
         # a test runner may ignore SIGINT in its children: the command must see it as a user would
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-
-
-def _wait(proc: subprocess.Popen, cond, timeout: float = 90.0) -> None:
-    deadline = time.time() + timeout
-    while not cond():
-        assert proc.poll() is None and time.time() < deadline, proc.communicate()
-        time.sleep(0.02)
-
-
-def _stream_bytes(out: Path) -> int:
-    try:
-        return (out / "log.partial.arrows").stat().st_size
-    except FileNotFoundError:
-        return 0
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
