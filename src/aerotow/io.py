@@ -32,8 +32,8 @@ MAX_YAML_DEPTH = 64
 MAX_YAML_NODES = 1_000_000
 
 
-#: libyaml's parser and composer where installed (20x faster than PyYAML's Python ones, which
-#: take about 4 s for a file of MAX_TEXT_BYTES); objects are built by PyYAML's safe constructor.
+#: libyaml's parser and composer where installed (far faster than PyYAML's Python ones: bench/io.py
+#: and the README's benchmark table); objects are built by PyYAML's safe constructor.
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 

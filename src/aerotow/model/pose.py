@@ -10,7 +10,7 @@ as (w, x, y, z) (the order MuJoCo and the logs use), matrices body to world, rot
 axis times angle (rad). Every function is vectorised over leading axes.
 
 They are written here in numpy rather than taken from ``scipy.spatial.transform`` because importing
-that package imports all of ``scipy.spatial`` (about 0.2 s, a sixth of a short simulation's start);
+that package imports all of ``scipy.spatial`` (its share of a short run's start: the README);
 the tests check each one against scipy's ``Rotation``, which follows the same formulas (quaternion
 from matrix by the largest of the trace and the diagonal, rotation vectors with Taylor series below
 1e-3 rad, slerp as ``q_i exp(alpha log(q_i^-1 q_i+1))``).
