@@ -7,6 +7,10 @@ inputs that used to take the process down: YAML nested 10,000 deep (was a Recurs
 alias bomb of 10^8 leaves (ran 54 s, then aborted on a 1.7 GB allocation), a 100,000-point team
 and ``--grid 100000`` (tried to allocate 909 TiB).
 
+Measured when the limits were written (moved here from a comment in aerotow/io.py): libyaml's
+parser and composer, which ``parse_yaml`` uses where installed, are about 20x faster than PyYAML's
+pure-Python ones, which take about 4 s for a file of ``MAX_TEXT_BYTES``.
+
     python bench/io.py [--repeat 20]
 """
 
