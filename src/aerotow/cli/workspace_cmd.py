@@ -91,18 +91,8 @@ def workspace(
         plot_workspace(
             [wmap], plot, [f"lambda <= {lambda_max_frac:g} m g, d > {min_separation:g} m"]
         )
-    result = {
-        "points": wmap.points,
-        "valid_points": wmap.valid_points,
-        "valid_fraction": wmap.valid_fraction,
-        "valid_volume": wmap.valid_volume,
-        "seconds": wmap.seconds,
-        "points_per_second": wmap.points / max(wmap.seconds, 1e-12),
-        "lambda_max": limits.lambda_max,
-        "d_min": limits.d_min,
-    }
     if as_json:
-        emit_json(result)
+        emit_json(wmap.to_dict())
         return
     console.print(
         f"{wmap.valid_points:,} of {wmap.points:,} points valid "
@@ -137,18 +127,8 @@ def choose(
     limits = opt.fig9_limits(team, lambda_max_frac, min_separation)
     check_int("--grid", grid, 2, MAX_CHOOSE_GRID)
     c = choose_configuration(team, p, limits, grid=grid)
-    out = {
-        "normalized": c.normalized,
-        "robots": c.robots,
-        "tensions": c.tensions,
-        "natural_frequencies_hz": c.frequencies_hz,
-        "natural_frequencies_rad_s": 2 * np.pi * c.frequencies_hz,
-        "paper_hessian_min_eigenvalue": c.paper_min_eigenvalue,
-        "unique_stable_rest": c.unique,
-        "evaluated": c.evaluated,
-    }
     if as_json:
-        emit_json(out)
+        emit_json(c.to_dict())
         return
     console.print(
         f"normalized (x_hat1, y_hat1, y_hat2) = {np.round(c.normalized, 4).tolist()}; natural "

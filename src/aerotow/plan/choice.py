@@ -43,6 +43,19 @@ class Choice:
     unique: bool
     evaluated: int
 
+    def to_dict(self) -> dict:
+        """The ``aerotow choose --json`` object (frequencies in Hz and rad/s; arrays as lists)."""
+        return {
+            "normalized": np.asarray(self.normalized).tolist(),
+            "robots": np.asarray(self.robots).tolist(),
+            "tensions": np.asarray(self.tensions).tolist(),
+            "natural_frequencies_hz": np.asarray(self.frequencies_hz).tolist(),
+            "natural_frequencies_rad_s": (2 * np.pi * np.asarray(self.frequencies_hz)).tolist(),
+            "paper_hessian_min_eigenvalue": self.paper_min_eigenvalue,
+            "unique_stable_rest": self.unique,
+            "evaluated": self.evaluated,
+        }
+
 
 def design_frequencies(
     team: Team, pose: Pose, free: np.ndarray

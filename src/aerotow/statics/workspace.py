@@ -206,6 +206,19 @@ class WorkspaceMap:
         spans = [a[-1] - a[0] if a.size > 1 else 0.0 for a in self.axes]
         return self.valid_fraction * float(np.prod(spans))
 
+    def to_dict(self) -> dict:
+        """The map's counts, volume, speed and limits (the ``aerotow workspace --json`` object)."""
+        return {
+            "points": self.points,
+            "valid_points": self.valid_points,
+            "valid_fraction": self.valid_fraction,
+            "valid_volume": self.valid_volume,
+            "seconds": self.seconds,
+            "points_per_second": self.points / max(self.seconds, 1e-12),
+            "lambda_max": self.limits.lambda_max,
+            "d_min": self.limits.d_min,
+        }
+
     def save(self, path: str | Path) -> Path:
         """Write an .npz (mask, axes, pose, limits) atomically: temporary file, then rename."""
         path = Path(path)
