@@ -32,6 +32,7 @@ plugins:
 hooks:
   - docs/hooks/reference.py
   - docs/hooks/benchmarks.py
+  - docs/hooks/layers.py
 markdown_extensions:
   - admonition
   - tables
