@@ -17,11 +17,21 @@ else:
 
 
 class AerotowError(ValueError):
-    """Bad input or an impossible request; the message is one line meant for a person."""
+    """Bad input or an impossible request; the message is one line meant for a person.
+
+    The message reads ``FIELD = VALUE: why`` (or ``SOURCE: FIELD ...`` for a file), so the CLI
+    prints it as it is and a script can log it without a traceback. It subclasses ``ValueError``
+    so that callers that already catch bad values catch it too.
+    """
 
 
 class InfeasibleError(AerotowError):
-    """A well-formed request that no configuration can satisfy; says which bound binds."""
+    """A well-formed request that no configuration can satisfy; says which bound binds.
+
+    Raised, for example, when no tensions within the limits hold a pose
+    (``aerotow.statics.allocate``): the input is valid, the physics refuses it. Catch it apart
+    from ``AerotowError`` to tell "try another pose or limit" from "fix the input".
+    """
 
 
 def fmt(value: Any) -> str:

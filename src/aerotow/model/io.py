@@ -117,7 +117,25 @@ def _check_distinct(att: np.ndarray, source: str) -> None:
 
 
 def team_from_dict(data: object, source: str = "team") -> Team:
-    """Build a validated ``Team`` from parsed YAML/JSON data."""
+    """Build a validated ``Team`` from parsed YAML/JSON data.
+
+    The format is this module's (see the module docstring or the site's file formats page):
+    every key but ``payload.mass`` and ``payload.attachments`` is optional. Without an explicit
+    inertia, the payload is a plate or frame on its outline (``payload.inertia_model``).
+
+    Args:
+        data: the parsed document, a mapping with a ``payload`` key.
+        source: where it came from (a file name), the prefix of every error message.
+
+    Returns:
+        The team.
+
+    Raises:
+        AerotowError: one line ``source: field ...`` for the first problem: an unknown or
+            missing key, a value out of range, coincident attachment points, no inertia for
+            fewer than 3 points, a number of robots neither 1 nor n, or anything ``Payload`` or
+            ``Team`` refuses.
+    """
     spec = validate_mapping(TeamSpec, data, source, "with a 'payload' key")
     p = spec.payload
     att = np.array(p.attachments, dtype=float)
@@ -163,7 +181,18 @@ def team_from_dict(data: object, source: str = "team") -> Team:
 
 
 def load_team(path: str | Path) -> Team:
-    """Read a team YAML file; every problem is reported as one ``AerotowError`` line."""
+    """Read a team YAML file.
+
+    Args:
+        path: the team file (format: ``team_from_dict``).
+
+    Returns:
+        The validated team.
+
+    Raises:
+        AerotowError: the file cannot be read or is not YAML, or its content is refused
+            (``team_from_dict``); one line that starts with the path.
+    """
     path = Path(path)
     text = read_text(path, "team file")
     data = parse_yaml(text, str(path))

@@ -171,15 +171,32 @@ INERTIA_MODELS = ("plate", "frame", "given")
 
 @dataclass(frozen=True)
 class Payload:
-    """A rigid payload.
+    """A rigid payload: attachment points, mass, centre of mass and inertia in its body frame.
 
-    attachments: (n, 3) cable attachment points P_i in the body frame, m.
-    mass: kg. com: (3,) centre of mass C in the body frame, m.
-    inertia: (3, 3) inertia tensor about C in body axes, kg m^2.
-    inertia_model: the body's shape, "plate" or "frame" ("given": not said; treated as a plate),
-    from which ``plate``/``frame`` compute the inertia (an explicit inertia overrides it); the
-    simulator gives a plate a thin slab as contact geometry and a frame rods along its edges, and
-    the default drag follows the shape.
+    Validated on construction, so every ``Payload`` in the library is physical: the arrays are
+    stored as read-only float copies. Build one from an outline with ``plate`` or
+    ``frame`` (they compute the inertia), or give the inertia explicitly.
+
+    Attributes:
+        attachments: (n, 3) cable attachment points P_i in the body frame, m (n >= 2; at least
+            three must span a plane when n >= 3).
+        mass: payload mass, kg (> 0).
+        com: (3,) centre of mass C in the body frame, m. For a flat set of attachment points its
+            projection must lie strictly inside their polygon (otherwise no positive tensions
+            hold the payload level).
+        inertia: (3, 3) inertia tensor about C in body axes, kg m^2: symmetric, positive definite,
+            principal moments obeying the triangle inequality A + B >= C (MuJoCo refuses others).
+        name: a label for reports and files.
+        inertia_model: the body's shape, "plate" or "frame" ("given": not said; treated as a
+            plate), from which ``plate``/``frame`` compute the inertia (an explicit inertia
+            overrides it); the simulator gives a plate a thin slab as contact geometry and a frame
+            rods along its edges, and the default drag follows the shape.
+
+    Raises:
+        AerotowError: an attribute is not finite, has the wrong shape, or is unphysical (mass
+            <= 0, inertia not symmetric positive definite or breaking the triangle inequality,
+            collinear or coincident attachments, com outside the attachment polygon, unknown
+            ``inertia_model``); the message names the field (``payload.mass`` ...).
     """
 
     attachments: np.ndarray
@@ -277,8 +294,21 @@ class Payload:
     ) -> Payload:
         """A uniform flat plate whose outline is the convex hull of coplanar ``attachments``.
 
-        com defaults to the plate's area centroid; the inertia is always the uniform plate's about
-        the given com (parallel-axis shift when com is moved).
+        The inertia is always the uniform plate's, about the given com (a parallel-axis shift when
+        com is moved away from the centroid: the body is unchanged, only the reference point).
+
+        Args:
+            attachments: (n, 3) coplanar attachment points in the body frame, n >= 3, m.
+            mass: plate mass, kg.
+            com: (3,) centre of mass, m; default: the plate's area centroid.
+            name: a label for reports and files.
+
+        Returns:
+            The payload, with ``inertia_model="plate"``.
+
+        Raises:
+            AerotowError: fewer than 3 points, collinear or non-coplanar points, mass <= 0, or a
+                com the constructor refuses.
         """
         return cls.from_outline(attachments, mass, "plate", com, name)
 
@@ -290,8 +320,23 @@ class Payload:
         com: np.ndarray | None = None,
         name: str = "frame",
     ) -> Payload:
-        """A frame of uniform rods along the edges of the convex hull of coplanar ``attachments``
-        (the paper's payload); com and inertia as for ``plate``."""
+        """A frame of uniform rods along the edges of the convex hull of coplanar ``attachments``.
+
+        The paper's payload is such a "rigid frame" (Sect. IV-C); the rods share the mass in
+        proportion to their length. com and inertia as for ``plate``.
+
+        Args:
+            attachments: (n, 3) coplanar attachment points in the body frame, n >= 3, m.
+            mass: frame mass, kg.
+            com: (3,) centre of mass, m; default: the frame's centroid (of the rods' mass).
+            name: a label for reports and files.
+
+        Returns:
+            The payload, with ``inertia_model="frame"``.
+
+        Raises:
+            AerotowError: as for ``plate``.
+        """
         return cls.from_outline(attachments, mass, "frame", com, name)
 
     @classmethod
@@ -303,7 +348,22 @@ class Payload:
         com: np.ndarray | None = None,
         name: str = "payload",
     ) -> Payload:
-        """A plate or frame (``model``) on the outline of coplanar ``attachments`` (n >= 3, m)."""
+        """A plate or frame on the outline of coplanar ``attachments``.
+
+        Args:
+            attachments: (n, 3) coplanar attachment points in the body frame, n >= 3, m.
+            mass: payload mass, kg.
+            model: "plate" (uniform slab) or "frame" (uniform rods along the hull's edges).
+            com: (3,) centre of mass, m; default: the shape's centroid.
+            name: a label for reports and files.
+
+        Returns:
+            The payload, its inertia computed for ``model`` about ``com``.
+
+        Raises:
+            AerotowError: ``model`` is neither "plate" nor "frame", fewer than 3 points, collinear
+                or non-coplanar points, mass <= 0, or a com the constructor refuses.
+        """
         if model not in ("plate", "frame"):
             fail("payload.inertia_model", model, "must be plate or frame")
         att = require_finite("payload.attachments", attachments)
@@ -339,16 +399,43 @@ PAPER_MASS = 0.25
 
 
 def paper_payload(inertia_model: str = "plate") -> Payload:
-    """The paper's triangular payload: m = 0.25 kg, P = (0,0,0), (1,0,0), (0.5,0.87,0) m, as a
-    uniform plate (default, the statics' reference numbers) or as the paper's "rigid frame"
-    (``inertia_model="frame"``: uniform rods along the three edges; the simulated experiments)."""
+    """The paper's triangular payload (Sect. IV-C, Fig. 5) in the paper's frame B.
+
+    m = 0.25 kg, P = (0, 0, 0), (1, 0, 0), (0.5, 0.87, 0) m, com at the centroid.
+
+    Args:
+        inertia_model: "plate" (default: a uniform plate, the statics' reference numbers) or
+            "frame" (the paper's "rigid frame": uniform rods along the three edges; the simulated
+            experiments).
+
+    Returns:
+        The payload, named "paper-triangle".
+
+    Raises:
+        AerotowError: ``inertia_model`` is neither "plate" nor "frame".
+    """
     return Payload.from_outline(
         np.array(PAPER_ATTACHMENTS), PAPER_MASS, inertia_model, name="paper-triangle"
     )
 
 
 def regular_polygon_payload(n: int, circumradius: float, mass: float) -> Payload:
-    """A uniform regular n-gon plate centred at the origin with one vertex on +x, attachments at its vertices."""
+    """A uniform regular n-gon plate centred at the origin, attachments at its vertices.
+
+    The vertices lie in the body plane z = 0, the first on +x, counter-clockwise; a quick way to
+    build n-robot teams for sweeps over n.
+
+    Args:
+        n: number of vertices (= attachment points = robots), >= 3.
+        circumradius: distance of each vertex from the centre, m.
+        mass: plate mass, kg.
+
+    Returns:
+        The payload, named "{n}-gon", with ``inertia_model="plate"``.
+
+    Raises:
+        AerotowError: n < 3, or a circumradius or mass the constructor refuses.
+    """
     if n < 3:
         fail("n", n, "a polygon needs at least 3 vertices")
     ang = 2 * np.pi * np.arange(n) / n

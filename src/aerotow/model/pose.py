@@ -30,9 +30,18 @@ _SMALL_ANGLE = 1e-3
 
 
 def rotation_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll), vectorised.
+    """Rotation matrices R = Rz(yaw) Ry(pitch) Rx(roll) from the paper's Euler angles, vectorised.
 
-    roll, pitch, yaw: (...) radians. Returns (..., 3, 3) body-to-world rotation matrices.
+    The paper's Tait-Bryan convention (roll alpha, pitch beta, yaw gamma), the same as scipy's
+    ``Rotation.from_euler('ZYX', [yaw, pitch, roll])``.
+
+    Args:
+        roll: (...) rotation about the body x axis, rad.
+        pitch: (...) rotation about the body y axis, rad.
+        yaw: (...) rotation about the world z axis, rad. The three broadcast together.
+
+    Returns:
+        (..., 3, 3) body-to-world rotation matrices.
     """
     roll, pitch, yaw = np.broadcast_arrays(
         *(np.asarray(a, dtype=float) for a in (roll, pitch, yaw))
@@ -271,7 +280,19 @@ def slerp(times: np.ndarray, quats: np.ndarray, at: np.ndarray) -> np.ndarray:
 
 
 def check_no_flip(roll: np.ndarray, pitch: np.ndarray, field: str = "pose") -> None:
-    """Fail unless |roll| < pi/2 and |pitch| < pi/2 everywhere (the paper's assumption 3)."""
+    """Refuse a flipped payload: |roll| < pi/2 and |pitch| < pi/2 everywhere.
+
+    The paper's assumption 3: the payload never turns over, which keeps every cable on the side of
+    the attachment plane where the robots fly.
+
+    Args:
+        roll: (...) roll angles, rad.
+        pitch: (...) pitch angles, rad.
+        field: the field name in the error message (``{field}.roll``, ``{field}.pitch``).
+
+    Raises:
+        AerotowError: the first angle with |roll| >= pi/2 or |pitch| >= pi/2.
+    """
     roll = np.asarray(roll, dtype=float)
     pitch = np.asarray(pitch, dtype=float)
     bad_r = np.abs(roll) >= np.pi / 2
@@ -292,7 +313,20 @@ def check_no_flip(roll: np.ndarray, pitch: np.ndarray, field: str = "pose") -> N
 
 @dataclass(frozen=True)
 class Pose:
-    """position: (3,) world position of the centre of mass, m. rotation: (3, 3) body to world."""
+    """A payload pose: centre-of-mass position and body-to-world rotation.
+
+    Validated on construction and stored as read-only copies. Build one from angles with
+    ``from_euler`` or ``from_vector`` (they refuse a flipped payload); the constructor
+    itself accepts any proper rotation.
+
+    Attributes:
+        position: (3,) world position of the centre of mass C, m.
+        rotation: (3, 3) body-to-world rotation matrix (orthonormal, det +1).
+
+    Raises:
+        AerotowError: ``pose.position`` is not 3 finite numbers, or ``pose.rotation`` is not a
+            proper rotation matrix (within 1e-9).
+    """
 
     position: np.ndarray
     rotation: np.ndarray
@@ -317,23 +351,59 @@ class Pose:
 
     @classmethod
     def from_euler(cls, position: np.ndarray, roll: float, pitch: float, yaw: float) -> Pose:
-        """Pose from centre-of-mass position (m) and roll, pitch, yaw (rad); rejects a flipped payload."""
+        """Pose from a centre-of-mass position and the paper's Euler angles.
+
+        Args:
+            position: (3,) world position of the centre of mass, m.
+            roll: rad, |roll| < pi/2.
+            pitch: rad, |pitch| < pi/2.
+            yaw: rad.
+
+        Returns:
+            The pose, rotation R = Rz(yaw) Ry(pitch) Rx(roll).
+
+        Raises:
+            AerotowError: an angle is not finite, or the payload would be flipped
+                (``check_no_flip``).
+        """
         angles = require_finite("pose.angles", [roll, pitch, yaw])
         check_no_flip(angles[0], angles[1])
         return cls(np.asarray(position, dtype=float), rotation_from_euler(*angles))
 
     @classmethod
     def from_vector(cls, v: np.ndarray) -> Pose:
-        """Pose from [x, y, z, roll, pitch, yaw] (m, rad)."""
+        """Pose from one vector [x, y, z, roll, pitch, yaw].
+
+        Args:
+            v: (6,) centre-of-mass position (m) then roll, pitch, yaw (rad).
+
+        Returns:
+            The pose, as ``from_euler``.
+
+        Raises:
+            AerotowError: ``v`` is not 6 finite numbers, or the payload would be flipped.
+        """
         v = require_finite("pose", v)
         if v.shape != (6,):
             fail("pose", v, "must be 6 numbers: x y z roll pitch yaw")
         return cls.from_euler(v[:3], v[3], v[4], v[5])
 
     def euler(self) -> np.ndarray:
-        """(3,) roll, pitch, yaw in radians (ZYX convention)."""
+        """The paper's Euler angles of this pose.
+
+        Returns:
+            (3,) roll, pitch, yaw, rad (ZYX convention: R = Rz(yaw) Ry(pitch) Rx(roll)).
+        """
         return euler_from_rotation(self.rotation)
 
     def to_world(self, body_points: np.ndarray, com: np.ndarray) -> np.ndarray:
-        """World coordinates of body-frame points: r + R (x - c). body_points: (..., 3), m."""
+        """World coordinates of body-frame points: r + R (x - c).
+
+        Args:
+            body_points: (..., 3) points in the payload body frame, m.
+            com: (3,) the payload's centre of mass c in the body frame, m (``Payload.com``).
+
+        Returns:
+            (..., 3) the points in the world frame, m.
+        """
         return self.position + (np.asarray(body_points) - com) @ self.rotation.T

@@ -12,6 +12,7 @@ from aerotow.model.payload import Payload, paper_payload
 
 #: Standard gravity used unless a team says otherwise, m/s^2 (along -z of the world).
 GRAVITY = 9.81
+"""Standard gravity used unless a team says otherwise, m/s^2 (acting along -z of the world)."""
 
 #: Axial stiffness EA of a cable, N (stiffness EA / l per cable): a light line of the kind used to
 #: hang a 0.25 kg payload, 0.3 mm nylon monofilament (E about 2.5 GPa over 0.07 mm^2: 180 N; it
@@ -25,7 +26,18 @@ CABLE_DAMPING_RATIO = 0.1
 
 @dataclass(frozen=True)
 class Robot:
-    """A point-model robot: mass (kg) and the radius R of the sphere that bounds it (m)."""
+    """A point-model robot: its mass and the sphere that bounds it.
+
+    The statics and the planner treat a robot as a point at the cable's end with a keep-out
+    sphere of radius R (collision limits between robots); the simulator gives it the mass.
+
+    Attributes:
+        mass: robot mass, kg (> 0).
+        radius: radius R of the bounding sphere, m (>= 0).
+
+    Raises:
+        AerotowError: ``robot.mass`` <= 0, ``robot.radius`` < 0, or either not finite.
+    """
 
     mass: float = 0.5
     radius: float = 0.3
@@ -45,10 +57,24 @@ class Robot:
 class Team:
     """A payload, one cable per attachment point, and one robot per cable.
 
-    cable_lengths: (n,) m, cable i joins robot i to attachment point P_i. gravity: m/s^2.
-    cable_stiffness: axial stiffness EA of every cable, N (each cable is a spring of EA / l_i N/m
-    while taut). cable_damping_ratio: damping ratio of that spring with the masses it joins.
-    payload_drag: the payload's drag (default: from its shape, ``aerotow.model.drag``).
+    The object every layer above ``model`` takes: validated once on construction (a scalar cable
+    length is broadcast to every cable, one robot to every attachment point).
+
+    Attributes:
+        payload: the payload; its n attachment points fix the team's size.
+        cable_lengths: (n,) cable lengths l_i, m (> 0); cable i joins robot i to attachment
+            point P_i.
+        robots: (n,) one ``Robot`` per cable (a single robot is repeated n times).
+        gravity: gravitational acceleration g along -z of the world, m/s^2 (> 0).
+        cable_stiffness: axial stiffness EA of every cable, N (each cable is a spring of
+            EA / l_i N/m while taut, and exerts no force while slack).
+        cable_damping_ratio: damping ratio of that spring with the masses it joins, in (0, 2].
+        payload_drag: the payload's drag (default: from its shape, ``aerotow.model.drag``).
+
+    Raises:
+        AerotowError: a cable length is not positive or there is not one per attachment point
+            (``cables.length``), the number of robots is neither 1 nor n (``robots``), or
+            ``gravity``, ``cables.axial_stiffness`` or ``cables.damping_ratio`` is out of range.
     """
 
     payload: Payload
@@ -107,7 +133,20 @@ class Team:
 
 
 def paper_team(inertia_model: str = "plate") -> Team:
-    """The paper's system: triangular 0.25 kg payload, 1 m cables, Hummingbird-like robots (R = 0.3 m).
-    inertia_model: "plate" (default) or "frame" (the paper's rigid frame; see ``paper_payload``)."""
+    """The paper's system: triangular 0.25 kg payload, 1 m cables, Hummingbird-like robots.
+
+    Three robots of 0.5 kg with bounding spheres of R = 0.3 m, the payload of
+    ``paper_payload``, g = 9.81 m/s^2 and the default cable stiffness and damping.
+
+    Args:
+        inertia_model: "plate" (default) or "frame" (the paper's rigid frame; see
+            ``paper_payload``).
+
+    Returns:
+        The team.
+
+    Raises:
+        AerotowError: ``inertia_model`` is neither "plate" nor "frame".
+    """
     payload = paper_payload(inertia_model)
     return Team(payload, np.ones(payload.n), (Robot(mass=0.5, radius=0.3),))
