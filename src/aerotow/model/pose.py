@@ -41,7 +41,7 @@ def rotation_from_euler(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) ->
         yaw: (...) rotation about the world z axis, rad. The three broadcast together.
 
     Returns:
-        (..., 3, 3) body-to-world rotation matrices.
+        R: (..., 3, 3) body-to-world rotation matrices.
     """
     roll, pitch, yaw = np.broadcast_arrays(
         *(np.asarray(a, dtype=float) for a in (roll, pitch, yaw))
@@ -392,7 +392,7 @@ class Pose:
         """The paper's Euler angles of this pose.
 
         Returns:
-            (3,) roll, pitch, yaw, rad (ZYX convention: R = Rz(yaw) Ry(pitch) Rx(roll)).
+            angles: (3,) roll, pitch, yaw, rad (R = Rz(yaw) Ry(pitch) Rx(roll)).
         """
         return euler_from_rotation(self.rotation)
 
@@ -404,6 +404,6 @@ class Pose:
             com: (3,) the payload's centre of mass c in the body frame, m (``Payload.com``).
 
         Returns:
-            (..., 3) the points in the world frame, m.
+            points: (..., 3) the points in the world frame, m.
         """
         return self.position + (np.asarray(body_points) - com) @ self.rotation.T

@@ -11,7 +11,15 @@ from aerotow.errors import fail, require_finite
 
 @dataclass(frozen=True)
 class Box:
-    """Axis-aligned room the robots (spheres of their radius) must stay inside. lo, hi: (3,) m."""
+    """Axis-aligned room the robots (spheres of their radius) must stay inside.
+
+    Attributes:
+        lo: (3,) lower corner (x, y, z), world frame, m.
+        hi: (3,) upper corner, world frame, m; hi > lo on every axis.
+
+    Raises:
+        AerotowError: ``box.lo`` or ``box.hi`` is not 3 finite numbers, or hi <= lo on an axis.
+    """
 
     lo: np.ndarray
     hi: np.ndarray
@@ -28,7 +36,11 @@ class Box:
 
     @classmethod
     def paper_room(cls) -> Box:
-        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume, centred in x and y, floor at z = 0."""
+        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume, centred in x and y, floor at z = 0.
+
+        Returns:
+            box: from (-3.35, -2.2, 0) to (3.35, 2.2, 2.75) m.
+        """
         return cls(np.array([-3.35, -2.2, 0.0]), np.array([3.35, 2.2, 2.75]))
 
 
@@ -39,7 +51,14 @@ def pairwise_distances(points: np.ndarray) -> np.ndarray:
 
 
 def min_separation(points: np.ndarray) -> np.ndarray:
-    """Smallest distance between two of the points. points: (..., n, 3) m. Returns (...) m."""
+    """Smallest distance between two of the points (the collision limit d_min's measure).
+
+    Args:
+        points: (..., n, 3) positions (robots), m, n >= 2.
+
+    Returns:
+        d: (...) the smallest pairwise distance, m.
+    """
     d = pairwise_distances(points)
     n = d.shape[-1]
     iu = np.triu_indices(n, 1)
@@ -58,8 +77,23 @@ def violations(
 ) -> list[str]:
     """Human-readable list of what a single configuration breaks; empty when it is valid.
 
-    robots: (n, 3) world, m. tensions: (n,) N. A tension must be > lambda_min and <= lambda_max;
-    every pair of robots must be more than d_min apart; each robot's sphere (radii, m) inside box.
+    The conditions of the valid set (Sect. VI, (c)-(d)): every tension above lambda_min (a cable
+    at zero tension is slack) and at most lambda_max, every pair of robots more than d_min apart,
+    each robot's sphere inside the box. Meant for messages and reports; the vectorised checks are
+    ``classify_points`` and ``classify_grid``.
+
+    Args:
+        robots: (n, 3) robot positions, world frame, m.
+        tensions: (n,) cable tensions, N.
+        lambda_min: a tension must be strictly above this, N.
+        lambda_max: a tension must be at most this, N (None: no upper bound).
+        d_min: robots must be more than this apart, m (None: not checked).
+        radii: (n,) robot radii for the box check, m (None: points).
+        box: the room (None: not checked).
+
+    Returns:
+        problems: one line per broken condition, naming the cable or robots and the numbers
+            (N, m).
     """
     out: list[str] = []
     for i, lam in enumerate(np.asarray(tensions, dtype=float)):
