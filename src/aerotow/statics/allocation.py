@@ -39,11 +39,16 @@ _SOLVER_OPTS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "
 
 @dataclass(frozen=True)
 class Allocation:
-    """Result of ``allocate``.
+    """Result of ``allocate``: cable forces, tensions and where the robots go.
 
-    forces: (n, 3) cable forces on the payload, world, N. tensions: (n,) N.
-    robots: (n, 3) and attachments: (n, 3) world positions, m. residual: relative to m g.
-    objective: the objective's value (N^2 for sum_squares, N for max_tension).
+    Attributes:
+        forces: (n, 3) cable forces T_i on the payload, world frame, N.
+        tensions: (n,) |T_i|, N.
+        robots: (n, 3) robot positions q_i = p_i + l_i T_i / |T_i|, world frame, m.
+        attachments: (n, 3) attachment points p_i at the pose, world frame, m.
+        residual: equilibrium residual relative to m g (``equilibrium_residual``); a solver
+            result with a force residual above 1e-9 m g is refused rather than returned.
+        objective: the objective's value (N^2 for sum_squares, N for max_tension).
     """
 
     forces: np.ndarray
@@ -87,8 +92,33 @@ def allocate(
 ) -> Allocation:
     """Cable forces and robot positions that hold ``team.payload`` at ``pose``, for any n >= 3.
 
-    lambda_min: N, default 1% of m g. lambda_max: N or None (no upper bound). max_angle: rad from
-    the vertical. Raises InfeasibleError naming the bound that cannot be met.
+    The general-n inverse problem as a convex program (second-order cones, Clarabel through
+    cvxpy; the module docstring lists the constraints). For three robots the closed form
+    (``solve_normalized``) is exact and much faster; this one chooses among the infinitely many
+    solutions by ``objective`` and respects the tension and angle bounds. When no allocation
+    meets the bounds, an elastic program finds which bound binds.
+
+    Args:
+        team: the team (n >= 3 cables).
+        pose: the desired payload pose.
+        lambda_min: smallest tension of every cable, N (> 0; default 1% of m g). It acts on the
+            component along a reference direction, a conservative convex inner approximation.
+        lambda_max: largest tension of every cable, N (None: no upper bound; n lambda_max must be
+            at least m g).
+        max_angle: largest angle of a cable from the vertical, rad, in (0, pi/2).
+        objective: "sum_squares" (minimise sum |T_i|^2, N^2) or "max_tension" (minimise the
+            largest |T_i|, N).
+
+    Returns:
+        allocation: forces, tensions, robot positions and the residual.
+
+    Raises:
+        AerotowError: a bad argument (``objective``, fewer than 3 cables, ``lambda_min`` <= 0,
+            ``lambda_max`` <= ``lambda_min`` or too weak for the weight, ``max_angle`` out of
+            range), or the conic solver failed or stopped at an inaccurate point.
+        InfeasibleError: the request is well-formed but no allocation meets the bounds; the
+            message names the binding bound (``lambda_min``, ``lambda_max``, ``max_angle``, or
+            ``pose`` when a cable would pull from below the attachment plane) and the cable.
     """
     if objective not in OBJECTIVES:
         fail("objective", objective, f"must be one of {', '.join(OBJECTIVES)}")

@@ -85,18 +85,31 @@ def check_direct_size(
 
 @dataclass(frozen=True)
 class Equilibrium:
-    """One rest of the payload.
+    """One rest of the payload for robots held still (a solution of the direct problem).
 
-    position: (3,) centre of mass, world, m. rotation: (3, 3) body to world. attachments: (n, 3)
-    world, m. tensions: (n,) N (negative = the rod would be in compression; 0 on slack cables).
-    taut: (n,) bool. valid: tensions >= 0 on taut cables and slack cables not over-long.
-    force_residual: |net force| / (m g); moment_residual: |net moment about C| / (m g), m;
-    constraint_error: largest | |p_i - q_i| - l_i | over taut cables, m.
-    family: for a single taut cable, the free yaw about the vertical and its valid intervals.
-    indeterminate: the taut cables' wrenches are dependent (parallel or concurrent cables of
-    n > 3 robots), so rigid rods share the load in many ways; ``tensions`` is the least-squares
-    distribution when it is non-negative, else a non-negative one (NNLS) when one exists (then
-    ``valid``), else the least-squares one.
+    Every rest is reported, valid for cables or not, so that a count can be checked (Morse
+    count, a denser search); filter on ``valid`` for the physical ones, and see ``analyze`` for
+    their stability.
+
+    Attributes:
+        position: (3,) centre of mass, world frame, m.
+        rotation: (3, 3) body-to-world rotation.
+        attachments: (n, 3) attachment points at this pose, world frame, m.
+        tensions: (n,) cable tensions, N (negative: the rod would be in compression; 0 on slack
+            cables).
+        taut: (n,) bool, the cables acting as rigid rods.
+        valid: tensions >= 0 on taut cables (within 1e-9 m g) and slack cables no longer than
+            their length.
+        force_residual: |net force| / (m g), dimensionless.
+        moment_residual: |net moment about C| / (m g), m.
+        constraint_error: largest | |p_i - q_i| - l_i | over taut cables, m.
+        family: for a single taut cable, a dict describing the one-parameter family (free yaw
+            about the vertical): ``kind``, ``free_yaw``, ``valid_yaw_intervals_rad`` (list of
+            [start, end], rad) and ``yaw_rad`` (the member reported); None otherwise.
+        indeterminate: the taut cables' wrenches are dependent (parallel or concurrent cables of
+            n > 3 robots), so rigid rods share the load in many ways; ``tensions`` is the
+            least-squares distribution when it is non-negative, else a non-negative one (NNLS)
+            when one exists (then ``valid``), else the least-squares one.
     """
 
     position: np.ndarray
@@ -113,6 +126,7 @@ class Equilibrium:
 
     @property
     def pose(self) -> Pose:
+        """The rest's pose (centre-of-mass position and rotation) as a ``Pose``."""
         return Pose(self.position, self.rotation)
 
 
@@ -332,8 +346,28 @@ def solve_taut_set(
     ``rounds``): deflated Newton from beside every solution found so far (and, with ``restart``,
     from the sampled starts again), until a round finds nothing new. For three rods the Morse
     count (sum of (-1)^index = 0 on the closed configuration manifold) is checked, and up to
-    ``morse_retries`` fresh searches run while it fails. ``known``: (r, R, lambda) of solutions
-    to deflate from the start; only new ones are returned.
+    ``morse_retries`` fresh searches run while it fails. The other cables are ignored here (they
+    may be over-long): ``equilibria`` filters and combines the taut sets.
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions held still, world frame, m.
+        taut: indices of the taut cables (2 to 6 of them).
+        samples: seeded orientations sampled uniformly on SO(3) for the first round.
+        seed: seed of the orientation sample; the same seed gives the same result.
+        rounds: most rounds of Newton (the first plus deflated ones).
+        restart: also rerun the sampled starts in every later round.
+        morse_retries: most fresh, twice as dense searches while the Morse count fails (3 rods).
+        known: (r (k, 3) m, R (k, 3, 3), lambda (k, len(taut)) N) of solutions to deflate from
+            the start; only new ones are returned.
+
+    Returns:
+        rests: the equilibria found, in the order found (``valid`` or not).
+
+    Raises:
+        AerotowError: ``robots`` is not (n, 3) finite, two robots are further apart than their
+            cables reach or closer than their radii allow, or ``taut`` has fewer than 2 or more
+            than 6 cables.
     """
     q = check_robots(team, robots)
     idx = np.array(sorted(taut), dtype=np.int64)
@@ -539,10 +573,29 @@ def equilibria(
     seed: int = 0,
     include_slack: bool = True,
 ) -> list[Equilibrium]:
-    """Every equilibrium of the payload for robots held at ``robots`` ((n, 3) world, m).
+    """Every equilibrium of the payload for robots held still: the direct problem (Problem 2).
 
-    All-taut rests first, then (include_slack) rests on fewer cables. Sorted within each taut set
-    by height of the centre of mass, lowest first.
+    Cables are rigid rods while taut and exert nothing while slack; each set of taut cables is
+    searched by ``solve_taut_set`` (the module docstring gives the method), a rest on fewer
+    cables is kept when the slack ones are not over-long, and a single taut cable gives one
+    family per cable and side (``Equilibrium.family``). ``bench/direct.py`` measures
+    completeness against a 20x denser start set.
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions held still, world frame, m.
+        samples: seeded orientations per taut set (>= 8; more: slower, more certain).
+        seed: seed of the orientation sample; the same seed gives the same result.
+        include_slack: also search rests on fewer cables (pairs, single cables) than all.
+
+    Returns:
+        rests: all-taut rests first, then (``include_slack``) rests on fewer cables; within each
+            taut set sorted by the height of the centre of mass, lowest first.
+
+    Raises:
+        AerotowError: ``robots`` is not (n, 3) finite, two robots are further apart than their
+            cables reach or closer than their radii allow, ``samples`` is not an integer >= 8,
+            or the request would need more Newton starts or memory than the limits allow.
     """
     q = check_robots(team, robots)
     n = team.n
@@ -581,8 +634,21 @@ def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -
     """Where the payload comes to rest from ``initial``: the paper's energy minimisation.
 
     min m g z_C over the pose s.t. |p_i - q_i| <= l_i (rigid payload), by SLSQP from ``initial``,
-    then Newton on the cables found taut. The result is a local minimum (not necessarily valid
-    for cables if the optimiser stops at a saddle; check ``valid``).
+    then Newton on the cables found taut (within 1e-6 m of their length). One local answer,
+    where ``equilibria`` gives them all.
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions held still, world frame, m.
+        initial: the pose to start from.
+        max_iter: most SLSQP iterations.
+
+    Returns:
+        rest: a local minimum; not necessarily valid for cables if the optimiser stops at a
+            saddle (check ``valid``).
+
+    Raises:
+        AerotowError: bad ``robots`` (as ``equilibria``), or the minimisation did not converge.
     """
     q = check_robots(team, robots)
     a = team.payload.attachments - team.payload.com

@@ -60,7 +60,22 @@ class PaperFrame:
 
 
 def paper_frame(payload: Payload) -> PaperFrame:
-    """Frame B for a payload with exactly three attachment points."""
+    """The paper's frame B of a payload with exactly three attachment points (Sect. II-B).
+
+    Origin at P1, x toward P2, z the attachment-plane normal on the robots' side, y = z x x; in B,
+    P1 = 0, P2 = (a2, 0, 0), P3 = (a3, b3, 0) (b3 < 0 when the points run clockwise).
+
+    Args:
+        payload: a payload with n = 3.
+
+    Returns:
+        frame: ``PaperFrame`` with origin (3,) P1 in body coordinates (m), rotation (3, 3) R_bB
+            (columns: B's axes in body coordinates), attachments (3, 3) P_i in B (rows, m) and
+            com (3,) C in B (m).
+
+    Raises:
+        AerotowError: the payload does not have exactly 3 attachment points (use ``allocate``).
+    """
     if payload.n != 3:
         raise AerotowError(
             f"payload.attachments: has {payload.n} points; the closed form (normalized coordinates) "
@@ -99,11 +114,26 @@ class AffineNormalized:
 
 
 def affine_normalized(team: Team, position: np.ndarray, rotation: np.ndarray) -> AffineNormalized:
-    """Closed-form coefficients of (6) for a batch of poses.
+    """Closed-form coefficients of the paper's eq. (6) for a batch of poses.
 
-    position: (..., 3) centre of mass, world, m. rotation: (..., 3, 3) body to world.
-    Fails with a one-line error if a pose tips the attachment plane over, or if the line of gravity
-    misses the attachment triangle (no positive tensions exist at that pose).
+    At a pose, the tensions per unit |q_hat_i| (mu) are fixed, and the three dependent normalized
+    coordinates are an affine function of the three free ones (the module docstring derives it):
+    this is what makes workspace maps cheap.
+
+    Args:
+        team: a three-robot team.
+        position: (..., 3) centre of mass, world frame, m.
+        rotation: (..., 3, 3) body-to-world rotations.
+
+    Returns:
+        aff: ``AffineNormalized`` with mu (..., 3) tension per unit |q_hat_i| (N), A (..., 3, 3)
+            and b (..., 3) such that (x_hat2, x_hat3, y_hat3) = A @ (x_hat1, y_hat1, y_hat2) + b,
+            R_WB (..., 3, 3) frame B to world, and P1_world (..., 3) world position of P1 (m).
+
+    Raises:
+        AerotowError: the team does not have 3 robots, a pose is not finite, a pose tips the
+            attachment plane over (``pose``), or the line of gravity through C misses the
+            attachment triangle (no positive tensions exist at that pose).
     """
     frame = paper_frame(team.payload)
     position = require_finite("pose.position", position)
@@ -158,11 +188,14 @@ def affine_normalized(team: Team, position: np.ndarray, rotation: np.ndarray) ->
 
 @dataclass(frozen=True)
 class NormalizedSolution:
-    """Inverse-problem solution for a batch of poses (three robots).
+    """Inverse-problem solution for a batch of poses (three robots), from ``solve_normalized``.
 
-    robots: (..., 3, 3) world robot positions q_i, m. attachments: (..., 3, 3) world P_i, m.
-    tensions: (..., 3) N. normalized: (..., 3, 3) rows (x_hat_i, y_hat_i, 1).
-    robots_B: (..., 3, 3) robot positions in frame B, m.
+    Attributes:
+        robots: (..., 3, 3) robot positions q~_i, world frame, m (row i: robot i).
+        attachments: (..., 3, 3) attachment points P_i, world frame, m.
+        tensions: (..., 3) cable tensions lambda_i, N (all positive).
+        normalized: (..., 3, 3) normalized coordinates, rows (x_hat_i, y_hat_i, 1).
+        robots_B: (..., 3, 3) robot positions in the paper's frame B, m.
     """
 
     robots: np.ndarray
@@ -194,10 +227,28 @@ def solve_normalized(
     yh1: np.ndarray,
     yh2: np.ndarray,
 ) -> NormalizedSolution:
-    """Problem 1 for three robots in closed form.
+    """The inverse problem (the paper's Problem 1) for three robots in closed form.
 
-    position: (..., 3) centre of mass, world, m; rotation: (..., 3, 3) body to world;
-    xh1, yh1, yh2: (...) free normalized coordinates (broadcast with the poses).
+    Given the payload pose and the three free normalized coordinates (x_hat1, y_hat1, y_hat2),
+    the other three follow from eq. (6) (``affine_normalized``) and the robots sit at
+    q~_i = l_i q_hat_i / |q_hat_i| + P_i. Every choice of the free coordinates gives positive
+    tensions when the line of gravity pierces the attachment triangle; the tension bounds and the
+    collision limits are checked separately (``violations``, ``classify_points``).
+
+    Args:
+        team: a three-robot team.
+        position: (..., 3) centre of mass, world frame, m.
+        rotation: (..., 3, 3) body-to-world rotations.
+        xh1: (...) free normalized coordinate x_hat_1 (dimensionless; broadcasts with the poses).
+        yh1: (...) free normalized coordinate y_hat_1.
+        yh2: (...) free normalized coordinate y_hat_2.
+
+    Returns:
+        solution: robots, attachments, tensions and normalized coordinates, batched.
+
+    Raises:
+        AerotowError: a free coordinate or pose is not finite, or as ``affine_normalized`` (not 3
+            robots, a flipped pose, no positive tensions at that orientation).
     """
     xh1 = require_finite("normalized.x_hat1", xh1)
     yh1 = require_finite("normalized.y_hat1", yh1)
@@ -223,8 +274,21 @@ def normalized_from_robots(
 ) -> np.ndarray:
     """Normalized coordinates of given robot positions at a pose (the map back from q_i to q_hat_i).
 
-    robots: (..., 3, 3) world, m. Returns (..., 3, 3) rows (x_hat_i, y_hat_i, 1). Fails if a robot
-    is not above the attachment plane.
+    The inverse of the placement in ``solve_normalized``: q_hat_i is the direction from P_i to
+    robot i in frame B, scaled to unit height above the attachment plane.
+
+    Args:
+        team: a three-robot team.
+        position: (..., 3) centre of mass, world frame, m.
+        rotation: (..., 3, 3) body-to-world rotations.
+        robots: (..., 3, 3) robot positions, world frame, m.
+
+    Returns:
+        normalized: (..., 3, 3) rows (x_hat_i, y_hat_i, 1), dimensionless.
+
+    Raises:
+        AerotowError: the team does not have 3 robots, or a robot is not above the attachment
+            plane (the paper's assumption 4).
     """
     frame = paper_frame(team.payload)
     R_WB = np.asarray(rotation) @ frame.rotation

@@ -39,12 +39,28 @@ from aerotow.statics.hessian import lagrangian_hessian, tangent_basis
 
 @dataclass(frozen=True)
 class Stability:
-    """signature: (n_pos, n_neg, n_zero) of the reduced Hessian. omega_squared: (d,) 1/s^2, the
-    generalised eigenvalues (negative: divergence rate squared). frequencies_rad_s, frequencies_hz:
-    natural frequencies of the oscillating modes (omega^2 > 0), ascending. modes: (d, 6) mode
-    shapes (dr, dtheta). paper_hessian: (3, 3) J/rad^2 in (phi1, theta1, phi2) or None where that
-    chart is singular; paper_eigenvalues: its eigenvalues. stable: valid and positive definite
-    (with six independent taut rods the payload cannot move at all: stable when valid)."""
+    """Stability of one equilibrium and the payload's natural frequencies (from ``analyze``).
+
+    d is the number of free directions of the payload with its taut cables as rigid rods
+    (6 minus the number of independent taut cables). The signature does not depend on
+    coordinates; the paper's (phi1, theta1, phi2) Hessian is given for comparison with the
+    paper's eq. (8)-(9).
+
+    Attributes:
+        signature: (n_pos, n_neg, n_zero) eigenvalue counts of the reduced Hessian (d in all).
+        omega_squared: (d,) generalised eigenvalues omega^2, 1/s^2, ascending (negative: a
+            divergence rate squared).
+        frequencies_rad_s: natural frequencies omega of the oscillating modes (omega^2 > 0),
+            ascending, rad/s.
+        frequencies_hz: the same in Hz (omega / 2 pi).
+        modes: (d, 6) mode shapes (dr m, dtheta rad, world axes), one row per omega_squared.
+        paper_hessian: (3, 3) Hessian of the potential in the paper's (phi1, theta1, phi2),
+            J/rad^2, or None where that chart is singular (cable 1 vertical) or the equilibrium is
+            not an all-taut three-cable one.
+        paper_eigenvalues: (3,) its eigenvalues, J/rad^2, ascending, or None.
+        stable: valid tensions and a positive-definite reduced Hessian (with six independent taut
+            rods the payload cannot move at all: stable when valid).
+    """
 
     signature: tuple[int, int, int]
     omega_squared: np.ndarray
@@ -99,7 +115,22 @@ def paper_chart(team: Team, robots: np.ndarray, eq: Equilibrium) -> np.ndarray |
 
 
 def analyze(team: Team, robots: np.ndarray, eq: Equilibrium, zero_tol: float = 1e-8) -> Stability:
-    """Signature, natural frequencies and the paper's Hessian for one equilibrium."""
+    """Signature, natural frequencies and the paper's Hessian for one equilibrium.
+
+    The exact Hessian of the Lagrangian (module docstring) restricted to the tangent space of the
+    taut cables, and the generalised eigenproblem with the payload's kinetic-energy metric
+    diag(m 1, R I R^T).
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions held still, world frame, m.
+        eq: the equilibrium (from ``equilibria``, ``settle`` or ``solve_taut_set``).
+        zero_tol: an eigenvalue within zero_tol * m g L (L the largest attachment distance from
+            C, m) counts as zero; relative, dimensionless.
+
+    Returns:
+        stability: signature, frequencies (rad/s and Hz), modes and stability.
+    """
     q = np.asarray(robots, dtype=float)
     H, A = lagrangian_hessian(team, q, eq)
     Z = tangent_basis(A)
@@ -134,7 +165,14 @@ def analyze(team: Team, robots: np.ndarray, eq: Equilibrium, zero_tol: float = 1
 
 @dataclass(frozen=True)
 class Rest:
-    """An equilibrium with its stability analysis."""
+    """An equilibrium with its stability analysis (from ``rests``).
+
+    Attributes:
+        equilibrium: the rest.
+        stability: its stability and natural frequencies.
+        plane_normal: (3,) unit normal of the attachment plane in the body frame, on the robots'
+            side (``Payload.normal``).
+    """
 
     equilibrium: Equilibrium
     stability: Stability
@@ -153,7 +191,23 @@ def rests(
     seed: int = 0,
     include_slack: bool = True,
 ) -> list[Rest]:
-    """Every equilibrium for robots held at ``robots`` ((n, 3) m), each with its stability."""
+    """Every equilibrium for robots held still, each with its stability.
+
+    ``equilibria`` then ``analyze`` on each; the paper's Table I lists such rests.
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions held still, world frame, m.
+        samples: seeded orientations per taut set (>= 8; None: ``DEFAULT_SAMPLES``, 128).
+        seed: seed of the orientation sample; the same seed gives the same result.
+        include_slack: also search rests on fewer cables than all.
+
+    Returns:
+        rests: in the order of ``equilibria``.
+
+    Raises:
+        AerotowError: as ``equilibria`` (bad robot positions, sample count or size).
+    """
     from aerotow.statics.direct import DEFAULT_SAMPLES, check_robots, equilibria
 
     q = check_robots(team, robots)
@@ -163,8 +217,14 @@ def rests(
 
 @dataclass(frozen=True)
 class Uniqueness:
-    """found: the design pose is among the equilibria; design_stable; unique: it is the only stable
-    rest; others: the other stable rests."""
+    """Whether a design pose is the only stable rest (from ``uniqueness``).
+
+    Attributes:
+        found: the design pose is among the equilibria.
+        design_stable: it is found and stable.
+        unique: it is stable and no other rest is.
+        others: the other stable rests.
+    """
 
     found: bool
     design_stable: bool
@@ -173,7 +233,26 @@ class Uniqueness:
 
 
 def uniqueness(team: Team, robots: np.ndarray, design: Pose, tol: float = 1e-6, **kw) -> Uniqueness:
-    """Is ``design`` the only stable rest of the payload for these robot positions (Sect. VI)?"""
+    """Is ``design`` the only stable rest of the payload for these robot positions (Sect. VI)?
+
+    A configuration the planner picks should hold the payload at one pose only: if another
+    stable rest exists, a disturbance can move the payload there and the robots, held still,
+    would not bring it back.
+
+    Args:
+        team: the team.
+        robots: (n, 3) robot positions, world frame, m.
+        design: the intended payload pose.
+        tol: a rest is the design when its position (m) and rotation matrix entries agree with
+            the design's to within tol.
+        **kw (Any): passed to ``rests`` (``samples``, ``seed``, ``include_slack``).
+
+    Returns:
+        result: found, design_stable, unique and the other stable rests.
+
+    Raises:
+        AerotowError: as ``rests``.
+    """
     all_rests = rests(team, robots, **kw)
     stable = [r for r in all_rests if r.stability.stable]
 

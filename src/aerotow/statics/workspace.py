@@ -44,7 +44,18 @@ MAX_SEPARATION = 1e6
 
 @dataclass(frozen=True)
 class Limits:
-    """Validity limits. lambda_max, lambda_min: N. d_min: m. box: optional room."""
+    """Validity limits of a configuration: tension bounds, robot separation, an optional room.
+
+    Attributes:
+        lambda_max: largest tension of a cable, N, in (0, 1e6]; a tension must be <= it.
+        d_min: robots must be more than this apart, m, in [0, 1e6].
+        lambda_min: a tension must be above this, N, in [0, lambda_max) (0: positivity only).
+        box: the room each robot's sphere must stay inside (None: unbounded).
+
+    Raises:
+        AerotowError: a bound is not finite or out of its range (the message names
+            ``lambda_max``, ``lambda_min`` or ``min_separation``).
+    """
 
     lambda_max: float
     d_min: float
@@ -63,7 +74,14 @@ class Limits:
 
     @classmethod
     def fig9(cls, team: Team) -> Limits:
-        """The limits of the paper's Fig. 9(a): lambda_i < m g / 2 and |q_i - q_j| > 1 m."""
+        """The limits of the paper's Fig. 9(a): lambda_i <= m g / 2 and |q_i - q_j| > 1 m.
+
+        Args:
+            team: the team whose weight m g sets the tension bound.
+
+        Returns:
+            limits: lambda_max = m g / 2 N, d_min = 1 m, no lower bound, no room.
+        """
         return cls(lambda_max=0.5 * team.weight, d_min=1.0)
 
 
@@ -95,9 +113,27 @@ def _prepare(team: Team, pose: Pose, limits: Limits) -> _Prepared:
 def classify_points(
     team: Team, pose: Pose, points: np.ndarray, limits: Limits, chunk: int = CHUNK
 ) -> np.ndarray:
-    """Validity of arbitrary normalized coordinates (plain numpy reference).
+    """Validity of arbitrary normalized coordinates at one pose (plain numpy reference).
 
-    points: (..., 3) rows (x_hat1, y_hat1, y_hat2). Returns (...) bool.
+    Each point (x_hat1, y_hat1, y_hat2) fixes a three-robot configuration in closed form
+    (``solve_normalized``); it is valid when its tensions, separations and (with a box) robot
+    spheres meet ``limits``. One numpy expression per step, in chunks of ``chunk`` points, so it
+    is the readable reference that ``classify_grid`` is tested against.
+
+    Args:
+        team: a three-robot team.
+        pose: the payload pose.
+        points: (..., 3) free normalized coordinates, rows (x_hat1, y_hat1, y_hat2),
+            dimensionless.
+        limits: the validity limits.
+        chunk: points per chunk (bounds the temporaries: about 60 MB at the default).
+
+    Returns:
+        mask: (...) bool, True where the configuration is valid.
+
+    Raises:
+        AerotowError: ``points`` not finite or not (..., 3), or as ``affine_normalized`` (not 3
+            robots, a flipped pose, no positive tensions at that orientation).
     """
     pts = require_finite("points", points)
     if pts.shape[-1:] != (3,):
@@ -153,8 +189,22 @@ def classify_grid(
 ) -> np.ndarray:
     """Validity on the tensor grid axes[0] x axes[1] x axes[2] of (x_hat1, y_hat1, y_hat2).
 
-    Returns (N1, N2, N3) bool with `mask[i, j, k]` for `(axes[0][i], axes[1][j], axes[2][k])`.
-    Compiled and parallel; equal to ``classify_points`` on the same points.
+    Compiled (numba) and parallel; equal to ``classify_points`` on the same points (the tests
+    compare the two). The first call in a process loads or compiles the kernel.
+
+    Args:
+        team: a three-robot team.
+        pose: the payload pose.
+        axes: three strictly increasing 1-D arrays, (N1,), (N2,), (N3,): the grid values of
+            x_hat1, y_hat1 and y_hat2, dimensionless.
+        limits: the validity limits.
+
+    Returns:
+        mask: (N1, N2, N3) bool, ``mask[i, j, k]`` for ``(axes[0][i], axes[1][j], axes[2][k])``.
+
+    Raises:
+        AerotowError: an axis is not a finite, strictly increasing 1-D array (``axes[i]``), or as
+            ``affine_normalized``.
     """
     from aerotow.statics._workspace_kernel import classify_grid_kernel
 
@@ -184,7 +234,16 @@ def classify_grid(
 
 @dataclass(frozen=True)
 class WorkspaceMap:
-    """A classified grid. axes: three (N,) arrays; mask: (N1, N2, N3) bool; seconds: wall time."""
+    """A classified grid of normalized coordinates at one pose (from ``workspace_map``).
+
+    Attributes:
+        pose: the payload pose.
+        limits: the validity limits.
+        axes: three (N,) arrays, the grid values of x_hat1, y_hat1, y_hat2 (dimensionless).
+        mask: (N1, N2, N3) bool, True where the configuration is valid.
+        seconds: wall time of the classification, s (the kernel's compilation excluded).
+        meta: extra entries written into the saved file's ``info``.
+    """
 
     pose: Pose
     limits: Limits
@@ -195,14 +254,17 @@ class WorkspaceMap:
 
     @property
     def points(self) -> int:
+        """Number of grid points."""
         return int(self.mask.size)
 
     @property
     def valid_points(self) -> int:
+        """Number of valid grid points."""
         return int(np.count_nonzero(self.mask))
 
     @property
     def valid_fraction(self) -> float:
+        """Fraction of the grid points that are valid, in [0, 1]."""
         return self.valid_points / self.points
 
     @property
@@ -212,7 +274,21 @@ class WorkspaceMap:
         return self.valid_fraction * float(np.prod(spans))
 
     def save(self, path: str | Path) -> Path:
-        """Write an .npz (mask, axes, pose, limits) atomically: temporary file, then rename."""
+        """Write the map as a compressed .npz, atomically (temporary file, then rename).
+
+        Arrays ``mask``, ``x_hat1``, ``y_hat1``, ``y_hat2``, and ``info``: a JSON string with the
+        pose (``pose_position`` m, ``pose_rotation``), ``lambda_max``, ``lambda_min`` (N),
+        ``d_min`` (m), ``valid_fraction`` and the entries of ``meta``.
+
+        Args:
+            path: the file to write.
+
+        Returns:
+            path: the path written.
+
+        Raises:
+            AerotowError: the file cannot be written (nothing half-written is left).
+        """
         path = Path(path)
         info = {
             "pose_position": self.pose.position.tolist(),
@@ -268,7 +344,24 @@ def workspace_map(
 ) -> WorkspaceMap:
     """Classify a grid^3 cube [lo, hi]^3 of normalized coordinates at ``pose``.
 
-    method: "kernel" (compiled) or "numpy" (the plain reference, chunked).
+    The map of the valid set Q_M at one pose (the paper's Fig. 9) for a three-robot team: every
+    point (x_hat1, y_hat1, y_hat2) is one configuration, valid or not under ``limits``.
+
+    Args:
+        team: a three-robot team.
+        pose: the payload pose.
+        limits: the validity limits.
+        grid: points per axis, an integer in [2, 1290].
+        lo: lower end of every axis, dimensionless, in [-1e3, 1e3].
+        hi: upper end of every axis, > lo, in [-1e3, 1e3].
+        method: "kernel" (compiled, parallel) or "numpy" (the plain reference, chunked).
+
+    Returns:
+        map: the mask, the axes and the wall time of the classification.
+
+    Raises:
+        AerotowError: a bad ``method``, ``grid`` (not an integer in range, or a map that would
+            not fit in half this machine's memory) or ``range``, or as ``affine_normalized``.
     """
     if method not in ("kernel", "numpy"):
         fail("method", method, "must be 'kernel' or 'numpy'")
