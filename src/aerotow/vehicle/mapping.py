@@ -30,7 +30,22 @@ from aerotow.model.pose import rotation_from_euler
 
 
 def force_to_attitude(F: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closed form: F (..., 3) N world, yaw (...) rad -> (roll alpha, pitch beta, thrust f_z N)."""
+    """Roll, pitch and thrust that point a quadrotor's thrust along a world force, closed form.
+
+    The branch-free inverse of the paper's thrust direction R(alpha, beta, gamma) e3 at the
+    current yaw (module docstring): with F' = Rz(-gamma) F, f_z = |F|,
+    alpha = atan2(-F'_y, sqrt(F'_x^2 + F_z^2)), beta = atan2(F'_x, F_z). The simulator uses
+    this; ``force_to_attitude_paper`` is the paper's (13) for comparison.
+
+    Args:
+        F: (..., 3) desired thrust force, world frame, N.
+        yaw: (...) current yaw gamma, rad.
+
+    Returns:
+        alpha: (...) roll, rad.
+        beta: (...) pitch, rad.
+        fz: (...) thrust magnitude |F|, N.
+    """
     F = np.asarray(F, dtype=float)
     c, s = np.cos(yaw), np.sin(yaw)
     fx = F[..., 0] * c + F[..., 1] * s
@@ -44,7 +59,19 @@ def force_to_attitude(F: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.nd
 def thrust_vector(
     alpha: np.ndarray, beta: np.ndarray, yaw: np.ndarray, fz: np.ndarray
 ) -> np.ndarray:
-    """R(alpha, beta, gamma) e3 f_z, (..., 3) N: the force the rotors apply in the world."""
+    """The force the rotors apply in the world: R(alpha, beta, gamma) e3 f_z.
+
+    The forward map of ``force_to_attitude`` (the tests use it to check both inverses).
+
+    Args:
+        alpha: (...) roll, rad.
+        beta: (...) pitch, rad.
+        yaw: (...) yaw gamma, rad.
+        fz: (...) thrust along the body z axis, N.
+
+    Returns:
+        F: (..., 3) thrust force, world frame, N.
+    """
     R = rotation_from_euler(alpha, beta, yaw)
     return R[..., :, 2] * np.asarray(fz)[..., None]
 
@@ -58,8 +85,19 @@ def force_to_attitude_paper(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The paper's (13) with its piecewise sign rules, literally (see the module docstring).
 
-    F (..., 3) with F_z > 0; yaw (...) in [-pi, pi]. Returns (alpha, beta, f_z); NaN where F_x or
-    F_y is exactly 0 and no rule of the paper applies.
+    Kept to measure the paper's formula against the closed form: it agrees for F_z > 0 and
+    F_x, F_y != 0, and gets the pitch sign wrong for F_x = 0, F_y > 0 at almost every yaw (the
+    module docstring has the numbers).
+
+    Args:
+        F: (..., 3) desired thrust force, world frame, N, with F_z > 0.
+        yaw: (...) current yaw gamma, rad, in [-pi, pi].
+
+    Returns:
+        alpha: (...) roll, rad; NaN where F_x or F_y is exactly 0 and no rule of the paper
+            applies.
+        beta: (...) pitch, rad (NaN likewise).
+        fz: (...) thrust magnitude |F|, N.
     """
     F = np.asarray(F, dtype=float)
     g = np.asarray(yaw, dtype=float)
@@ -101,8 +139,22 @@ def force_to_attitude_paper(
 
 
 def inputs_from_attitude(alpha, beta, nu3, fz, params) -> np.ndarray:
-    """The paper's (10) inverted and saturated: nu = (alpha/alpha_max, beta/beta_max, nu3, f_z/f_max),
-    nu1..nu3 in [-1, 1], nu4 in [0, 1]. Returns (..., 4)."""
+    """The paper's inputs nu from an attitude and thrust: its (10) inverted and saturated.
+
+    nu = (alpha / alpha_max, beta / beta_max, nu3, f_z / f_max), with nu1..nu3 clipped to
+    [-1, 1] and nu4 to [0, 1]: what the vehicle's command link carries.
+
+    Args:
+        alpha (np.ndarray): (...) roll, rad.
+        beta (np.ndarray): (...) pitch, rad.
+        nu3 (np.ndarray): (...) yaw input, dimensionless (yaw-rate command scaled by
+            ``gamma_inc``).
+        fz (np.ndarray): (...) thrust, N.
+        params (QuadrotorParams): the vehicle (``alpha_max``, ``beta_max`` rad; ``f_max`` N).
+
+    Returns:
+        nu: (..., 4) the inputs, dimensionless.
+    """
     nu = np.stack(
         np.broadcast_arrays(
             np.asarray(alpha) / params.alpha_max,

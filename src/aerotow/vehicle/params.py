@@ -79,15 +79,40 @@ _MAY_BE_ZERO = {
 
 @dataclass(frozen=True)
 class QuadrotorParams:
-    """mass: kg. inertia: (3,) principal, kg m^2. f_max: N. alpha_max, beta_max: rad.
-    gamma_inc: rad per unit nu3. kp_att, kv_att: (3,) attitude gains (N m/rad, N m s/rad).
-    radius: m. motor_tau: first-order lag of the thrust behind nu4, s (0: none; a rotor-level
-    stand-in: the four motors' common spin-up time constant).
-    drag_linear: (3,) rotor drag, N s/m, world axes (linear in airspeed: blade flapping and induced
-    drag). drag_quadratic: (3,) N s^2/m^2, 0.5 rho C_d A of the airframe. drag_rotational: (3,)
-    N m s/rad about the roll, pitch and yaw hinges (added to the attitude loop's own damping).
-    attitude_bandwidth: rad/s; if > 0 the roll/pitch gains follow from it and attitude_damping
-    (kp = I w^2, kv = 2 zeta w I per axis), replacing kp_att[:2] and kv_att[:2]."""
+    """Parameters of the paper's quadrotor model (Sect. IV-A): mass, inertia, input scales, gains.
+
+    The paper identifies the gains, f_max and the tilt limits but does not publish them; the
+    built-in vehicle (``load_quadrotor()``, ``aerotow/data/hummingbird.yaml``) holds plausible
+    values for a 0.5 kg Hummingbird-like vehicle, every one overridable.
+
+    Attributes:
+        mass: vehicle mass with battery, kg.
+        inertia: (3,) principal moments of inertia, body axes, kg m^2.
+        f_max: thrust at nu4 = 1, N.
+        alpha_max: roll at nu1 = 1, rad, in (0, pi/2).
+        beta_max: pitch at nu2 = 1, rad, in (0, pi/2).
+        gamma_inc: rad per unit nu3 (the yaw-rate command scale).
+        kp_att: (3,) attitude stiffness gains, N m/rad (z: N m per rad of gamma_inc nu3).
+        kv_att: (3,) attitude damping gains, N m s/rad.
+        radius: bounding sphere of the vehicle, m.
+        payload_capacity: kg (documentation only).
+        motor_tau: first-order lag of the thrust behind nu4, s (0: none; a rotor-level stand-in:
+            the four motors' common spin-up time constant).
+        drag_linear: (3,) rotor drag, N s/m, world axes (linear in airspeed: blade flapping and
+            induced drag).
+        drag_quadratic: (3,) airframe drag 0.5 rho C_d A, N s^2/m^2.
+        drag_rotational: (3,) N m s/rad about the roll, pitch and yaw hinges (added to the
+            attitude loop's own damping).
+        attitude_bandwidth: rad/s; if > 0 the roll/pitch gains follow from it and
+            attitude_damping (kp = I w^2, kv = 2 zeta w I per axis), replacing kp_att[:2] and
+            kv_att[:2].
+        attitude_damping: damping ratio zeta used with ``attitude_bandwidth``.
+
+    Raises:
+        AerotowError: a value is not finite, a mass, inertia, gain, scale or radius is not
+            positive, a drag, ``motor_tau`` or ``attitude_bandwidth`` is negative (or a drag not
+            3 numbers), or a tilt limit is not below pi/2 (``vehicle.FIELD``).
+    """
 
     mass: float
     inertia: tuple[float, float, float]
@@ -131,6 +156,17 @@ class QuadrotorParams:
             )
 
     def with_overrides(self, **kw) -> QuadrotorParams:
+        """A copy with some parameters replaced, each checked against the vehicle schema.
+
+        Args:
+            **kw (Any): parameter name to new value (lists become tuples).
+
+        Returns:
+            params: the new parameters.
+
+        Raises:
+            AerotowError: an unknown parameter, or a value the schema or the constructor refuses.
+        """
         known = {f.name for f in fields(self)}
         bad = sorted(set(kw) - known)
         if bad:
@@ -143,7 +179,21 @@ class QuadrotorParams:
 
 
 def load_quadrotor(path: str | Path | None = None, **overrides) -> QuadrotorParams:
-    """Parameters from a YAML file (default: the built-in Hummingbird-like vehicle), then overrides."""
+    """Parameters from a YAML file (default: the built-in Hummingbird-like vehicle), then overrides.
+
+    Args:
+        path: a vehicle YAML file with every key of ``QuadrotorParams`` but the defaulted ones
+            (None: ``aerotow/data/hummingbird.yaml``).
+        **overrides (Any): parameter name to value, applied after the file
+            (``QuadrotorParams.with_overrides``).
+
+    Returns:
+        params: the validated parameters.
+
+    Raises:
+        AerotowError: the file cannot be read or parsed, a key is unknown or missing, or a value
+            is out of range; one line naming the source and the field.
+    """
     if path is None:
         text = resources.files("aerotow.data").joinpath("hummingbird.yaml").read_text()
         source = "hummingbird.yaml"
