@@ -34,12 +34,28 @@ def repulsion(
     max_accel: float = 30.0,
     brake_influence: float = 1.2,
 ) -> np.ndarray:
-    """(n, 3) repulsive accelerations, m/s^2.
+    """Repulsive accelerations between robots: a barrier on clearance plus braking of approaches.
 
-    positions: (n, 3) m; radii: (n,) m; influence: clearance rho where the field starts, m.
-    velocities: (n, 3) m/s; if given, the closing speed of each pair inside the field is damped
-    (damping 1/s, scaled by how deep the pair is inside ``brake_influence``, m), so fast approaches
-    are braked early.
+    For a pair with clearance c = d - R_i - R_j below rho, robot i is pushed away from j with
+    k (1/c - 1/rho) / c^2 (the gradient of a barrier that grows without bound as the spheres
+    touch; c is floored at 1 mm). Coincident robots have no direction and push nothing.
+
+    Args:
+        positions: (n, 3) robot positions, world frame, m.
+        radii: (n,) robot radii R_i, m (a scalar broadcasts).
+        influence: clearance rho where the barrier starts, m (default 0.4: the paper's d_min = 1 m
+            less 2R = 0.6 m, so a valid hold at rest feels nothing).
+        gain: barrier gain k, m^4/s^2.
+        velocities: (n, 3) robot velocities, m/s; if given, the closing speed of each pair is
+            damped, scaled by how deep the pair is inside ``brake_influence``, so fast approaches
+            are braked early (None: no braking).
+        damping: gain on the closing speed, 1/s.
+        max_accel: bound on each robot's total repulsive acceleration, m/s^2.
+        brake_influence: clearance where the braking starts, m (when it is larger than
+            ``influence``; otherwise braking acts within ``influence``).
+
+    Returns:
+        acc: (n, 3) repulsive accelerations, world frame, m/s^2.
     """
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)

@@ -22,11 +22,24 @@ from aerotow.vehicle.params import QuadrotorParams
 
 @dataclass(frozen=True)
 class PIDGains:
-    """Per-axis gains (x, y, z): kp 1/s^2, kd 1/s, ki 1/s^3 (accelerations per metre of error).
-    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s. i_zone: the integral only
-    accumulates while that axis's error is below this, m (no wind-up during large moves).
-    max_acc: bound on the feedback acceleration's norm, m/s^2 (a large step does not ask for
-    more than the vehicle can give; avoidance and reference accelerations are added after)."""
+    """Gains of the position PID, per world axis (x, y, z), as accelerations per unit error.
+
+    The law multiplies them by the robot's mass (``position_control``), so one set of gains
+    serves robots of any mass.
+
+    Attributes:
+        kp: (3,) proportional gains, 1/s^2 (m/s^2 per m of error).
+        kd: (3,) derivative gains on the velocity error, 1/s.
+        ki: (3,) integral gains, 1/s^3.
+        yaw: nu3 per rad of yaw (the yaw input is yaw * this, saturated to [-1, 1]).
+        i_limit: bound on each axis's integral, m s.
+        i_zone: the integral only accumulates while that axis's error is below this, m (no
+            wind-up during large moves; a steady disturbance that leaves a larger offset is not
+            integrated away).
+        max_acc: bound on the feedback acceleration's norm, m/s^2 (a large step does not ask for
+            more than the vehicle can give; avoidance and reference accelerations are added
+            after).
+    """
 
     kp: tuple[float, float, float] = (3.0, 3.0, 4.0)
     kd: tuple[float, float, float] = (3.0, 3.0, 3.5)
@@ -47,15 +60,26 @@ class PIDGains:
 
 @dataclass(frozen=True)
 class ControllerState:
-    """integral: (n, 3) integrated position error, m s."""
+    """The controller's explicit state, so that ``position_control`` is a pure function.
+
+    Attributes:
+        integral: (n, 3) integrated position error per robot, world frame, m s (empty, (0, 3):
+            a fresh start; the first update makes it (n, 3) zeros).
+    """
 
     integral: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
 class Reference(NamedTuple):
-    """What the robots are asked to do: target (n, 3) m; velocity (n, 3) m/s and acceleration
-    (n, 3) m/s^2 of a moving target (zero if None); feedforward (n, 3) N, the force each robot adds
-    to carry its cable (zero if None). Each broadcasts to (n, 3)."""
+    """What the robots are asked to do at one control update. Each field broadcasts to (n, 3).
+
+    Attributes:
+        target: (n, 3) target positions, world frame, m.
+        velocity: (n, 3) velocity of a moving target, m/s (None: zero).
+        acceleration: (n, 3) acceleration of a moving target, m/s^2, fed forward (None: zero).
+        feedforward: (n, 3) force each robot adds to carry its cable, N (the paper's F_ff, (11);
+            None: zero).
+    """
 
     target: np.ndarray
     velocity: np.ndarray | None = None
@@ -77,14 +101,34 @@ def position_control(
     extra_acceleration: np.ndarray | None = None,
     integrate: bool = True,
 ) -> tuple[np.ndarray, ControllerState, np.ndarray]:
-    """One control update for n robots.
+    """One control update for n robots: the paper's PID plus feedforward (Sect. IV-B, (11)).
 
-    position, velocity: (n, 3) estimates, m and m/s. yaw: (n,) rad. reference: target, its
-    velocity and acceleration (the derivative acts on the velocity error and the reference
-    acceleration is fed forward) and the cable feedforward. dt: s since the last update.
-    gravity: m/s^2. extra_acceleration: (n, 3) m/s^2 added to the PID's (e.g. collision
-    avoidance). integrate: False freezes the integrators (while the reference moves, so the lag
-    during a move does not wind them up). Returns (nu (n, 4), new state, F (n, 3) N).
+    F_i = m_i (g e3 + Kp e_i + Kd de_i/dt + Ki int e_i) + F_ff,i, then the closed-form attitude
+    and thrust at the current yaw (``aerotow.vehicle.force_to_attitude``) and the saturated
+    inputs (``aerotow.vehicle.inputs_from_attitude``). Compiled; a pure function of its explicit
+    state.
+
+    Args:
+        params: the vehicle (mass kg, tilt limits rad, f_max N).
+        gains: the PID gains.
+        state: the integrators from the previous update (``ControllerState()`` to start).
+        position: (n, 3) position estimates, world frame, m.
+        velocity: (n, 3) velocity estimates, world frame, m/s.
+        yaw: (n,) current yaw, rad.
+        reference: target, its velocity and acceleration (the derivative acts on the velocity
+            error and the reference acceleration is fed forward) and the cable feedforward.
+        dt: time since the last update, s.
+        gravity: g, m/s^2.
+        extra_acceleration: (n, 3) acceleration added to the PID's, m/s^2 (e.g. collision
+            avoidance, ``repulsion``); None: zero.
+        integrate: False freezes the integrators (while the reference moves, so the lag during a
+            move does not wind them up).
+
+    Returns:
+        nu: (n, 4) the paper's inputs (nu1..nu3 in [-1, 1], nu4 in [0, 1]), dimensionless.
+        state: the new controller state.
+        F: (n, 3) commanded force, world frame, N (the feedback part bounded by
+            ``gains.max_acc``, F_z floored at 1e-3 N; before the inputs' saturation).
     """
     target, target_velocity, target_acceleration, feedforward = reference
     position = np.asarray(position, dtype=float)
