@@ -83,10 +83,26 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
 
 
 def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
-    """One run, as a task: skipped when ``out/runs/run_id/summary.json`` exists; otherwise run
-    into a temporary folder renamed into place. Returns {status, error, summary, modal,
-    executed, worker_pid, task_s (s spent in this call)}; an exception in the run is returned as
-    ``failed`` with one line."""
+    """One run of a campaign, as a Dask task; safe to repeat and to kill.
+
+    Skipped (read back) when ``out/runs/<run_id>/summary.json`` exists; otherwise simulated into
+    a temporary folder beside it (``.<run_id>.<random>.tmp``), with the modal fit if asked, and
+    renamed into place, so a partial run never counts as done and a twin of the task that
+    finished first wins.
+
+    Args:
+        run_id: the run's id (``ResolvedRun.run_id``), its folder name.
+        scenario: the resolved scenario as JSON types (``ResolvedRun.scenario``).
+        out: the campaign's folder (shared by every worker).
+        modal: also fit the payload's modes (``modal.json``).
+
+    Returns:
+        result: a dict with ``status`` ("ok" or "failed"), ``error`` (one line, "" when ok),
+            ``summary`` (summary.json's mapping; absent when failed), ``modal`` (the fit, None
+            without ``modal``), ``executed`` (False when read back), ``worker_pid`` and
+            ``task_s`` (s spent in this call). An exception in the run is returned as
+            ``failed``, not raised.
+    """
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import Scenario
 
@@ -213,13 +229,34 @@ def run(
     workers: int | None = None,
     progress: bool = False,
 ) -> pd.DataFrame:
-    """Run a campaign; returns the results table (also ``out/results.parquet``).
+    """Run a campaign on Dask; returns the results table (also ``out/results.parquet``).
 
-    spec: a CampaignSpec, its dict, a campaign file or a built-in name. scheduler: the address of
-    a running ``dask scheduler`` (``tcp://host:port``); None: a local cluster of ``workers``
-    processes (default: the CPU count, at most one per run to do). progress: a rich bar on
-    stderr. Writes ``out/campaign.json`` (spec, counts, wall time) and ``out/plots/``. On
-    KeyboardInterrupt the table of what finished is written, then the interrupt is re-raised.
+    Resumable: runs whose results are in ``out/runs`` are read, not recomputed, so a campaign
+    goes on after Ctrl-C, a killed client or added seeds and values. A run that fails is a
+    ``failed`` row with its one-line error; the campaign goes on. The folder is locked for the
+    campaign's duration. Writes ``out/campaign.yaml`` (the spec), ``out/campaign.json`` (spec,
+    counts, timings, crossover) and ``out/plots/``.
+
+    Args:
+        spec: a ``CampaignSpec``, its dict, a campaign file or a built-in name.
+        out: the campaign's folder (created if missing).
+        scheduler: the address of a running ``dask scheduler`` (``tcp://host:port``; its workers
+            need the same aerotow and a shared ``out``); None: a local cluster of ``workers``
+            processes with one thread each.
+        workers: local worker processes (>= 1; default: the CPU count, at most one per run to
+            do); ignored with ``scheduler``.
+        progress: show a rich progress bar on stderr.
+
+    Returns:
+        table: one row per run in ``expand`` order: ``run_id``, ``status``, ``error``, ``seed``,
+            one column per varied path, then the summary's numbers (``summary_numbers``) and
+            ``modal_*`` columns.
+
+    Raises:
+        AerotowError: a bad ``spec`` (as ``load_campaign``/``spec_from_dict``), ``workers`` < 1,
+            ``out`` held by another live campaign or run, or a ``scheduler`` that cannot be
+            reached.
+        KeyboardInterrupt: re-raised after the table of what finished has been written.
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec)

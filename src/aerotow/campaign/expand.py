@@ -27,8 +27,15 @@ from aerotow.vehicle.params import load_quadrotor
 
 @dataclass(frozen=True)
 class ResolvedRun:
-    """run_id: content hash (16 hex digits). seed: the scenario's seed. values: varied path ->
-    value (grid, zip, random; tags included). scenario: the full resolved scenario (JSON types)."""
+    """One run of a campaign, resolved: the full scenario, validated, named by its hash.
+
+    Attributes:
+        run_id: content hash of the resolved scenario (``run_hash``, 16 hex digits), also its
+            folder name ``OUT/runs/<run_id>``.
+        seed: the scenario's seed.
+        values: varied path -> value of this run (grid, zip, random; tags included).
+        scenario: the full resolved scenario as JSON types (seed included).
+    """
 
     run_id: str
     seed: int
@@ -36,11 +43,23 @@ class ResolvedRun:
     scenario: dict[str, Any]
 
     def to_scenario(self) -> Scenario:
+        """The resolved scenario as a validated ``aerotow.sim.Scenario``."""
         return Scenario.model_validate(self.scenario)
 
 
 def run_hash(scenario: dict[str, Any]) -> str:
-    """16 hex digits naming a resolved scenario (and the content of a team file it names)."""
+    """16 hex digits naming a resolved scenario (and the content of a team file it names).
+
+    The first 16 hex digits of the SHA-256 of the scenario as canonical JSON (sorted keys, no
+    spaces), then the bytes of its ``team`` file if it names one: the same run has the same id
+    in every campaign that contains it, and editing the team file gives a new id.
+
+    Args:
+        scenario: a resolved scenario as JSON types (``ResolvedRun.scenario``).
+
+    Returns:
+        run_id: 16 lowercase hex digits.
+    """
     h = hashlib.sha256(json.dumps(scenario, sort_keys=True, separators=(",", ":")).encode())
     team = scenario.get("team")
     if team is not None:
@@ -102,8 +121,22 @@ def _label(values: dict[str, Any], seed: int) -> str:
 
 
 def expand(spec: CampaignSpec) -> list[ResolvedRun]:
-    """Every run of ``spec``, each resolved scenario validated (one-line error naming the run's
-    values and the field)."""
+    """Every run of ``spec``, each resolved scenario validated.
+
+    Order (also the results table's): grid points (cartesian product, first path slowest), then
+    within each the zip rows, then the random draws (seeded by ``random.seed``), then the seeds.
+    Two runs may share an id (the same resolved scenario); ``run`` computes it once.
+
+    Args:
+        spec: the campaign.
+
+    Returns:
+        runs: one per point and seed, in the order above.
+
+    Raises:
+        AerotowError: a resolved scenario or its vehicle is refused; one line naming the
+            campaign, the run's values and seed, and the field.
+    """
     bases: dict[str, Scenario] = {}
     out = []
     for point in _points(spec):

@@ -65,6 +65,35 @@ class Compare(Strict):
 
 
 class CampaignSpec(Strict):
+    """A campaign file, validated: a base scenario, what to vary, the seeds and the metrics.
+
+    Build one with ``load_campaign`` or ``spec_from_dict`` (they also check every path against
+    the base scenario's schema); ``expand`` turns it into runs, ``run`` runs them. A path names
+    one scenario field in dots (the module docstring: ``rates.latency_s``,
+    ``vehicle.kp_att.0``, ``disturbances.0.force``; ``scenario`` and ``tag.NAME`` are special).
+
+    Attributes:
+        name: the campaign's name (prefix of its error messages, in campaign.json).
+        description: free text.
+        scenario: the base scenario, a built-in name or a file (default "hover").
+        seeds: a count n (seeds 0..n-1, n >= 1) or an explicit list without repeats.
+        set: path -> value applied to every run.
+        grid: path -> list of values, the cartesian product (first path slowest).
+        zip: path -> list of values, taken row by row (every list of one length).
+        random: ``n`` points drawn from ``seed``, each path of ``fields`` independently
+            (``{uniform: [lo, hi]}``, ``{loguniform: [lo, hi]}`` with positive bounds, or
+            ``{choice: [...]}``).
+        metrics: summary numbers the plots show (column names, or ``recoveries.0.x``,
+            ``holds.0.x``, ``modal.x``).
+        modal_fit: also fit the payload's modes to each run's log (``modal_*`` columns).
+        compare: a crossover study of two values of one varied path, or None.
+
+    Raises:
+        pydantic.ValidationError: a field of the wrong type, seeds < 1 or repeated, an empty
+            grid or zip list, zip lists of different lengths (``load_campaign`` and
+            ``spec_from_dict`` report these as one ``AerotowError`` line).
+    """
+
     name: str = "campaign"
     description: str = ""
     scenario: str = "hover"
@@ -104,6 +133,7 @@ class CampaignSpec(Strict):
 
     @property
     def seed_list(self) -> list[int]:
+        """The seeds as a list: ``range(seeds)`` for a count, else the list given."""
         return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
 
     @property
@@ -202,18 +232,55 @@ def check_spec(spec: CampaignSpec, source: str = "campaign") -> Scenario:
 
 
 def builtin_names() -> list[str]:
+    """Names of the built-in campaigns (the YAML files in ``aerotow/data/campaigns``).
+
+    Returns:
+        names: sorted, without the ``.yaml`` suffix; each loads with ``load_campaign(name)``.
+    """
     return builtin_yaml_names("campaigns")
 
 
 def spec_from_dict(data: object, source: str = "campaign") -> CampaignSpec:
+    """A validated campaign from parsed YAML/JSON data.
+
+    Every path of ``set``, ``grid``, ``zip`` and ``random.fields`` is checked against the base
+    scenario's schema before anything runs, so a typo fails at once, naming the nearest valid
+    path.
+
+    Args:
+        data: the parsed document, a mapping of campaign fields (``CampaignSpec``).
+        source: where it came from (a file name), the prefix of every error message.
+
+    Returns:
+        spec: the campaign.
+
+    Raises:
+        AerotowError: one line for the first problem: an unknown or ill-typed field, a path that
+            is not a scenario field, a path varied in two blocks, ``random.fields`` with
+            ``random.n = 0``, a ``compare`` path that is not varied, or a base scenario that
+            cannot be loaded.
+    """
     spec = validate_mapping(CampaignSpec, data, source, "of campaign fields")
     check_spec(spec, source)
     return spec
 
 
 def load_campaign(name_or_path: str | Path) -> CampaignSpec:
-    """A built-in campaign by name (``aerotow/data/campaigns``) or a YAML file. A scenario file
-    named in a campaign file is found beside it."""
+    """A built-in campaign by name (``aerotow/data/campaigns``) or a YAML file.
+
+    A scenario file named (relatively) in a campaign file is found beside the campaign file, not
+    in the current directory.
+
+    Args:
+        name_or_path: a name of ``builtin_names()`` or a path to a campaign YAML file.
+
+    Returns:
+        spec: the validated campaign.
+
+    Raises:
+        AerotowError: neither a built-in name nor a readable file, not YAML, or refused by
+            ``spec_from_dict``.
+    """
     path = Path(name_or_path)
     if str(name_or_path) in builtin_names() and not path.is_file():
         text = resources.files("aerotow.data").joinpath("campaigns", f"{name_or_path}.yaml")

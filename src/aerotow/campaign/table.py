@@ -29,8 +29,19 @@ def _number(v: Any) -> bool:
 
 
 def summary_numbers(sm: dict | Any) -> dict[str, float]:
-    """The numbers of a run summary (summary.json's mapping or a ``RunSummary``), recoveries and
-    holds flattened (recovery0_peak_error_m...)."""
+    """The numbers of a run summary, flat, as the results table's columns.
+
+    Top-level numbers keep their names; each recovery's and hold's numbers are flattened to
+    ``recovery<j>_<key>`` and ``hold<h>_<key>`` (``recovery0_peak_error_m``,
+    ``hold0_robot_error_m``); booleans, text and lists are left out. Units are those of the
+    summary's keys (their suffixes: ``_m``, ``_s``, ``_n``...).
+
+    Args:
+        sm: summary.json's mapping, or a ``RunSummary`` (anything with ``to_dict()``).
+
+    Returns:
+        numbers: column name -> number.
+    """
     if hasattr(sm, "to_dict"):
         sm = sm.to_dict()
     out = {k: v for k, v in sm.items() if _number(v)}
