@@ -28,9 +28,23 @@ def _outline(points: np.ndarray) -> np.ndarray:
 def plot_equilibria(
     robots: np.ndarray, rests: Sequence[Rest], path: str | Path, title: str = ""
 ) -> Path:
-    """3-D picture of every all-taut equilibrium: payload outline, cables, robots; stable ones bold.
+    """3-D picture of every all-taut equilibrium in the style of the paper's Fig. 4(b).
 
-    robots: (n, 3) world, m. Writes a PNG atomically.
+    Each rest is the payload's outline with its cables to the robots, numbered as in
+    ``table_rows``; stable rests are drawn bold in orange, cables in compression (invalid rests)
+    dotted. Rests on fewer cables are not drawn.
+
+    Args:
+        robots: (n, 3) robot positions held still, world frame, m.
+        rests: the rests (``aerotow.statics.rests``).
+        path: the PNG file to write (temporary file, then rename).
+        title: the figure's title ("": a default naming Fig. 4(b)).
+
+    Returns:
+        path: the PNG written.
+
+    Raises:
+        AerotowError: the file cannot be written.
     """
     fig = Figure(figsize=(7.5, 6.5), dpi=110)
     ax = fig.add_subplot(1, 1, 1, projection="3d")
@@ -84,7 +98,18 @@ def plot_equilibria(
 
 
 def table_rows(rests: Sequence[Rest]) -> list[dict]:
-    """Table I-style rows (all-taut equilibria): eigenvalues of (9), signature, frequencies."""
+    """Rows of a table in the style of the paper's Table I, one per all-taut equilibrium.
+
+    Args:
+        rests: the rests (``aerotow.statics.rests``); those on fewer cables are skipped.
+
+    Returns:
+        rows: dicts with ``index`` (1, 2, ... in the order of ``rests``),
+            ``hessian_eigenvalues`` (the eigenvalues of the paper's (9) Hessian in
+            (phi1, theta1, phi2), J/rad^2, or None where that chart is singular),
+            ``signature`` ([n_pos, n_neg] of the reduced Hessian), ``stable``, ``valid`` and
+            ``natural_frequencies_hz`` (Hz, ascending).
+    """
     rows = []
     for k, rest in enumerate(r for r in rests if r.equilibrium.taut.all()):
         st = rest.stability
@@ -104,7 +129,17 @@ def table_rows(rests: Sequence[Rest]) -> list[dict]:
 
 
 def table_markdown(rests: Sequence[Rest]) -> str:
-    """Table I as Markdown: one row per all-taut equilibrium."""
+    """The paper's Table I as Markdown: one row per all-taut equilibrium.
+
+    Columns: index, the three eigenvalues of the paper's Hessian (J/rad^2; "chart singular"
+    where (phi1, theta1, phi2) is not a chart), the signature (+, -), valid, stable.
+
+    Args:
+        rests: the rests (``aerotow.statics.rests``).
+
+    Returns:
+        table: Markdown text ending in a newline.
+    """
     lines = [
         "| # | lambda_1 | lambda_2 | lambda_3 | signature (+, -) | valid | stable |",
         "|---|---|---|---|---|---|---|",

@@ -32,8 +32,14 @@ if TYPE_CHECKING:
 
 
 class FigureProcess:
-    """The process drawing one run figure (see the module's text); use it as a context manager,
-    or call :meth:`close`."""
+    """A second Python process that imports the plotting stack now and draws one run figure later.
+
+    Importing matplotlib and the figure code takes about as long as simulating a 10 s hover, so
+    ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once, to import
+    while the caller simulates on another core; ``draw`` then sends it one request. Use it as a
+    context manager, or call ``close``: closing it without a request ends it and writes nothing.
+    Where no process can be started, ``draw`` plots in the caller's process.
+    """
 
     def __init__(self) -> None:
         import aerotow
@@ -61,8 +67,26 @@ class FigureProcess:
         title: str = "",
         phases: list[Phase] | None = None,
     ) -> Path:
-        """Write the figure of the run whose log is ``log_path`` to ``png`` (as
-        :func:`aerotow.report.run_figures.plot_run`) and wait for it; errors: ``AerotowError``."""
+        """Write the figure of the run whose log is ``log_path`` to ``png`` and wait for it.
+
+        The same figure as ``plot_run``, written to a temporary file and renamed. One request per
+        process: after ``draw`` the process has ended.
+
+        Args:
+            log_path: the run's ``log.parquet`` (its folder's summary.json and scenario.yaml are
+                read too, if present).
+            png: the PNG file to write.
+            title: the figure's title ("": the scenario's name).
+            phases: the run's phases to shade (None: from the scenario).
+
+        Returns:
+            path: the PNG written.
+
+        Raises:
+            AerotowError: the figure could not be drawn or written (the child's one-line error),
+                or the process failed (its last line of stderr, or its exit status); without a
+                process (none could be started), the errors of ``plot_run``.
+        """
         if self._proc is None:
             from aerotow.report.run_figures import plot_run
 

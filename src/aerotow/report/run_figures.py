@@ -39,9 +39,23 @@ EVENT_COLORS = {"fault": "#d62728", "push": "#9467bd"}
 def swing_spectrum(
     time: np.ndarray, pos: np.ndarray, quat_wxyz: np.ndarray, f_max: float = 3.0
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Hann-windowed amplitude spectra of the payload's position (m) and rotation vector (rad, about
-    the mid-run attitude), each about its mean. time: (k,) s, evenly spaced; pos: (k, 3) m;
-    quat_wxyz: (k, 4). Returns frequencies (f,) Hz in (0, f_max] and name -> (f,) amplitudes."""
+    """Amplitude spectra of the payload's swing: position and rotation, Hann-windowed.
+
+    Compared in run.png with the natural frequencies the stability analysis predicts, when the
+    robots are held still. Each series is taken about its mean; the rotation is the rotation
+    vector relative to the mid-run attitude; zero-padded to 8x the length for a fine grid.
+
+    Args:
+        time: (k,) sample times, evenly spaced, s.
+        pos: (k, 3) payload position, world frame, m.
+        quat_wxyz: (k, 4) payload orientation quaternions (w, x, y, z).
+        f_max: highest frequency returned, Hz.
+
+    Returns:
+        freq: (f,) frequencies in (0, f_max], Hz.
+        spectra: name -> (f,) amplitudes: "x (m)", "y (m)", "z (m)", "rot x (rad)",
+            "rot y (rad)", "rot z (rad)".
+    """
     dt = float(np.median(np.diff(time)))
     q = normalized_quaternion(quat_wxyz)
     rv = rotvec_from_quaternion(quaternion_multiply(q, quaternion_inverse(q[len(q) // 2])))
@@ -90,7 +104,24 @@ def plot_run(
     summary: dict | None = None,
     phases: list[Phase] | None = None,
 ) -> Path:
-    """Write :func:`run_figure` of a run's log to ``path`` (PNG)."""
+    """Write ``run_figure`` of a run's log to ``path`` (PNG, temporary file then rename).
+
+    Args:
+        log_path: the run's ``log.parquet``.
+        path: the PNG file to write.
+        title: the figure's title ("": the scenario's name).
+        scenario: the run's scenario (None: the run folder's scenario.yaml, else the built-in
+            scenario its summary names).
+        summary: the run's summary mapping (None: the folder's summary.json, if any).
+        phases: the run's phases to shade (None: from the scenario).
+
+    Returns:
+        path: the PNG written.
+
+    Raises:
+        AerotowError: the PNG cannot be written.
+        OSError: the log is missing or unreadable (pyarrow's error, passed on as it is).
+    """
     fig = run_figure(log_path, title, scenario, summary, phases)
     return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
 
@@ -104,12 +135,26 @@ def run_figure(
 ) -> Figure:
     """Payload pose against its command, payload errors, robot control errors and tensions.
 
-    Phases (take-off, moves, holds, set-down, landing) shade every panel and faults and pushes are
-    vertical lines, from ``scenario`` (default: the run folder's scenario.yaml, else the built-in
-    scenario its summary names); the tension axis spans the hold tensions, with the snaps marked
-    (their peaks named when clipped). With the robots held the robot-error panel, flat there, shows
-    the spectrum of the swing against the predicted natural frequencies instead. phases: the run's
-    (:func:`aerotow.report.timeline.phases`), by default from the scenario.
+    The paper's Figs. 6 and 8 in one figure of six panels. Phases (take-off, moves, holds,
+    set-down, landing) shade every panel and faults and pushes are vertical lines, from
+    ``scenario``; the tension axis spans the hold tensions, with the snaps marked (their peaks
+    named when clipped). With the robots held the robot-error panel, flat there, shows the
+    spectrum of the swing (``swing_spectrum``) against the predicted natural frequencies
+    instead.
+
+    Args:
+        log_path: the run's ``log.parquet``.
+        title: the figure's title ("": the scenario's name).
+        scenario: the run's scenario (None: the run folder's scenario.yaml, else the built-in
+            scenario its summary names).
+        summary: the run's summary mapping (None: the folder's summary.json, if any).
+        phases: the run's phases (``aerotow.report.timeline.phases``; None: from the scenario).
+
+    Returns:
+        figure: the matplotlib ``Figure`` (no pyplot state).
+
+    Raises:
+        OSError: the log is missing or unreadable (pyarrow's error, passed on as it is).
     """
     from aerotow.report.timeline import events, run_scenario
     from aerotow.report.timeline import phases as phases_of

@@ -17,9 +17,19 @@ MAX_POINTS = 25_000
 
 
 def boundary_points(wmap: WorkspaceMap, seed: int = 0, max_points: int = MAX_POINTS) -> np.ndarray:
-    """(k, 3) normalized coordinates of valid cells with an invalid 6-neighbour (the region's skin).
+    """Normalized coordinates of the valid region's skin: valid cells with an invalid 6-neighbour.
 
-    Subsampled to at most ``max_points`` with a seeded generator so a figure is reproducible.
+    Drawing the skin instead of every valid cell shows the region's shape in 3-D; cells on the
+    grid's faces count as boundary.
+
+    Args:
+        wmap: the workspace map.
+        seed: seed of the subsample, so a figure is reproducible.
+        max_points: most points returned (a seeded subsample beyond that).
+
+    Returns:
+        points: (k, 3) rows (x_hat1, y_hat1, y_hat2), dimensionless; (0, 3) when nothing is
+            valid.
     """
     m = wmap.mask
     pad = np.pad(m, 1, constant_values=False)
@@ -61,7 +71,21 @@ def plot_workspace(
     highlights: np.ndarray | Mapping[str, Sequence[float]] | None = None,
     suptitle: str | None = None,
 ) -> Path:
-    """Write :func:`workspace_figure` to ``path`` (PNG)."""
+    """Write ``workspace_figure`` to ``path`` (PNG, temporary file then rename).
+
+    Args:
+        maps: the maps, one panel each.
+        path: the PNG file to write.
+        titles: one title per map (None: none).
+        highlights: configurations to mark, as in ``workspace_figure``.
+        suptitle: a title over all panels.
+
+    Returns:
+        path: the PNG written.
+
+    Raises:
+        AerotowError: the file cannot be written.
+    """
     fig = workspace_figure(maps, titles, highlights, suptitle)
     return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
 
@@ -72,13 +96,22 @@ def workspace_figure(
     highlights: np.ndarray | Mapping[str, Sequence[float]] | None = None,
     suptitle: str | None = None,
 ) -> Figure:
-    """One 3-D panel per map (valid region's boundary in (x_hat1, y_hat1, y_hat2)); write PNG.
+    """One 3-D panel per map: the valid region's boundary in (x_hat1, y_hat1, y_hat2).
 
-    highlights: optional (k, 3) normalized coordinates drawn as labelled black points (Fig. 9(a)),
-    or a mapping label -> coordinates; the dots are numbered, with a key of labels and coordinates
-    below the panel. Each panel states
-    the payload pose of its map; a colour bar gives y_hat2, the colour of the boundary points.
-    (The paper's Fig. 3 and Fig. 9(a).)
+    The paper's Fig. 3 and Fig. 9(a). Each panel states the payload pose of its map and the valid
+    fraction; a colour bar gives y_hat2, the colour of the boundary points
+    (``boundary_points``).
+
+    Args:
+        maps: the maps, one panel each.
+        titles: one title per map (None: none).
+        highlights: configurations drawn as numbered black dots (Fig. 9(a)), with a key of
+            labels and coordinates below the panel: (k, 3) normalized coordinates, or a
+            mapping label -> (3,) coordinates.
+        suptitle: a title over all panels.
+
+    Returns:
+        figure: the matplotlib ``Figure`` (no pyplot state; save it or embed it).
     """
     n = len(maps)
     if highlights is not None and not isinstance(highlights, Mapping):
