@@ -43,7 +43,11 @@ class ResolvedRun:
     scenario: dict[str, Any]
 
     def to_scenario(self) -> Scenario:
-        """The resolved scenario as a validated ``aerotow.sim.Scenario``."""
+        """The resolved scenario as a validated object, ready for ``aerotow.sim.run``.
+
+        Returns:
+            scenario: the ``aerotow.sim.Scenario`` of this run.
+        """
         return Scenario.model_validate(self.scenario)
 
 
