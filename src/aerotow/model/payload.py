@@ -401,7 +401,8 @@ PAPER_MASS = 0.25
 def paper_payload(inertia_model: str = "plate") -> Payload:
     """The paper's triangular payload (Sect. IV-C, Fig. 5) in the paper's frame B.
 
-    m = 0.25 kg, P = (0, 0, 0), (1, 0, 0), (0.5, 0.87, 0) m, com at the centroid.
+    m = 0.25 kg, P = (0, 0, 0), (1, 0, 0), (0.5, 0.87, 0) m, com at the shape's centroid (the
+    plate's area centroid (0.5, 0.29, 0) m; the frame's rods' centre of mass, 0.3 mm higher in y).
 
     Args:
         inertia_model: "plate" (default: a uniform plate, the statics' reference numbers) or

@@ -102,7 +102,7 @@ def equilibrium_residual(
 ) -> np.ndarray:
     """Net wrench on the payload relative to its weight, |sum_i lambda_i w_i + g| / (m g).
 
-    The check every solver's output goes through: about 1e-15 for an exact equilibrium. Force
+    The check every solver's output goes through: of order 1e-16 for an exact equilibrium. Force
     and moment parts are combined as one 6-vector; the moment (N m) is divided by m g as well, so
     the number is in metres of lever arm per unit weight for the moment part.
 
