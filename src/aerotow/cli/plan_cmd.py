@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+
+from aerotow.cli.options import emit_json
 
 console = Console(stderr=True)
 missions_app = typer.Typer(help="Built-in planning missions.", no_args_is_help=True)
@@ -43,12 +44,13 @@ def plan(
 
     from aerotow.errors import AerotowError, check_int, check_number
     from aerotow.io import check_output
+    from aerotow.limits import MAX_SEED
     from aerotow.plan.mission import load_mission
     from aerotow.plan.planner import PlanningFailedError
     from aerotow.plan.run import plan_mission, write_plan
 
     if seed is not None:
-        check_int("--seed", seed, 0, 2**63 - 1)
+        check_int("--seed", seed, 0, MAX_SEED)
     if time_limit is not None:
         check_number("--time-limit", time_limit, 0.0, 3600.0, lo_open=True, unit="s")
     check_output(out, "--out", "dir")
@@ -86,13 +88,17 @@ def plan(
             raise typer.Exit(1) from None
         prog.update(task, description="writing plan files")
         summary = write_plan(p, out)
+        from aerotow.report.plan_figures import plan_figure
+
+        prog.update(task, description="drawing plan.png")
+        plan_figure(p, Path(out) / "plan.png")
         if export is not None:
             from aerotow.plan.export import export_crazyswarm
 
             prog.update(task, description="exporting for crazyswarm")
             export_crazyswarm(p, export[1])
     if as_json:
-        sys.stdout.write(json.dumps(summary) + "\n")
+        emit_json(summary)
     else:
         s = summary
         console.print(
@@ -115,7 +121,7 @@ def missions_list(
 
     items = {name: " ".join(load_mission(name).description.split()) for name in builtin_names()}
     if as_json:
-        sys.stdout.write(json.dumps({"missions": items}) + "\n")
+        emit_json({"missions": items})
         return
     for name, text in items.items():
         Console().print(f"{name:16s} {text}")
@@ -131,7 +137,7 @@ def missions_show(
 
     text = builtin_text(name)
     if as_json:
-        sys.stdout.write(json.dumps(load_mission(name).model_dump()) + "\n")
+        emit_json(load_mission(name).model_dump())
         return
     sys.stdout.write(text)
 
@@ -168,7 +174,7 @@ def connectivity(
     if plot is not None:
         from aerotow.plan.connectivity import q_m_mask
         from aerotow.plan.mission import Scene
-        from aerotow.plan.validity import Checker
+        from aerotow.plan.validator import Checker
         from aerotow.report.plan_figures import connectivity_figure
 
         scene = Scene(np.array([[-1e6] * 3, [1e6] * 3]), np.zeros((0, 2, 3)))
@@ -190,7 +196,7 @@ def connectivity(
         ],
     }
     if as_json:
-        sys.stdout.write(json.dumps(out) + "\n")
+        emit_json(out)
         return
     Console().print(
         f"Q_M on a {grid}^3 grid at {angles * angles} orientations: disconnected at "

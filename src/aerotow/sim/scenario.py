@@ -6,7 +6,6 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 
 from __future__ import annotations
 
-import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -20,21 +19,20 @@ from aerotow.io import (
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
-    read_text,
+    load_named_yaml,
     validate_mapping,
 )
-from aerotow.model.io import TeamSpec
+from aerotow.limits import MAX_NORMALIZED, MAX_SEED, MAX_TIME
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 from aerotow.model.team import Team
+from aerotow.model.team_file import TeamSpec
 from aerotow.vehicle.params import QuadrotorParams
 
 #: Upper bounds of the schema (every number is also finite: NaN and inf are refused). Times: a
-#: day of simulated time. Forces: 100 N, 40 times the paper's payload weight. Noise: 1 m / 1 rad.
-MAX_TIME = 86_400.0
+#: day of simulated time, seeds and normalized coordinates: ``aerotow.limits``. Forces: 100 N, 40
+#: times the paper's payload weight. Noise: 1 m / 1 rad.
 MAX_FORCE = 100.0
-MAX_NORMALIZED = 1e3
 MAX_ITEMS = 10_000
-MAX_SEED = 2**63 - 1
 
 Time = Annotated[float, Field(ge=0, le=MAX_TIME)]
 Force = Annotated[float, Field(ge=-MAX_FORCE, le=MAX_FORCE)]
@@ -171,32 +169,6 @@ class Avoidance(Strict):
     gain: float = Field(0.3, ge=0, le=1e3)
 
 
-class Box(Strict):
-    """An axis-aligned box obstacle: center and size, m."""
-
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(v > 0 for v in self.size):
-            raise ValueError(f"size {self.size}: every side must be positive")
-        return self
-
-
-class Room(Strict):
-    """Walls and ceiling (the floor is the ground) as boxes outside min..max, m."""
-
-    min: Vec3
-    max: Vec3
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(a < b for a, b in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"min {self.min}, max {self.max}: min must be below max on every axis")
-        return self
-
-
 class Physics(Strict):
     """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
     next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
@@ -246,8 +218,8 @@ class Scenario(Strict):
     # a planned trajectory (``aerotow plan`` output, plan.parquet or its directory, relative to
     # the scenario file), flown after the first hold and the ``plan`` steps; obstacles and a room
     trajectory: str | None = Field(None, min_length=1, max_length=4096)
-    obstacles: list[Box] = Field([], max_length=MAX_ITEMS)
-    room: Room | None = None
+    obstacles: list[ObstacleSpec] = Field([], max_length=MAX_ITEMS)
+    room: RoomSpec | None = None
 
     @field_validator("vehicle")
     @classmethod
@@ -369,25 +341,16 @@ def builtin_text(name: str) -> str:
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    """A built-in scenario by name, or a YAML file."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        if not os.path.exists(path):
-            names = ", ".join(builtin_names())
-            raise AerotowError(
-                f"{name_or_path}: not a built-in scenario ({names}) and no such file"
-            )
-        text, source = read_text(path, "scenario file"), str(path)
-    data = parse_yaml(text, source)
-    sc = scenario_from_dict(data, source)
-    if isinstance(sc.team, str) and path.is_file() and not Path(sc.team).is_absolute():
-        # a team file named in a scenario file is found beside it
-        sc = sc.model_copy(update={"team": str((path.parent / sc.team).resolve())})
-    if sc.trajectory is not None and path.is_file() and not Path(sc.trajectory).is_absolute():
-        sc = sc.model_copy(update={"trajectory": str((path.parent / sc.trajectory).resolve())})
-    return sc
+    """A built-in scenario by name, or a YAML file (a team file or trajectory it names is found
+    relative to it)."""
+    doc = load_named_yaml(name_or_path, "scenarios", "scenario")
+    sc = scenario_from_dict(doc.data, doc.source)
+    update = {}
+    if isinstance(sc.team, str):
+        update["team"] = doc.beside(sc.team)
+    if sc.trajectory is not None:
+        update["trajectory"] = doc.beside(sc.trajectory)
+    return sc.model_copy(update=update) if update else sc
 
 
 def as_scenario(scenario: Scenario | str | Path) -> Scenario:
@@ -403,8 +366,8 @@ def as_scenario(scenario: Scenario | str | Path) -> Scenario:
 
 def scenario_team(sc: Scenario) -> Team:
     """The team a scenario simulates (the paper's team when it names none)."""
-    from aerotow.model.io import load_team, team_from_dict
     from aerotow.model.team import paper_team
+    from aerotow.model.team_file import load_team, team_from_dict
 
     if sc.team is None:
         return paper_team(sc.paper_inertia_model)

@@ -31,7 +31,7 @@ import numpy as np
 from pydantic import Field
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, Vec3, parse_yaml, read_text, validate_mapping
+from aerotow.io import Strict, Vec3, load_named_yaml, validate_mapping
 from aerotow.model.drag import Drag, payload_drag
 from aerotow.model.payload import Payload
 from aerotow.model.team import (
@@ -193,7 +193,5 @@ def load_team(path: str | Path) -> Team:
         AerotowError: the file cannot be read or is not YAML, or its content is refused
             (``team_from_dict``); one line that starts with the path.
     """
-    path = Path(path)
-    text = read_text(path, "team file")
-    data = parse_yaml(text, str(path))
-    return team_from_dict(data, str(path))
+    doc = load_named_yaml(path, None, "team")
+    return team_from_dict(doc.data, doc.source)
