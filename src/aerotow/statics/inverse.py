@@ -58,7 +58,14 @@ class InverseResult:
         return not self.violations
 
     def to_dict(self) -> dict:
-        """The ``aerotow inverse --json`` object (arrays as lists)."""
+        """The ``aerotow inverse --json`` object (arrays as lists).
+
+        Returns:
+            data: ``method``, ``robots`` (n x 3, m), ``attachments`` (n x 3, m), ``tensions``
+                (n, N), ``normalized`` (n x 3 or None), ``residual``, ``valid``, ``violations``,
+                ``min_separation_m`` (m), ``limits`` (``lambda_max`` N, ``d_min`` m) and, for the
+                allocation, ``objective`` and ``objective_value``.
+        """
         return {
             "method": self.method,
             "robots": self.robots.tolist(),

@@ -269,7 +269,13 @@ class WorkspaceMap:
         return self.valid_fraction * float(np.prod(spans))
 
     def to_dict(self) -> dict:
-        """The map's counts, volume, speed and limits (the ``aerotow workspace --json`` object)."""
+        """The map's counts, volume, speed and limits (the ``aerotow workspace --json`` object).
+
+        Returns:
+            data: ``points``, ``valid_points``, ``valid_fraction``, ``valid_volume``
+                (normalized units^3), ``seconds`` (the classification, s), ``points_per_second``,
+                ``lambda_max`` (N) and ``d_min`` (m).
+        """
         return {
             "points": self.points,
             "valid_points": self.valid_points,
