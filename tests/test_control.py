@@ -15,20 +15,40 @@ def _pid_reference(
     params, gains, integral, pos, vel, yaw, target, ff, dt, g, extra, v_ref, a_ref, integrate
 ):
     err = target - pos
-    near = (np.abs(err) < gains.i_zone) & integrate
-    integral = np.clip(integral + np.where(near, err, 0.0) * dt, -gains.i_limit, gains.i_limit)
-    acc = (
-        np.asarray(gains.kp) * err
-        + np.asarray(gains.kd) * (v_ref - vel)
-        + np.asarray(gains.ki) * integral
-    )
-    norm = np.linalg.norm(acc, axis=1, keepdims=True)
-    acc = np.where(norm > gains.max_acc, acc * gains.max_acc / norm, acc) + a_ref + extra
-    F = params.mass * (acc + [0.0, 0.0, g]) + ff
-    F[:, 2] = np.maximum(F[:, 2], 1e-3)
-    alpha, beta, fz = force_to_attitude(F, yaw)
-    nu = inputs_from_attitude(alpha, beta, np.clip(gains.yaw * yaw, -1, 1), fz, params)
-    return nu, integral, F
+    old = np.clip(integral, -gains.i_limit, gains.i_limit)
+
+    def command(integral):
+        fb = (
+            np.asarray(gains.kp) * err
+            + np.asarray(gains.kd) * (v_ref - vel)
+            + np.asarray(gains.ki) * integral
+        )
+        norm = np.linalg.norm(fb, axis=1, keepdims=True)
+        acc = np.where(norm > gains.max_acc, fb * gains.max_acc / norm, fb) + a_ref + extra
+        F = params.mass * (acc + [0.0, 0.0, g]) + ff
+        F[:, 2] = np.maximum(F[:, 2], 1e-3)
+        alpha, beta, fz = force_to_attitude(F, yaw)
+        nu = inputs_from_attitude(alpha, beta, np.clip(gains.yaw * yaw, -1, 1), fz, params)
+        thrust = np.linalg.norm(F, axis=1)
+        sat = (
+            (norm[:, 0] > gains.max_acc)
+            | (np.abs(alpha) > params.alpha_max)
+            | (np.abs(beta) > params.beta_max)
+            | (thrust > params.f_max)
+        )
+        return nu, F, fb, sat
+
+    if not integrate:
+        nu, F, _, _ = command(old)
+        return nu, old, F
+    new = np.clip(integral + err * dt, -gains.i_limit, gains.i_limit)
+    _, _, fb, sat = command(new)
+    # clamping: while saturated, an axis whose error pushes further into saturation keeps its
+    # integral
+    keep = sat[:, None] & (new != old) & (err * fb > 0)
+    new = np.where(keep, old, new)
+    nu, F, _, _ = command(new)
+    return nu, new, F
 
 
 @pytest.mark.parametrize("integrate", [True, False])
@@ -38,13 +58,13 @@ def test_position_control_matches_the_numpy_formulas(integrate):
     gains = PIDGains()
     m = 500
     pos = rng.normal(size=(m, 3))
-    # errors from tiny (inside the integral zone) to large (acceleration bound active)
+    # errors from tiny to large (acceleration bound active: the integrators clamp)
     target = pos + rng.normal(size=(m, 3)) * rng.choice([0.01, 0.2, 3.0], size=(m, 1))
     vel, v_ref, a_ref, extra = (rng.normal(size=(m, 3)) for _ in range(4))
     ff = rng.normal(size=(m, 3)) * 2.0
     ff[::7, 2] = -20.0  # asks for downward thrust: clamped to F_z = 1e-3
     yaw = rng.uniform(-np.pi, np.pi, m)
-    integral = rng.normal(size=(m, 3)) * 2.0  # some beyond the limit
+    integral = rng.normal(size=(m, 3)) * 5.0  # some beyond the limit
     args = (pos, vel, yaw, target, ff, 0.05, 9.81, extra, v_ref, a_ref, integrate)
     nu, st, F = position_control(
         params, gains, ControllerState(integral), pos, vel, yaw, Reference(target, v_ref, a_ref, ff),

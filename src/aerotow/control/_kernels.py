@@ -31,11 +31,16 @@ def pid_to_inputs(
     vehicle,
 ):
     """Rows are robots: pos, vel, target, v_ref, a_ref, extra, ff, integral (m, 3); yaw (m,).
-    gains: (13,) kp (3), kd (3), ki (3), yaw, i_limit, i_zone, max_acc. vehicle: (5,) mass kg,
+    gains: (12,) kp (3), kd (3), ki (3), yaw, i_limit, max_acc. vehicle: (5,) mass kg,
     gravity m/s^2, alpha_max rad, beta_max rad, f_max N. Returns nu (m, 4), the new integral
-    (m, 3) and the commanded force F (m, 3) N."""
+    (m, 3) and the commanded force F (m, 3) N.
+
+    Anti-windup by clamping (conditional integration): each integral is bounded by i_limit, and
+    while the command saturates (the feedback acceleration beyond max_acc, or a tilt or the
+    thrust beyond the vehicle's limits) an axis whose error would push it further into
+    saturation keeps its integral."""
     kp, kd, ki = gains[0:3], gains[3:6], gains[6:9]
-    yaw_gain, i_limit, i_zone, max_acc = gains[9], gains[10], gains[11], gains[12]
+    yaw_gain, i_limit, max_acc = gains[9], gains[10], gains[11]
     mass, gravity, alpha_max, beta_max, f_max = (
         vehicle[0],
         vehicle[1],
@@ -48,35 +53,68 @@ def pid_to_inputs(
     new_int = np.empty((m, 3))
     F = np.empty((m, 3))
     acc = np.empty(3)
+    err = np.empty(3)
+    out = np.empty(7)
     for r in range(m):
-        norm2 = 0.0
         for k in range(3):
-            e = target[r, k] - pos[r, k]
+            err[k] = target[r, k] - pos[r, k]
             s = integral[r, k]
-            if integrate and abs(e) < i_zone:
-                s += e * dt
-            s = min(max(s, -i_limit), i_limit)
-            new_int[r, k] = s
-            acc[k] = kp[k] * e + kd[k] * (v_ref[r, k] - vel[r, k]) + ki[k] * s
-            norm2 += acc[k] * acc[k]
-        # bound the feedback part only; reference and avoidance accelerations come after
-        scale = max_acc / math.sqrt(norm2) if norm2 > max_acc * max_acc else 1.0
+            if integrate:
+                s += err[k] * dt
+            new_int[r, k] = min(max(s, -i_limit), i_limit)
+        saturated = _command(r, kp, kd, ki, err, vel, v_ref, a_ref, extra, ff, new_int, yaw,
+                             yaw_gain, max_acc, mass, gravity, alpha_max, beta_max, f_max, acc,
+                             out)  # fmt: skip
+        if integrate and saturated:
+            changed = False
+            for k in range(3):
+                old = min(max(integral[r, k], -i_limit), i_limit)
+                if new_int[r, k] != old and err[k] * acc[k] > 0.0:
+                    new_int[r, k] = old
+                    changed = True
+            if changed:
+                _command(r, kp, kd, ki, err, vel, v_ref, a_ref, extra, ff, new_int, yaw,
+                         yaw_gain, max_acc, mass, gravity, alpha_max, beta_max, f_max, acc,
+                         out)  # fmt: skip
         for k in range(3):
-            F[r, k] = mass * (acc[k] * scale + a_ref[r, k] + extra[r, k]) + ff[r, k]
-        F[r, 2] = max(F[r, 2] + mass * gravity, 1e-3)  # thrust points up: (13) needs F_z > 0
-        # closed form of (13) in the yaw-aligned frame (see aerotow.vehicle.mapping)
-        c, s_ = math.cos(yaw[r]), math.sin(yaw[r])
-        fx = F[r, 0] * c + F[r, 1] * s_
-        fy = -F[r, 0] * s_ + F[r, 1] * c
-        fz = F[r, 2]
-        alpha = math.atan2(-fy, math.sqrt(fx * fx + fz * fz))
-        beta = math.atan2(fx, fz)
-        thrust = math.sqrt(F[r, 0] ** 2 + F[r, 1] ** 2 + fz * fz)
-        nu[r, 0] = min(max(alpha / alpha_max, -1.0), 1.0)
-        nu[r, 1] = min(max(beta / beta_max, -1.0), 1.0)
-        nu[r, 2] = min(max(yaw_gain * yaw[r], -1.0), 1.0)
-        nu[r, 3] = min(max(thrust / f_max, 0.0), 1.0)
+            F[r, k] = out[k]
+        for k in range(4):
+            nu[r, k] = out[3 + k]
     return nu, new_int, F
+
+
+@njit(cache=True)
+def _command(r, kp, kd, ki, err, vel, v_ref, a_ref, extra, ff, integral, yaw, yaw_gain, max_acc,
+             mass, gravity, alpha_max, beta_max, f_max, acc, out):  # fmt: skip
+    """Robot r's force (out[0:3], N) and inputs (out[3:7]) for errors err (3,) and integrals
+    integral[r]; acc (3,) receives the feedback acceleration before its bound. Returns whether
+    the command saturates (feedback bound, tilt or thrust limit)."""
+    norm2 = 0.0
+    for k in range(3):
+        acc[k] = kp[k] * err[k] + kd[k] * (v_ref[r, k] - vel[r, k]) + ki[k] * integral[r, k]
+        norm2 += acc[k] * acc[k]
+    # bound the feedback part only; reference and avoidance accelerations come after
+    saturated = norm2 > max_acc * max_acc
+    scale = max_acc / math.sqrt(norm2) if saturated else 1.0
+    f0 = mass * (acc[0] * scale + a_ref[r, 0] + extra[r, 0]) + ff[r, 0]
+    f1 = mass * (acc[1] * scale + a_ref[r, 1] + extra[r, 1]) + ff[r, 1]
+    f2 = mass * (acc[2] * scale + a_ref[r, 2] + extra[r, 2]) + ff[r, 2]
+    f2 = max(f2 + mass * gravity, 1e-3)  # thrust points up: (13) needs F_z > 0
+    # closed form of (13) in the yaw-aligned frame (see aerotow.vehicle.mapping)
+    c, s_ = math.cos(yaw[r]), math.sin(yaw[r])
+    fx = f0 * c + f1 * s_
+    fy = -f0 * s_ + f1 * c
+    alpha = math.atan2(-fy, math.sqrt(fx * fx + f2 * f2))
+    beta = math.atan2(fx, f2)
+    thrust = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    out[0], out[1], out[2] = f0, f1, f2
+    out[3] = min(max(alpha / alpha_max, -1.0), 1.0)
+    out[4] = min(max(beta / beta_max, -1.0), 1.0)
+    out[5] = min(max(yaw_gain * yaw[r], -1.0), 1.0)
+    out[6] = min(max(thrust / f_max, 0.0), 1.0)
+    if abs(alpha) > alpha_max or abs(beta) > beta_max or thrust > f_max:
+        saturated = True
+    return saturated
 
 
 @njit(cache=True)

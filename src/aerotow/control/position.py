@@ -23,25 +23,26 @@ from aerotow.vehicle.params import QuadrotorParams
 @dataclass(frozen=True)
 class PIDGains:
     """Per-axis gains (x, y, z): kp 1/s^2, kd 1/s, ki 1/s^3 (accelerations per metre of error).
-    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s. i_zone: the integral only
-    accumulates while that axis's error is below this, m (no wind-up during large moves).
-    max_acc: bound on the feedback acceleration's norm, m/s^2 (a large step does not ask for
-    more than the vehicle can give; avoidance and reference accelerations are added after)."""
+    yaw: nu3 per rad of yaw. i_limit: bound on each integral, m s (ki i_limit is the largest
+    steady force per kilogram the integrators can supply: 2.4 m/s^2 horizontally by default, a
+    steady wind of 1.2 N on a 0.5 kg robot). max_acc: bound on the feedback acceleration's norm,
+    m/s^2 (a large step does not ask for more than the vehicle can give; avoidance and reference
+    accelerations are added after). Anti-windup is by clamping: the integrals stop growing
+    toward the saturation while the command saturates (``_kernels.pid_to_inputs``); they are
+    also frozen while the reference moves (``position_control``'s ``integrate``)."""
 
     kp: tuple[float, float, float] = (3.0, 3.0, 4.0)
     kd: tuple[float, float, float] = (3.0, 3.0, 3.5)
     ki: tuple[float, float, float] = (0.6, 0.6, 1.0)
     yaw: float = 1.5
-    i_limit: float = 1.5
-    i_zone: float = 0.25
+    i_limit: float = 4.0
     max_acc: float = 4.0
 
     @cached_property
     def packed(self) -> np.ndarray:
-        """(13,) kp, kd, ki, yaw, i_limit, i_zone, max_acc: the compiled law's parameter vector."""
+        """(12,) kp, kd, ki, yaw, i_limit, max_acc: the compiled law's parameter vector."""
         return np.array(
-            [*self.kp, *self.kd, *self.ki, self.yaw, self.i_limit, self.i_zone, self.max_acc],
-            dtype=float,
+            [*self.kp, *self.kd, *self.ki, self.yaw, self.i_limit, self.max_acc], dtype=float
         )
 
 

@@ -15,6 +15,7 @@ feature, is a campaign: ``aerotow.campaign.run`` (Dask workers).
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -24,10 +25,10 @@ from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
-from aerotow.sim.mjcf import quadratic_drag_wrench, set_robot_state
-from aerotow.sim.scenario import Scenario
+from aerotow.sim.mjcf import quadratic_drag_wrench
+from aerotow.sim.scenario import Scenario, as_scenario
 from aerotow.sim.sensors import velocity_filter
-from aerotow.sim.setup import hover_inputs, setup
+from aerotow.sim.setup import setup, start_state
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -69,11 +70,15 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
     return [name for name, bad in checks.items() if bad]
 
 
-def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed: int = 0) -> dict:
-    """Simulate ``n_env`` copies of ``sc`` (the team holding its configuration, with motion-capture
+def run_batch(
+    sc: Scenario | str | Path, n_env: int, duration: float, nthread: int = 2, seed: int = 0
+) -> dict:
+    """Simulate ``n_env`` copies of ``sc`` (a ``Scenario``, a built-in name or a YAML file, as
+    ``runner.run`` takes) (the team holding its configuration, with motion-capture
     noise, collision avoidance, the 20 Hz PID) for ``duration`` s. Returns final payload positions
     (n_env, 3), robot-steps per second and the wall time. Scenarios that need more (schedules,
     faults, pushes, wind, latency, the payload-aware loop) are refused: run a campaign instead."""
+    sc = as_scenario(sc)
     unsupported = _lockstep_unsupported(sc)
     if unsupported:
         raise AerotowError(
@@ -85,8 +90,7 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     s = setup(sc)
     m, ix, n = s.model, s.index, s.team.n
     d = mujoco.MjData(m)
-    set_robot_state(d, ix, s.targets)
-    mujoco.mj_forward(m, d)
+    nu0, cstate = start_state(s, d)
     state = np.empty(mujoco.mj_stateSize(m, _SPEC))
     mujoco.mj_getState(m, d, state, _SPEC)
     states = np.tile(state, (n_env, 1))
@@ -100,7 +104,6 @@ def run_batch(sc: Scenario, n_env: int, duration: float, nthread: int = 2, seed:
     targets = np.tile(s.targets, (n_env, 1))
     ff = np.tile(s.feedforward, (n_env, 1))
     reference = Reference(targets, feedforward=ff)
-    nu0, cstate = hover_inputs(s)
     nu = np.tile(nu0, (n_env, 1))
     cstate = ControllerState(np.tile(cstate.integral, (n_env, 1)))
     # the motion-capture estimate of every robot of every environment, filtered as in ``run``

@@ -32,7 +32,7 @@ from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.columns import columns
 from aerotow.sim.disturbances import ExternalForces
 from aerotow.sim.interrupts import Interrupts, Terminated
-from aerotow.sim.mjcf import ModelIndex, set_robot_state
+from aerotow.sim.mjcf import ModelIndex
 from aerotow.sim.record import Recorder
 from aerotow.sim.results import SCENARIO, RunSummary
 from aerotow.sim.scenario import (
@@ -45,7 +45,7 @@ from aerotow.sim.scenario import (
 )
 from aerotow.sim.schedule import Schedule
 from aerotow.sim.sensors import MotionCapture, noise_streams, velocity_filter
-from aerotow.sim.setup import Setup, hover_inputs, pid_gains, setup
+from aerotow.sim.setup import Setup, hover_inputs, pid_gains, setup, start_state
 
 __all__ = [
     "DivergenceError",
@@ -191,8 +191,7 @@ def simulate(
     """
     m, ix, n = s.model, s.index, s.team.n
     d = mujoco.MjData(m)
-    set_robot_state(d, ix, s.initial_robots)
-    mujoco.mj_forward(m, d)
+    nu, ctrl_state = start_state(s, d)
     dt = m.opt.timestep
     T = duration
     streams = noise_streams(seed)
@@ -216,16 +215,7 @@ def simulate(
     loop = ClosedLoop(
         s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, ks.command * dt
     )
-    ctrl_state = ControllerState(np.zeros((n, 3)))
     flying = not ix.fixed
-    # hover inputs at the start: the feedforward alone (nothing while landed)
-    nu = np.zeros((n, 4))
-    if flying and not s.from_ground:
-        nu, ctrl_state = hover_inputs(s)
-        d.ctrl[:] = nu.ravel()
-        # motors with lag start spun up to the hover inputs, not from rest
-        lagged = np.flatnonzero(m.actuator_actadr >= 0)
-        d.act[m.actuator_actadr[lagged]] = d.ctrl[lagged]
     pending: deque[tuple[int, np.ndarray]] = deque()  # (step when it applies, nu) in flight
     dist = s.disturbances
     has_faults, use_aware = bool(dist.faults), s.payload_aware.enabled
@@ -315,6 +305,10 @@ def simulate(
                     pending.clear()
                     d.ctrl[:] = 0.0
                 else:
+                    away = _away(s, t, payload_q[0])
+                    if away is not None:
+                        diverged = away
+                        break
                     ref = s.schedule.reference(t)
                     if use_aware:
                         ref = _payload_aware(s, ref, t, mocap)
@@ -359,6 +353,20 @@ def simulate(
     return LoopResult(
         k, dt, wall, recorder, interrupted, diverged, None if obst is None else obstacle_contacts
     )
+
+
+def _away(s: Setup, t: float, payload: np.ndarray) -> str | None:
+    """Why the run must stop, if the payload left the room or is ``s.away_m`` from its commanded
+    position at time t (s): the team cannot hold it (a wind beyond what it can reject)."""
+    if s.room is not None and (np.any(payload < s.room[0]) or np.any(payload > s.room[1])):
+        return f"the payload left the room at t = {t:.2f} s (at {np.round(payload, 2).tolist()} m)"
+    dist = float(np.linalg.norm(payload - s.schedule.payload_position(t)))
+    if dist > s.away_m:
+        return (
+            f"payload {dist:.1f} m from its reference at t = {t:.2f} s (away_m = {s.away_m:g}): "
+            "the team cannot hold it"
+        )
+    return None
 
 
 def obstacle_gate(m: mujoco.MjModel, boxes):

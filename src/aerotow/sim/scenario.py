@@ -114,10 +114,17 @@ class PayloadAware(Strict):
 
 
 class Gains(Strict):
+    """Position PID per axis (kp 1/s^2, kd 1/s, ki 1/s^3), yaw gain; i_limit: bound on each
+    integral, m s (ki i_limit: the steady acceleration the integrators can supply); max_acc: bound
+    on the feedback acceleration, m/s^2. Anti-windup by clamping: the integrals stop growing
+    while the command saturates (``aerotow.control.position.PIDGains``)."""
+
     kp: GainVec = [3.0, 3.0, 4.0]
     kd: GainVec = [3.0, 3.0, 3.5]
     ki: GainVec = [0.6, 0.6, 1.0]
     yaw: Gain = 1.5
+    i_limit: float = Field(4.0, ge=0, le=1e3)
+    max_acc: float = Field(4.0, gt=0, le=1e3)
     payload_aware: PayloadAware = PayloadAware()
 
 
@@ -248,6 +255,9 @@ class Scenario(Strict):
     trajectory: str | None = Field(None, min_length=1, max_length=4096)
     obstacles: list[Box] = Field([], max_length=MAX_ITEMS)
     room: Room | None = None
+    # the run stops, reported like a divergence, once the payload is this far from its commanded
+    # position (a team that cannot hold against a wind), m
+    away_m: float = Field(2.0, gt=0, le=1e4)
 
     @field_validator("vehicle")
     @classmethod

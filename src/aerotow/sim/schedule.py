@@ -89,6 +89,18 @@ class Schedule:
             seg.ff_from + wf * (seg.ff_to - seg.ff_from),
         )
 
+    def payload_position(self, t: float) -> np.ndarray:
+        """(3,) m: the payload position commanded at time t (s), as ``commanded`` gives it, for
+        one time (cheap enough for every command update)."""
+        seg = self.segments[self._index(t)]
+        if seg.track is not None:
+            return seg.track.commanded(np.array([t]))[0][0]
+        if seg.pose_from is None:
+            return seg.pose.position
+        x = float((t - seg.t0) / max(seg.t1 - seg.t0, 1e-12))
+        w = float(smoothstep(x))
+        return seg.pose_from.position + w * (seg.pose.position - seg.pose_from.position)
+
     def commanded(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For sample times (k,): payload position (k, 3), quaternion w x y z (k, 4), robot
         references (k, n, 3), and the hold index (k,) where the sample lies in the second half of a

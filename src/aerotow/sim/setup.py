@@ -19,7 +19,7 @@ from aerotow.model import Pose, Team
 from aerotow.model.payload import Payload
 from aerotow.model.pose import rotation_from_euler
 from aerotow.sim.disturbances import Disturbances
-from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model
+from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
 from aerotow.sim.scenario import (
     Avoidance,
     Noise,
@@ -30,6 +30,7 @@ from aerotow.sim.scenario import (
     scenario_vehicle,
 )
 from aerotow.sim.schedule import Schedule
+from aerotow.statics.elastic import elastic_rest, restretch
 from aerotow.vehicle.params import QuadrotorParams
 
 
@@ -49,6 +50,9 @@ class Setup:
     model: mujoco.MjModel = field(repr=False)
     index: ModelIndex = field(repr=False)
     initial_robots: np.ndarray = field(default=None, repr=False)  # (n, 3) m where the robots start
+    # (n, 3) m s: the position integrators at the start (the hold's values: they carry the
+    # difference between the cables' pull at the elastic rest and the feedforward)
+    initial_integral: np.ndarray = field(default=None, repr=False)
     schedule: Schedule = field(default=None, repr=False)
     gains: PIDGains = field(default_factory=PIDGains)
     steps: RateSteps = field(default_factory=lambda: RateSteps(10, 50, 10, 0))
@@ -60,6 +64,8 @@ class Setup:
     from_ground: bool = False
     skip_far_contacts: bool = True
     boxes: object = field(default=None, repr=False)  # obstacles and walls (sim/obstacles.py)
+    away_m: float = 2.0  # the run stops once the payload is this far from its commanded position
+    room: tuple | None = None  # ((3,), (3,)) m: the room's min and max corners, or None
 
 
 def believed_team(team: Team, mismatch) -> Team:
@@ -81,7 +87,7 @@ def believed_team(team: Team, mismatch) -> Team:
 def pid_gains(sc: Scenario) -> PIDGains:
     """The scenario's position-controller gains."""
     c = sc.control
-    return PIDGains(tuple(c.kp), tuple(c.kd), tuple(c.ki), c.yaw)
+    return PIDGains(tuple(c.kp), tuple(c.kd), tuple(c.ki), c.yaw, c.i_limit, c.max_acc)
 
 
 def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | None = None) -> Setup:
@@ -109,6 +115,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         rotation_from_euler(*offset[3:]) @ pose.rotation,
     )
     initial_robots = targets
+    integral = np.zeros((team.n, 3))
     if sc.start == "ground":
         # payload resting level on the ground under its design position (its contact spheres of
         # 15 mm radius touch the floor), robots landed under their targets, cables slack
@@ -117,6 +124,28 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         initial_robots[:, 2] = 0.03
         if sc.robots_fixed:
             raise AerotowError("start = 'ground': needs flying robots (robots_fixed: false)")
+    else:
+        # start at rest in equilibrium: the payload where the elastic statics put it under the
+        # robots at their targets, every cable already stretched by T l / EA (a start at the
+        # rigid pose has every cable at its natural length, slack, and the payload drops onto
+        # them: a snap of 1.8 times the hold tension), the integrators at the hold
+        rest = elastic_rest(team, targets, pose)
+        start = Pose(
+            rest.pose.position + offset[:3], rotation_from_euler(*offset[3:]) @ rest.pose.rotation
+        )
+        att_off = start.to_world(team.payload.attachments, team.payload.com)
+        if np.any(
+            np.linalg.norm(targets - att_off, axis=1) > team.cable_lengths + rest.stretch + 1e-12
+        ):
+            # the offset stretches some cable further: move the pose the least distance back onto
+            # the set where every cable carries its rest stretch, so the release starts without a
+            # snap (an offset that only slackens cables, such as a lift, is kept: the payload then
+            # falls onto them)
+            start = restretch(team, targets, start, rest.stretch)
+        if not sc.robots_fixed:
+            integral = hold_integral(
+                rest.cable_forces - ff, vehicle.mass, pid_gains(sc)
+            )
     att0 = start.to_world(team.payload.attachments, team.payload.com)
     if sc.start == "ground" and np.any(
         np.linalg.norm(initial_robots - att0, axis=1) >= team.cable_lengths
@@ -125,13 +154,6 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
             "start = 'ground': a landed robot would stretch its cable; the configuration "
             "needs cables leaning less from the vertical"
         )
-    if sc.start != "ground" and np.any(
-        np.linalg.norm(targets - att0, axis=1) > team.cable_lengths + 1e-12
-    ):
-        # the offset stretches some cable: move the pose the least distance back onto the set where
-        # every cable is at its length, so the release starts without a snap (an offset that only
-        # slackens cables, such as a lift, is kept: the payload then falls onto them)
-        start = project_onto_cables(team, targets, start)
     boxes = obstacle_boxes(sc)
     model, index = build_model(
         team,
@@ -160,6 +182,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         model,
         index,
         initial_robots,
+        integral,
         schedule,
         gains=pid_gains(sc),
         steps=sc.rates.steps(sc.physics.timestep),
@@ -171,6 +194,8 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         from_ground=sc.start == "ground",
         skip_far_contacts=sc.physics.skip_far_contacts,
         boxes=boxes,
+        away_m=sc.away_m,
+        room=None if sc.room is None else (np.array(sc.room.min), np.array(sc.room.max)),
     )
 
 
@@ -191,7 +216,7 @@ def hover_inputs(s: Setup, gains: PIDGains | None = None) -> tuple[np.ndarray, C
     nu, state, _ = position_control(
         s.vehicle,
         s.gains if gains is None else gains,
-        ControllerState(np.zeros((n, 3))),
+        ControllerState(np.zeros((n, 3)) if s.initial_integral is None else s.initial_integral),
         s.targets,
         np.zeros((n, 3)),
         np.zeros(n),
@@ -199,4 +224,38 @@ def hover_inputs(s: Setup, gains: PIDGains | None = None) -> tuple[np.ndarray, C
         dt=0.0,
         gravity=s.team.gravity,
     )
+    return nu, state
+
+
+def hold_integral(extra_force: np.ndarray, mass: float, gains: PIDGains) -> np.ndarray:
+    """(n, 3) m s: the integrators that add ``extra_force`` (n, 3) N to robots of ``mass`` kg at
+    zero error (F = m ki s per axis; an axis without integral gain gets none), within the
+    integrators' bound."""
+    ki = np.asarray(gains.ki, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(ki > 0, extra_force / (mass * np.where(ki > 0, ki, 1.0)), 0.0)
+    return np.clip(s, -gains.i_limit, gains.i_limit)
+
+
+def start_state(s: Setup, d: mujoco.MjData) -> tuple[np.ndarray, ControllerState]:
+    """Put ``d`` in the run's initial state and return the inputs nu (n, 4) applied before the
+    first command and the controller's state.
+
+    In the air, the robots start at their targets, at rest, tilted as the hold tilts them
+    (roll = alpha_max nu1, pitch = beta_max nu2: the attitude loop's equilibrium), with the
+    hold's inputs applied and motors with lag already spun up to them; the payload (placed by
+    the model at ``s.pose``) rests on stretched cables. Landed, or with the robots held, nothing
+    is applied."""
+    m, ix, n = s.model, s.index, s.team.n
+    set_robot_state(d, ix, s.initial_robots)
+    nu, state = np.zeros((n, 4)), ControllerState(np.zeros((n, 3)))
+    if not ix.fixed and not s.from_ground:
+        nu, state = hover_inputs(s)
+        v = s.vehicle
+        d.qpos[ix.robot_qpos[:, 4]] = v.beta_max * nu[:, 1]  # pitch
+        d.qpos[ix.robot_qpos[:, 5]] = v.alpha_max * nu[:, 0]  # roll
+        d.ctrl[:] = nu.ravel()
+        lagged = np.flatnonzero(m.actuator_actadr >= 0)
+        d.act[m.actuator_actadr[lagged]] = d.ctrl[lagged]
+    mujoco.mj_forward(m, d)
     return nu, state
