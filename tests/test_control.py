@@ -41,7 +41,8 @@ def _pid_reference(
     if not integrate:
         nu, F, _, _ = command(old)
         return nu, old, F
-    new = np.clip(integral + err * dt, -gains.i_limit, gains.i_limit)
+    rate = np.clip(err, -gains.i_rate, gains.i_rate)
+    new = np.clip(integral + rate * dt, -gains.i_limit, gains.i_limit)
     _, _, fb, sat = command(new)
     # clamping: while saturated, an axis whose error pushes further into saturation keeps its
     # integral

@@ -31,16 +31,18 @@ def pid_to_inputs(
     vehicle,
 ):
     """Rows are robots: pos, vel, target, v_ref, a_ref, extra, ff, integral (m, 3); yaw (m,).
-    gains: (12,) kp (3), kd (3), ki (3), yaw, i_limit, max_acc. vehicle: (5,) mass kg,
+    gains: (13,) kp (3), kd (3), ki (3), yaw, i_limit, max_acc, i_rate. vehicle: (5,) mass kg,
     gravity m/s^2, alpha_max rad, beta_max rad, f_max N. Returns nu (m, 4), the new integral
     (m, 3) and the commanded force F (m, 3) N.
 
-    Anti-windup by clamping (conditional integration): each integral is bounded by i_limit, and
-    while the command saturates (the feedback acceleration beyond max_acc, or a tilt or the
+    Anti-windup by clamping: each integral grows by at most i_rate dt per update (the error it
+    integrates is clamped to +-i_rate: a large transient error, after a fault or a push, does not
+    wind it up, while a steady offset of any size is still integrated away), it is bounded by
+    i_limit, and while the command saturates (the feedback acceleration beyond max_acc, or a tilt or the
     thrust beyond the vehicle's limits) an axis whose error would push it further into
     saturation keeps its integral."""
     kp, kd, ki = gains[0:3], gains[3:6], gains[6:9]
-    yaw_gain, i_limit, max_acc = gains[9], gains[10], gains[11]
+    yaw_gain, i_limit, max_acc, i_rate = gains[9], gains[10], gains[11], gains[12]
     mass, gravity, alpha_max, beta_max, f_max = (
         vehicle[0],
         vehicle[1],
@@ -60,7 +62,7 @@ def pid_to_inputs(
             err[k] = target[r, k] - pos[r, k]
             s = integral[r, k]
             if integrate:
-                s += err[k] * dt
+                s += min(max(err[k], -i_rate), i_rate) * dt
             new_int[r, k] = min(max(s, -i_limit), i_limit)
         saturated = _command(r, kp, kd, ki, err, vel, v_ref, a_ref, extra, ff, new_int, yaw,
                              yaw_gain, max_acc, mass, gravity, alpha_max, beta_max, f_max, acc,

@@ -27,9 +27,12 @@ class PIDGains:
     steady force per kilogram the integrators can supply: 2.4 m/s^2 horizontally by default, a
     steady wind of 1.2 N on a 0.5 kg robot). max_acc: bound on the feedback acceleration's norm,
     m/s^2 (a large step does not ask for more than the vehicle can give; avoidance and reference
-    accelerations are added after). Anti-windup is by clamping: the integrals stop growing
-    toward the saturation while the command saturates (``_kernels.pid_to_inputs``); they are
-    also frozen while the reference moves (``position_control``'s ``integrate``)."""
+    accelerations are added after). i_rate: the error each integral integrates is clamped to
+    +-i_rate, m (it grows by at most i_rate m s per second: the large errors after a fault or a
+    push do not wind it up, a steady offset of any size is still integrated away). Anti-windup
+    is by clamping: besides i_rate and i_limit, the integrals stop growing toward the
+    saturation while the command saturates (``_kernels.pid_to_inputs``); they are frozen while
+    the reference moves (``position_control``'s ``integrate``)."""
 
     kp: tuple[float, float, float] = (3.0, 3.0, 4.0)
     kd: tuple[float, float, float] = (3.0, 3.0, 3.5)
@@ -37,12 +40,14 @@ class PIDGains:
     yaw: float = 1.5
     i_limit: float = 4.0
     max_acc: float = 4.0
+    i_rate: float = 0.15
 
     @cached_property
     def packed(self) -> np.ndarray:
-        """(12,) kp, kd, ki, yaw, i_limit, max_acc: the compiled law's parameter vector."""
+        """(13,) kp, kd, ki, yaw, i_limit, max_acc, i_rate: the compiled law's parameters."""
         return np.array(
-            [*self.kp, *self.kd, *self.ki, self.yaw, self.i_limit, self.max_acc], dtype=float
+            [*self.kp, *self.kd, *self.ki, self.yaw, self.i_limit, self.max_acc, self.i_rate],
+            dtype=float,
         )
 
 

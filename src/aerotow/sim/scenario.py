@@ -116,8 +116,9 @@ class PayloadAware(Strict):
 class Gains(Strict):
     """Position PID per axis (kp 1/s^2, kd 1/s, ki 1/s^3), yaw gain; i_limit: bound on each
     integral, m s (ki i_limit: the steady acceleration the integrators can supply); max_acc: bound
-    on the feedback acceleration, m/s^2. Anti-windup by clamping: the integrals stop growing
-    while the command saturates (``aerotow.control.position.PIDGains``)."""
+    on the feedback acceleration, m/s^2; i_rate: the error the integrals integrate is clamped to
+    +-i_rate, m. Anti-windup by clamping: the integrals also stop growing while the command
+    saturates (``aerotow.control.position.PIDGains``)."""
 
     kp: GainVec = [3.0, 3.0, 4.0]
     kd: GainVec = [3.0, 3.0, 3.5]
@@ -125,6 +126,7 @@ class Gains(Strict):
     yaw: Gain = 1.5
     i_limit: float = Field(4.0, ge=0, le=1e3)
     max_acc: float = Field(4.0, gt=0, le=1e3)
+    i_rate: float = Field(0.15, ge=0, le=1e3)
     payload_aware: PayloadAware = PayloadAware()
 
 

@@ -87,7 +87,7 @@ def believed_team(team: Team, mismatch) -> Team:
 def pid_gains(sc: Scenario) -> PIDGains:
     """The scenario's position-controller gains."""
     c = sc.control
-    return PIDGains(tuple(c.kp), tuple(c.kd), tuple(c.ki), c.yaw, c.i_limit, c.max_acc)
+    return PIDGains(tuple(c.kp), tuple(c.kd), tuple(c.ki), c.yaw, c.i_limit, c.max_acc, c.i_rate)
 
 
 def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | None = None) -> Setup:
