@@ -12,8 +12,8 @@ from aerotow.cli.main import main
 from aerotow.errors import AerotowError
 from aerotow.model.pose import rotation_from_rotvec
 from aerotow.sim import load_run, load_scenario, run
-from aerotow.sim.runner import _away
 from aerotow.sim.mjcf import PhysicsConfig, build_model, cable_tensions, set_robot_state
+from aerotow.sim.runner import _away
 from aerotow.sim.scenario import scenario_from_dict
 from aerotow.sim.setup import setup
 from aerotow.statics import tensions_from_positions
@@ -33,7 +33,9 @@ def test_elastic_rest_stiffness_is_the_derivative_of_the_imbalance():
     for j in range(6):
         d = np.zeros(6)
         d[j] = h
-        Jn[:, j] = (_balance(s.team, s.targets, r0 + d[:3], rotation_from_rotvec(d[3:]) @ R0)[0] - res) / h
+        Jn[:, j] = (
+            _balance(s.team, s.targets, r0 + d[:3], rotation_from_rotvec(d[3:]) @ R0)[0] - res
+        ) / h
     np.testing.assert_allclose(J, Jn, atol=1e-4 * np.abs(J).max())
 
 

@@ -1,9 +1,10 @@
 """The results table: one row per run, the varied values and every number of its summary.
 
 Columns: run_id, status (``ok`` or ``failed``), error (one line, empty when ok), seed, one column
-per varied path (named by the path; lists and mappings as JSON text), then the summary's numbers
-(recoveries and holds flattened: ``recovery0_peak_error_m``, ``hold0_robot_error_m``) and, with
-``modal_fit``, the modal fit's (``modal_decay_rate_dominant_1_s``, ...).
+per varied path (named by the path; lists and mappings as JSON text), then every scalar and flag
+of the summary (recoveries and holds flattened: ``recovery0_peak_error_m``,
+``recovery0_returned_within_5cm``, ``hold0_robot_error_m``; a metric that did not happen is
+null) and, with ``modal_fit``, the modal fit's (``modal_decay_rate_dominant_1_s``, ...).
 """
 
 from __future__ import annotations
@@ -28,16 +29,48 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def summary_numbers(sm: dict | Any) -> dict[str, float]:
-    """The numbers of a run summary (summary.json's mapping or a ``RunSummary``), recoveries and
-    holds flattened (recovery0_peak_error_m...)."""
+def _scalar(v: Any) -> bool:
+    """A number, a flag, a string or None (a metric that did not happen): one cell."""
+    return v is None or isinstance(v, (int, float, bool, str))
+
+
+def _flat(prefix: str, value: Any, out: dict) -> None:
+    """Scalars of nested mappings as ``prefix_key`` columns; lists of numbers one column each
+    (``prefix_0``...); lists of records (snaps) are left to the summary."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flat(f"{prefix}_{k}", v, out)
+    elif isinstance(value, (list, tuple)):
+        if all(_number(v) for v in value):
+            for i, v in enumerate(value):
+                out[f"{prefix}_{i}"] = v
+    elif _scalar(value):
+        out[prefix] = value
+
+
+def summary_numbers(sm: dict | Any) -> dict[str, Any]:
+    """Every scalar and flag of a run summary (summary.json's mapping or a ``RunSummary``) as
+    table cells: numbers, flags (bool), names (str) and the metrics that did not happen (None:
+    null, with the summary's flag beside them); recoveries and holds flattened
+    (``recovery0_peak_error_m``, ``recovery0_returned_within_5cm``), nested records by their
+    keys (``contacts_robot_floor_onsets``, ``natural_frequencies_hz_measured_0``)."""
     if hasattr(sm, "to_dict"):
         sm = sm.to_dict()
-    out = {k: v for k, v in sm.items() if _number(v)}
+    out: dict[str, Any] = {}
+    for k, v in sm.items():
+        if k in ("recoveries", "holds", "snaps"):
+            continue
+        if k == "scenario" and not isinstance(v, str):
+            continue
+        if isinstance(v, (dict, list, tuple)):
+            _flat(k, v, out)
+        elif _scalar(v):
+            out[k] = v
     for j, rec in enumerate(sm.get("recoveries", [])):
-        out.update({f"recovery{j}_{k}": v for k, v in rec.items() if _number(v) and k != "t"})
+        out.update({f"recovery{j}_{k}": v for k, v in rec.items() if _scalar(v) and k != "t"})
+        out[f"recovery{j}_t"] = rec.get("t")
     for h in sm.get("holds", []):
-        out.update({f"hold{h['hold']}_{k}": v for k, v in h.items() if _number(v) and k != "hold"})
+        out.update({f"hold{h['hold']}_{k}": v for k, v in h.items() if _scalar(v) and k != "hold"})
     return out
 
 
@@ -66,7 +99,9 @@ def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
     }
     out.update({p: _cell(v) for p, v in values.items()})
     if result.get("summary"):
-        out.update(summary_numbers(result["summary"]))
+        # the varied values and the run's identity keep their columns (a varied ``scenario``
+        # names what was asked for, the summary's the scenario's own name)
+        out.update({k: v for k, v in summary_numbers(result["summary"]).items() if k not in out})
     for k, v in (result.get("modal") or {}).items():
         if _number(v):
             out[f"modal_{k}"] = v
@@ -74,7 +109,9 @@ def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
 
 
 def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
-    """Rows in order; missing numbers are NaN; the leading columns first."""
+    """Rows in order; the leading columns first. A column of numbers is float (a missing or
+    censored number is NaN), a column of flags is pandas' nullable boolean (missing: <NA>), a
+    column of names is text."""
     df = pd.DataFrame(rows)
     lead = ["run_id", "status", "error", "seed", *varied]
     for col in lead:
@@ -83,7 +120,13 @@ def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
     rest = [c for c in df.columns if c not in lead]
     df = df[lead + rest]
     for c in rest:
-        df[c] = pd.to_numeric(df[c], errors="coerce").astype(float)
+        present = df[c].dropna()
+        if len(present) and all(isinstance(v, (bool, np.bool_)) for v in present):
+            df[c] = df[c].astype("boolean")
+        elif len(present) and all(isinstance(v, str) for v in present):
+            df[c] = df[c].astype(object).where(df[c].notna(), None)
+        else:
+            df[c] = pd.to_numeric(df[c], errors="coerce").astype(float)
     df["error"] = df["error"].fillna("").astype(str)
     return df
 

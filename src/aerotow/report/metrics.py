@@ -13,7 +13,10 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
     the 3 s after the event, the time constant of the decay of its envelope (a least-squares fit of
     log(envelope - baseline), the envelope being the running maximum over the next second, fitted
     from the peak until it falls below 10% of the excursion), and when the error last left 5 cm
-    and 1 cm (or twice the pre-event error, if larger).
+    and 1 cm (or twice the pre-event error, if larger). A time that did not happen within the run
+    is None, never the time left: ``returned_within_5cm`` / ``returned_within_1cm`` say whether
+    the error was back inside the band at the end (a time constant that cannot be fitted, too
+    few samples or no decay, is None too).
     """
     base_sel = (t >= t_event - 2.0) & (t < t_event)
     baseline = float(np.median(err[base_sel])) if base_sel.any() else 0.0
@@ -34,10 +37,10 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
     if fit.sum() > 10:
         slope = np.polyfit(tt[fit], np.log(env[fit]), 1)[0]
         tau = float(-1.0 / slope) if slope < 0 else None
-    out_5cm = np.flatnonzero(ea > 0.05)
-    settle = float(ta[out_5cm[-1]] - t_event) if out_5cm.size else 0.0
-    out_1cm = np.flatnonzero(ea > max(0.01, 2 * baseline))
-    settle_1cm = float(ta[out_1cm[-1]] - t_event) if out_1cm.size else 0.0
+    # when the error last left the band; censored (None, with the flag False) when it is still
+    # outside at the end of the run: the time left in the run is not a settling time
+    settle, back_5cm = _settled(ta, ea, 0.05, t_event)
+    settle_1cm, back_1cm = _settled(ta, ea, max(0.01, 2 * baseline), t_event)
     return {
         "t": t_event,
         "baseline_error_m": baseline,
@@ -46,8 +49,20 @@ def recovery(t: np.ndarray, err: np.ndarray, t_event: float, window: float = 8.0
         "time_constant_s": tau,
         "within_5cm_after_s": settle,
         "within_1cm_after_s": settle_1cm,
-        "returned_within_5cm": bool(out_5cm.size == 0 or out_5cm[-1] < len(ea) - 1),
+        "returned_within_5cm": back_5cm,
+        "returned_within_1cm": back_1cm,
     }
+
+
+def _settled(ta: np.ndarray, ea: np.ndarray, band: float, t_event: float):
+    """(time after ``t_event`` at which the error last left ``band`` (0.0: never left it), whether
+    it was back inside by the end); the time is None when it was not."""
+    out = np.flatnonzero(ea > band)
+    if out.size == 0:
+        return 0.0, True
+    if out[-1] == len(ea) - 1:
+        return None, False
+    return float(ta[out[-1]] - t_event), True
 
 
 def recoveries(events: list[tuple[str, float]], series: np.ndarray) -> list[dict]:

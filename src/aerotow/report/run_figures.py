@@ -178,7 +178,8 @@ def run_figure(
     for p in ph:
         if p.kind == "hold":
             in_hold |= (time >= p.t0) & (time < p.t1)
-    ref = tension[in_hold] if in_hold.any() else tension
+    # (at least ten samples of holds: never a zero-length phase's one sample; else the run's)
+    ref = tension[in_hold] if in_hold.sum() >= 10 else tension
     top = 1.35 * float(np.max(ref)) if ref.size else 1.0
     axes[2, 1].set_ylim(0.0, max(top, 1e-3))
     snaps = summary.get("snaps", [])

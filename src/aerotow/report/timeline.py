@@ -90,7 +90,8 @@ def phases(sc: Scenario, schedule: Schedule | None = None) -> list[Phase]:
             label = kind
         else:
             kind, label = "move", f"move to pose {segs[k + 1].hold if k + 1 < len(segs) else ''}"
-        t1 = min(s.t1, sc.duration)
+        # the last segment lasts to the end of the run (a hold of hold_s = 0 is the whole run)
+        t1 = sc.duration if k == len(segs) - 1 else min(s.t1, sc.duration)
         if s.t0 < t1:
             out.append(Phase(float(s.t0), float(t1), kind, label))
     # merge neighbours of the same kind (take-off and set-down are two segments each)

@@ -56,6 +56,7 @@ class Recorder:
         self.hold_acc = np.zeros((nh, 5))
         self.prev_taut: np.ndarray | None = None
         self.tension_max, self.sep_min, self.pos_err2, self.ang_err2 = 0.0, np.inf, 0.0, 0.0
+        self.tension_max_t, self.sep_min_t = 0.0, 0.0  # s: when they were reached
         self.slack_events = self.snap_events = 0
         self.snaps: list[dict] = []
         self._iu = np.triu_indices(n, 1)
@@ -141,9 +142,15 @@ class Recorder:
         for k in np.flatnonzero(snaps.any(axis=1))[: max(0, 1000 - len(self.snaps))]:
             self.snaps.append({"t": float(t[k]), "cables": np.flatnonzero(snaps[k]).tolist()})
         self.prev_taut = taut[-1]
-        self.tension_max = max(self.tension_max, float(tens.max()))
+        k_max = int(np.argmax(tens.max(axis=1)))
+        if float(tens[k_max].max()) > self.tension_max:
+            self.tension_max, self.tension_max_t = float(tens[k_max].max()), float(t[k_max])
         diff = pos[:, self._iu[0]] - pos[:, self._iu[1]]
-        self.sep_min = min(self.sep_min, float(np.sqrt(np.min(np.sum(diff * diff, axis=-1)))))
+        if diff.shape[1]:
+            sep = np.sqrt(np.min(np.sum(diff * diff, axis=-1), axis=1))
+            k_sep = int(np.argmin(sep))
+            if float(sep[k_sep]) < self.sep_min:
+                self.sep_min, self.sep_min_t = float(sep[k_sep]), float(t[k_sep])
         perr = np.linalg.norm(pay_q[:, :3] - want_pos, axis=1)
         dq = np.minimum(np.abs(np.sum(pay_q[:, 3:] * want_quat, axis=1)), 1.0)
         aerr = 2.0 * np.arccos(dq)
@@ -170,7 +177,13 @@ class Recorder:
             "payload_position_error_rms_m": float(np.sqrt(self.pos_err2 / rows)),
             "payload_orientation_error_rms_rad": float(np.sqrt(self.ang_err2 / rows)),
             "max_tension_n": self.tension_max,
+            "max_tension_t_s": self.tension_max_t,
+            "max_tension_phase": self.schedule.phase(self.tension_max_t),
+            "max_tension_holds_n": float(self.hold_acc[:, 4].max())
+            if self.hold_acc[:, 0].any()
+            else None,
             "min_separation_m": float(self.sep_min),
+            "min_separation_t_s": self.sep_min_t if np.isfinite(self.sep_min) else None,
             "slack_events": self.slack_events,
             "snap_events": self.snap_events,
             "snaps": self.snaps,

@@ -38,7 +38,7 @@ class Snap(_Record):
 
 class Hold(_Record):
     """Mean errors over the second half of a hold of the commanded ``pose`` (x y z m, roll pitch
-    yaw rad)."""
+    yaw rad), and the largest tension over that second half (N)."""
 
     hold: int
     pose: list[float]
@@ -61,6 +61,7 @@ class Recovery(_Record):
     within_5cm_after_s: float | None = None
     within_1cm_after_s: float | None = None
     returned_within_5cm: bool | None = None
+    returned_within_1cm: bool | None = None
 
 
 class Frequencies(_Record):
@@ -108,7 +109,11 @@ class Clearance(_Record):
 
 class RunSummary(_Record):
     """summary.json. Errors are of the payload against its commanded pose, rms over the log;
-    ``diverged``: why the physics was stopped (non-finite or unstable state), else None."""
+    ``diverged``: why the run was stopped (a non-finite or unstable state, or a payload the team
+    could not hold), else None. ``max_tension_n``: the largest cable tension over the whole run,
+    at ``max_tension_t_s`` in the phase ``max_tension_phase``; ``max_tension_holds_n``: over the
+    second halves of the holds only (None: no hold reached); ``min_separation_m``: the robots'
+    least centre distance over the whole run, at ``min_separation_t_s``."""
 
     scenario: str
     seed: int | None = None
@@ -120,7 +125,11 @@ class RunSummary(_Record):
     payload_position_error_rms_m: float
     payload_orientation_error_rms_rad: float
     max_tension_n: float
+    max_tension_t_s: float | None = None
+    max_tension_phase: str | None = None
+    max_tension_holds_n: float | None = None
     min_separation_m: float
+    min_separation_t_s: float | None = None
     slack_events: int
     snap_events: int
     snaps: list[Snap]

@@ -89,6 +89,23 @@ class Schedule:
             seg.ff_from + wf * (seg.ff_to - seg.ff_from),
         )
 
+    def phase(self, t: float) -> str:
+        """The name of the phase at time t (s), as ``aerotow.report.timeline.phases`` names it:
+        "take-off", "hold k", "move to pose k", "set-down" or "landing" (the last segment lasts
+        to the end of the run)."""
+        segs = self.segments
+        k = self._index(t)
+        s = segs[k]
+        if s.hold >= 0:
+            return f"hold {s.hold}"
+        first = next((j for j, g in enumerate(segs) if g.hold >= 0), len(segs))
+        last = max((j for j, g in enumerate(segs) if g.hold >= 0), default=-1)
+        if k < first:
+            return "take-off"
+        if k > last:
+            return "set-down" if (s.ff_from.any() or s.ff_to.any()) else "landing"
+        return f"move to pose {segs[k + 1].hold}" if k + 1 < len(segs) else "move"
+
     def payload_position(self, t: float) -> np.ndarray:
         """(3,) m: the payload position commanded at time t (s), as ``commanded`` gives it, for
         one time (cheap enough for every command update)."""

@@ -97,7 +97,6 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         configuration,
         feedforward,
         ground_pose,
-        project_onto_cables,
     )
 
     team = scenario_team(sc) if team is None else team
@@ -143,9 +142,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
             # falls onto them)
             start = restretch(team, targets, start, rest.stretch)
         if not sc.robots_fixed:
-            integral = hold_integral(
-                rest.cable_forces - ff, vehicle.mass, pid_gains(sc)
-            )
+            integral = hold_integral(rest.cable_forces - ff, vehicle.mass, pid_gains(sc))
     att0 = start.to_world(team.payload.attachments, team.payload.com)
     if sc.start == "ground" and np.any(
         np.linalg.norm(initial_robots - att0, axis=1) >= team.cable_lengths

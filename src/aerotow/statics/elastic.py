@@ -55,7 +55,9 @@ def _balance(team: Team, robots: np.ndarray, r: np.ndarray, R: np.ndarray):
     taut = stretch > 0
     T = np.where(taut, k * stretch, 0.0)
     f = T[:, None] * u
-    res = np.concatenate([f.sum(axis=0) + [0.0, 0.0, -p.mass * team.gravity], np.cross(b, f).sum(axis=0)])
+    res = np.concatenate(
+        [f.sum(axis=0) + [0.0, 0.0, -p.mass * team.gravity], np.cross(b, f).sum(axis=0)]
+    )
     # d(attachment) = dr + dtheta x b; d(e) = -(dr + dtheta x b); per cable the force's
     # derivative with respect to e is K_i = k u u^T + (T / dist) (I - u u^T) while taut
     J = np.zeros((6, 6))
