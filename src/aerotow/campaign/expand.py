@@ -2,8 +2,9 @@
 
 Order (also the results table's): grid points (cartesian product, first path slowest), then
 within each the zip rows, then the random draws, then the seeds. The run id is the first 16 hex
-digits of the SHA-256 of the resolved scenario as canonical JSON (seed included; with the bytes of
-a team file it names), so the same run has the same folder in every campaign that contains it.
+digits of the SHA-256 of the resolved scenario as canonical JSON (seed included; the team written
+inline, so its content is hashed: ``team.payload.mass`` and the other ``team.*`` paths set its
+fields), so the same run has the same folder in every campaign that contains it.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from aerotow.campaign.spec import CampaignSpec, _vehicle_fields
+from aerotow.campaign.spec import CampaignSpec, _vehicle_fields, team_spec
 from aerotow.errors import AerotowError
 from aerotow.sim.scenario import Scenario, load_scenario, scenario_from_dict
 from aerotow.vehicle.params import load_quadrotor
@@ -40,10 +41,11 @@ class ResolvedRun:
 
 
 def run_hash(scenario: dict[str, Any]) -> str:
-    """16 hex digits naming a resolved scenario (and the content of a team file it names)."""
+    """16 hex digits naming a resolved scenario (and the content of a team file it names; a
+    campaign's runs hold their team inline, so the hash covers it)."""
     h = hashlib.sha256(json.dumps(scenario, sort_keys=True, separators=(",", ":")).encode())
     team = scenario.get("team")
-    if team is not None:
+    if isinstance(team, str):
         with contextlib.suppress(OSError):  # the run itself reports an unreadable file
             h.update(Path(team).read_bytes())
     return h.hexdigest()[:16]
@@ -111,6 +113,9 @@ def expand(spec: CampaignSpec) -> list[ResolvedRun]:
         if name not in bases:
             bases[name] = load_scenario(name)
         base = bases[name].model_dump(mode="json")
+        # the team resolved inline (a team file's content, or the paper's team): team.* paths
+        # set its fields, and the run's hash covers what it flies
+        base["team"] = team_spec(bases[name]).model_dump(mode="json", exclude_none=True)
         for path, value in [*spec.set.items(), *point.items()]:
             if path != "scenario" and not path.startswith("tag."):
                 _set_path(base, path, copy.deepcopy(value))

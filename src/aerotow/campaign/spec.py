@@ -20,6 +20,7 @@ from pydantic import BaseModel, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
 from aerotow.io import Strict, builtin_yaml_names, parse_yaml, validate_mapping
+from aerotow.model.io import TeamSpec
 from aerotow.sim.scenario import Scenario, load_scenario
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
@@ -117,6 +118,19 @@ def _vehicle_fields() -> dict[str, Any]:
     return {f.name: getattr(base, f.name) for f in dc_fields(QuadrotorParams)}
 
 
+_TEAM_FIELDS = ("payload", "cables", "robots", "gravity")
+
+
+def team_spec(sc: Scenario) -> TeamSpec:
+    """The scenario's team as a team file's fields (``team_to_dict``): what ``team.*`` paths
+    name, whether the scenario names a team file, holds one inline or flies the paper's."""
+    from aerotow.sim.scenario import scenario_team, team_to_dict
+
+    if isinstance(sc.team, TeamSpec):
+        return sc.team
+    return TeamSpec.model_validate(team_to_dict(scenario_team(sc)))
+
+
 def _nearest(word: str, options: list[str]) -> str:
     close = difflib.get_close_matches(word, options, n=1, cutoff=0.5)
     return close[0] if close else ", ".join(options[:12])
@@ -133,6 +147,9 @@ def check_path(path: str, base: Scenario, where: str) -> None:
 
     def bad(reason: str, options: list[str]) -> AerotowError:
         near = ".".join([*done, _nearest(parts[len(done)], options)])
+        if not done and parts[0] in _TEAM_FIELDS:
+            # payload.mass, cables.axial_stiffness: fields of the team
+            near = f"team.{path}"
         return AerotowError(f"{where}: path {path!r}: {reason}; nearest valid: {near!r}")
 
     for part in parts:
@@ -142,6 +159,8 @@ def check_path(path: str, base: Scenario, where: str) -> None:
                 raise bad(f"{part!r} is not a field of {'.'.join(done) or 'the scenario'}", names)
             if part == "vehicle" and isinstance(node, Scenario):
                 node = {**_vehicle_fields(), **node.vehicle}
+            elif part == "team" and isinstance(node, Scenario):
+                node = team_spec(node)  # the team's real fields, from a file or the paper's
             else:
                 node = getattr(node, part)
         elif isinstance(node, dict):

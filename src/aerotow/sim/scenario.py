@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
@@ -438,19 +439,53 @@ def scenario_vehicle(sc: Scenario) -> QuadrotorParams:
 
 
 def team_to_dict(team: Team) -> dict:
-    """A team as the mapping of a team file (every field explicit: com, inertia, one length per
-    cable), which ``team_from_dict`` turns back into the same team."""
+    """A team as the mapping of a team file, which ``team_from_dict`` turns back into the same
+    team: one length per cable, the cables' stiffness and damping ratio, the robots, gravity; a
+    payload whose inertia follows from its outline (a plate or a frame) is written as such (its
+    ``inertia_model``, and its ``com`` where it is not the outline's), so a campaign that varies
+    ``team.payload.mass`` gets the inertia of that mass; any other inertia is written out, as is
+    a drag that is not the one its shape gives."""
+    from aerotow.model.drag import payload_drag
+    from aerotow.model.payload import Payload
+
     p = team.payload
+    payload: dict[str, Any] = {"mass": float(p.mass), "attachments": p.attachments.tolist()}
+    if p.inertia_model in ("plate", "frame") and p.n >= 3:
+        try:
+            outline = Payload.from_outline(p.attachments, p.mass, p.inertia_model)
+        except AerotowError:
+            outline = None
+        if outline is not None:
+            com = None if np.array_equal(outline.com, p.com) else p.com
+            again = Payload.from_outline(p.attachments, p.mass, p.inertia_model, com)
+            if np.array_equal(again.inertia, p.inertia) and np.array_equal(again.com, p.com):
+                payload["inertia_model"] = p.inertia_model
+                if com is not None:
+                    payload["com"] = p.com.tolist()
+    if "inertia_model" not in payload:
+        payload["com"] = p.com.tolist()
+        payload["inertia"] = p.inertia.tolist()
+        if p.inertia_model in ("plate", "frame"):
+            payload["inertia_model"] = p.inertia_model
+    default_drag = payload_drag(p)
+    drag = team.payload_drag
+    if drag is not None and any(
+        not np.array_equal(getattr(drag, k), getattr(default_drag, k))
+        for k in ("linear", "quadratic", "rotational", "rotational_quadratic")
+    ):
+        payload["drag"] = {
+            k: [float(x) for x in getattr(drag, k)]
+            for k in ("linear", "quadratic", "rotational", "rotational_quadratic")
+        }
     robots = [{"mass": float(r.mass), "radius": float(r.radius)} for r in team.robots]
     return {
         "name": p.name,
-        "payload": {
-            "mass": float(p.mass),
-            "attachments": p.attachments.tolist(),
-            "com": p.com.tolist(),
-            "inertia": p.inertia.tolist(),
+        "payload": payload,
+        "cables": {
+            "length": team.cable_lengths.tolist(),
+            "axial_stiffness": float(team.cable_stiffness),
+            "damping_ratio": float(team.cable_damping_ratio),
         },
-        "cables": {"length": team.cable_lengths.tolist()},
         # one mapping when the robots are alike (as a team file usually says it), else one each
         "robots": robots[0] if all(r == robots[0] for r in robots) else robots,
         "gravity": float(team.gravity),
