@@ -30,13 +30,18 @@ def _alone(r, folder: Path) -> dict[str, float]:
     return {k: v for k, v in summary_numbers(sm).items() if k not in TIMING_COLUMNS}
 
 
+def _null(v):
+    """A metric that did not happen: None in the summary, NaN (or <NA>) in the table."""
+    return None if v is None or v is pd.NA or (isinstance(v, float) and v != v) else v
+
+
 def _assert_rows_equal_runs_alone(df: pd.DataFrame, spec, folder: Path) -> None:
     runs = expand(spec)
     assert list(df["run_id"]) == [r.run_id for r in runs]
     for r, (_, row) in zip(runs, df.iterrows(), strict=True):
         assert row["status"] == "ok" and row["seed"] == r.seed
-        want = _alone(r, folder)
-        got = {k: row[k] for k in want}
+        want = {k: _null(v) for k, v in _alone(r, folder).items()}
+        got = {k: _null(row[k]) for k in want}
         assert got == want, r.run_id  # bit for bit, every number but the wall time
 
 
@@ -225,8 +230,8 @@ def test_external_scheduler_by_address_and_a_failing_run(tmp_path, capsys):
         ok = df[df["status"] == "ok"]
         runs = [r for r in expand(spec_from_dict(spec)) if r.values["team"] is None]
         for r, (_, row) in zip(runs, ok.iterrows(), strict=True):
-            want = _alone(r, tmp_path / "alone")
-            assert {k: row[k] for k in want} == want
+            want = {k: _null(v) for k, v in _alone(r, tmp_path / "alone").items()}
+            assert {k: _null(row[k]) for k in want} == want
         assert len(set(pids.values())) == 2
         assert not [p for p in psutil.Process().children() if p.pid in pids.values()]
     finally:

@@ -139,11 +139,17 @@ def write_table(df: pd.DataFrame, path: Path) -> None:
 
 
 def same_results(a: pd.DataFrame, b: pd.DataFrame) -> bool:
-    """Equal tables, timing columns aside (NaN equal to NaN)."""
+    """Equal tables, timing columns aside (NaN equal to NaN; a text column equal whether pandas
+    holds it as objects or as its string type, as a table read back from parquet may)."""
     keep = [c for c in a.columns if c not in TIMING_COLUMNS]
-    if list(a.columns) != list(b.columns):
+    if list(a.columns) != list(b.columns) or len(a) != len(b):
         return False
-    return bool(a[keep].equals(b[keep]))
+
+    def plain(df: pd.DataFrame) -> pd.DataFrame:
+        out = df[keep].astype(object)
+        return out.where(df[keep].notna(), None).reset_index(drop=True)
+
+    return bool(plain(a).equals(plain(b)))
 
 
 def median_range(df: pd.DataFrame, by: list[str], metric: str) -> pd.DataFrame:

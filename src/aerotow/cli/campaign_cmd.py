@@ -26,6 +26,8 @@ def _stats(df, columns: list[str]) -> dict[str, dict[str, float]]:
     ok = df[df["status"] == "ok"]
     out = {}
     for c in columns:
+        if ok[c].dtype != float:
+            continue  # flags and names (results.parquet holds every field of the summary)
         v = ok[c].to_numpy(float)
         v = v[np.isfinite(v)]
         if v.size:
