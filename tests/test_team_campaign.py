@@ -96,6 +96,7 @@ def test_team_to_dict_round_trips_stiffness_damping_and_drag():
     )  # fmt: skip
     team = scenario_team(sc)
     back = team_from_dict(team_to_dict(team))
+    assert team_from_dict(team_to_dict(team, outline=True)).payload_drag == team.payload_drag
     assert back.cable_stiffness == 2500.0 and back.cable_damping_ratio == 0.3
     assert back.payload_drag == team.payload_drag and back.payload_drag.quadratic[2] == 0.3
     np.testing.assert_array_equal(back.payload.inertia, team.payload.inertia)

@@ -128,7 +128,7 @@ def team_spec(sc: Scenario) -> TeamSpec:
 
     if isinstance(sc.team, TeamSpec):
         return sc.team
-    return TeamSpec.model_validate(team_to_dict(scenario_team(sc)))
+    return TeamSpec.model_validate(team_to_dict(scenario_team(sc), outline=True))
 
 
 def _nearest(word: str, options: list[str]) -> str:

@@ -38,6 +38,7 @@ def _rest_json(rest: Rest) -> dict:
         "natural_frequencies_rad_s": st.frequencies_rad_s,
         "natural_frequencies_hz": st.frequencies_hz,
         "stable": st.stable,
+        "neutral": st.neutral,
         "force_residual": e.force_residual,
         "moment_residual": e.moment_residual,
         "constraint_error_m": e.constraint_error,
@@ -109,7 +110,8 @@ def print_direct(console: Console, team: Team, out: dict) -> None:
             # "no flip" read as "not flipped": say flipped in words of its own
             ("yes" if e["valid"] else "no") + (", flipped" if e["flipped"] else ""),
             str(tuple(e["signature"])),
-            "YES" if e["stable"] else "no",
+            ("YES" if e["stable"] else "no")
+            + (f" (neutral: {e['neutral']})" if e.get("neutral") else ""),
             fmin,
         )
     console.print(table)

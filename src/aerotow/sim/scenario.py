@@ -438,19 +438,19 @@ def scenario_vehicle(sc: Scenario) -> QuadrotorParams:
     return load_quadrotor(**sc.vehicle)
 
 
-def team_to_dict(team: Team) -> dict:
+def team_to_dict(team: Team, outline: bool = False) -> dict:
     """A team as the mapping of a team file, which ``team_from_dict`` turns back into the same
-    team: one length per cable, the cables' stiffness and damping ratio, the robots, gravity; a
-    payload whose inertia follows from its outline (a plate or a frame) is written as such (its
-    ``inertia_model``, and its ``com`` where it is not the outline's), so a campaign that varies
-    ``team.payload.mass`` gets the inertia of that mass; any other inertia is written out, as is
-    a drag that is not the one its shape gives."""
+    team: one length per cable, the cables' stiffness and damping ratio, the robots, gravity, the
+    payload's mass, attachments, centre of mass and inertia in full, and a drag that is not the
+    one its shape gives. outline: a payload whose inertia follows from its outline (a plate or a
+    frame) is written as such instead (its ``inertia_model``, and its ``com`` where it is not the
+    outline's), so a campaign that varies ``team.payload.mass`` gets the inertia of that mass."""
     from aerotow.model.drag import payload_drag
     from aerotow.model.payload import Payload
 
     p = team.payload
     payload: dict[str, Any] = {"mass": float(p.mass), "attachments": p.attachments.tolist()}
-    if p.inertia_model in ("plate", "frame") and p.n >= 3:
+    if outline and p.inertia_model in ("plate", "frame") and p.n >= 3:
         try:
             outline = Payload.from_outline(p.attachments, p.mass, p.inertia_model)
         except AerotowError:

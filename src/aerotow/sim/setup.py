@@ -105,7 +105,10 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
     believed = believed_team(team, sc.mismatch)
     # the real team must hold the payload there (statics tensions, also for the summary); the
     # feedforward comes from what the controller believes about the payload and cables
-    true_ff = feedforward(team, pose, targets, "configuration")
+    true_ff = _held(feedforward, team, pose, targets, "configuration")
+    for j, step in enumerate(sc.plan):
+        p_j, q_j = configuration(team, step, f"plan.{j}")
+        _held(feedforward, team, p_j, q_j, f"plan.{j}")
     lam = np.linalg.norm(true_ff, axis=1)
     ff = feedforward(believed, pose, targets, "configuration")
     offset = np.array(sc.payload_offset)
@@ -194,6 +197,25 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         away_m=sc.away_m,
         room=None if sc.room is None else (np.array(sc.room.min), np.array(sc.room.max)),
     )
+
+
+def _held(feedforward, team: Team, pose: Pose, robots: np.ndarray, name: str) -> np.ndarray:
+    """``feedforward(team, pose, robots, name)`` once every cable reaches its attachment point
+    (to 0.1% of its length: robot positions typed to four decimals pass); else the error names
+    each cable that does not: too long (the robot is nearer than the cable's length, so it would
+    hang slack) or too short (farther: the pose cannot be reached), and by how much."""
+    att = pose.to_world(team.payload.attachments, team.payload.com)
+    dist = np.linalg.norm(robots - att, axis=1)
+    gap = dist - team.cable_lengths
+    bad = np.flatnonzero(np.abs(gap) > 1e-3 * team.cable_lengths)
+    if bad.size:
+        said = "; ".join(
+            f"cable {i} is {abs(gap[i]):.4g} m too {'long' if gap[i] < 0 else 'short'} (robot "
+            f"{i} is {dist[i]:.4g} m from attachment point {i}, the cable {team.cable_lengths[i]:.4g} m)"
+            for i in bad
+        )
+        raise AerotowError(f"{name}: the robots do not hold the payload at the pose: {said}")
+    return feedforward(team, pose, robots, name)
 
 
 def obstacle_boxes(sc: Scenario):

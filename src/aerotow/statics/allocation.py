@@ -65,11 +65,13 @@ def _check_bounds(
         if lmax <= lmin:
             fail("lambda_max", lmax, f"must exceed lambda_min = {lmin:.6g} N")
         if team.n * lmax < team.weight:
+            # a well-formed bound no configuration can meet: infeasible, not bad input
             fail(
                 "lambda_max",
                 lmax,
                 f"{team.n} cables at most this strong cannot carry the weight "
                 f"m g = {team.weight:.6g} N",
+                InfeasibleError,
             )
     ang = float(require_finite("max_angle", max_angle))
     if not 0 < ang < np.pi / 2:

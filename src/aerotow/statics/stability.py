@@ -44,7 +44,10 @@ class Stability:
     natural frequencies of the oscillating modes (omega^2 > 0), ascending. modes: (d, 6) mode
     shapes (dr, dtheta). paper_hessian: (3, 3) J/rad^2 in (phi1, theta1, phi2) or None where that
     chart is singular; paper_eigenvalues: its eigenvalues. stable: valid and positive definite
-    (with six independent taut rods the payload cannot move at all: stable when valid)."""
+    (with six independent taut rods the payload cannot move at all: stable when valid), or, for a
+    payload hanging from one cable, positive definite but for the rotation about that cable,
+    which neither gravity nor the cable resists: ``neutral`` then says so ("rotation about cable
+    i"; None otherwise). A slack cable's robot does not touch the payload there."""
 
     signature: tuple[int, int, int]
     omega_squared: np.ndarray
@@ -54,6 +57,7 @@ class Stability:
     paper_hessian: np.ndarray | None
     paper_eigenvalues: np.ndarray | None
     stable: bool
+    neutral: str | None = None
 
 
 def mass_matrix(team: Team, eq: Equilibrium) -> np.ndarray:
@@ -129,7 +133,19 @@ def analyze(team: Team, robots: np.ndarray, eq: Equilibrium, zero_tol: float = 1
     else:
         Hp, pe = None, None
     stable = bool(eq.valid and sig[1] == 0 and sig[2] == 0 and eq.taut.any())
-    return Stability(sig, w2, freq, freq / (2 * np.pi), modes, Hp, pe, stable)
+    neutral = None
+    if eq.valid and sig[1] == 0 and sig[2] == 1 and int(eq.taut.sum()) == 1:
+        # hanging from one cable: the one zero eigenvalue must be the rotation about that cable
+        (i,) = np.flatnonzero(eq.taut)
+        u = q[i] - eq.attachments[i]
+        u /= np.linalg.norm(u)
+        b = eq.attachments[i] - eq.position
+        spin = np.concatenate([-np.cross(u, b), u])  # a turn about the cable's line
+        ev_v = np.linalg.eigh(0.5 * (Hr + Hr.T))[1]
+        null = Z @ ev_v[:, int(np.argmin(np.abs(ev)))]
+        if abs(null @ spin) > (1 - 1e-6) * np.linalg.norm(null) * np.linalg.norm(spin):
+            stable, neutral = True, f"rotation about cable {i}"
+    return Stability(sig, w2, freq, freq / (2 * np.pi), modes, Hp, pe, stable, neutral)
 
 
 @dataclass(frozen=True)
@@ -142,8 +158,10 @@ class Rest:
 
     @property
     def flipped(self) -> bool:
-        """True when the attachment plane's robot side faces down (the paper excludes such poses)."""
-        return bool(self.equilibrium.rotation[2] @ self.plane_normal < 0)
+        """True when the attachment plane's robot side faces down (the paper excludes such poses).
+        A plane on edge (its normal horizontal to 1e-9, as in a rest hanging from one or two
+        cables) is not flipped, whichever way rounding tips it: mirrored rests read alike."""
+        return bool(self.equilibrium.rotation[2] @ self.plane_normal < -1e-9)
 
 
 def rests(
