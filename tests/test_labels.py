@@ -96,7 +96,7 @@ def test_a_configuration_names_the_cable_too_long_or_too_short():
 def test_allocation_infeasible_bounds_raise_infeasible_error():
     team = paper_team()
     pose = Pose.from_euler([0.0, 0.0, 1.5], 0.0, 0.0, 0.0)
-    with pytest.raises(InfeasibleError, match="lambda_max = 0.5: 3 cables"):
+    with pytest.raises(InfeasibleError, match=r"lambda_max = 0\.5: 3 cables"):
         allocate(team, pose, lambda_max=0.5)
     # a contradictory request is bad input, not infeasibility
     with pytest.raises(AerotowError) as info:
