@@ -1,7 +1,7 @@
 name: latency-vs-noise
 scenario: disturbance-fig9b        # a built-in name or a scenario file
 seeds: 2                           # a count (0..N-1) or a list
-set: {duration: 8.0}               # fixed for every run (the push is at 5 s)
+set: {duration: 16.0}              # fixed for every run (the push is at 5 s)
 grid:                              # cartesian product over dotted scenario paths
   rates.latency_s: [0.0, 0.03, 0.06]
   noise.position_m: [0.001, 0.003]

@@ -63,8 +63,9 @@ _MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
 
 
 class DivergenceError(AerotowError):
-    """The physics produced a non-finite or unstable state; the message names the time and what
-    diverged (the log up to then is kept)."""
+    """The run was stopped: the physics produced a non-finite or unstable state, or the team could
+    not hold the payload (``away_m`` from its reference, or out of the room); the message names
+    the time and what happened (the log up to then is kept)."""
 
 
 def _events(steps: int, k: RateSteps, edges: list[float], dt: float):
@@ -105,7 +106,8 @@ def run(
 
     duration (s) and seed override the scenario's. Ctrl-C or SIGTERM: the log so far and the
     summary (``interrupted: true``) are written, then ``KeyboardInterrupt`` (``Terminated``) is
-    raised. Another run holding ``out``, bad input, or physics that diverge: ``AerotowError``.
+    raised. Another run holding ``out``, bad input, or physics that diverge or a team that cannot
+    hold the payload (``DivergenceError``, the log kept): ``AerotowError``.
     """
     sc = as_scenario(scenario)
     T = sc.duration if duration is None else float(duration)
