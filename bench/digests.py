@@ -19,7 +19,13 @@ The physics changed after it (issue 14: contact pairs, drag, elastic cables, the
 new pick-up), so ``bench/digests_f80975e.json`` is the reference for refactorings from f80975e on.
 At 686a06a the payload's convex hull began at its lowest index instead of where Qhull began: the
 rounding changed (every log within 1.6e-12 of f80975e's but power-loss-above's, 1.5e-4 N there,
-measured with ``--near``), and ``bench/digests_686a06a.json`` is the reference from then on.
+measured with ``--near``), and ``bench/digests_686a06a.json`` was the reference from then on.
+From 51ea1e4 (issue 18) the logs changed on purpose: runs that start in the air start at the
+elastic rest (cables pre-stretched by T l / EA, hold attitudes, integrators at the hold) instead
+of on slack cables, and the integrators take the error clamped to ``control.i_rate`` instead of
+stopping beyond 0.25 m; ``bench/digests_51ea1e4.json`` is the reference from then on (the
+ground-start runs without a fault, lift-from-ground, pose-sequence and square-hover, are
+bit-identical to 686a06a's: their errors stay below i_rate).
 Another machine or MuJoCo build may round differently: record a reference there first.
 """
 
