@@ -9,9 +9,9 @@ import pandas as pd
 
 from aerotow.campaign.table import make_table, row, summary_numbers
 from aerotow.report import run_figure
-from aerotow.report.metrics import recovery
 from aerotow.report.timeline import phases
 from aerotow.sim import RunSummary, load_run, load_scenario, run
+from aerotow.sim.metrics import recovery
 
 
 def test_a_recovery_that_did_not_happen_is_null_with_its_flag():

@@ -86,7 +86,7 @@ def test_team_paths_set_the_team_and_its_content_names_the_run(tmp_path):
 
 
 def test_team_to_dict_round_trips_stiffness_damping_and_drag():
-    from aerotow.model.io import team_from_dict
+    from aerotow.model import team_from_dict
 
     sc = scenario_from_dict(
         {"team": {"payload": {"mass": 0.3, "attachments": [[0, 0, 0], [1, 0, 0], [0.5, 0.8, 0]],

@@ -9,46 +9,23 @@ left out, the planner picks a valid configuration at that pose (see ``aerotow.pl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from aerotow.errors import AerotowError
 from aerotow.io import (
     Strict,
     Vec3,
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
+    load_named_yaml,
     validate_mapping,
 )
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
-
-
-class Room(Strict):
-    min: Vec3 = [-3.35, -2.2, 0.0]
-    max: Vec3 = [3.35, 2.2, 2.75]
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(h > lo for lo, h in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"room: max {self.max} must exceed min {self.min} on x, y and z")
-        return self
-
-
-class Obstacle(Strict):
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(s > 0 for s in self.size):
-            raise ValueError(f"obstacle size {self.size}: every side must be positive")
-        return self
 
 
 class Waypoint(Strict):
@@ -70,7 +47,7 @@ class Goal(Strict):
         return self
 
 
-class Limits(Strict):
+class MissionLimits(Strict):
     lambda_max_frac: float = Field(0.5, gt=0)  # of the payload weight m g
     lambda_min_n: float = Field(0.0, ge=0)
     min_separation_m: float = Field(1.0, ge=0)
@@ -103,11 +80,11 @@ class Mission(Strict):
     name: str = "mission"
     description: str = ""
     team: str | None = None
-    room: Room = Room()
-    obstacles: list[Obstacle] = []
+    room: RoomSpec = RoomSpec()
+    obstacles: list[ObstacleSpec] = []
     start: Waypoint
     goal: Goal
-    limits: Limits = Limits()
+    limits: MissionLimits = MissionLimits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
@@ -149,19 +126,7 @@ def builtin_text(name: str) -> str:
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a YAML file (a team file it names is found beside it)."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        try:
-            text, source = path.read_text(), str(path)
-        except OSError as err:
-            raise AerotowError(
-                f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
-    ms = mission_from_dict(parse_yaml(text, source), source)
-    if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
-        ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
-    return ms
+    """A built-in mission by name, or a YAML file (a team file it names is found relative to it)."""
+    doc = load_named_yaml(name_or_path, "missions", "mission")
+    ms = mission_from_dict(doc.data, doc.source)
+    return ms if ms.team is None else ms.model_copy(update={"team": doc.beside(ms.team)})

@@ -7,10 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import fail, require_finite
+from aerotow.model.scene import PAPER_ROOM_MAX, PAPER_ROOM_MIN
 
 
 @dataclass(frozen=True)
-class Box:
+class RoomBounds:
     """Axis-aligned room the robots (spheres of their radius) must stay inside. lo, hi: (3,) m."""
 
     lo: np.ndarray
@@ -27,9 +28,9 @@ class Box:
         object.__setattr__(self, "hi", hi)
 
     @classmethod
-    def paper_room(cls) -> Box:
-        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume, centred in x and y, floor at z = 0."""
-        return cls(np.array([-3.35, -2.2, 0.0]), np.array([3.35, 2.2, 2.75]))
+    def paper_room(cls) -> RoomBounds:
+        """The paper's 6.7 m x 4.4 m x 2.75 m flight volume (``model.scene.PAPER_ROOM_MIN/MAX``)."""
+        return cls(np.array(PAPER_ROOM_MIN), np.array(PAPER_ROOM_MAX))
 
 
 def pairwise_distances(points: np.ndarray) -> np.ndarray:
@@ -54,7 +55,7 @@ def violations(
     lambda_max: float | None = None,
     d_min: float | None = None,
     radii: np.ndarray | None = None,
-    box: Box | None = None,
+    box: RoomBounds | None = None,
 ) -> list[str]:
     """Human-readable list of what a single configuration breaks; empty when it is valid.
 
