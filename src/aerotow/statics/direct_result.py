@@ -38,6 +38,7 @@ def _rest_json(rest: Rest) -> dict:
         "natural_frequencies_rad_s": st.frequencies_rad_s,
         "natural_frequencies_hz": st.frequencies_hz,
         "stable": st.stable,
+        "neutral": st.neutral,
         "force_residual": e.force_residual,
         "moment_residual": e.moment_residual,
         "constraint_error_m": e.constraint_error,

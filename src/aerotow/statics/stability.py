@@ -44,7 +44,7 @@ class Stability:
     d is the number of free directions of the payload with its taut cables as rigid rods
     (6 minus the number of independent taut cables). The signature does not depend on
     coordinates; the paper's (phi1, theta1, phi2) Hessian is given for comparison with the
-    paper's eq. (8)-(9).
+    paper's eq. (8)-(9). A slack cable's robot does not touch the payload there.
 
     Attributes:
         signature: (n_pos, n_neg, n_zero) eigenvalue counts of the reduced Hessian (d in all).
@@ -59,7 +59,10 @@ class Stability:
             not an all-taut three-cable one.
         paper_eigenvalues: (3,) its eigenvalues, J/rad^2, ascending, or None.
         stable: valid tensions and a positive-definite reduced Hessian (with six independent taut
-            rods the payload cannot move at all: stable when valid).
+            rods the payload cannot move at all: stable when valid), or, for a payload hanging
+            from one cable, positive definite but for the rotation about that cable, which neither
+            gravity nor the cable resists.
+        neutral: for such a single-cable rest, "rotation about cable i"; None otherwise.
     """
 
     signature: tuple[int, int, int]
@@ -70,6 +73,7 @@ class Stability:
     paper_hessian: np.ndarray | None
     paper_eigenvalues: np.ndarray | None
     stable: bool
+    neutral: str | None = None
 
 
 def mass_matrix(team: Team, eq: Equilibrium) -> np.ndarray:
@@ -160,7 +164,19 @@ def analyze(team: Team, robots: np.ndarray, eq: Equilibrium, zero_tol: float = 1
     else:
         Hp, pe = None, None
     stable = bool(eq.valid and sig[1] == 0 and sig[2] == 0 and eq.taut.any())
-    return Stability(sig, w2, freq, freq / (2 * np.pi), modes, Hp, pe, stable)
+    neutral = None
+    if eq.valid and sig[1] == 0 and sig[2] == 1 and int(eq.taut.sum()) == 1:
+        # hanging from one cable: the one zero eigenvalue must be the rotation about that cable
+        (i,) = np.flatnonzero(eq.taut)
+        u = q[i] - eq.attachments[i]
+        u /= np.linalg.norm(u)
+        b = eq.attachments[i] - eq.position
+        spin = np.concatenate([-np.cross(u, b), u])  # a turn about the cable's line
+        ev_v = np.linalg.eigh(0.5 * (Hr + Hr.T))[1]
+        null = Z @ ev_v[:, int(np.argmin(np.abs(ev)))]
+        if abs(null @ spin) > (1 - 1e-6) * np.linalg.norm(null) * np.linalg.norm(spin):
+            stable, neutral = True, f"rotation about cable {i}"
+    return Stability(sig, w2, freq, freq / (2 * np.pi), modes, Hp, pe, stable, neutral)
 
 
 @dataclass(frozen=True)
@@ -180,8 +196,10 @@ class Rest:
 
     @property
     def flipped(self) -> bool:
-        """True when the attachment plane's robot side faces down (the paper excludes such poses)."""
-        return bool(self.equilibrium.rotation[2] @ self.plane_normal < 0)
+        """True when the attachment plane's robot side faces down (the paper excludes such poses).
+        A plane on edge (its normal horizontal to 1e-9, as in a rest hanging from one or two
+        cables) is not flipped, whichever way rounding tips it: mirrored rests read alike."""
+        return bool(self.equilibrium.rotation[2] @ self.plane_normal < -1e-9)
 
 
 def rests(
