@@ -53,12 +53,14 @@ class Obstacle(Strict):
 
 class Waypoint(Strict):
     pose: Vec6
-    normalized: Vec3 | None = None
+    normalized: Vec3 | None = None  # three robots: the paper's chart
+    free: list[float] | None = None  # any n: the 3n - 6 free force coordinates, units of m g
 
 
 class Goal(Strict):
     pose: Vec6 | None = None
     normalized: Vec3 | None = None
+    free: list[float] | None = None
     waypoints: list[Waypoint] | None = None
 
     @model_validator(mode="after")
@@ -76,11 +78,14 @@ class Limits(Strict):
     min_separation_m: float = Field(1.0, ge=0)
     clearance_m: float = Field(0.1, ge=0)
     max_tilt_rad: float = Field(0.5, gt=0, lt=1.5)
+    # planned clearance beyond clearance_m, room for the flight's tracking error, m
+    tracking_margin_m: float = Field(0.02, ge=0)
 
 
 class RobotLimits(Strict):
     v_max: float = Field(0.5, gt=0)  # m/s, speed of each robot
     a_max: float = Field(0.5, gt=0)  # m/s^2, acceleration of each robot
+    f_max: float | None = Field(None, gt=0)  # N, thrust of each robot (None: the vehicle's)
 
 
 class PlannerSpec(Strict):
@@ -92,8 +97,11 @@ class PlannerSpec(Strict):
 
 
 class Timing(Strict):
-    """How slow the motion is kept relative to the payload's swing (see ``aerotow.plan.timing``)."""
+    """How the path is timed (see ``aerotow.plan.timing``): ``dynamic`` carries the payload's
+    accelerations in the cable forces; ``quasi-static`` keeps the motion slow relative to the
+    payload's swing instead (quasi_static_m)."""
 
+    model: Literal["dynamic", "quasi-static"] = "dynamic"
     quasi_static_m: float = Field(0.02, gt=0)  # allowed swing a / omega_min^2, m
     margin: float = Field(0.9, gt=0, le=1)  # fraction of the limits given to toppra
     rate_hz: float = Field(100.0, gt=0)  # plan samples per second

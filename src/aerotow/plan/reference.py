@@ -226,3 +226,29 @@ def _tri_box_sat(tri: np.ndarray, L: np.ndarray, H: np.ndarray) -> bool:
         if pr.min() > r or pr.max() < -r:
             return False
     return True
+
+
+def _obstacle_code_n(checker, q: np.ndarray, p: np.ndarray, triangles: np.ndarray) -> int:
+    """0 clear, 1 a robot sphere, 2 a cable, 3 a plate triangle within the clearance of a box
+    (any n; the same grown-box tests as ``_obstacle_code``)."""
+    c = checker.clearance
+    for lo, hi in checker.scene.boxes:
+        d = point_box_distance(q, lo[None], hi[None])[:, 0]
+        if np.any(d <= checker.radius + c):
+            return 1
+        L, H = lo - c, hi + c
+        for i in range(len(q)):
+            a, b = q[i], p[i]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d_ = b - a
+                inside = (a >= L) & (a <= H)
+                t1 = np.where(d_ != 0, (L - a) / d_, np.where(inside, -np.inf, np.inf))
+                t2 = np.where(d_ != 0, (H - a) / d_, np.where(inside, np.inf, -np.inf))
+            if max(0.0, float(np.minimum(t1, t2).max())) <= min(
+                1.0, float(np.maximum(t1, t2).min())
+            ):
+                return 2
+        for t in triangles:
+            if _tri_box_sat(p[t], L, H):
+                return 3
+    return 0
