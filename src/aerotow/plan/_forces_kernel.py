@@ -51,9 +51,7 @@ def _work(n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def state_code(
-    S, row, W, Ap, Nb, arms, nrm, L, mrg, tri, lim, room, boxes, F, QP, BW, T, tw, H, J
-):
+def state_code(S, row, W, Ap, Nb, arms, nrm, L, mrg, tri, lim, room, boxes, F, QP, BW, T, tw, H, J):
     """Validity code of state S[row]. Ap: (3n, 6) A^+; Nb: (3n, m) null basis; arms: (n, 3) body
     lever arms; nrm: (3,) body normal of the attachment plane; L: (n,) cable lengths; mrg: (n,)
     robot weights, N; tri: (k, 3) attachment indices of the plate's triangles; lim: (weight,

@@ -196,6 +196,13 @@ class ForceChecker:
         b = np.ascontiguousarray(s2, dtype=float)
         return fk.edge_code(a, b, self.steps(a, b), *self.consts)
 
+    def with_clearance(self, clearance: float) -> ForceChecker:
+        """The same checker with another clearance, m."""
+        return ForceChecker.build(
+            self.team, self.scene, self.lambda_min, self.lambda_max, self.d_min, clearance,
+            self.f_max,
+        )  # fmt: skip
+
     def relaxed(self, what: str) -> ForceChecker:
         """The same checker with one constraint family switched off (for binding messages)."""
         sc = self.scene
@@ -262,8 +269,11 @@ def clearances(checker: ForceChecker, g: Geometry) -> dict:
     from their sphere surfaces, cables (N, n, k), plate (N, 1, k) (the nearest of its fan
     triangles), room (N,): the smallest distance of a robot sphere or an attachment point from
     a wall, the floor or the ceiling (negative: outside)."""
-    from aerotow.sim.obstacles import point_box_distance, segment_box_distance
-    from aerotow.sim.obstacles import triangle_box_distance
+    from aerotow.sim.obstacles import (
+        point_box_distance,
+        segment_box_distance,
+        triangle_box_distance,
+    )
 
     lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
     N, n = g.robots.shape[:2]
@@ -272,9 +282,9 @@ def clearances(checker: ForceChecker, g: Geometry) -> dict:
         rob = point_box_distance(g.robots, lo, hi) - checker.radius
         cab = segment_box_distance(g.robots, g.attachments, lo, hi)
         tri = checker.consts[6]
-        plate = np.min(
-            [triangle_box_distance(g.attachments[:, t], lo, hi) for t in tri], axis=0
-        )[:, None]
+        plate = np.min([triangle_box_distance(g.attachments[:, t], lo, hi) for t in tri], axis=0)[
+            :, None
+        ]
     else:
         rob = cab = np.full((N, n, 0), np.inf)
         plate = np.full((N, 1, 0), np.inf)
@@ -331,9 +341,15 @@ def frequencies(team: Team, g: Geometry) -> np.ndarray:
     J = np.concatenate([e, np.cross(b, e)], axis=-1)  # (N, n, 6)
     _, _, Vt = np.linalg.svd(J)
     K = np.swapaxes(Vt[:, n:], 1, 2)  # (N, 6, 6 - n)
-    from aerotow.model.pose import skew
-
-    Bx = skew(b)
+    z0 = np.zeros(b.shape[:-1])
+    Bx = np.stack(
+        [
+            np.stack([z0, -b[..., 2], b[..., 1]], -1),
+            np.stack([b[..., 2], z0, -b[..., 0]], -1),
+            np.stack([-b[..., 1], b[..., 0], z0], -1),
+        ],
+        -2,
+    )
     eye = np.eye(3)
     H = np.zeros((N, 6, 6))
     H[:, :3, :3] = w.sum(axis=1)[:, None, None] * eye

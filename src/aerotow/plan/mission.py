@@ -79,7 +79,7 @@ class Limits(Strict):
     clearance_m: float = Field(0.1, ge=0)
     max_tilt_rad: float = Field(0.5, gt=0, lt=1.5)
     # planned clearance beyond clearance_m, room for the flight's tracking error, m
-    tracking_margin_m: float = Field(0.02, ge=0)
+    tracking_margin_m: float = Field(0.03, ge=0)
 
 
 class RobotLimits(Strict):

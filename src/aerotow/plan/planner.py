@@ -1,12 +1,13 @@
 """Planning in Q_M with OMPL (PyPI ``ompl`` 2.0.1): a geometric path of states through the
 mission's start and goals.
 
-Space: R^9 (``aerotow.plan.space``), which every planner accepts (BIT* refuses compound SE3 x R^3
-spaces). States are checked by the compiled kernel (a plain Python callable, one state), edges by
-a ``MotionValidator`` subclass that interpolates the whole edge at the checking resolution and
-checks it in one compiled call. Planners: RRTConnect (default), RRTstar, BITstar, AORRTC, PRMstar
-(the asymptotically optimal ones use their whole time limit). Solutions are simplified by OMPL's
-path simplifier, which checks its shortcuts with the same validator.
+Space: R^{3n} (``aerotow.plan.space``: payload pose and the free force coordinates), which every
+planner accepts (BIT* refuses compound SE3 x R^3 spaces). States are checked by the compiled
+kernel (a plain Python callable, one state), edges by a ``MotionValidator`` subclass that
+interpolates the whole edge at the checking resolution and checks it in one compiled call.
+Planners: RRTConnect (default), RRTstar, BITstar, AORRTC, PRMstar (the asymptotically optimal
+ones use their whole time limit). Solutions are simplified by OMPL's path simplifier, which
+checks its shortcuts with the same validator.
 
 Seeds: OMPL's generator can be seeded once per process, and every planner and simplifier draws
 its own seed from it. So each planning query runs in a forked child that seeds OMPL first and
@@ -25,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import AerotowError
+from aerotow.plan.forces import ForceChecker as Checker
 from aerotow.plan.space import Space
-from aerotow.plan.validity import Checker
 
 
 class PlanningFailedError(AerotowError):
@@ -35,7 +36,7 @@ class PlanningFailedError(AerotowError):
 
 @dataclass(frozen=True)
 class GeometricPath:
-    """waypoints: (k, 9) states, the first the start, the last the goal. planning_time_s: OMPL's
+    """waypoints: (k, 3n) states, the first the start, the last the goal. planning_time_s: OMPL's
     solve (and simplify) time, summed over the legs."""
 
     waypoints: np.ndarray
@@ -59,11 +60,16 @@ def _solve_leg(
     from ompl import base as ob
     from ompl import geometric as og
 
-    sp = ob.RealVectorStateSpace(9)
-    b = ob.RealVectorBounds(9)
-    for i in range(9):
-        b.setLow(i, float(space.lo[i]))
-        b.setHigh(i, float(space.hi[i]))
+    d = len(space.lo)
+    # OMPL works in coordinates scaled to one checking resolution of 0.01 each (metres, radians,
+    # and the free force coordinates times n l, about a robot's motion), so its range and its
+    # distances weigh every coordinate alike
+    k = 0.01 / np.asarray(checker.resolution, dtype=float)
+    sp = ob.RealVectorStateSpace(d)
+    b = ob.RealVectorBounds(d)
+    for i in range(d):
+        b.setLow(i, float(space.lo[i] * k[i]))
+        b.setHigh(i, float(space.hi[i] * k[i]))
     sp.setBounds(b)
     si = ob.SpaceInformation(sp)
     codes = checker.codes
@@ -71,12 +77,12 @@ def _solve_leg(
     count = [0]
 
     def state_valid(s) -> bool:
-        return bool(codes(np.array(s[0:9]))[0] == 0)
+        return bool(codes(np.array(s[0:d]) / k)[0] == 0)
 
     class EdgeValidator(ob.MotionValidator):
         def checkMotion(self, a, c, *rest) -> bool:  # noqa: N802 - OMPL's name
             count[0] += 1
-            return edge(np.array(a[0:9]), np.array(c[0:9]))[0] == 0
+            return edge(np.array(a[0:d]) / k, np.array(c[0:d]) / k)[0] == 0
 
     si.setStateValidityChecker(state_valid)
     mv = EdgeValidator(si)
@@ -84,9 +90,9 @@ def _solve_leg(
     si.setup()
     ss = og.SimpleSetup(si)
     st, gl = si.allocState(), si.allocState()
-    for i in range(9):
-        st[i] = float(s0[i])
-        gl[i] = float(s1[i])
+    for i in range(d):
+        st[i] = float(s0[i] * k[i])
+        gl[i] = float(s1[i] * k[i])
     ss.setStartAndGoalStates(st, gl)
     pl = getattr(og, planner)(si)
     if step > 0 and hasattr(pl, "setRange"):
@@ -100,7 +106,7 @@ def _solve_leg(
         ss.simplifySolution()
     path = ss.getSolutionPath()
     dt = time.perf_counter() - t0
-    W = np.array([path.getState(i)[0:9] for i in range(path.getStateCount())])
+    W = np.array([path.getState(i)[0:d] for i in range(path.getStateCount())]) / k
     # the ends are the exact start and goal (OMPL copies them; guard against rounding anyway)
     W[0], W[-1] = s0, s1
     return W, dt, count[0]
@@ -143,7 +149,7 @@ def plan_path(
     seed: int = 0,
     step: float = 0.25,
 ) -> GeometricPath:
-    """A path through ``states`` (start, then each goal; (9,) each), leg by leg, each leg within
+    """A path through ``states`` (start, then each goal; (3n,) each), leg by leg, each leg within
     ``time_limit`` s; ``step``: the planner's range (state units; 0: OMPL's default).
     Raises PlanningFailedError when a leg has no exact solution in time."""
     ctx = mp.get_context("fork")

@@ -1,4 +1,4 @@
-"""A mission end to end: validity, OMPL, toppra, and the plan's files.
+"""A mission end to end for any team: validity, OMPL, timing, and the plan's files.
 
 ``plan_mission`` returns a ``Plan`` (samples and the summary of ``plan.json``); ``write_plan``
 writes ``plan.parquet``, ``plan.json``, ``plan.png`` and ``scenario.yaml`` (a scenario that takes
@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from aerotow.errors import AerotowError
 from aerotow.model import load_team, paper_team
 from aerotow.model.team import Team
+from aerotow.plan.forces import ForceChecker, geometry, load_kernels, min_clearance
 from aerotow.plan.mission import Mission
 from aerotow.plan.planner import GeometricPath, plan_path
-from aerotow.plan.reference import geometry, min_clearance
-from aerotow.plan.space import initial_states, require_three, space_bounds
-from aerotow.plan.timing import TimedPlan, time_path
-from aerotow.plan.validity import Checker, load_kernels
+from aerotow.plan.space import initial_states, space_bounds
+from aerotow.plan.timing import TimedPlan, duration_lower_bound, time_path
 from aerotow.statics.validity import min_separation
 
 UNIQUE_SAMPLES = 11
@@ -31,11 +31,11 @@ UNIQUE_SAMPLES = 11
 class Plan:
     mission: Mission
     team: Team
-    checker: Checker
+    checker: ForceChecker  # the planner's: clearance_m + tracking_margin_m
     path: GeometricPath
     timed: TimedPlan
     summary: dict
-    clearance: np.ndarray  # (k,) smallest clearance at each sample, m
+    clearance: np.ndarray  # (k,) smallest clearance at each sample (dynamic robots), m
 
 
 def mission_team(mission: Mission) -> Team:
@@ -45,11 +45,13 @@ def mission_team(mission: Mission) -> Team:
 def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan:
     """Plan, time and summarise a mission (see the module docstring)."""
     team = mission_team(mission)
-    require_three(team)
-    checker = Checker.of(team, mission)
+    if team.n < 3:
+        raise AerotowError(f"team: has {team.n} robots; planning needs at least 3")
+    lim = mission.limits
+    checker = ForceChecker.of(team, mission, lim.tracking_margin_m)
     load_kernels(checker)
     states = initial_states(checker, mission)
-    space = space_bounds(mission, np.array([s[:6] for s in states]))
+    space = space_bounds(checker, mission, np.array([s[:6] for s in states]))
     p = mission.planner
     path = plan_path(checker, space, states, p.name, p.time_limit_s, p.simplify, p.seed, p.range)
     rl, tm = mission.robot_limits, mission.timing
@@ -58,22 +60,30 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         path.waypoints,
         rl.v_max,
         rl.a_max,
+        tm.model,
         tm.quasi_static_m,
         tm.margin,
         tm.rate_hz,
         path.leg_ends,
     )
-    g = geometry(team, timed.states)
+    g = geometry(checker, timed.states, timed.wrenches)
     clear = min_clearance(checker, g)
+    stops = geometry(checker, np.array(states)).robots
+    fmin = timed.fmin_hz
     summary = {
         "mission": mission.name,
         "solved": True,
+        "robots": team.n,
+        "free_coordinates": checker.fm.dim,
         "planner": path.planner,
         "seed": p.seed,
         "planning_time_s": path.planning_time_s,
         "edges_checked": path.edges_checked,
         "waypoints": len(path.waypoints),
+        "timing_model": timed.model,
         "duration_s": float(timed.t[-1]),
+        "duration_lower_bound_s": duration_lower_bound(stops, rl.v_max, rl.a_max),
+        "time_scale": timed.scale,
         "path_length": float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum()),
         "payload_path_length_m": float(
             np.linalg.norm(np.diff(timed.states[:, :3], axis=0), axis=1).sum()
@@ -82,11 +92,18 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         "min_tension_n": float(timed.tensions.min()),
         "max_tension_n": float(timed.tensions.max()),
         "lambda_max_n": checker.lambda_max,
+        "max_thrust_n": float(timed.thrust.max()),
+        "f_max_n": checker.f_max,
         "min_clearance_m": float(clear.min()),
-        "min_natural_frequency_hz": float(np.nanmin(timed.fmin_hz)),
+        "clearance_m": lim.clearance_m,
+        "tracking_margin_m": lim.tracking_margin_m,
+        "min_natural_frequency_hz": float(np.nanmin(fmin)) if np.isfinite(fmin).any() else None,
         "acceleration_bound_m_s2": timed.a_bound,
         "max_speed_m_s": float(np.linalg.norm(timed.velocities, axis=2).max()),
         "max_acceleration_m_s2": float(np.linalg.norm(timed.accelerations, axis=2).max()),
+        "max_payload_acceleration_m_s2": float(
+            np.linalg.norm(timed.payload_acceleration, axis=1).max()
+        ),
         "corner_blend": timed.blend,
         "start": timed.states[0].tolist(),
         "goal": timed.states[-1].tolist(),
@@ -96,7 +113,8 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         "radius": team.radii.tolist(),  # per robot, m (what the replay draws)
         "team": mission.team,
     }
-    summary.update(_uniqueness(team, timed, unique_samples))
+    if unique_samples:
+        summary.update(_uniqueness(team, timed, unique_samples))
     return Plan(mission, team, checker, path, timed, summary, clear)
 
 
@@ -139,7 +157,15 @@ def plan_table(plan: Plan) -> dict[str, np.ndarray]:
             cols[f"robot{i}_a{k}"] = tp.accelerations[:, i, j]
     for i in range(n):
         cols[f"tension{i}"] = tp.tensions[:, i]
-    cols["xhat1"], cols["yhat1"], cols["yhat2"] = (tp.states[:, 6 + j] for j in range(3))
+    for j in range(plan.checker.fm.dim):
+        cols[f"z{j}"] = tp.states[:, 6 + j]
+    if n == 3:  # the paper's chart of the same configurations
+        from aerotow.statics.normalized import normalized_from_robots
+
+        qh = normalized_from_robots(plan.team, tp.states[:, :3], tp.rotation, tp.robots)
+        cols["xhat1"], cols["yhat1"], cols["yhat2"] = qh[:, 0, 0], qh[:, 0, 1], qh[:, 1, 1]
+    for j, k in enumerate("xyz"):
+        cols[f"payload_a{k}"] = tp.payload_acceleration[:, j]
     cols["min_natural_frequency_hz"] = tp.fmin_hz
     return cols
 
