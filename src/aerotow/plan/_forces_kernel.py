@@ -197,9 +197,11 @@ def state_code(S, row, W, Ap, Nb, arms, nrm, L, mrg, tri, lim, room, boxes, F, Q
             H[3 + k, r] = H[r, 3 + k]  # H_tr = H_rt^T
     G = J.T @ J
     gval, gvec = np.linalg.eigh(G)
-    d = 6 - n if n < 6 else 0
-    if gval[d] <= rtol:
-        return UNSTABLE  # the taut constraints are degenerate
+    # the tangent space of the taut cables: the directions the constraint rows do not resist
+    # (eigenvalues of J^T J below 1e-12 of the largest: none for six or more independent cables)
+    d = 0
+    while d < 6 and gval[d] <= 1e-12 * gval[5]:
+        d += 1
     if d == 0:
         return OK
     K = np.ascontiguousarray(gvec[:, :d])

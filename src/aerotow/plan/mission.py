@@ -170,6 +170,12 @@ def load_mission(name_or_path: str) -> Mission:
                 f"cannot read it as a file: {err.strerror}"
             ) from None
     ms = mission_from_dict(parse_yaml(text, source), source)
-    if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
-        ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
+    if ms.team is not None and not Path(ms.team).is_absolute():
+        if path.is_file():
+            ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
+        else:  # a built-in mission's team ships beside it (aerotow/data/missions/teams)
+            from importlib import resources
+
+            here = resources.files("aerotow.data").joinpath("missions", ms.team)
+            ms = ms.model_copy(update={"team": str(here)})
     return ms

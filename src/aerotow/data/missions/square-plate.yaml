@@ -1,0 +1,16 @@
+name: square-plate
+description: >-
+  Four robots carry a 1.2 m square plate (0.4 kg, 1 m cables) from one end of the arena to the
+  other over a 0.8 m high bench and through a 2.2 m gap in a wall (planning state: pose + 6 free
+  force coordinates).
+team: teams/square-plate.yaml
+room: {min: [-3.35, -2.2, 0.0], max: [3.35, 2.2, 2.75]}
+obstacles:
+  - {center: [-0.6, 0.0, 0.4], size: [0.6, 1.6, 0.8]}
+  - {center: [0.8, 1.6, 1.375], size: [0.2, 1.2, 2.75]}
+  - {center: [0.8, -1.6, 1.375], size: [0.2, 1.2, 2.75]}
+start: {pose: [-2.0, 0, 1.0, 0, 0, 0]}
+goal: {pose: [2.0, 0, 1.0, 0, 0, 0]}
+limits: {lambda_max_frac: 0.5, min_separation_m: 1.0, clearance_m: 0.1, max_tilt_rad: 0.5}
+robot_limits: {v_max: 0.5, a_max: 0.5}
+planner: {name: RRTConnect, time_limit_s: 2.0, seed: 0}
