@@ -55,12 +55,12 @@ def state_code(S, row, W, Ap, Nb, arms, nrm, L, mrg, tri, lim, room, boxes, F, Q
     """Validity code of state S[row]. Ap: (3n, 6) A^+; Nb: (3n, m) null basis; arms: (n, 3) body
     lever arms; nrm: (3,) body normal of the attachment plane; L: (n,) cable lengths; mrg: (n,)
     robot weights, N; tri: (k, 3) attachment indices of the plate's triangles; lim: (weight,
-    lambda_min, lambda_max, d_min, radius, clearance, stability tolerance, f_max, rank
-    tolerance); room: (2, 3); boxes: (k, 2, 3); the rest: work arrays of ``_work``."""
+    lambda_min, lambda_max, d_min, radius, clearance, stability tolerance, f_max, unused);
+    room: (2, 3); boxes: (k, 2, 3); the rest: work arrays of ``_work``."""
     n = arms.shape[0]
     m = Nb.shape[1]
-    weight, lmin, lmax, dmin, rad, clr, stol, fmax, rtol = (
-        lim[0], lim[1], lim[2], lim[3], lim[4], lim[5], lim[6], lim[7], lim[8],
+    weight, lmin, lmax, dmin, rad, clr, stol, fmax = (
+        lim[0], lim[1], lim[2], lim[3], lim[4], lim[5], lim[6], lim[7],
     )  # fmt: skip
     cr, sr = math.cos(S[row, 3]), math.sin(S[row, 3])
     cp, sp = math.cos(S[row, 4]), math.sin(S[row, 4])

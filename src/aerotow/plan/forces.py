@@ -265,7 +265,37 @@ def geometry(
 
 
 def clearances(checker: ForceChecker, g: Geometry) -> dict:
-    """Exact clearances (m) of geometry g from the checker's obstacles and room: robots (N, n, k)
+    """Exact clearances (m) of geometry g from the checker's obstacles and room (compiled:
+    ``aerotow.plan._clearance_kernel``): robots (N, n, k) from their sphere surfaces, cables
+    (N, n, k), plate (N, 1, k) (the nearest of its fan triangles), room (N,): the smallest
+    distance of a robot sphere or an attachment point from a wall, the floor or the ceiling
+    (negative: outside)."""
+    from aerotow.plan._clearance_kernel import clearances as compiled
+
+    lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
+    N, n = g.robots.shape[:2]
+    if len(lo):
+        rob, cab, plate = compiled(
+            np.ascontiguousarray(g.robots),
+            np.ascontiguousarray(g.attachments),
+            checker.consts[6],
+            np.ascontiguousarray(lo),
+            np.ascontiguousarray(hi),
+        )
+        rob, plate = rob - checker.radius, plate[:, None]
+    else:
+        rob = cab = np.full((N, n, 0), np.inf)
+        plate = np.full((N, 1, 0), np.inf)
+    room = checker.scene.room
+    r_room = np.minimum(g.robots - room[0], room[1] - g.robots).min(axis=(1, 2)) - checker.radius
+    p_room = np.minimum(g.attachments - room[0], room[1] - g.attachments).min(axis=(1, 2))
+    return {"robots": rob, "cables": cab, "plate": plate, "room": np.minimum(r_room, p_room)}
+
+
+def reference_clearances(checker: ForceChecker, g: Geometry) -> dict:
+    """``clearances`` by the numpy routes of ``aerotow.sim.obstacles`` (the tests' check of the
+    compiled kernel; the plate's distance beyond 0.5 m is a lower bound there).
+    Exact clearances (m) of geometry g from the checker's obstacles and room: robots (N, n, k)
     from their sphere surfaces, cables (N, n, k), plate (N, 1, k) (the nearest of its fan
     triangles), room (N,): the smallest distance of a robot sphere or an attachment point from
     a wall, the floor or the ceiling (negative: outside)."""
