@@ -284,15 +284,17 @@ def _time_law(
     dt: float,
     envelope: float = 30.0,
     swing: float = 0.0,
+    robots: np.ndarray | None = None,
 ):
     """u(t) (C4 rest to rest) for one leg: the time-optimal profile of ``topp`` on the
     quasi-static robots, sampled at dt and convolved in time with a quintic B-spline of width
-    smooth_s. Returns (quintic spline of u(t), its duration s)."""
+    smooth_s. ``robots``: (LAW_GRID, n, 3) the robots along the leg's grid to bound (default:
+    the quasi-static ones). Returns (quintic spline of u(t), its duration s)."""
     from scipy.interpolate import make_interp_spline
 
     m = LAW_GRID
     us = np.linspace(0.0, leg.U, m)
-    g = geometry(checker, leg.spline(us))
+    Q = geometry(checker, leg.spline(us)).robots if robots is None else robots
     cap = None
     if swing > 0:
         # the robots lead the payload by about l a_p / g; its second derivative, l / g times
@@ -302,7 +304,7 @@ def _time_law(
         with np.errstate(divide="ignore"):
             cap = np.where(x4 > 1e-12, (swing * a * checker.team.gravity / (lmax * x4)), np.inf)
         cap = np.sqrt(np.minimum(cap, 1e24))  # u_d^4 <= cap^2 -> u_d^2 <= cap
-    y = topp(g.robots, us, v, a, max(2, round(envelope / max(us[1] - us[0], 1e-12))), cap)
+    y = topp(Q, us, v, a, max(2, round(envelope / max(us[1] - us[0], 1e-12))), cap)
     sd = np.sqrt(y)
     # constant path acceleration between grid points: dt_k = 2 du / (sd_k + sd_k+1)
     dts = 2.0 * np.diff(us) / np.maximum(sd[:-1] + sd[1:], 1e-12)
@@ -427,18 +429,54 @@ def _fastest(checker, legs, laws, dt, model, v_max, a_max):
     return best, lo
 
 
+FIXED_POINT = 1
+TAPER = 40.0  # resolution steps at each end of a leg where the dynamic offset is tapered
+
+
+def _dynamic_robots(checker, ev: _Eval, legs: list[_Leg]) -> list[np.ndarray]:
+    """The robots of evaluation ev resampled on each leg's LAW_GRID of u, (LAW_GRID, n, 3)."""
+    out = []
+    for j, leg in enumerate(legs):
+        sel = ev.leg == j
+        u, q = ev.u[sel], ev.g.robots[sel]
+        u, idx = np.unique(u, return_index=True)
+        q = q[idx]
+        grid = np.linspace(0.0, leg.U, LAW_GRID)
+        flat = q.reshape(len(u), -1)
+        res = np.stack([np.interp(grid, u, flat[:, c]) for c in range(flat.shape[1])], axis=1)
+        res = res.reshape(LAW_GRID, *q.shape[1:])
+        # near a leg's ends the swing offset grows while u hardly moves (dq/du would blow up):
+        # taper the offset from the quasi-static robots to zero there
+        static = geometry(checker, leg.spline(grid)).robots
+        w = _smoothstep(np.minimum(grid, leg.U - grid) / max(min(TAPER, 0.5 * leg.U), 1e-9))
+        out.append(static + w[:, None, None] * (res - static))
+    return out
+
+
 def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
-    """(evaluation, lambda, beta): the robots' acceleration bound given to ``topp`` is lowered
-    by beta first (bisection in [0.15, 1] to 5%: the swing of the dynamic robots adds to their
-    acceleration), and where even 0.15 fails the time scale lambda."""
+    """(evaluation, lambda, beta). The time-optimal law of ``topp`` bounds the quasi-static
+    robots first; for the dynamic model it is then re-timed on the robots' dynamic paths (the
+    robots of the last evaluation, as functions of u) up to FIXED_POINT times, keeping the
+    fastest law that passes. Where none passes, the acceleration bound is lowered by beta
+    (bisection in [0.15, 1] to 5%), and where even 0.15 fails the time scale lambda."""
 
     def run(beta):
-        laws = [
-            _time_law(checker, leg, margin * v_max, margin * a_bound * beta, smooth_s, dt)
-            for leg in legs
-        ]
+        a = margin * a_bound * beta
+        laws = [_time_law(checker, leg, margin * v_max, a, smooth_s, dt) for leg in legs]
         ev = _evaluate(checker, legs, laws, 1.0, dt, model)
-        return laws, ev, _passes(checker, ev, v_max, a_max)
+        best = (laws, ev) if _passes(checker, ev, v_max, a_max) else None
+        for _ in range(FIXED_POINT if model == "dynamic" else 0):
+            Qs = _dynamic_robots(checker, ev, legs)
+            laws = [
+                _time_law(checker, leg, margin * v_max, a, smooth_s, dt, robots=Q)
+                for leg, Q in zip(legs, Qs, strict=True)
+            ]
+            ev = _evaluate(checker, legs, laws, 1.0, dt, model)
+            if _passes(checker, ev, v_max, a_max) and (best is None or ev.t[-1] < best[1].t[-1]):
+                best = (laws, ev)
+        if best is None:
+            return laws, ev, False
+        return best[0], best[1], True
 
     _, ev, ok = run(1.0)
     if ok:
