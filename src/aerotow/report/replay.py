@@ -256,6 +256,13 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     ph = [] if sc is None else [p.__dict__ for p in phases(sc)]
     ev = [{k: v for k, v in e.__dict__.items() if v is not None} for e in events(sc, summary)]
     name = sc.name if sc is not None else str(summary.get("scenario", run_dir.name))
+    # a flight of a plan draws the room and the obstacles it flew among
+    room = None
+    if sc is not None and sc.room is not None:
+        room = {"min": list(sc.room.min), "max": list(sc.room.max)}
+    obstacles = [] if sc is None else [
+        {"center": list(o.center), "size": list(o.size)} for o in sc.obstacles
+    ]  # fmt: skip
     return replay_data(
         frame["t"].to_numpy(dtype=float),
         cols,
@@ -266,6 +273,8 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         phases=ph,
         events=ev,
         budget=budget,
+        room=room,
+        obstacles=obstacles,
     )
 
 
