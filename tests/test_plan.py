@@ -1,26 +1,29 @@
-"""Planning in Q_M: the compiled checker against the numpy route, every plan sample re-verified
-by independent formulas (cable lengths, wrench balance, bounds, exact clearances, stability by the
-stability module, finite-difference speeds), seeds, the flight in MuJoCo, the export, the CLI."""
+"""Planning in Q_M for the paper's team: the paper-chart kernel against the numpy route, every
+plan sample re-verified by independent formulas (``tests.test_plan_any_n._verify``: cable
+lengths, Newton-Euler, bounds, exact clearances, stability by the stability module,
+finite-difference speeds), seeds, the flight in MuJoCo, the export, the CLI."""
 
 from __future__ import annotations
 
 import itertools
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from aerotow.cli.main import main
 from aerotow.model import paper_team
+from aerotow.plan import _forces_kernel as fk
 from aerotow.plan import _validity_kernel as vk
+from aerotow.plan.forces import ForceChecker
+from aerotow.plan.forces import reference_codes as force_reference_codes
 from aerotow.plan.mission import Scene, load_mission
 from aerotow.plan.planner import plan_path
-from aerotow.plan.reference import clearances, geometry, reference_codes, stable_and_frequency
+from aerotow.plan.reference import reference_codes
 from aerotow.plan.run import plan_mission, write_plan
 from aerotow.plan.space import initial_states, space_bounds
 from aerotow.plan.validity import Checker
-from aerotow.statics.wrench import equilibrium_residual
+from tests.test_plan_any_n import _verify
 
 
 def _relaxed_time(ms):
@@ -51,7 +54,8 @@ def flight(plans):
     return res.summary
 
 
-def test_kernel_matches_numpy_route():
+def test_chart_kernel_matches_numpy_route():
+    """The paper-chart kernel (normalized coordinates; ``aerotow plan connectivity``)."""
     team = paper_team()
     ms = load_mission("transport-arena")
     chk = Checker.of(team, ms)
@@ -80,50 +84,6 @@ def test_kernel_matches_numpy_route():
     assert (k == vk.UNSTABLE).sum() > 100 and (k == vk.OK).sum() > 100
 
 
-def _verify(plan):
-    """Every sample of a plan, by routes that do not use the planner's checker."""
-    tp, team, chk, ms = plan.timed, plan.team, plan.checker, plan.mission
-    q, p = tp.robots, tp.attachments
-    # cable lengths and the wrench balance of the planned tensions on the planned geometry
-    assert np.abs(np.linalg.norm(q - p, axis=2) - team.cable_lengths).max() < 1e-9
-    res = equilibrium_residual(q, p, tp.states[:, :3], team.payload.mass, team.gravity, tp.tensions)
-    assert res.max() < 1e-9
-    # the geometry recomputed from the pose and the robots alone
-    from aerotow.model.pose import rotation_from_euler
-
-    R = rotation_from_euler(tp.states[:, 3], tp.states[:, 4], tp.states[:, 5])
-    att = tp.states[:, None, :3] + np.einsum(
-        "kij,nj->kni", R, team.payload.attachments - team.payload.com
-    )
-    assert np.abs(att - p).max() < 1e-12
-    assert tp.tensions.min() > 0 and tp.tensions.max() <= chk.lambda_max
-    d = np.linalg.norm(q[:, :, None] - q[:, None], axis=-1) + 1e9 * np.eye(3)
-    assert d.min() > ms.limits.min_separation_m
-    c = clearances(chk, geometry(team, tp.states))
-    for key in ("robots", "cables", "plate"):
-        if c[key].size:
-            assert c[key].min() >= ms.limits.clearance_m - 1e-9, key
-    assert c["room"].min() >= ms.limits.clearance_m - 1e-9
-    stable, fmin = stable_and_frequency(team, geometry(team, tp.states[::25]))
-    assert stable.all() and np.allclose(fmin, tp.fmin_hz[::25], rtol=1e-9)
-    # speeds and accelerations: the sampled values and finite differences of the positions
-    v_max, a_max = ms.robot_limits.v_max, ms.robot_limits.a_max
-    assert np.linalg.norm(tp.velocities, axis=2).max() <= v_max
-    assert np.linalg.norm(tp.accelerations, axis=2).max() <= a_max
-    dt = np.diff(tp.t)
-    v_fd = np.linalg.norm(np.diff(q, axis=0), axis=2) / dt[:, None]
-    assert v_fd.max() <= v_max
-    vm = np.diff(q, axis=0) / dt[:, None, None]
-    a_fd = np.linalg.norm(np.diff(vm, axis=0), axis=2) / (0.5 * (dt[1:] + dt[:-1]))[:, None]
-    assert a_fd[1:-1].max() <= a_max * 1.05
-    # exactly from the start pose to the goal pose
-    assert np.array_equal(tp.states[0, :6], ms.start.pose)
-    goal = ms.goal.pose if ms.goal.waypoints is None else ms.goal.waypoints[-1].pose
-    assert np.array_equal(tp.states[-1, :6], goal)
-    for w in ms.goal.waypoints or []:  # every waypoint pose is visited
-        assert np.abs(tp.states[:, :6] - w.pose).max(axis=1).min() < 1e-3
-
-
 @pytest.mark.parametrize("name", ["transport-arena", "reorient", "pose-sequence"])
 def test_every_sample_reverified(plans, name):
     plan, d = plans[name]
@@ -142,12 +102,15 @@ def test_every_sample_reverified(plans, name):
 
 def test_transport_arena_needs_a_new_configuration(plans):
     """The level Fig. 9(b) formation at the start's heading does not pass the gap."""
+    from aerotow.statics.nullspace import free_from_normalized
+
     plan, _ = plans["transport-arena"]
     chk = plan.checker
-    yaw = [0.0]
+    fig9b = np.array([-0.2724, -0.3054, -0.3054])
     S = np.array(
-        [[0.0, y, z, 0, 0, w, -0.2724, -0.3054, -0.3054] for y in (-0.2, 0, 0.2)
-         for z in np.linspace(0.8, 1.6, 9) for w in yaw]
+        [np.concatenate([[0.0, y, z, 0, 0, 0], free_from_normalized(
+            plan.team, np.array([0.0, y, z]), np.eye(3), fig9b)])
+         for y in (-0.2, 0, 0.2) for z in np.linspace(0.8, 1.6, 9)]
     )  # fmt: skip
     assert not chk.valid(S).any()
     crossing = plan.timed.states[np.argmin(np.abs(plan.timed.states[:, 0]))]
@@ -156,25 +119,27 @@ def test_transport_arena_needs_a_new_configuration(plans):
 
 def test_same_seed_same_plan_any_order():
     ms = load_mission("transport-arena")
-    chk = Checker.of(paper_team(), ms)
+    chk = ForceChecker.of(paper_team(), ms, ms.limits.tracking_margin_m)
     st = initial_states(chk, ms)
-    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    sp = space_bounds(chk, ms, np.array([s[:6] for s in st]))
     a = plan_path(chk, sp, st, seed=3, time_limit=10).waypoints
     b = plan_path(chk, sp, st, seed=4, time_limit=10).waypoints
     c = plan_path(chk, sp, st, seed=3, time_limit=10).waypoints
     assert np.array_equal(a, c)
     assert a.shape != b.shape or not np.array_equal(a, b)
     for s1, s2 in itertools.pairwise(a):  # every edge valid at the resolution
-        assert chk.edge(s1, s2)[0] == vk.OK
+        assert chk.edge(s1, s2)[0] == fk.OK
 
 
 def test_flight_tracks_the_plan(flight):
+    """The dynamic plan flown with its feedforward: payload within 10 cm, clearance at least the
+    mission's 0.1 m (the plan keeps 0.13 m for the tracking error), no contact."""
     tr = flight.trajectory
-    assert tr.payload_position_error_max_m < 0.05
+    assert tr.payload_position_error_max_m < 0.10
     assert np.degrees(tr.payload_orientation_error_max_rad) < 5.0
     assert tr.min_separation_m > 1.0 and flight.min_separation_m > 1.0
     assert flight.obstacle_contact_samples == 0
-    assert flight.clearance.min_clearance_m > 0.0
+    assert flight.clearance.min_clearance_m >= 0.1
     assert not flight.interrupted
 
 
@@ -224,14 +189,14 @@ def test_cli_errors_and_failure(tmp_path, capsys):
 @pytest.mark.parametrize("name", ["RRTstar", "BITstar", "AORRTC", "PRMstar"])
 def test_other_planners(name):
     ms = load_mission("reorient")
-    chk = Checker.of(paper_team(), ms)
+    chk = ForceChecker.of(paper_team(), ms)
     st = initial_states(chk, ms)
-    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    sp = space_bounds(chk, ms, np.array([s[:6] for s in st]))
     W = plan_path(chk, sp, st, name, time_limit=0.3).waypoints
-    assert np.array_equal(W[0], st[0]) and np.array_equal(W[-1], st[1])
+    assert np.allclose(W[0], st[0], atol=1e-12) and np.allclose(W[-1], st[1], atol=1e-12)
     for s1, s2 in itertools.pairwise(W):
-        assert chk.edge(s1, s2)[0] == vk.OK
-        assert (reference_codes(chk, np.linspace(s1, s2, 7)) == vk.OK).all()
+        assert chk.edge(s1, s2)[0] == fk.OK
+        assert (force_reference_codes(chk, np.linspace(s1, s2, 7)) == fk.OK).all()
 
 
 def test_ctrl_c_ends_planning_cleanly():
@@ -241,9 +206,9 @@ def test_ctrl_c_ends_planning_cleanly():
     import time
 
     ms = load_mission("reorient")
-    chk = Checker.of(paper_team(), ms)
+    chk = ForceChecker.of(paper_team(), ms)
     st = initial_states(chk, ms)
-    sp = space_bounds(ms, np.array([s[:6] for s in st]))
+    sp = space_bounds(chk, ms, np.array([s[:6] for s in st]))
     timer = threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
     t0 = time.perf_counter()
@@ -301,12 +266,18 @@ def test_plan_cli_json_and_refusals(tmp_path, capsys):
     import yaml
 
     m = load_mission("reorient").model_dump()
-    m["team"] = str(Path(__file__).parents[1] / "examples" / "square.yaml")
-    f = tmp_path / "sq.yaml"
+    two = tmp_path / "two.yaml"
+    two.write_text(
+        "payload: {mass: 0.2, attachments: [[0, 0, 0], [1, 0, 0]], com: [0.5, 0, 0],"
+        " inertia: [[0.001, 0, 0], [0, 0.02, 0], [0, 0, 0.02]]}\n"
+        "cables: {length: 1.0}\nrobots: {mass: 0.5, radius: 0.3}\n"
+    )
+    m["team"] = str(two)
+    f = tmp_path / "two-m.yaml"
     f.write_text(yaml.safe_dump(m))
     assert main(["plan", str(f), "--out", str(tmp_path / "q")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: team: has 4 robots") and err.count("\n") == 1
+    assert "has 2 robots" in err and err.count("\n") == 1
 
 
 @pytest.mark.parametrize(
