@@ -262,6 +262,7 @@ def inverse(
             lambda_max=lambda_max,
             max_angle=max_angle,
             objective=objective,
+            min_separation=d_min,
         )
         robots, att, tens = sol.robots, sol.attachments, sol.tensions
         method, extra = "allocation", {"objective": objective, "objective_value": sol.objective}

@@ -42,6 +42,7 @@ class Choice:
     paper_min_eigenvalue: float | None
     unique: bool
     evaluated: int
+    free: np.ndarray | None = None  # the free force coordinates (units of m g; any n)
 
 
 def design_frequencies(
@@ -75,7 +76,10 @@ def choose_configuration(
     hi: float = 1.5,
     refine: int = 3,
 ) -> Choice:
-    """The valid configuration whose smallest natural frequency is largest, at ``pose``."""
+    """The valid configuration whose smallest natural frequency is largest, at ``pose``; for
+    teams other than three robots see ``choose_any_n``."""
+    if team.n != 3:
+        return choose_any_n(team, pose, limits)
     axis = np.linspace(lo, hi, grid)
     mask = classify_grid(team, pose, (axis, axis, axis), limits)
     pts = np.argwhere(mask)
@@ -111,3 +115,71 @@ def choose_configuration(
 def _score(team: Team, pose: Pose, free: np.ndarray) -> float:
     freqs, _, stable = design_frequencies(team, pose, free)
     return float(freqs.min()) if stable and len(freqs) else -1.0
+
+
+def choose_any_n(team: Team, pose: Pose, limits: Limits, refine: int = 3) -> Choice:
+    """Any n: candidates in the free force coordinates (``aerotow.plan.space``: splayed
+    formations, random points), kept where valid for the tension bounds, the separation, the
+    robots' side of the plane, thrust, the room (if given) and stability (the compiled
+    kernel of ``aerotow.plan.forces``), scored by the smallest natural frequency (batched), the
+    best few refined by Nelder-Mead. Six or more independent taut cables hold the payload
+    rigidly (no natural frequency): then the configuration deepest inside the valid set, nearest
+    a splayed formation, is taken."""
+    from aerotow.plan import _forces_kernel as fk
+    from aerotow.plan.forces import ForceChecker, frequencies, geometry, vehicle_f_max
+    from aerotow.plan.mission import Scene
+    from aerotow.plan.space import _candidates, _states, pick_configuration, splayed
+
+    box = limits.box
+    room = np.array([[-1e6] * 3, [1e6] * 3]) if box is None else np.array([box.lo, box.hi])
+    chk = ForceChecker.build(
+        team,
+        Scene(room, np.zeros((0, 2, 3))),
+        limits.lambda_min,
+        limits.lambda_max,
+        limits.d_min,
+        0.0,
+        vehicle_f_max(),
+    )
+    p6 = np.concatenate([pose.position, pose.euler()])
+    ref = splayed(chk, np.array([0.6]), np.array([0.0]))[0]
+    if team.n >= 6:
+        z = pick_configuration(chk, p6, ref, "pose")
+        evaluated = 0
+    else:
+        Z = _candidates(chk, ref, np.random.default_rng(0))
+        ok = chk.codes(_states(p6, Z)) == fk.OK
+        if not ok.any():
+            from aerotow.plan.space import binding
+
+            S = _states(p6, Z)
+            raise AerotowError(f"choose: {binding(chk, S, chk.codes(S))}")
+        Z = Z[ok]
+        f = frequencies(team, geometry(chk, _states(p6, Z)))
+        f = np.nan_to_num(f, nan=-1.0)
+        evaluated = len(Z)
+
+        def objective(x: np.ndarray) -> float:
+            nonlocal evaluated
+            evaluated += 1
+            s = _states(p6, x[None])
+            if chk.codes(s)[0] != fk.OK:
+                return 1e3
+            v = frequencies(team, geometry(chk, s))[0]
+            return -v if np.isfinite(v) else 1e3
+
+        z, best = Z[int(np.argmax(f))], -float(f.max())
+        for k in np.argsort(-f)[:refine]:
+            res = minimize(objective, Z[k], method="Nelder-Mead",
+                           options={"xatol": 1e-5, "fatol": 1e-7, "maxiter": 400})  # fmt: skip
+            if res.fun < best:
+                z, best = res.x, float(res.fun)
+    g = geometry(chk, _states(p6, np.asarray(z)[None]))
+    eq = Equilibrium(
+        pose.position, pose.rotation, g.attachments[0], g.tensions[0], np.ones(team.n, bool),
+        True, 0.0, 0.0, 0.0,
+    )  # fmt: skip
+    st = analyze(team, g.robots[0], eq)
+    pe = None if st.paper_eigenvalues is None else float(st.paper_eigenvalues.min())
+    uniq = uniqueness(team, g.robots[0], pose, include_slack=False).unique
+    return Choice(None, g.robots[0], g.tensions[0], st.frequencies_hz, pe, uniq, evaluated, z)

@@ -84,11 +84,15 @@ def allocate(
     lambda_max: float | None = None,
     max_angle: float = np.pi / 3,
     objective: str = "sum_squares",
+    min_separation: float | None = None,
 ) -> Allocation:
     """Cable forces and robot positions that hold ``team.payload`` at ``pose``, for any n >= 3.
 
     lambda_min: N, default 1% of m g. lambda_max: N or None (no upper bound). max_angle: rad from
-    the vertical. Raises InfeasibleError naming the bound that cannot be met.
+    the vertical. min_separation: m; the robots' separation is not convex in the forces, so
+    when the convex program's robots are closer, ``spread`` moves the solution along the null
+    space of the wrench map (the same wrench, other internal forces) until they are apart.
+    Raises InfeasibleError naming the bound that cannot be met.
     """
     if objective not in OBJECTIVES:
         fail("objective", objective, f"must be one of {', '.join(OBJECTIVES)}")
@@ -117,10 +121,100 @@ def allocate(
             forces, value = f2, v2
             tens = np.linalg.norm(forces, axis=1)
     robots = att + team.cable_lengths[:, None] * forces / tens[:, None]
+    if min_separation is not None and _min_sep(robots) <= min_separation:
+        forces = spread(team, pose, forces, lmin, lambda_max, max_angle, float(min_separation))
+        tens = np.linalg.norm(forces, axis=1)
+        robots = att + team.cable_lengths[:, None] * forces / tens[:, None]
+        value = float(np.sum(tens**2)) if objective == "sum_squares" else float(tens.max())
     res = float(
         equilibrium_residual(robots, att, pose.position, team.payload.mass, team.gravity, tens)
     )
     return Allocation(forces, tens, robots, att, res, float(value))
+
+
+def _min_sep(q: np.ndarray) -> float:
+    d = np.linalg.norm(q[:, None] - q[None], axis=-1) + 1e12 * np.eye(len(q))
+    return float(d.min())
+
+
+def spread(
+    team: Team,
+    pose: Pose,
+    forces: np.ndarray,
+    lambda_min: float,
+    lambda_max: float | None,
+    max_angle: float,
+    min_separation: float,
+) -> np.ndarray:
+    """World cable forces (n, 3) balancing the same wrench as ``forces`` with the robots more
+    than ``min_separation`` apart: the smallest sum of squared tensions over the free
+    coordinates z of ``aerotow.statics.nullspace`` (SLSQP, from the given forces and from
+    splayed formations), subject to the separation, the tension bounds, the cone angle and the
+    robots' side of the plane. Raises InfeasibleError when no start reaches a valid point."""
+    from scipy.optimize import minimize
+
+    from aerotow.statics.nullspace import force_map
+
+    fm = force_map(team)
+    R = pose.rotation
+    att = pose.to_world(team.payload.attachments, team.payload.com)
+    fb0 = forces @ R  # body
+    w = fm.A @ fb0.reshape(-1)
+    base = (fm.pinv @ w).reshape(-1, 3)
+    nrm = team.payload.normal
+    cos_a = np.cos(max_angle)
+    L = team.cable_lengths
+    iu = np.triu_indices(team.n, 1)
+    d2 = (min_separation * (1 + 1e-6)) ** 2
+
+    def fw(z):
+        return (base + fm.weight * (fm.null @ z).reshape(-1, 3)) @ R.T
+
+    def robots(z):
+        f = fw(z)
+        return att + L[:, None] * f / np.linalg.norm(f, axis=1, keepdims=True)
+
+    def cons(z):
+        f = fw(z)
+        t = np.linalg.norm(f, axis=1)
+        q = att + L[:, None] * f / t[:, None]
+        d = q[:, None] - q[None]
+        sep = np.einsum("ijk,ijk->ij", d, d)[iu] - d2
+        out = [sep, t - lambda_min * (1 + 1e-6), f[:, 2] - cos_a * t, (f @ R) @ nrm - 1e-9 * t]
+        if lambda_max is not None:
+            out.append(lambda_max - t)
+        return np.concatenate(out)
+
+    def cost(z):
+        return float(np.sum(fw(z) ** 2)) / fm.weight**2
+
+    rel = fm.arms - fm.arms.mean(axis=0)
+    out_dir = rel - np.outer(rel @ nrm, nrm)
+    out_dir /= np.maximum(np.linalg.norm(out_dir, axis=1, keepdims=True), 1e-12)
+    starts = [fb0.reshape(-1) @ fm.null / fm.weight]
+    for phi in (0.3, 0.5, 0.7, 0.9):
+        f = (fm.weight / team.n / np.cos(phi)) * (np.cos(phi) * nrm + np.sin(phi) * out_dir)
+        starts.append(f.reshape(-1) @ fm.null / fm.weight)
+    best = None
+    for z0 in starts:
+        r = minimize(cost, z0, method="SLSQP", constraints=[{"type": "ineq", "fun": cons}],
+                     options={"maxiter": 300, "ftol": 1e-12})  # fmt: skip
+        if cons(r.x).min() >= -1e-9 and (best is None or cost(r.x) < cost(best)):
+            best = r.x
+    if best is None:
+        raise InfeasibleError(
+            f"min_separation = {min_separation:.6g} m cannot be met together with the tension "
+            f"bounds and max_angle = {max_angle:.6g} rad at this pose (robots "
+            f"{_closest(robots(starts[0]))} are {_min_sep(robots(starts[0])):.4g} m apart in the "
+            "least-squares allocation)"
+        )
+    return fw(best)
+
+
+def _closest(q: np.ndarray) -> str:
+    d = np.linalg.norm(q[:, None] - q[None], axis=-1) + 1e12 * np.eye(len(q))
+    i, j = np.unravel_index(np.argmin(d), d.shape)
+    return f"{min(i, j)} and {max(i, j)}"
 
 
 def _is_flat(team: Team) -> bool:
