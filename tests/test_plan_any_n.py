@@ -419,3 +419,36 @@ def test_unsatisfiable_missions_refused_in_one_line(tmp_path, capsys):
     assert main(["plan", str(f), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "binding constraint" in err and "lambda_max" in err
+
+
+def test_choose_and_allocate_respect_separation_any_n(capsys):
+    """The README's hexagon --allocate example is valid now (robots 1 m apart), and choose picks
+    a valid configuration for 4 and 6 robots."""
+    from aerotow.model import Pose
+    from aerotow.plan.choice import choose_configuration
+    from aerotow.statics import Limits, allocate
+    from aerotow.statics.validity import min_separation
+    from aerotow.statics.wrench import equilibrium_residual
+
+    hexa = load_team(EXAMPLES / "hexagon.yaml")
+    pose = Pose.from_euler(np.array([0.0, 0.0, 2.0]), 0.2, 0.1, 0.0)
+    a = allocate(hexa, pose, lambda_max=2.5, min_separation=1.0)
+    assert min_separation(a.robots) > 1.0 and a.tensions.max() <= 2.5 + 1e-9
+    assert a.residual < 1e-9
+    assert main(["inverse", "--pose", "0", "0", "2", "0.2", "0.1", "0", "--allocate",
+                 "--lambda-max", "2.5", "--payload", str(EXAMPLES / "hexagon.yaml"),
+                 "--json"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert out["valid"] and out["min_separation_m"] > 1.0
+    level = Pose.from_euler(np.array([0.0, 0.0, 1.5]), 0.0, 0.0, 0.0)
+    for team in (load_team(EXAMPLES / "square.yaml"), hexa):
+        lim = Limits(lambda_max=0.5 * team.weight, d_min=1.0)
+        c = choose_configuration(team, level, lim)
+        assert c.normalized is None and len(c.free) == 3 * team.n - 6
+        assert min_separation(c.robots) > 1.0 and c.tensions.max() <= 0.5 * team.weight
+        att = level.to_world(team.payload.attachments, team.payload.com)
+        res = equilibrium_residual(c.robots, att, level.position, team.payload.mass,
+                                   team.gravity, c.tensions)  # fmt: skip
+        assert res < 1e-9
+        if team.n == 4:
+            assert len(c.frequencies_hz) == 2 and c.frequencies_hz.min() > 0
