@@ -35,8 +35,10 @@ def plan(
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print plan.json on stdout.")] = False,
 ) -> None:
-    """Plan a payload motion through Q_M (taut, bounded cables, a stable payload, robots apart,
-    clear of the room and obstacles) with OMPL, time it with toppra, and write DIR/plan.parquet,
+    """Plan a payload motion through Q_M for any team of 3 or more robots (state: the payload
+    pose and the 3n - 6 free coordinates of the cable forces; taut, bounded cables, thrust within
+    f_max, a stable payload, robots apart, clear of the room and obstacles) with OMPL, time it
+    with the payload's dynamics (timing.model: dynamic; or quasi-static), and write DIR/plan.parquet,
     plan.json, plan.png and scenario.yaml (fly it: aerotow simulate DIR/scenario.yaml --out
     DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
@@ -95,12 +97,15 @@ def plan(
         sys.stdout.write(json.dumps(summary) + "\n")
     else:
         s = summary
+        f = s["min_natural_frequency_hz"]
+        freq = "rigid (six or more taut cables)" if f is None else f"{f:.3f} Hz"
         console.print(
-            f"{ms.name}: {s['planner']} planned in {s['planning_time_s'] * 1e3:.0f} ms, "
-            f"{s['duration_s']:.1f} s long; separation >= {s['min_separation_m']:.3f} m, "
-            f"tensions {s['min_tension_n']:.3f}-{s['max_tension_n']:.3f} N, clearance >= "
-            f"{s['min_clearance_m']:.3f} m, smallest natural frequency "
-            f"{s['min_natural_frequency_hz']:.3f} Hz; files in {out}"
+            f"{ms.name}: {s['robots']} robots, {s['planner']} planned in "
+            f"{s['planning_time_s'] * 1e3:.0f} ms, timed {s['timing_model']}: "
+            f"{s['duration_s']:.1f} s long (lower bound {s['duration_lower_bound_s']:.1f} s); "
+            f"separation >= {s['min_separation_m']:.3f} m, tensions "
+            f"{s['min_tension_n']:.3f}-{s['max_tension_n']:.3f} N, clearance >= "
+            f"{s['min_clearance_m']:.3f} m, smallest natural frequency {freq}; files in {out}"
         )
 
 

@@ -72,7 +72,8 @@ def plan_figure(plan: Plan, path: Path) -> Path:
     ax.legend(fontsize=7)
     ax = axes[1, 1]
     ax.plot(tp.t, clear, label="clearance (m)")
-    ax.axhline(plan.checker.clearance, color="r", ls="--", label="required")
+    ax.axhline(plan.checker.clearance, color="r", ls="--", label="planned (with tracking margin)")
+    ax.axhline(plan.mission.limits.clearance_m, color="r", ls=":", label="clearance_m")
     sep = np.linalg.norm(tp.robots[:, :, None] - tp.robots[:, None], axis=-1)
     sep = sep + np.eye(plan.team.n) * 1e9
     ax.plot(tp.t, sep.min(axis=(1, 2)), label="robot separation (m)")
