@@ -38,14 +38,15 @@ SQRT3 = 1.7320508075688772
 @njit(cache=True, error_model="numpy")
 def _work(n):
     """Work arrays for one thread: F (n, 3) body forces, QP (2n, 3) robots then attachments,
-    BW (n, 3) world lever arms, T (n,) tensions, tri (49, 3), H (6, 6), J (n, 6)."""
+    BW (n, 3) world lever arms, T (n,) tensions, tri (49, 3), H (18, 6: the Hessian and work
+    space), J (n, 6)."""
     return (
         np.empty((n, 3)),
         np.empty((2 * n, 3)),
         np.empty((n, 3)),
         np.empty(n),
         np.empty((49, 3)),
-        np.empty((6, 6)),
+        np.empty((18, 6)),
         np.empty((n, 6)),
     )
 
@@ -195,21 +196,96 @@ def state_code(S, row, W, Ap, Nb, arms, nrm, L, mrg, tri, lim, room, boxes, F, Q
     for r in range(3):
         for k in range(3):
             H[3 + k, r] = H[r, 3 + k]  # H_tr = H_rt^T
-    G = J.T @ J
-    gval, gvec = np.linalg.eigh(G)
-    # the tangent space of the taut cables: the directions the constraint rows do not resist
-    # (eigenvalues of J^T J below 1e-12 of the largest: none for six or more independent cables)
+    return OK if _taut_stable(J, H, n, stol) else UNSTABLE
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _taut_stable(J, H, n, stol):
+    """Is the Lagrangian Hessian H (rows 0-5 of an (18, 6) array; rows 6-17 are work space)
+    positive definite (smallest eigenvalue above stol) on the null space of the taut-cable
+    rows J (n, 6, overwritten)? The null space by Gauss-Jordan elimination with partial
+    pivoting (pivots below 1e-7 of the largest entry count as zero), orthonormalised by
+    Gram-Schmidt, the reduced Hessian tested by a Cholesky factorisation of Hr - stol 1; no
+    allocation, no LAPACK call. No null space (six or more independent cables): rigid, stable."""
+    scale = 0.0
+    for i in range(n):
+        for c in range(6):
+            scale = max(scale, abs(J[i, c]))
+    tol = 1e-7 * scale
+    r = 0
+    for c in range(6):
+        H[17, c] = -1.0  # pivot row of column c (-1: free)
+    for c in range(6):
+        if r == n:
+            break
+        p, best = r, abs(J[r, c])
+        for i in range(r + 1, n):
+            if abs(J[i, c]) > best:
+                p, best = i, abs(J[i, c])
+        if best <= tol:
+            continue
+        for k in range(6):
+            J[r, k], J[p, k] = J[p, k], J[r, k]
+        piv = J[r, c]
+        for k in range(6):
+            J[r, k] /= piv
+        for i in range(n):
+            if i != r and J[i, c] != 0.0:
+                f = J[i, c]
+                for k in range(6):
+                    J[i, k] -= f * J[r, k]
+        H[17, c] = r
+        r += 1
     d = 0
-    while d < 6 and gval[d] <= 1e-12 * gval[5]:
+    for f in range(6):  # one null vector per free column, in rows 6.. of H
+        if H[17, f] >= 0.0:
+            continue
+        row = 6 + d
+        for k in range(6):
+            H[row, k] = 0.0
+        H[row, f] = 1.0
+        for c in range(6):
+            if H[17, c] >= 0.0:
+                H[row, c] = -J[int(H[17, c]), f]
+        for q in range(6, row):  # Gram-Schmidt against the earlier ones
+            dot = 0.0
+            for k in range(6):
+                dot += H[row, k] * H[q, k]
+            for k in range(6):
+                H[row, k] -= dot * H[q, k]
+        nn = 0.0
+        for k in range(6):
+            nn += H[row, k] * H[row, k]
+        nn = math.sqrt(nn)
+        for k in range(6):
+            H[row, k] /= nn
         d += 1
     if d == 0:
-        return OK
-    K = np.ascontiguousarray(gvec[:, :d])
-    Hr = K.T @ H @ K
-    Hr = 0.5 * (Hr + Hr.T)
-    if np.linalg.eigvalsh(Hr)[0] <= stol:
-        return UNSTABLE
-    return OK
+        return True
+    # Hr = K H K^T - stol 1 in rows 12..12+d (columns 0..d), then Cholesky in place
+    for a in range(d):
+        for b in range(d):
+            v = 0.0
+            for i in range(6):
+                hv = 0.0
+                for j in range(6):
+                    hv += 0.5 * (H[i, j] + H[j, i]) * H[6 + b, j]
+                v += H[6 + a, i] * hv
+            H[12 + a, b] = v - (stol if a == b else 0.0)
+    for j in range(d):
+        v = H[12 + j, j]
+        for k in range(j):
+            v -= H[12 + j, k] * H[12 + j, k]
+        if not v > 0.0:
+            return False
+        v = math.sqrt(v)
+        H[12 + j, j] = v
+        for i in range(j + 1, d):
+            w = H[12 + i, j]
+            for k in range(j):
+                w -= H[12 + i, k] * H[12 + j, k]
+            H[12 + i, j] = w / v
+    return True
 
 
 @njit(cache=True, error_model="numpy")

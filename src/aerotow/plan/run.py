@@ -24,7 +24,7 @@ from aerotow.plan.space import initial_states, space_bounds
 from aerotow.plan.timing import TimedPlan, duration_lower_bound, time_path
 from aerotow.statics.validity import min_separation
 
-UNIQUE_SAMPLES = 11
+UNIQUE_SAMPLES = 5
 
 
 @dataclass(frozen=True)

@@ -405,7 +405,12 @@ def _violations(checker, ev: _Eval, v_max: float, a_max: float) -> np.ndarray:
 
 
 def _passes(checker, ev: _Eval, v_max: float, a_max: float) -> bool:
-    return not _violations(checker, ev, v_max, a_max).any()
+    """Every sample within the limits (the cheap tests first; Q_M only if they pass)."""
+    if np.linalg.norm(ev.vel, axis=2).max() > v_max:
+        return False
+    if np.linalg.norm(ev.racc, axis=2).max() > a_max or ev.thrust.max() > checker.f_max:
+        return False
+    return bool((checker.codes(ev.states, ev.wrench) == 0).all())
 
 
 MIN_SCALE = 1.0 / 64
@@ -455,45 +460,47 @@ def _dynamic_robots(checker, ev: _Eval, legs: list[_Leg]) -> list[np.ndarray]:
 
 def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
     """(evaluation, lambda, beta). The time-optimal law of ``topp`` bounds the quasi-static
-    robots first; for the dynamic model it is then re-timed on the robots' dynamic paths (the
-    robots of the last evaluation, as functions of u) up to FIXED_POINT times, keeping the
-    fastest law that passes. Where none passes, the acceleration bound is lowered by beta
-    (bisection in [0.15, 1] to 5%), and where even 0.15 fails the time scale lambda."""
+    robots; where the trajectory fails, the acceleration bound is lowered by beta (bisection in
+    [0.15, 1] to 5%: the swing of the dynamic robots adds to their acceleration), and where even
+    0.15 fails the time scale lambda. For the dynamic model the law found is then re-timed on
+    the robots' dynamic paths (the robots of that evaluation as functions of u, FIXED_POINT
+    times), kept where it passes and is faster."""
+
+    def law(beta, Qs=None):
+        a = margin * a_bound * beta
+        return [
+            _time_law(checker, leg, margin * v_max, a, smooth_s, dt,
+                      robots=None if Qs is None else Qs[j])
+            for j, leg in enumerate(legs)
+        ]  # fmt: skip
 
     def run(beta):
-        a = margin * a_bound * beta
-        laws = [_time_law(checker, leg, margin * v_max, a, smooth_s, dt) for leg in legs]
+        laws = law(beta)
         ev = _evaluate(checker, legs, laws, 1.0, dt, model)
-        best = (laws, ev) if _passes(checker, ev, v_max, a_max) else None
-        for _ in range(FIXED_POINT if model == "dynamic" else 0):
-            Qs = _dynamic_robots(checker, ev, legs)
-            laws = [
-                _time_law(checker, leg, margin * v_max, a, smooth_s, dt, robots=Q)
-                for leg, Q in zip(legs, Qs, strict=True)
-            ]
-            ev = _evaluate(checker, legs, laws, 1.0, dt, model)
-            if _passes(checker, ev, v_max, a_max) and (best is None or ev.t[-1] < best[1].t[-1]):
-                best = (laws, ev)
-        if best is None:
-            return laws, ev, False
-        return best[0], best[1], True
+        return laws, ev, _passes(checker, ev, v_max, a_max)
 
-    _, ev, ok = run(1.0)
-    if ok:
-        return ev, 1.0, 1.0
-    lo, hi = 0.15, 1.0
-    laws_lo, ev_lo, ok = run(lo)
+    laws, ev, ok = run(1.0)
+    beta, lam = 1.0, 1.0
     if not ok:
-        ev, lam = _fastest(checker, legs, laws_lo, dt, model, v_max, a_max)
-        return ev, lam, lo
-    while hi - lo > 0.05:
-        mid = 0.5 * (lo + hi)
-        _, e, ok = run(mid)
-        if ok:
-            lo, ev_lo = mid, e
-        else:
-            hi = mid
-    return ev_lo, 1.0, lo
+        lo, hi = 0.15, 1.0
+        laws, ev, ok = run(lo)
+        if not ok:
+            ev, lam = _fastest(checker, legs, laws, dt, model, v_max, a_max)
+            return ev, lam, lo
+        while hi - lo > 0.05:
+            mid = 0.5 * (lo + hi)
+            m_laws, e, ok = run(mid)
+            if ok:
+                lo, laws, ev = mid, m_laws, e
+            else:
+                hi = mid
+        beta = lo
+    for _ in range(FIXED_POINT if model == "dynamic" else 0):
+        laws2 = law(beta, _dynamic_robots(checker, ev, legs))
+        e = _evaluate(checker, legs, laws2, 1.0, dt, model)
+        if e.t[-1] < ev.t[-1] and _passes(checker, e, v_max, a_max):
+            ev = e
+    return ev, lam, beta
 
 
 def time_path(
