@@ -20,7 +20,7 @@ from aerotow.model.team import Team
 from aerotow.plan.forces import ForceChecker, geometry, load_kernels, min_clearance
 from aerotow.plan.mission import Mission
 from aerotow.plan.planner import GeometricPath, plan_path
-from aerotow.plan.space import initial_states, space_bounds
+from aerotow.plan.space import check_tilt, initial_states, space_bounds
 from aerotow.plan.timing import TimedPlan, duration_lower_bound, time_path
 from aerotow.statics.validity import min_separation
 
@@ -50,6 +50,7 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
     lim = mission.limits
     checker = ForceChecker.of(team, mission, lim.tracking_margin_m)
     load_kernels(checker)
+    check_tilt(mission)
     states = initial_states(checker, mission)
     space = space_bounds(checker, mission, np.array([s[:6] for s in states]))
     p = mission.planner

@@ -53,6 +53,21 @@ def free_bounds(checker: ForceChecker) -> np.ndarray:
     return lmax / checker.team.weight * per_cable
 
 
+def check_tilt(mission: Mission) -> None:
+    """One line if a start, goal or waypoint pose tilts beyond limits.max_tilt_rad."""
+    poses = [mission.start.pose]
+    poses += [mission.goal.pose] if mission.goal.waypoints is None else [
+        w.pose for w in mission.goal.waypoints
+    ]  # fmt: skip
+    P = np.array(poses, dtype=float)
+    tilt = mission.limits.max_tilt_rad
+    if np.any(np.abs(P[:, 3:5]) > tilt):
+        bad = P[np.argmax(np.abs(P[:, 3:5]).max(axis=1))]
+        raise AerotowError(
+            f"pose = {fmt(bad)}: roll or pitch beyond limits.max_tilt_rad = {tilt:g} rad"
+        )
+
+
 def space_bounds(checker: ForceChecker, mission: Mission, poses: np.ndarray) -> Space:
     """Bounds of the state space for a mission whose key poses are ``poses`` (k, 6)."""
     room = np.array([mission.room.min, mission.room.max])

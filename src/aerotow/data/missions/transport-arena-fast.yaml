@@ -11,4 +11,4 @@ start: {pose: [-2.5, 0, 1.2, 0, 0, 0]}
 goal: {pose: [2.5, 0, 1.2, 0, 0, 0]}
 limits: {lambda_max_frac: 0.5, min_separation_m: 1.0, clearance_m: 0.1, max_tilt_rad: 0.5}
 robot_limits: {v_max: 2.0, a_max: 2.0}
-planner: {name: RRTConnect, time_limit_s: 1.0, seed: 0}
+planner: {name: RRTConnect, time_limit_s: 5.0, seed: 0}
