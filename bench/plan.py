@@ -75,7 +75,7 @@ def timed(name: str, seeds: int, model: str) -> dict:
             t0 = time.perf_counter()
             try:
                 p = plan_mission(m, unique_samples=0)
-                write_plan(p, Path(tmp) / f"{seed}", figure=False)
+                write_plan(p, Path(tmp) / f"{seed}")
                 s = json.loads((Path(tmp) / f"{seed}" / "plan.json").read_text())
                 if s["solved"]:
                     ok += 1

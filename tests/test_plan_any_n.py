@@ -179,10 +179,10 @@ def test_kernel_matches_numpy_route(which, tmp_path):
 
 
 def test_three_robot_kernel_agrees_with_the_chart_kernel():
-    """The any-n kernel on z and the paper-chart kernel (``aerotow.plan.validity``) on the same
+    """The any-n kernel on z and the paper-chart kernel (``aerotow.plan.validator``) on the same
     configurations give the same verdicts (thrust unbounded, as the chart kernel has none)."""
     from aerotow.plan import _validity_kernel as vk
-    from aerotow.plan.validity import Checker
+    from aerotow.plan.validator import Checker
 
     team = paper_team()
     ms = load_mission("transport-arena")
@@ -284,7 +284,7 @@ def plans(tmp_path_factory):
                 update={"planner": ms.planner.model_copy(update={"time_limit_s": 10.0})}
             )
         p = plan_mission(ms, unique_samples=2)
-        write_plan(p, d, figure=False)
+        write_plan(p, d)
         out[name] = (p, d)
     return out
 

@@ -44,6 +44,20 @@ class Choice:
     evaluated: int
     free: np.ndarray | None = None  # the free force coordinates (units of m g; any n)
 
+    def to_dict(self) -> dict:
+        """The ``aerotow choose --json`` object (frequencies in Hz and rad/s; arrays as lists)."""
+        return {
+            "normalized": None if self.normalized is None else np.asarray(self.normalized).tolist(),
+            "free": None if self.free is None else np.asarray(self.free).tolist(),
+            "robots": np.asarray(self.robots).tolist(),
+            "tensions": np.asarray(self.tensions).tolist(),
+            "natural_frequencies_hz": np.asarray(self.frequencies_hz).tolist(),
+            "natural_frequencies_rad_s": (2 * np.pi * np.asarray(self.frequencies_hz)).tolist(),
+            "paper_hessian_min_eigenvalue": self.paper_min_eigenvalue,
+            "unique_stable_rest": self.unique,
+            "evaluated": self.evaluated,
+        }
+
 
 def design_frequencies(
     team: Team, pose: Pose, free: np.ndarray

@@ -15,40 +15,18 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from aerotow.errors import AerotowError
 from aerotow.io import (
     Strict,
     Vec3,
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
+    load_named_yaml,
     validate_mapping,
 )
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
-
-
-class Room(Strict):
-    min: Vec3 = [-3.35, -2.2, 0.0]
-    max: Vec3 = [3.35, 2.2, 2.75]
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(h > lo for lo, h in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"room: max {self.max} must exceed min {self.min} on x, y and z")
-        return self
-
-
-class Obstacle(Strict):
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(s > 0 for s in self.size):
-            raise ValueError(f"obstacle size {self.size}: every side must be positive")
-        return self
 
 
 class Waypoint(Strict):
@@ -72,7 +50,7 @@ class Goal(Strict):
         return self
 
 
-class Limits(Strict):
+class MissionLimits(Strict):
     lambda_max_frac: float = Field(0.5, gt=0)  # of the payload weight m g
     lambda_min_n: float = Field(0.0, ge=0)
     min_separation_m: float = Field(1.0, ge=0)
@@ -111,11 +89,11 @@ class Mission(Strict):
     name: str = "mission"
     description: str = ""
     team: str | None = None
-    room: Room = Room()
-    obstacles: list[Obstacle] = []
+    room: RoomSpec = RoomSpec()
+    obstacles: list[ObstacleSpec] = []
     start: Waypoint
     goal: Goal
-    limits: Limits = Limits()
+    limits: MissionLimits = MissionLimits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
@@ -157,25 +135,15 @@ def builtin_text(name: str) -> str:
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a YAML file (a team file it names is found beside it)."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        try:
-            text, source = path.read_text(), str(path)
-        except OSError as err:
-            raise AerotowError(
-                f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
-    ms = mission_from_dict(parse_yaml(text, source), source)
-    if ms.team is not None and not Path(ms.team).is_absolute():
-        if path.is_file():
-            ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
-        else:  # a built-in mission's team ships beside it (aerotow/data/missions/teams)
-            from importlib import resources
+    """A built-in mission by name, or a YAML file (a team file it names is found relative to it;
+    a built-in mission's beside it in aerotow/data/missions)."""
+    doc = load_named_yaml(name_or_path, "missions", "mission")
+    ms = mission_from_dict(doc.data, doc.source)
+    if ms.team is None:
+        return ms
+    team = doc.beside(ms.team)
+    if doc.folder is None and not Path(team).is_absolute():
+        from importlib import resources
 
-            here = resources.files("aerotow.data").joinpath("missions", ms.team)
-            ms = ms.model_copy(update={"team": str(here)})
-    return ms
+        team = str(resources.files("aerotow.data").joinpath("missions", team))
+    return ms.model_copy(update={"team": team})

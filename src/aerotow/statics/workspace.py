@@ -23,10 +23,11 @@ import numpy as np
 
 from aerotow.errors import check_memory, check_number, fail, human_bytes, require_finite
 from aerotow.io import atomic_write
+from aerotow.limits import MAX_LAMBDA, MAX_NORMALIZED, MAX_SEPARATION
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics.normalized import AffineNormalized, affine_normalized, paper_frame
-from aerotow.statics.validity import Box
+from aerotow.statics.validity import RoomBounds
 
 #: Points per chunk of the reference classifier (about 60 MB of temporaries each).
 CHUNK = 1 << 19
@@ -34,12 +35,6 @@ CHUNK = 1 << 19
 MAX_GRID = 1290
 #: Bytes per grid point: the mask (kernel); mask, meshgrid and stacked points (numpy).
 BYTES_PER_POINT = {"kernel": 1, "numpy": 1 + 3 * 8 + 3 * 8}
-#: Largest tension bound, N, and separation, m, a limit may hold (far beyond any team; keeps
-#: their squares finite).
-MAX_LAMBDA = 1e6
-#: Largest |normalized coordinate| of a map's range.
-MAX_NORMALIZED = 1e3
-MAX_SEPARATION = 1e6
 
 
 @dataclass(frozen=True)
@@ -49,7 +44,7 @@ class Limits:
     lambda_max: float
     d_min: float
     lambda_min: float = 0.0
-    box: Box | None = None
+    box: RoomBounds | None = None
 
     def __post_init__(self) -> None:
         lmax = check_number("lambda_max", self.lambda_max, 0.0, MAX_LAMBDA, lo_open=True, unit="N")
@@ -210,6 +205,19 @@ class WorkspaceMap:
         """Volume of the valid set in normalized coordinates (dimensionless), by cell counting."""
         spans = [a[-1] - a[0] if a.size > 1 else 0.0 for a in self.axes]
         return self.valid_fraction * float(np.prod(spans))
+
+    def to_dict(self) -> dict:
+        """The map's counts, volume, speed and limits (the ``aerotow workspace --json`` object)."""
+        return {
+            "points": self.points,
+            "valid_points": self.valid_points,
+            "valid_fraction": self.valid_fraction,
+            "valid_volume": self.valid_volume,
+            "seconds": self.seconds,
+            "points_per_second": self.points / max(self.seconds, 1e-12),
+            "lambda_max": self.limits.lambda_max,
+            "d_min": self.limits.d_min,
+        }
 
     def save(self, path: str | Path) -> Path:
         """Write an .npz (mask, axes, pose, limits) atomically: temporary file, then rename."""
