@@ -79,26 +79,32 @@ def plan(
         ms = ms.model_copy(update={"planner": PlannerSpec.model_validate(spec)})
     if export is not None and export[0] != "crazyswarm":
         raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
+    from aerotow.report.plan_figures import PlanFigureProcess
+
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    with Progress(*cols, console=console, transient=True, disable=not console.is_terminal) as prog:
-        task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
-        try:
-            p = plan_mission(ms)
-        except PlanningFailedError as err:
-            prog.stop()
-            sys.stderr.write(f"error: {err}\n")
-            raise typer.Exit(1) from None
-        prog.update(task, description="writing plan files")
-        summary = write_plan(p, out)
-        from aerotow.report.plan_figures import plan_figure
+    figure = PlanFigureProcess()  # imports matplotlib while this process plans
+    try:
+        with Progress(
+            *cols, console=console, transient=True, disable=not console.is_terminal
+        ) as prog:
+            task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+            try:
+                p = plan_mission(ms)
+            except PlanningFailedError as err:
+                prog.stop()
+                sys.stderr.write(f"error: {err}\n")
+                raise typer.Exit(1) from None
+            prog.update(task, description="writing plan files")
+            summary = write_plan(p, out)
+            prog.update(task, description="drawing plan.png")
+            figure.draw(p, Path(out) / "plan.png")
+            if export is not None:
+                from aerotow.plan.export import export_crazyswarm
 
-        prog.update(task, description="drawing plan.png")
-        plan_figure(p, Path(out) / "plan.png")
-        if export is not None:
-            from aerotow.plan.export import export_crazyswarm
-
-            prog.update(task, description="exporting for crazyswarm")
-            export_crazyswarm(p, export[1])
+                prog.update(task, description="exporting for crazyswarm")
+                export_crazyswarm(p, export[1])
+    finally:
+        figure.close()
     if as_json:
         emit_json(summary)
     else:

@@ -3,6 +3,7 @@ tensions and clearance along time."""
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -141,3 +142,75 @@ def connectivity_figure(
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
     plt.close(fig)
     return path
+
+
+class PlanFigureProcess:
+    """plan.png drawn by a forked process that imports matplotlib while the caller plans (the
+    import takes about as long as the planning): ``draw`` sends it the plan and waits for the
+    file; ``close`` ends it (nothing drawn). Where no process can be forked the figure is drawn
+    in the caller's process. Ctrl-C is the caller's: the child ignores it and dies with it."""
+
+    def __init__(self) -> None:
+        import multiprocessing as mp
+
+        try:
+            ctx = mp.get_context("fork")
+            self._conn, child = ctx.Pipe()
+            self._proc = ctx.Process(target=_figure_child, args=(child,), daemon=True)
+            self._proc.start()
+            child.close()
+        except (OSError, ValueError):
+            self._proc = None
+
+    def draw(self, plan: Plan, path: Path) -> Path:
+        from aerotow.errors import AerotowError
+
+        if self._proc is None or not self._proc.is_alive():
+            return plan_figure(plan, path)
+        self._conn.send((plan, str(path)))
+        try:
+            msg = self._conn.recv()
+        except EOFError:
+            msg = ("error", f"the figure process died (exit code {self._proc.exitcode})")
+        self._proc.join(5)
+        if msg[0] != "ok":
+            raise AerotowError(f"plan.png: {msg[1]}")
+        return Path(path)
+
+    def close(self) -> None:
+        if self._proc is None:
+            return
+        if self._proc.is_alive():
+            with contextlib.suppress(OSError, ValueError):
+                self._conn.send(None)
+            self._proc.join(2)
+            if self._proc.is_alive():
+                self._proc.kill()
+                self._proc.join()
+        self._conn.close()
+        self._proc = None
+
+
+def _figure_child(conn) -> None:
+    import os
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # the import is the point: done while the caller plans
+
+        msg = conn.recv()
+        if msg is not None:
+            plan, path = msg
+            try:
+                plan_figure(plan, Path(path))
+                conn.send(("ok",))
+            except BaseException as err:  # report anything to the caller
+                conn.send(("error", f"{type(err).__name__}: {err}"))
+    except (EOFError, OSError):
+        pass
+    finally:
+        os._exit(0)  # skip the inherited interpreter's teardown
