@@ -257,7 +257,8 @@ def print_direct(team: Team, out: dict) -> None:
             # "no flip" read as "not flipped": say flipped in words of its own
             ("yes" if e["valid"] else "no") + (", flipped" if e["flipped"] else ""),
             str(tuple(e["signature"])),
-            "YES" if e["stable"] else "no",
+            ("YES" if e["stable"] else "no")
+            + (f" (neutral: {e['neutral']})" if e.get("neutral") else ""),
             fmin,
         )
     console.print(table)
