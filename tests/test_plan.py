@@ -333,3 +333,13 @@ def test_plan_folder_replays(plans):
     assert data["kind"] == "plan"
     assert data["room"]["max"] == [3.35, 2.2, 2.75]
     assert len(data["obstacles"]) == len(plan.mission.obstacles) > 0
+
+
+def test_flight_replay_draws_room_and_obstacles(plans, flight):
+    """The replay of the plan's flight (a run folder) carries the room and the obstacles."""
+    from aerotow.report.replay import run_data
+
+    plan, d = plans["transport-arena"]
+    data = run_data(d / "flight")
+    assert data["kind"] == "run" and data["room"]["max"] == [3.35, 2.2, 2.75]
+    assert len(data["obstacles"]) == len(plan.mission.obstacles) == 2
