@@ -36,8 +36,10 @@ def plan(
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print plan.json on stdout.")] = False,
 ) -> None:
-    """Plan a payload motion through Q_M (taut, bounded cables, a stable payload, robots apart,
-    clear of the room and obstacles) with OMPL, time it with toppra, and write DIR/plan.parquet,
+    """Plan a payload motion through Q_M for any team of 3 or more robots (state: the payload
+    pose and the 3n - 6 free coordinates of the cable forces; taut, bounded cables, thrust within
+    f_max, a stable payload, robots apart, clear of the room and obstacles) with OMPL, time it
+    with the payload's dynamics (timing.model: dynamic; or quasi-static), and write DIR/plan.parquet,
     plan.json, plan.png and scenario.yaml (fly it: aerotow simulate DIR/scenario.yaml --out
     DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
@@ -77,36 +79,45 @@ def plan(
         ms = ms.model_copy(update={"planner": PlannerSpec.model_validate(spec)})
     if export is not None and export[0] != "crazyswarm":
         raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
+    from aerotow.report.plan_figures import PlanFigureProcess
+
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    with Progress(*cols, console=console, transient=True, disable=not console.is_terminal) as prog:
-        task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
-        try:
-            p = plan_mission(ms)
-        except PlanningFailedError as err:
-            prog.stop()
-            sys.stderr.write(f"error: {err}\n")
-            raise typer.Exit(1) from None
-        prog.update(task, description="writing plan files")
-        summary = write_plan(p, out)
-        from aerotow.report.plan_figures import plan_figure
+    figure = PlanFigureProcess()  # imports matplotlib while this process plans
+    try:
+        with Progress(
+            *cols, console=console, transient=True, disable=not console.is_terminal
+        ) as prog:
+            task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+            try:
+                p = plan_mission(ms)
+            except PlanningFailedError as err:
+                prog.stop()
+                sys.stderr.write(f"error: {err}\n")
+                raise typer.Exit(1) from None
+            prog.update(task, description="writing plan files")
+            summary = write_plan(p, out)
+            prog.update(task, description="drawing plan.png")
+            figure.draw(p, Path(out) / "plan.png")
+            if export is not None:
+                from aerotow.plan.export import export_crazyswarm
 
-        prog.update(task, description="drawing plan.png")
-        plan_figure(p, Path(out) / "plan.png")
-        if export is not None:
-            from aerotow.plan.export import export_crazyswarm
-
-            prog.update(task, description="exporting for crazyswarm")
-            export_crazyswarm(p, export[1])
+                prog.update(task, description="exporting for crazyswarm")
+                export_crazyswarm(p, export[1])
+    finally:
+        figure.close()
     if as_json:
         emit_json(summary)
     else:
         s = summary
+        f = s["min_natural_frequency_hz"]
+        freq = "rigid (six or more taut cables)" if f is None else f"{f:.3f} Hz"
         console.print(
-            f"{ms.name}: {s['planner']} planned in {s['planning_time_s'] * 1e3:.0f} ms, "
-            f"{s['duration_s']:.1f} s long; separation >= {s['min_separation_m']:.3f} m, "
-            f"tensions {s['min_tension_n']:.3f}-{s['max_tension_n']:.3f} N, clearance >= "
-            f"{s['min_clearance_m']:.3f} m, smallest natural frequency "
-            f"{s['min_natural_frequency_hz']:.3f} Hz; files in {out}"
+            f"{ms.name}: {s['robots']} robots, {s['planner']} planned in "
+            f"{s['planning_time_s'] * 1e3:.0f} ms, timed {s['timing_model']}: "
+            f"{s['duration_s']:.1f} s long (lower bound {s['duration_lower_bound_s']:.1f} s); "
+            f"separation >= {s['min_separation_m']:.3f} m, tensions "
+            f"{s['min_tension_n']:.3f}-{s['max_tension_n']:.3f} N, clearance >= "
+            f"{s['min_clearance_m']:.3f} m, smallest natural frequency {freq}; files in {out}"
         )
 
 
