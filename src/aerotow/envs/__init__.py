@@ -1,0 +1,125 @@
+"""Learning environments on the simulator: Gymnasium (one team, or N teams in lock-step) and
+PettingZoo (one agent per robot). Needs the ``rl`` extra (``pip install "aerotow[rl]"``).
+
+    import gymnasium as gym
+    import aerotow.envs                                   # registers the two tasks
+    env = gym.make("aerotow/Hover-v0")                    # or "aerotow/Transport-v0"
+    envs = gym.make_vec("aerotow/Hover-v0", num_envs=8, vectorization_mode="vector_entry_point")
+    env = aerotow.envs.ScenarioEnv("my-scenario.yaml", task="transport", action_mode="nu")
+    team = aerotow.envs.parallel_env("hover")             # PettingZoo ParallelEnv
+
+Tasks. ``hover``: hold the payload at the reference pose under pushes (Hover-v0: one random
+push per episode, 1.5-3 N for 0.1 s, horizontal, at 1-5 s), gusts (Hover-v0: 0.05 N std, 1 s)
+and motion-capture noise. ``transport``: follow the scenario's schedule (its moves and holds,
+or a trajectory planned by ``aerotow plan``) to its last pose, the goal (Transport-v0: 0.8 m
+along x and 0.2 m up in 4 s, then hold). Episode: the scenario's duration (10 s: 200 steps).
+
+Step: one command period of the 20 Hz link (``physics_steps_per_action`` = 50 physics steps of
+1 ms), the simulator's own motion capture, controller, command link, drag, pushes and wind
+acting in between (``aerotow.sim.lockstep``).
+
+Action (bounded Box, float32). ``action_mode="residual"`` (default): (n, 3) m, added to each
+robot's position command of the paper's controller, within +-``residual_limit_m`` (0.3 m); zero
+flies the paper's controller. ``action_mode="nu"``: (n, 4) the paper's inputs per robot: roll
+alpha / alpha_max and pitch beta / beta_max in [-1, 1], yaw-rate input in [-1, 1], thrust
+f / f_max in [0, 1]. Actions outside the box are clipped.
+
+Observation (18 + 10 n,) float32, n robots; the motion capture's (noisy as the scenario says),
+then the reference:
+    0:3     payload position, m            3:6    payload velocity, m/s (filtered differences)
+    6:10    payload quaternion w x y z     10:10+3n  robot positions, m (robot after robot)
+    10+3n:10+6n  robot velocities, m/s     10+6n:10+7n  robot yaw, rad
+    j=10+7n: j:j+3  commanded payload position, m;  j+3:j+7 commanded payload quaternion;
+    j+7:j+7+3n  robot position commands, m;  last: elapsed fraction of the episode, 0..1.
+
+Reward per step (``RewardWeights``): 1 - 5 e_p - 2 e_a - 0.5 v_T - 2 v_d - 0.1 u^2, with the
+true payload position error e_p (m) and orientation error e_a (rad) from the commanded pose,
+tension outside [0.1, 2.5] x the largest statics tension v_T (N, summed over cables), robot
+separation below the paper's bound v_d (m), action effort u^2 (0..1). Terminated: the physics
+diverged (non-finite, reset by MuJoCo, or a speed above 50 m/s), a robot or the payload touched
+the floor or an obstacle, or anything left the room (the scenario's, else x, y in [-10, 10] m,
+z in [0, 10] m); truncated at the episode length. ``info``: errors, tensions, separation, and
+``termination`` (why it ended, or '').
+
+Seeds: ``reset(seed=s)`` draws the noise, gusts and push of the episode from s; later episodes
+draw their seeds from the generator s started. The same seed and actions give the same
+observations, in one environment or in a vector of them (environment i of a vector reset with s
+is the single environment reset with s + i).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from aerotow.envs.core import RandomPushes, RewardWeights, TaskConfig, TaskCore
+from aerotow.envs.gym_envs import ScenarioEnv, TeamVectorEnv
+from aerotow.sim.disturbances import Wind
+
+__all__ = [
+    "HOVER_ID",
+    "TRANSPORT_ID",
+    "RandomPushes",
+    "RewardWeights",
+    "ScenarioEnv",
+    "TaskConfig",
+    "TaskCore",
+    "TeamVectorEnv",
+    "hover_config",
+    "parallel_env",
+    "transport_config",
+]
+
+HOVER_ID = "aerotow/Hover-v0"
+TRANSPORT_ID = "aerotow/Transport-v0"
+
+
+def hover_config() -> dict[str, Any]:
+    """Hover-v0's keywords: the hover scenario, one random push per episode, light gusts."""
+    from aerotow.envs.core import hover_scenario
+
+    return {"scenario": hover_scenario(), "task": "hover", "pushes": RandomPushes(),
+            "wind": Wind(gust_std=0.05, gust_tau=1.0)}  # fmt: skip
+
+
+def transport_config() -> dict[str, Any]:
+    """Transport-v0's keywords: the transport scenario (a 0.8 m, 0.2 m up move), light gusts."""
+    from aerotow.envs.core import transport_scenario
+
+    return {"scenario": transport_scenario(), "task": "transport",
+            "wind": Wind(gust_std=0.05, gust_tau=1.0)}  # fmt: skip
+
+
+def _make(kind: str, vector: bool):
+    def make(num_envs: int | None = None, **kwargs: Any):
+        cfg = (hover_config if kind == "hover" else transport_config)() | kwargs
+        if vector:
+            return TeamVectorEnv(num_envs or 1, **cfg)
+        return ScenarioEnv(**cfg)
+
+    return make
+
+
+def parallel_env(task: str = "hover", scenario=None, **kwargs: Any):
+    """A PettingZoo ParallelEnv of Hover-v0's or Transport-v0's set-up (or of ``scenario``), one
+    agent per robot (``aerotow.envs.multi``)."""
+    from aerotow.envs.multi import TeamParallelEnv
+
+    cfg = hover_config() if task == "hover" else transport_config() if task == "transport" else {}
+    cfg = cfg | {"task": task} | kwargs
+    if scenario is not None:
+        cfg["scenario"] = scenario
+    return TeamParallelEnv(**cfg)
+
+
+def _register() -> None:
+    for env_id, kind in ((HOVER_ID, "hover"), (TRANSPORT_ID, "transport")):
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id, entry_point=_make(kind, False), vector_entry_point=_make(kind, True),
+        )  # fmt: skip
+
+
+_register()

@@ -1,0 +1,309 @@
+"""The learning task on E teams at once: actions in, observations, rewards and endings out.
+
+``TaskCore`` wraps ``aerotow.sim.lockstep.Lockstep`` (the simulator's loop, cut at the command
+ticks) and adds what a learning environment needs, vectorised over the E environments: the
+action and observation layouts, the reward, termination and truncation, and seeding. The
+Gymnasium environment (E = 1), the vector environment (E = N) and the PettingZoo environment
+are thin views of it, so they step the same physics with the same numbers.
+
+Units: SI throughout (m, m/s, rad, N, s). Layouts are documented in ``aerotow.envs``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from aerotow.errors import AerotowError
+from aerotow.model.pose import quaternion_inverse, quaternion_multiply, rotation_angle
+from aerotow.sim.disturbances import Disturbances, Push, Wind
+from aerotow.sim.lockstep import Lockstep
+from aerotow.sim.scenario import Scenario, as_scenario
+from aerotow.sim.setup import setup
+
+TASKS = ("hover", "transport")
+ACTION_MODES = ("residual", "nu")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """r = alive - pos * e_p - angle * e_a - tension * v_T - separation * v_d - effort * u^2.
+
+    e_p: payload position error, m; e_a: payload orientation error, rad (both against the
+    reference at that time); v_T: tension outside [tension_min, tension_max] summed over cables,
+    N; v_d: separation below the bound, m; u^2: mean squared action over its bound (0..1)."""
+
+    alive: float = 1.0
+    pos: float = 5.0
+    angle: float = 2.0
+    tension: float = 0.5
+    separation: float = 2.0
+    effort: float = 0.1
+
+
+@dataclass(frozen=True)
+class RandomPushes:
+    """One push on the payload per episode, drawn from the episode's seed: a horizontal force of
+    ``force_n`` N in a uniformly random direction for ``duration_s`` s, starting uniformly in
+    ``window_s`` (the paper's push is 2.5 N for 0.1 s, 0.25 N s)."""
+
+    force_n: tuple[float, float] = (1.5, 3.0)
+    duration_s: float = 0.1
+    window_s: tuple[float, float] = (1.0, 5.0)
+
+    def draw(self, rng: np.random.Generator) -> Push:
+        f = rng.uniform(*self.force_n)
+        a = rng.uniform(0.0, 2 * np.pi)
+        t = rng.uniform(*self.window_s)
+        return Push(float(t), self.duration_s, (float(f * np.cos(a)), float(f * np.sin(a)), 0.0))
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """task: 'hover' (hold the reference pose) or 'transport' (follow the schedule to its last
+    pose: the goal). action_mode: 'residual' (m, added to each robot's position command of the
+    paper's controller; zero flies the paper's control) or 'nu' (the paper's inputs: roll and
+    pitch as fractions of their limits, yaw rate fraction, thrust as a fraction of f_max).
+    residual_limit_m: bound of each residual component. pushes: random pushes per episode, or
+    None (the scenario's own disturbances only). wind: extra wind (gusts) on the robots, or None.
+    tension_bounds_n: (min, max) cable tension without penalty, N (None: 0.1 and 2.5 times the
+    largest statics tension). bounds_m: (min, max) corners of the box the team must stay in when
+    the scenario has no room. max_speed: a speed above it (m/s) counts as divergence."""
+
+    task: str = "hover"
+    action_mode: str = "residual"
+    residual_limit_m: float = 0.3
+    pushes: RandomPushes | None = None
+    wind: Wind | None = None
+    weights: RewardWeights = field(default_factory=RewardWeights)
+    tension_bounds_n: tuple[float, float] | None = None
+    bounds_m: tuple[tuple[float, float, float], tuple[float, float, float]] = (
+        (-10.0, -10.0, 0.0),
+        (10.0, 10.0, 10.0),
+    )
+    max_speed: float = 50.0
+    nthread: int = 2
+
+    def check(self) -> None:
+        if self.task not in TASKS:
+            raise AerotowError(f"task = {self.task!r}: one of {', '.join(TASKS)}")
+        if self.action_mode not in ACTION_MODES:
+            raise AerotowError(
+                f"action_mode = {self.action_mode!r}: one of {', '.join(ACTION_MODES)}"
+            )
+        if not 0 < self.residual_limit_m <= 10:
+            raise AerotowError(f"residual_limit_m = {self.residual_limit_m}: must be in (0, 10] m")
+        if self.nthread < 1:
+            raise AerotowError(f"nthread = {self.nthread}: must be at least 1")
+
+
+def hover_scenario() -> Scenario:
+    """Hover-v0's scenario: the built-in ``hover`` (the paper's team at the Fig. 9(b)
+    configuration, 1 mm motion-capture noise, 20 Hz link), 10 s."""
+    return as_scenario("hover").model_copy(update={"name": "hover-v0", "duration": 10.0})
+
+
+def transport_scenario() -> Scenario:
+    """Transport-v0's scenario: from the Fig. 9(b) configuration at 1.2 m, carry the payload
+    0.8 m along x and 0.2 m up in 4 s (the schedule's rest-to-rest move), then hold it there."""
+    from aerotow.sim.scenario import Step
+
+    base = as_scenario("hover")
+    conf = base.configuration.model_copy(update={"pose": [0.0, 0.0, 1.2, 0.0, 0.0, 0.0]})
+    goal = Step(pose=[0.8, 0.0, 1.4, 0.0, 0.0, 0.0], normalized=list(conf.normalized),
+                move_s=4.0, hold_s=5.0)  # fmt: skip
+    return base.model_copy(
+        update={"name": "transport-v0", "duration": 10.0, "hold_s": 1.0, "configuration": conf,
+                "plan": [goal]}  # fmt: skip
+    )
+
+
+class TaskCore:
+    """E environments of one scenario and task (see ``TaskConfig``), stepped in lock-step.
+
+    Per environment: ``reset(e, seed)``; for all: ``step(action)`` with action (E, n, 3) m
+    (residual) or (E, n, 4) (nu), returning observations (E, obs_dim), rewards (E,),
+    terminated (E,), truncated (E,) and an info dict of (E, ...) arrays."""
+
+    def __init__(self, scenario: Scenario | str, n_env: int, config: TaskConfig):
+        config.check()
+        sc = as_scenario(scenario)
+        self.sc, self.cfg, self.E = sc, config, int(n_env)
+        self.s = setup(sc)
+        self.ls = Lockstep(self.s, self.E, nthread=config.nthread)
+        s, n = self.s, self.s.team.n
+        self.n = n
+        self.model = self.s.model
+        self.dt_cmd = self.ls.K * self.ls.dt
+        self.physics_steps_per_action = self.ls.K
+        self.max_steps = max(1, round(sc.duration / self.dt_cmd))
+        lo, hi = config.tension_bounds_n or (0.1 * s.tensions.max(), 2.5 * s.tensions.max())
+        self.tension_lo, self.tension_hi = float(lo), float(hi)
+        a = s.avoidance
+        self.sep_min = float(a.influence_m + 2 * s.team.radii.max())
+        if sc.room is not None:
+            self.box = (np.array(sc.room.min, float), np.array(sc.room.max, float))
+        else:
+            self.box = (np.array(config.bounds_m[0], float), np.array(config.bounds_m[1], float))
+        self.boxes = s.boxes
+        self.obstacles = None
+        if s.boxes is not None:
+            keep = [i for i, nm in enumerate(s.boxes.names) if nm.startswith("obstacle")]
+            if keep:
+                self.obstacles = (s.boxes.lo[keep], s.boxes.hi[keep])
+        self.floor_check = sc.start != "ground"
+        p = s.team.payload
+        self._att_body = p.attachments - p.com  # (n, 3) payload contact points, body frame
+        self.step_count = np.zeros(self.E, dtype=np.int64)
+        self.episode_seed = np.zeros(self.E, dtype=np.int64)
+        self.pushes: list[tuple[Push, ...]] = [()] * self.E
+        self.obs_dim = 18 + 10 * n
+        self.act_dim = 3 if config.action_mode == "residual" else 4
+
+    # ---- reset ------------------------------------------------------------------------------
+    def reset(self, e: int, seed: int) -> None:
+        """Environment e to its start, its noise, gusts and pushes drawn from ``seed``."""
+        dist = self.s.disturbances
+        pushes: tuple[Push, ...] = ()
+        if self.cfg.pushes is not None:
+            rng = np.random.default_rng([int(seed), 7])
+            pushes = (self.cfg.pushes.draw(rng),)
+        if pushes or self.cfg.wind is not None:
+            dist = replace(
+                dist, pushes=dist.pushes + pushes, wind=self.cfg.wind or dist.wind
+            )
+        self.pushes[e] = dist.pushes
+        self.ls.reset(e, int(seed), dist)
+        self.step_count[e] = 0
+        self.episode_seed[e] = seed
+
+    # ---- step ------------------------------------------------------------------------------
+    def clip(self, action: np.ndarray) -> np.ndarray:
+        """The action (E, n, act_dim) inside its bounds."""
+        a = np.asarray(action, dtype=float).reshape(self.E, self.n, self.act_dim)
+        if self.cfg.action_mode == "residual":
+            lim = self.cfg.residual_limit_m
+            return np.clip(a, -lim, lim)
+        return np.clip(a, [-1.0, -1.0, -1.0, 0.0], 1.0)
+
+    def effort(self, a: np.ndarray) -> np.ndarray:
+        """(E,) mean squared action over its bound (residual) or over the hover inputs' distance
+        from it (nu: the change from the controller's hover inputs)."""
+        if self.cfg.action_mode == "residual":
+            return (a**2).mean(axis=(1, 2)) / self.cfg.residual_limit_m**2
+        return ((a - self.ls.nu0) ** 2).mean(axis=(1, 2))
+
+    def step(self, action: np.ndarray):
+        a = self.clip(action)
+        if self.cfg.action_mode == "residual":
+            info = self.ls.step(residual=a)
+        else:
+            info = self.ls.step(nu=a)
+        self.step_count += 1
+        obs = self.observe()
+        err_p, err_a = self.errors()
+        reward, parts = self.reward(a, err_p, err_a, info.tensions)
+        why = self.termination(info.diverged)
+        terminated = why != ""
+        truncated = (self.step_count >= self.max_steps) & ~terminated
+        out = {
+            "time_s": info.time,
+            "payload_error_m": err_p,
+            "payload_angle_error_rad": err_a,
+            "tensions_n": info.tensions,
+            "min_separation_m": parts["separation"],
+            "termination": why,
+        }
+        return obs, reward, terminated, truncated, out
+
+    # ---- observation -------------------------------------------------------------------------
+    def reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The commanded payload position (E, 3) m and quaternion (E, 4) w x y z, and robot
+        position commands (E, n, 3) m, at each environment's clock."""
+        t = self.ls.k * self.ls.dt
+        pos, quat, robots, _ = self.s.schedule.commanded(t.astype(float))
+        return pos, quat, robots
+
+    def observe(self) -> np.ndarray:
+        """(E, obs_dim) float32; layout in ``aerotow.envs`` (motion capture, then reference)."""
+        E, n = self.E, self.n
+        mc = self.ls.mocap
+        ppos, pquat, rpos = self.reference()
+        out = np.empty((E, self.obs_dim))
+        for e in range(E):
+            out[e, 0:3] = mc[e].payload_pos[0]
+            out[e, 3:6] = mc[e].payload_vel[0]
+            out[e, 10 : 10 + 3 * n] = mc[e].pos.ravel()
+            out[e, 10 + 3 * n : 10 + 6 * n] = mc[e].vel.ravel()
+            out[e, 10 + 6 * n : 10 + 7 * n] = mc[e].yaw
+        out[:, 6:10] = self.ls.payload_quat_measured
+        j = 10 + 7 * n
+        out[:, j : j + 3] = ppos
+        out[:, j + 3 : j + 7] = pquat
+        out[:, j + 7 : j + 7 + 3 * n] = rpos.reshape(E, -1)
+        out[:, -1] = self.step_count / self.max_steps
+        return out.astype(np.float32)
+
+    # ---- reward and endings -----------------------------------------------------------------
+    def _truth(self):
+        """True payload position (E, 3), quaternion (E, 4) and robot positions (E, n, 3)."""
+        q = self.ls.qpos()
+        pq = self.s.index.payload_qpos
+        robots = q[:, self.s.index.robot_qpos[:, :3]]
+        return q[:, pq : pq + 3], q[:, pq + 3 : pq + 7], robots
+
+    def errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(E,) true payload position error (m) and orientation error (rad) from the reference."""
+        p, quat, _ = self._truth()
+        ppos, pquat, _ = self.reference()
+        ep = np.linalg.norm(p - ppos, axis=1)
+        ea = rotation_angle(quaternion_multiply(quat, quaternion_inverse(pquat)))
+        return ep, ea
+
+    def reward(self, a, err_p, err_a, tensions):
+        w = self.cfg.weights
+        _, _, robots = self._truth()
+        iu = np.triu_indices(self.n, 1)
+        sep = np.linalg.norm(robots[:, iu[0]] - robots[:, iu[1]], axis=2).min(axis=1)
+        v_t = (np.maximum(self.tension_lo - tensions, 0) + np.maximum(tensions - self.tension_hi, 0)).sum(1)
+        v_d = np.maximum(self.sep_min - sep, 0.0)
+        r = (
+            w.alive - w.pos * err_p - w.angle * err_a - w.tension * v_t
+            - w.separation * v_d - w.effort * self.effort(a)
+        )  # fmt: skip
+        return r, {"separation": sep}
+
+    def termination(self, diverged: np.ndarray) -> np.ndarray:
+        """(E,) why each environment ended ('' while it goes on): 'diverged', 'floor', 'obstacle'
+        or 'left the room'."""
+        why = np.full(self.E, "", dtype=object)
+        p, quat, robots = self._truth()
+        qvel = self.ls.qvel()
+        bad = diverged | ~np.isfinite(self.ls.states).all(axis=1)
+        bad |= np.abs(qvel).max(axis=1) > self.cfg.max_speed
+        from aerotow.model.pose import rotation_from_quaternion
+
+        R = rotation_from_quaternion(np.where(np.isfinite(quat), quat, [1.0, 0, 0, 0]))
+        feet = p[:, None, :] + np.einsum("eij,kj->eki", R, self._att_body)  # (E, n, 3)
+        lo, hi = self.box
+        pts = np.concatenate([robots, feet, p[:, None, :]], axis=1)
+        out = ((pts < lo) | (pts > hi)).any(axis=(1, 2))
+        floor = np.zeros(self.E, dtype=bool)
+        if self.floor_check:
+            radius = 0.05  # the robot frame's half height 0.03 m plus a margin
+            floor = (robots[..., 2] < radius).any(axis=1) | (feet[..., 2] < 0.02).any(axis=1)
+        hit = np.zeros(self.E, dtype=bool)
+        if self.obstacles is not None:
+            from aerotow.sim.obstacles import point_box_distance
+
+            olo, ohi = self.obstacles
+            r = self.s.team.radii
+            dr = point_box_distance(robots, olo, ohi).min(axis=2) - r  # (E, n)
+            dp = point_box_distance(feet, olo, ohi).min(axis=2) - 0.015
+            hit = (dr < 0).any(axis=1) | (dp < 0).any(axis=1)
+        why[out] = "left the room"
+        why[hit] = "obstacle"
+        why[floor] = "floor"
+        why[bad] = "diverged"
+        return why.astype(str)

@@ -1,0 +1,134 @@
+"""Gymnasium views of ``TaskCore``: one team (``ScenarioEnv``) and N teams in lock-step
+(``TeamVectorEnv``, next-step autoreset), with the same numbers for the same seeds and actions."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from aerotow.envs.core import TaskConfig, TaskCore
+from aerotow.sim.scenario import Scenario
+
+_SEED_RANGE = 2**31 - 1
+
+
+def _spaces(core: TaskCore) -> tuple[gym.spaces.Box, gym.spaces.Box]:
+    """(observation, action) spaces of one team: observation (18 + 10 n,) float32 (quaternions
+    in [-1, 1], the time fraction in [0, 1], the rest unbounded); action (n, 3) m within
+    +-residual_limit_m, or (n, 4) nu in [-1, 1]^3 x [0, 1]."""
+    n = core.n
+    lo = np.full(core.obs_dim, -np.inf, dtype=np.float32)
+    hi = np.full(core.obs_dim, np.inf, dtype=np.float32)
+    j = 10 + 7 * n
+    for sl in (slice(6, 10), slice(j + 3, j + 7)):
+        lo[sl], hi[sl] = -1.0, 1.0
+    lo[-1], hi[-1] = 0.0, 1.0
+    obs = gym.spaces.Box(lo, hi, dtype=np.float32)
+    if core.cfg.action_mode == "residual":
+        lim = core.cfg.residual_limit_m
+        act = gym.spaces.Box(-lim, lim, shape=(n, 3), dtype=np.float32)
+    else:
+        low = np.tile(np.array([-1, -1, -1, 0], dtype=np.float32), (n, 1))
+        act = gym.spaces.Box(low, np.ones((n, 4), dtype=np.float32), dtype=np.float32)
+    return obs, act
+
+
+def _info(out: dict, e: int | slice) -> dict:
+    return {k: (v[e] if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+
+
+class ScenarioEnv(gym.Env):
+    """One team of a scenario as a Gymnasium environment.
+
+    scenario: a ``Scenario``, a built-in name or a YAML file (any team, any schedule); task:
+    'hover' or 'transport'; the other keywords are ``aerotow.envs.core.TaskConfig``'s
+    (action_mode, residual_limit_m, pushes, wind, weights, tension_bounds_n, bounds_m, ...).
+    One step is one command period (``physics_steps_per_action`` physics steps); ``n_robots``,
+    ``model`` (the MuJoCo model), ``max_episode_steps`` (the scenario's duration) are exposed.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: Scenario | str = "hover", task: str = "hover", **config: Any):
+        config.setdefault("nthread", 1)
+        self.core = TaskCore(scenario, 1, TaskConfig(task=task, **config))
+        self.observation_space, self.action_space = _spaces(self.core)
+        self.physics_steps_per_action = self.core.physics_steps_per_action
+        self.n_robots = self.core.n
+        self.model = self.core.model
+        self.max_episode_steps = self.core.max_steps
+        self.dt = self.core.dt_cmd
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        ep = seed if seed is not None else int(self.np_random.integers(_SEED_RANGE))
+        self.core.reset(0, int(ep))
+        return self.core.observe()[0], {"episode_seed": int(ep)}
+
+    def step(self, action):
+        obs, r, term, trunc, out = self.core.step(np.asarray(action)[None])
+        return obs[0], float(r[0]), bool(term[0]), bool(trunc[0]), _info(out, 0)
+
+
+class TeamVectorEnv(VectorEnv):
+    """N teams of a scenario stepped in lock-step on ``mujoco.rollout``'s threads, with next-step
+    autoreset: the step after an episode ends resets that team (its action ignored, reward 0).
+    Environment i seeded with ``seed`` starts as ``ScenarioEnv`` seeded with ``seed + i``, and
+    later episodes draw their seeds the same way, so both give the same numbers."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self, num_envs: int = 1, scenario: Scenario | str = "hover", task: str = "hover",
+        **config: Any,
+    ):  # fmt: skip
+        self.core = TaskCore(scenario, num_envs, TaskConfig(task=task, **config))
+        self.num_envs = int(num_envs)
+        self.single_observation_space, self.single_action_space = _spaces(self.core)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.physics_steps_per_action = self.core.physics_steps_per_action
+        self.n_robots = self.core.n
+        self.model = self.core.model
+        self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+
+    def _reset_env(self, i: int, seed: int | None = None) -> int:
+        ep = seed if seed is not None else int(self._rngs[i].integers(_SEED_RANGE))
+        self.core.reset(i, int(ep))
+        return int(ep)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, int):
+            seeds = [seed + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+        eps = []
+        for i, sd in enumerate(seeds):
+            self._rngs[i] = seeding.np_random(sd)[0]
+            eps.append(self._reset_env(i, sd))
+        self._autoreset[:] = False
+        return self.core.observe(), {"episode_seed": np.array(eps)}
+
+    def step(self, actions):
+        redo = np.flatnonzero(self._autoreset)
+        seeds = {int(i): self._reset_env(int(i)) for i in redo}
+        obs, r, term, trunc, out = self.core.step(np.asarray(actions))
+        if len(redo):
+            # the teams that ended last step start again (stepped above with the others, in
+            # lock-step, then reset to the same start: a reset is a function of its seed)
+            for i, ep in seeds.items():
+                self.core.reset(i, ep)
+            obs = self.core.observe()
+            r[redo], term[redo], trunc[redo] = 0.0, False, False
+            out["termination"][redo] = ""
+        self._autoreset = term | trunc
+        out = dict(out)
+        return obs, r, term, trunc, out
