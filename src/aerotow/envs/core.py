@@ -17,7 +17,7 @@ import numpy as np
 
 from aerotow.errors import AerotowError
 from aerotow.model.pose import quaternion_inverse, quaternion_multiply, rotation_angle
-from aerotow.sim.disturbances import Disturbances, Push, Wind
+from aerotow.sim.disturbances import Push, Wind
 from aerotow.sim.lockstep import Lockstep
 from aerotow.sim.scenario import Scenario, as_scenario
 from aerotow.sim.setup import setup
@@ -115,7 +115,7 @@ def transport_scenario() -> Scenario:
                 move_s=4.0, hold_s=5.0)  # fmt: skip
     return base.model_copy(
         update={"name": "transport-v0", "duration": 10.0, "hold_s": 1.0, "configuration": conf,
-                "plan": [goal]}  # fmt: skip
+                "plan": [goal]}
     )
 
 
@@ -160,6 +160,18 @@ class TaskCore:
         self.pushes: list[tuple[Push, ...]] = [()] * self.E
         self.obs_dim = 18 + 10 * n
         self.act_dim = 3 if config.action_mode == "residual" else 4
+        # observation bounds: positions within the room (or bounds_m) plus 1 m, speeds up to
+        # the divergence bound, yaw within +-4 pi, tensions up to 100 N (values are clipped)
+        self.pos_bound = float(np.abs(np.concatenate(self.box)).max() + 1.0)
+        self.vel_bound = float(config.max_speed)
+        self.yaw_bound = float(4 * np.pi)
+        self.tension_bound = 100.0
+        P, V, Y = self.pos_bound, self.vel_bound, self.yaw_bound
+        kinds = [P] * 3 + [V] * 3 + [1.0] * 4 + [P] * (3 * n) + [V] * (3 * n) + [Y] * n
+        kinds += [P] * 3 + [1.0] * 4 + [P] * (3 * n)
+        self.obs_high = np.array(kinds + [1.0], dtype=np.float32)
+        self.obs_low = -self.obs_high
+        self.obs_low[-1] = 0.0
 
     # ---- reset ------------------------------------------------------------------------------
     def reset(self, e: int, seed: int) -> None:
@@ -196,10 +208,7 @@ class TaskCore:
 
     def step(self, action: np.ndarray):
         a = self.clip(action)
-        if self.cfg.action_mode == "residual":
-            info = self.ls.step(residual=a)
-        else:
-            info = self.ls.step(nu=a)
+        info = self.ls.step(residual=a) if self.cfg.action_mode == "residual" else self.ls.step(nu=a)
         self.step_count += 1
         obs = self.observe()
         err_p, err_a = self.errors()
@@ -242,8 +251,8 @@ class TaskCore:
         out[:, j : j + 3] = ppos
         out[:, j + 3 : j + 7] = pquat
         out[:, j + 7 : j + 7 + 3 * n] = rpos.reshape(E, -1)
-        out[:, -1] = self.step_count / self.max_steps
-        return out.astype(np.float32)
+        out[:, -1] = np.minimum(self.step_count / self.max_steps, 1.0)
+        return np.clip(out.astype(np.float32), self.obs_low, self.obs_high)
 
     # ---- reward and endings -----------------------------------------------------------------
     def _truth(self):
@@ -276,32 +285,44 @@ class TaskCore:
 
     def termination(self, diverged: np.ndarray) -> np.ndarray:
         """(E,) why each environment ended ('' while it goes on): 'diverged', 'floor', 'obstacle'
-        or 'left the room'."""
+        or 'left the room', checked at every physics step of the last period."""
         why = np.full(self.E, "", dtype=object)
-        p, quat, robots = self._truth()
-        qvel = self.ls.qvel()
-        bad = diverged | ~np.isfinite(self.ls.states).all(axis=1)
-        bad |= np.abs(qvel).max(axis=1) > self.cfg.max_speed
+        ls = self.ls
+        states = getattr(ls, "trace", ls.states[:, None, :])  # (E, K, nstate)
+        if states.shape[0] != self.E:
+            states = ls.states[:, None, :]
+        q, v = states[..., ls._q], states[..., ls._v]
+        ix = self.s.index
+        pq = ix.payload_qpos
+        bad = diverged | ~np.isfinite(states).all(axis=(1, 2))
+        bad |= np.abs(np.nan_to_num(v, nan=np.inf)).max(axis=(1, 2)) > self.cfg.max_speed
+        q = np.where(np.isfinite(q), q, 0.0)
+        p = q[..., pq : pq + 3]
+        quat = q[..., pq + 3 : pq + 7]
+        quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
+        robots = q[..., ix.robot_qpos[:, :3]]  # (E, K, n, 3)
         from aerotow.model.pose import rotation_from_quaternion
 
-        R = rotation_from_quaternion(np.where(np.isfinite(quat), quat, [1.0, 0, 0, 0]))
-        feet = p[:, None, :] + np.einsum("eij,kj->eki", R, self._att_body)  # (E, n, 3)
+        R = rotation_from_quaternion(quat)
+        feet = p[..., None, :] + np.einsum("ekij,nj->ekni", R, self._att_body)  # (E, K, n, 3)
         lo, hi = self.box
-        pts = np.concatenate([robots, feet, p[:, None, :]], axis=1)
-        out = ((pts < lo) | (pts > hi)).any(axis=(1, 2))
+        pts = np.concatenate([robots, feet, p[..., None, :]], axis=2)
+        out = ((pts < lo) | (pts > hi)).any(axis=(1, 2, 3))
         floor = np.zeros(self.E, dtype=bool)
         if self.floor_check:
-            radius = 0.05  # the robot frame's half height 0.03 m plus a margin
-            floor = (robots[..., 2] < radius).any(axis=1) | (feet[..., 2] < 0.02).any(axis=1)
+            # the robot frame's half height is 0.03 m, a payload foot's radius 0.015 m
+            floor = (robots[..., 2] < 0.035).any(axis=(1, 2)) | (feet[..., 2] < 0.016).any(
+                axis=(1, 2)
+            )
         hit = np.zeros(self.E, dtype=bool)
         if self.obstacles is not None:
             from aerotow.sim.obstacles import point_box_distance
 
             olo, ohi = self.obstacles
             r = self.s.team.radii
-            dr = point_box_distance(robots, olo, ohi).min(axis=2) - r  # (E, n)
-            dp = point_box_distance(feet, olo, ohi).min(axis=2) - 0.015
-            hit = (dr < 0).any(axis=1) | (dp < 0).any(axis=1)
+            dr = point_box_distance(robots, olo, ohi).min(axis=-1) - r  # (E, K, n)
+            dp = point_box_distance(feet, olo, ohi).min(axis=-1) - 0.015
+            hit = (dr < 0).any(axis=(1, 2)) | (dp < 0).any(axis=(1, 2))
         why[out] = "left the room"
         why[hit] = "obstacle"
         why[floor] = "floor"

@@ -18,17 +18,11 @@ _SEED_RANGE = 2**31 - 1
 
 
 def _spaces(core: TaskCore) -> tuple[gym.spaces.Box, gym.spaces.Box]:
-    """(observation, action) spaces of one team: observation (18 + 10 n,) float32 (quaternions
-    in [-1, 1], the time fraction in [0, 1], the rest unbounded); action (n, 3) m within
-    +-residual_limit_m, or (n, 4) nu in [-1, 1]^3 x [0, 1]."""
+    """(observation, action) spaces of one team: observation (18 + 10 n,) float32 within
+    ``TaskCore.obs_low`` .. ``obs_high``; action (n, 3) m within +-residual_limit_m, or (n, 4)
+    nu in [-1, 1]^3 x [0, 1]."""
     n = core.n
-    lo = np.full(core.obs_dim, -np.inf, dtype=np.float32)
-    hi = np.full(core.obs_dim, np.inf, dtype=np.float32)
-    j = 10 + 7 * n
-    for sl in (slice(6, 10), slice(j + 3, j + 7)):
-        lo[sl], hi[sl] = -1.0, 1.0
-    lo[-1], hi[-1] = 0.0, 1.0
-    obs = gym.spaces.Box(lo, hi, dtype=np.float32)
+    obs = gym.spaces.Box(core.obs_low, core.obs_high, dtype=np.float32)
     if core.cfg.action_mode == "residual":
         lim = core.cfg.residual_limit_m
         act = gym.spaces.Box(-lim, lim, shape=(n, 3), dtype=np.float32)

@@ -37,11 +37,16 @@ class TeamParallelEnv(ParallelEnv):
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         self.obs_dim = 29 + 6 * (n - 1)
-        lo = np.full(self.obs_dim, -np.inf, dtype=np.float32)
-        hi = np.full(self.obs_dim, np.inf, dtype=np.float32)
-        for sl in (slice(14, 18), slice(self.obs_dim - 5, self.obs_dim - 1)):
-            lo[sl], hi[sl] = -1.0, 1.0
-        lo[-1], hi[-1] = 0.0, 1.0
+        c = self.core
+        P, V, Y = c.pos_bound, c.vel_bound, c.yaw_bound
+        hi = np.array(
+            [P] * 3 + [V] * 3 + [Y, c.tension_bound] + [P] * 3 + [V] * 3 + [1.0] * 4
+            + [2 * P] * (3 * (n - 1)) + [2 * V] * (3 * (n - 1)) + [P] * 6 + [1.0] * 5,
+            dtype=np.float32,
+        )  # fmt: skip
+        lo = -hi
+        lo[7] = lo[-1] = 0.0
+        self._lo, self._hi = lo, hi
         self._obs_space = gym.spaces.Box(lo, hi, dtype=np.float32)
         if self.core.cfg.action_mode == "residual":
             lim = self.core.cfg.residual_limit_m
@@ -72,8 +77,8 @@ class TeamParallelEnv(ParallelEnv):
             rel_v = (mc.vel[others] - mc.vel[i]).ravel()
             out[agent] = np.concatenate(
                 [mc.pos[i], mc.vel[i], [mc.yaw[i], tension[i]], pay, rel_p, rel_v, rpos[0, i],
-                 ppos[0], pquat[0], [frac]]  # fmt: skip
-            ).astype(np.float32)
+                 ppos[0], pquat[0], [min(frac, 1.0)]]
+            ).astype(np.float32).clip(self._lo, self._hi)
         return out
 
     def reset(self, seed: int | None = None, options: dict | None = None):

@@ -75,7 +75,8 @@ class Lockstep:
     Every environment must be ``reset`` (with its seed and disturbances) before it is stepped.
     State after each call, per environment e: ``qpos(e)``, ``qvel(e)``, ``mocap[e]`` (the motion
     capture's estimate of the robots and the payload), ``payload_quat_measured[e]``, ``k[e]``
-    (physics steps since its reset).
+    (physics steps since its reset); ``trace``: (E, K, nstate) the full-physics state after each
+    physics step of the last period (contacts between command ticks are seen in it).
     """
 
     def __init__(self, s: Setup, n_env: int, nthread: int = 2, command_at_start: bool = True):
@@ -228,6 +229,7 @@ class Lockstep:
             offs.update(due - int(k0) for due, _ in self.pending[e] if due <= k0 + self.K)
         done = 0
         sens = None
+        self._trace = []
         for off in sorted(offs):
             sens = self._physics(off - done)
             done = off
@@ -241,6 +243,7 @@ class Lockstep:
                 if mocap or edge:
                     self._events(e, mocap, edge, k)
         self.k += self.K
+        self.trace = np.concatenate(self._trace, axis=1)
         self.tensions[:] = sens[:, self.ix.tension_sensor]
         return StepInfo(self.diverged.copy(), self.tensions.copy(), self.k * self.dt)
 
@@ -323,6 +326,7 @@ class Lockstep:
             persistent_pool=True,
         )  # fmt: skip
         self.states[:] = out[:, -1, :]
+        self._trace.append(out)
         return sens[:, -1, :]
 
 
