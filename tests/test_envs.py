@@ -53,7 +53,7 @@ def test_pettingzoo_parallel_api(task):
     assert all(o.shape == (41,) for o in obs.values())
     # each agent sees its own robot and cable: robot 1's block is robot 1's position
     core = env.core
-    assert np.allclose(obs["robot_1"][:3], core.ls.mocap[0].pos[1], atol=1e-6)
+    assert np.allclose(obs["robot_1"][:3], core.ls.pos[0, 1], atol=1e-6)
     assert np.isclose(obs["robot_2"][7], core.ls.tensions[0, 2], atol=1e-5)
 
 

@@ -237,15 +237,14 @@ class TaskCore:
     def observe(self) -> np.ndarray:
         """(E, obs_dim) float32; layout in ``aerotow.envs`` (motion capture, then reference)."""
         E, n = self.E, self.n
-        mc = self.ls.mocap
+        ls = self.ls
         ppos, pquat, rpos = self.reference()
         out = np.empty((E, self.obs_dim))
-        for e in range(E):
-            out[e, 0:3] = mc[e].payload_pos[0]
-            out[e, 3:6] = mc[e].payload_vel[0]
-            out[e, 10 : 10 + 3 * n] = mc[e].pos.ravel()
-            out[e, 10 + 3 * n : 10 + 6 * n] = mc[e].vel.ravel()
-            out[e, 10 + 6 * n : 10 + 7 * n] = mc[e].yaw
+        out[:, 0:3] = ls.payload_pos
+        out[:, 3:6] = ls.payload_vel
+        out[:, 10 : 10 + 3 * n] = ls.pos.reshape(E, -1)
+        out[:, 10 + 3 * n : 10 + 6 * n] = ls.vel.reshape(E, -1)
+        out[:, 10 + 6 * n : 10 + 7 * n] = ls.yaw
         out[:, 6:10] = self.ls.payload_quat_measured
         j = 10 + 7 * n
         out[:, j : j + 3] = ppos

@@ -12,6 +12,7 @@ once (termination or truncation).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import Any
 
 import gymnasium as gym
@@ -65,10 +66,11 @@ class TeamParallelEnv(ParallelEnv):
 
     def _observe(self) -> dict[str, np.ndarray]:
         core, n = self.core, self.n_robots
-        mc = core.ls.mocap[0]
+        ls = core.ls
         ppos, pquat, rpos = core.reference()
-        tension = core.ls.tensions[0]
-        pay = np.concatenate([mc.payload_pos[0], mc.payload_vel[0], core.ls.payload_quat_measured[0]])
+        tension = ls.tensions[0]
+        pay = np.concatenate([ls.payload_pos[0], ls.payload_vel[0], ls.payload_quat_measured[0]])
+        mc = SimpleNamespace(pos=ls.pos[0], vel=ls.vel[0], yaw=ls.yaw[0])
         frac = core.step_count[0] / core.max_steps
         out = {}
         for i, agent in enumerate(self.possible_agents):

@@ -1,0 +1,142 @@
+"""Benchmark: the learning environments' throughput, physics steps x robots per second.
+
+``gymnasium.make_vec("aerotow/Hover-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+steps N teams in lock-step on ``mujoco.rollout``'s threads (the simulator's motion capture,
+controller, command link, pushes, gusts and drag in between, observations, rewards, endings and
+autoreset), zero residual actions. Baseline, on the same model in the same run: one ``mj_step``
+loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs held, nothing else: the
+cheapest single-environment loop there is). The two are measured interleaved, several rounds,
+and the machine's load average is printed (a shared machine: compare ratios, not rates).
+Also the single environment (``gym.make``), and rotorpy's ``Quadrotor-v0`` when it is installed
+(one vehicle; no cables).
+
+    python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import aerotow.envs
+from aerotow.envs.core import hover_scenario
+from aerotow.sim.lockstep import Lockstep
+from aerotow.sim.setup import setup
+
+
+def mj_step_loop(seconds: float) -> float:
+    """Robot-steps per second of one mj_step loop on Hover-v0's model, hover inputs held."""
+    s = setup(hover_scenario())
+    ls = Lockstep(s, 1, nthread=1)
+    m = s.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, ls.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    d.ctrl[:] = ls.nu0.ravel()
+    mujoco.mj_forward(m, d)
+    steps = max(100, round(seconds / m.opt.timestep))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    return steps * s.team.n / (time.perf_counter() - t0)
+
+
+def vector_env(n_env: int, seconds: float) -> float:
+    """Robot-steps per second (physics steps x robots) of the vector environment, N teams."""
+    envs = gym.make_vec(
+        aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point"
+    )
+    core = envs.unwrapped.core
+    envs.reset(seed=0)
+    a = np.zeros(envs.action_space.shape, dtype=np.float32)
+    envs.step(a)  # warm: kernels, thread pool
+    steps = max(2, round(seconds / core.dt_cmd))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        envs.step(a)
+    wall = time.perf_counter() - t0
+    return n_env * steps * core.physics_steps_per_action * core.n / wall
+
+
+def single_env(seconds: float) -> float:
+    env = gym.make(aerotow.envs.HOVER_ID)
+    env.reset(seed=0)
+    u = env.unwrapped
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    steps = max(2, round(seconds / u.dt))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+    return steps * u.physics_steps_per_action * u.n_robots / (time.perf_counter() - t0)
+
+
+def rotorpy_env(seconds: float) -> float | None:
+    """Robot-steps per second of rotorpy's Quadrotor-v0 (one vehicle), or None if not installed."""
+    try:
+        from rotorpy.learning.quadrotor_environments import QuadrotorEnv  # noqa: F401
+        from rotorpy.vehicles.crazyflie_params import quad_params
+    except Exception:  # not installed here (or its imports fail)
+        return None
+    env = gym.make("Quadrotor-v0", quad_params=quad_params, render_mode="None")
+    env.reset(seed=0)
+    sim_dt = getattr(env.unwrapped, "t_step", 0.01)
+    steps = max(2, round(seconds / sim_dt / 10))
+    a = np.zeros(env.action_space.shape, dtype=np.float32)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--envs", type=int, nargs="+", default=[4, 16, 64])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
+    args = ap.parse_args()
+    vector_env(2, 0.2)  # warm up (numba caches, imports)
+    base, vec, single = [], {n: [] for n in args.envs}, []
+    load = [os.getloadavg()[0]]
+    for _ in range(args.rounds):
+        base.append(mj_step_loop(args.seconds))
+        for n in args.envs:
+            vec[n].append(vector_env(n, args.seconds))
+            base.append(mj_step_loop(args.seconds))
+        single.append(single_env(args.seconds))
+        load.append(os.getloadavg()[0])
+    b = float(np.median(base))
+    out = {
+        "load_average_1min": [round(x, 2) for x in load],
+        "cpus": os.cpu_count(),
+        "mj_step_loop_robot_steps_per_s": b,
+        "single_env_robot_steps_per_s": float(np.median(single)),
+        "single_env_ratio": float(np.median(single)) / b,
+        "vector_env_robot_steps_per_s": {n: float(np.median(v)) for n, v in vec.items()},
+        "vector_env_ratio": {n: float(np.median(v)) / b for n, v in vec.items()},
+    }
+    rp = rotorpy_env(args.seconds)
+    if rp is not None:
+        out["rotorpy_quadrotor_v0_env_steps_per_s"] = rp
+    print(f"load average (1 min) over the run: {out['load_average_1min']}, {out['cpus']} CPUs")
+    print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)})")
+    print(f"  single environment (gym.make)     : {out['single_env_robot_steps_per_s']:.3g}"
+          f"  ({out['single_env_ratio']:.2f}x)")  # fmt: skip
+    for n in args.envs:
+        r = out["vector_env_robot_steps_per_s"][n]
+        print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x)")
+    if rp is not None:
+        print(f"  rotorpy Quadrotor-v0 (1 vehicle)  : {rp:.3g} env steps/s")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
