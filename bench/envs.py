@@ -7,8 +7,9 @@ autoreset), zero residual actions. Baseline, on the same model in the same run: 
 loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs held, nothing else: the
 cheapest single-environment loop there is). The two are measured interleaved, several rounds,
 and the machine's load average is printed (a shared machine: compare ratios, not rates).
-Also the single environment (``gym.make``), and rotorpy's ``Quadrotor-v0`` when it is installed
-(one vehicle; no cables).
+Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
+get less than two cores, which the wall-clock ratio then hides. Also the single environment
+(``gym.make``), and rotorpy's ``Quadrotor-v0`` when it is installed (one vehicle; no cables).
 
     python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
 """
@@ -30,8 +31,9 @@ from aerotow.sim.lockstep import Lockstep
 from aerotow.sim.setup import setup
 
 
-def mj_step_loop(seconds: float) -> float:
-    """Robot-steps per second of one mj_step loop on Hover-v0's model, hover inputs held."""
+def mj_step_loop(seconds: float) -> tuple[float, float]:
+    """Robot-steps per second of one mj_step loop on Hover-v0's model, hover inputs held, per
+    wall-clock second and per CPU second."""
     s = setup(hover_scenario())
     ls = Lockstep(s, 1, nthread=1)
     m = s.model
@@ -40,14 +42,16 @@ def mj_step_loop(seconds: float) -> float:
     d.ctrl[:] = ls.nu0.ravel()
     mujoco.mj_forward(m, d)
     steps = max(100, round(seconds / m.opt.timestep))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         mujoco.mj_step(m, d)
-    return steps * s.team.n / (time.perf_counter() - t0)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return steps * s.team.n / wall, steps * s.team.n / cpu
 
 
-def vector_env(n_env: int, seconds: float) -> float:
-    """Robot-steps per second (physics steps x robots) of the vector environment, N teams."""
+def vector_env(n_env: int, seconds: float) -> tuple[float, float]:
+    """Robot-steps (physics steps x robots) per wall-clock second and per CPU second (all the
+    process's threads) of the vector environment, N teams."""
     envs = gym.make_vec(
         aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point"
     )
@@ -56,11 +60,12 @@ def vector_env(n_env: int, seconds: float) -> float:
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
     envs.step(a)  # warm: kernels, thread pool
     steps = max(2, round(seconds / core.dt_cmd))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         envs.step(a)
-    wall = time.perf_counter() - t0
-    return n_env * steps * core.physics_steps_per_action * core.n / wall
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    work = n_env * steps * core.physics_steps_per_action * core.n
+    return work / wall, work / cpu
 
 
 def single_env(seconds: float) -> float:
@@ -113,15 +118,22 @@ def main() -> None:
             base.append(mj_step_loop(args.seconds))
         single.append(single_env(args.seconds))
         load.append(os.getloadavg()[0])
-    b = float(np.median(base))
+    base = np.array(base)
+    b, b_cpu = float(np.median(base[:, 0])), float(np.median(base[:, 1]))
+    med = {n: np.median(np.array(v), axis=0) for n, v in vec.items()}
     out = {
         "load_average_1min": [round(x, 2) for x in load],
         "cpus": os.cpu_count(),
         "mj_step_loop_robot_steps_per_s": b,
+        "mj_step_loop_robot_steps_per_cpu_s": b_cpu,
         "single_env_robot_steps_per_s": float(np.median(single)),
         "single_env_ratio": float(np.median(single)) / b,
-        "vector_env_robot_steps_per_s": {n: float(np.median(v)) for n, v in vec.items()},
-        "vector_env_ratio": {n: float(np.median(v)) / b for n, v in vec.items()},
+        "vector_env_robot_steps_per_s": {n: float(v[0]) for n, v in med.items()},
+        "vector_env_ratio": {n: float(v[0]) / b for n, v in med.items()},
+        "vector_env_robot_steps_per_cpu_s": {n: float(v[1]) for n, v in med.items()},
+        "vector_env_ratio_per_cpu_s": {n: float(v[1]) / b_cpu for n, v in med.items()},
+        # CPU seconds per wall second: how many cores the rollout threads got
+        "vector_env_cores_used": {n: float(v[0] / v[1]) for n, v in med.items()},
     }
     rp = rotorpy_env(args.seconds)
     if rp is not None:
@@ -132,7 +144,9 @@ def main() -> None:
           f"  ({out['single_env_ratio']:.2f}x)")  # fmt: skip
     for n in args.envs:
         r = out["vector_env_robot_steps_per_s"][n]
-        print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x)")
+        print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x; per CPU second "
+              f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
+              " cores)")  # fmt: skip
     if rp is not None:
         print(f"  rotorpy Quadrotor-v0 (1 vehicle)  : {rp:.3g} env steps/s")
     print(json.dumps(out))

@@ -425,10 +425,12 @@ class Lockstep:
         if self.external.any():
             spec |= mujoco.mjtState.mjSTATE_XFRC_APPLIED
             ctrl = np.concatenate([ctrl, self.xfrc.reshape(E, 1, -1)], axis=2)
-        ctrl = np.repeat(ctrl, nstep, axis=1)
-        out, sens = rollout.rollout(
+        # held over the steps: rollout tiles the singleton step axis itself
+        out = np.empty((E, nstep, self.states.shape[1]))
+        sens = np.empty((E, nstep, self.m.nsensordata))
+        rollout.rollout(
             self.m, self.datas, self.states, ctrl, control_spec=spec, nstep=nstep,
-            persistent_pool=True,
+            state=out, sensordata=sens, persistent_pool=True,
         )  # fmt: skip
         self.states[:] = out[:, -1, :]
         return out, sens[:, -1, :]
