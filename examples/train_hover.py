@@ -31,14 +31,13 @@ import numpy as np
 # torch on a shared CPU: one thread (the physics has its own two)
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import gymnasium as gym  # noqa: E402
-import torch  # noqa: E402
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize  # noqa: E402
+import gymnasium as gym
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-import aerotow.envs  # noqa: E402
-from aerotow.envs import RandomPushes, TaskConfig, TaskCore  # noqa: E402
-from aerotow.sim.disturbances import Wind  # noqa: E402
+import aerotow.envs
+from aerotow.envs import TaskConfig, TaskCore
 
 LIMIT = 0.15  # m, bound of each residual component (the policy acts in [-1, 1])
 

@@ -180,6 +180,29 @@ def test_endings_and_bad_input():
     env.reset(seed=0)
     ends = [env.step(np.zeros((3, 3), dtype=np.float32))[2:4] for _ in range(5)]
     assert ends[-1] == (False, True) and not any(any(e) for e in ends[:-1])
+    # a box 0.2 m beyond robot 0's rotor disk (radius 0.3 m): a +0.3 m residual toward it flies
+    # the robot into it
+    from aerotow.sim.scenario import Box
+    from aerotow.sim.setup import setup
+
+    sc = short(4.0)
+    q0 = setup(sc).targets[0]
+    box = Box(center=[q0[0] + 0.6, q0[1], q0[2]], size=[0.2, 0.2, 0.2])
+    env = ScenarioEnv(sc.model_copy(update={"obstacles": [box]}), pushes=None)
+    env.reset(seed=0)
+    push = np.zeros((3, 3), dtype=np.float32)
+    push[0, 0] = 0.3
+    ends = []
+    for _ in range(80):
+        _, _, te, _, info = env.step(push)
+        ends.append(info["termination"])
+        if te:
+            break
+    assert te and ends[-1] == "obstacle" and set(ends[:-1]) == {""}
+    # leaving the room: a box the payload hangs outside of ends the episode at once
+    env = ScenarioEnv(short(1.0), bounds_m=((-10, -10, 0), (10, 10, 1.4)))
+    env.reset(seed=0)
+    assert env.step(np.zeros((3, 3), dtype=np.float32))[4]["termination"] == "left the room"
     with pytest.raises(AerotowError, match=r"^task = 'fly': one of hover, transport$"):
         ScenarioEnv("hover", task="fly")
     with pytest.raises(AerotowError, match=r"^action_mode = 'force'"):
@@ -197,3 +220,18 @@ def test_layers():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("aerotow."):
                 assert node.module.split(".")[1] in allowed, (path.name, node.module)
+
+
+def test_transport_reaches_its_goal_with_the_paper_controller():
+    """Transport-v0 with a zero residual: the schedule carries the payload 0.8 m along x and
+    0.2 m up (goal 0.82 m away at the start); the paper's controller ends within 5 cm of it."""
+    env = gym.make(TRANSPORT_ID)
+    env.reset(seed=0)
+    zero = np.zeros((3, 3), dtype=np.float32)
+    first = env.step(zero)[4]["goal_error_m"]
+    assert abs(first - np.hypot(0.8, 0.2)) < 0.02
+    done = False
+    while not done:
+        _, _, te, tr, info = env.step(zero)
+        done = te or tr
+    assert tr and not te and info["goal_error_m"] < 0.05

@@ -38,8 +38,9 @@ tension outside [0.1, 2.5] x the largest statics tension v_T (N, summed over cab
 separation below the paper's bound v_d (m), action effort u^2 (0..1). Terminated: the physics
 diverged (non-finite, reset by MuJoCo, or a speed above 50 m/s), a robot or the payload touched
 the floor or an obstacle, or anything left the room (the scenario's, else x, y in [-10, 10] m,
-z in [0, 10] m); truncated at the episode length. ``info``: errors, tensions, separation, and
-``termination`` (why it ended, or '').
+z in [0, 10] m); truncated at the episode length. ``info``: errors (``payload_error_m``,
+``payload_angle_error_rad``, ``goal_error_m``: from the schedule's last pose), ``tensions_n``,
+``min_separation_m``, ``time_s`` and ``termination`` (why it ended, or '').
 
 Seeds: ``reset(seed=s)`` draws the noise, gusts and push of the episode from s; later episodes
 draw their seeds from the generator s started. The same seed and actions give the same

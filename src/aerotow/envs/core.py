@@ -153,6 +153,7 @@ class TaskCore:
             if keep:
                 self.obstacles = (s.boxes.lo[keep], s.boxes.hi[keep])
         self.floor_check = sc.start != "ground"
+        self.goal = s.schedule.commanded(np.array([s.schedule.end]))[0][0]  # (3,) m
         p = s.team.payload
         self._att_body = p.attachments - p.com  # (n, 3) payload contact points, body frame
         self.step_count = np.zeros(self.E, dtype=np.int64)
@@ -220,6 +221,7 @@ class TaskCore:
             "time_s": info.time,
             "payload_error_m": err_p,
             "payload_angle_error_rad": err_a,
+            "goal_error_m": self.goal_error(),
             "tensions_n": info.tensions,
             "min_separation_m": parts["separation"],
             "termination": why,
@@ -268,6 +270,12 @@ class TaskCore:
         ep = np.linalg.norm(p - ppos, axis=1)
         ea = rotation_angle(quaternion_multiply(quat, quaternion_inverse(pquat)))
         return ep, ea
+
+    def goal_error(self) -> np.ndarray:
+        """(E,) m: the true payload position's distance from the schedule's last pose (the
+        transport's goal; the hover's target)."""
+        p, _, _ = self._truth()
+        return np.linalg.norm(p - self.goal, axis=1)
 
     def reward(self, a, err_p, err_a, tensions):
         w = self.cfg.weights

@@ -123,6 +123,12 @@ class TeamVectorEnv(VectorEnv):
             obs = self.core.observe()
             r[redo], term[redo], trunc[redo] = 0.0, False, False
             out["termination"][redo] = ""
+            err_p, err_a = self.core.errors()
+            out["payload_error_m"][redo] = err_p[redo]
+            out["payload_angle_error_rad"][redo] = err_a[redo]
+            out["goal_error_m"][redo] = self.core.goal_error()[redo]
+            out["tensions_n"][redo] = self.core.ls.tensions[redo]
+            out["time_s"][redo] = 0.0
         self._autoreset = term | trunc
         out = dict(out)
         return obs, r, term, trunc, out

@@ -12,8 +12,9 @@ compiled kernel ``MotionCapture`` calls, with ``MotionCapture``'s noise streams,
 velocity filter: the same numbers as a run with that seed), and at a command tick the paper's
 controller (``ClosedLoop.command`` over all E teams at once) on the schedule's reference, plus a
 residual on every robot's position command, or inputs nu given directly. (Per-team objects
-called once per team and event cost more than the physics of a 3-robot team: measured.) Each environment has its own clock, seed and disturbances, and is reset on its own
-(the others go on), so a vector environment can autoreset.
+called once per team and event cost more than the physics of a 3-robot team: measured.) Each
+environment has its own clock, seed and disturbances, and is reset on its own (the others go
+on), so a vector environment can autoreset.
 
 Differences from ``runner.simulate``, on purpose: the controller also acts at t = 0 (the runner
 keeps the hover inputs until its first tick at one command period; an action must act from the
@@ -34,11 +35,11 @@ from mujoco import rollout
 
 from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
-from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim._estimate_kernel import mocap_update
+from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.disturbances import Disturbances
 from aerotow.sim.mjcf import quadratic_drag_wrench, set_robot_state
-from aerotow.sim.sensors import Normals, noise_streams, velocity_filter
+from aerotow.sim.sensors import Normals, velocity_filter
 from aerotow.sim.setup import Setup, hover_inputs
 
 __all__ = ["Lockstep", "StepInfo", "lockstep_unsupported"]
@@ -400,10 +401,7 @@ class Lockstep:
             sel = np.flatnonzero(integrate == flag)
             if len(sel) == 0:
                 continue
-            if len(sel) == E:
-                rows = slice(None)
-            else:
-                rows = (sel[:, None] * n + np.arange(n)).ravel()
+            rows = slice(None) if len(sel) == E else (sel[:, None] * n + np.arange(n)).ravel()
             ref = Reference(
                 target[sel].reshape(-1, 3), tv[sel].reshape(-1, 3), ta[sel].reshape(-1, 3),
                 ff[sel].reshape(-1, 3),
