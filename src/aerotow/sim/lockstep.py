@@ -96,6 +96,8 @@ class Lockstep:
         self.s, self.E, self.n = s, int(n_env), s.team.n
         self.command_at_start = bool(command_at_start)
         m, ix = s.model, s.index
+        # contacts always on (a run of the same set-up may have left its contact gate off)
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.m, self.ix = m, ix
         self.dt = float(m.opt.timestep)
         ks = s.steps
