@@ -9,7 +9,8 @@ cheapest single-environment loop there is). The two are measured interleaved, se
 and the machine's load average is printed (a shared machine: compare ratios, not rates).
 Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
 get less than two cores, which the wall-clock ratio then hides. Also the single environment
-(``gym.make``), and rotorpy's ``Quadrotor-v0`` when it is installed (one vehicle; no cables).
+(``gym.make``), and rotorpy's batched ``QuadrotorEnv`` where it installs (one vehicle per
+environment, no cables, 10 ms steps: compared in simulated robot-seconds per second).
 
     python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
 """
@@ -82,24 +83,30 @@ def single_env(seconds: float) -> float:
     return steps * u.physics_steps_per_action * u.n_robots / (time.perf_counter() - t0)
 
 
-def rotorpy_env(seconds: float) -> float | None:
-    """Robot-steps per second of rotorpy's Quadrotor-v0 (one vehicle), or None if not installed."""
+def rotorpy_env(n_env: int, seconds: float) -> float | None:
+    """Simulated robot-seconds per second of rotorpy's batched ``QuadrotorEnv`` (one Crazyflie per
+    environment, no cables, 100 Hz steps, torch on two threads), or None where it does not
+    import (it needs torch, torchdiffeq and roma)."""
     try:
-        from rotorpy.learning.quadrotor_environments import QuadrotorEnv  # noqa: F401
+        import torch
+        from rotorpy.learning.quadrotor_environments import QuadrotorEnv
         from rotorpy.vehicles.crazyflie_params import quad_params
     except Exception:  # not installed here (or its imports fail)
         return None
-    env = gym.make("Quadrotor-v0", quad_params=quad_params, render_mode="None")
-    env.reset(seed=0)
-    sim_dt = getattr(env.unwrapped, "t_step", 0.01)
-    steps = max(2, round(seconds / sim_dt / 10))
+    torch.set_num_threads(2)
+    init = {"x": np.zeros((n_env, 3)), "v": np.zeros((n_env, 3)),
+            "q": np.tile([0.0, 0.0, 0.0, 1.0], (n_env, 1)), "w": np.zeros((n_env, 3)),
+            "wind": np.zeros((n_env, 3)), "rotor_speeds": np.full((n_env, 4), 1788.53)}  # fmt: skip
+    init = {k: torch.tensor(v, dtype=torch.float64) for k, v in init.items()}
+    env = QuadrotorEnv(n_env, init, control_mode="cmd_motor_speeds", quad_params=quad_params)
+    env.reset()
     a = np.zeros(env.action_space.shape, dtype=np.float32)
+    env.step(a)
+    steps = max(2, round(min(seconds, 0.3) / env.t_step))
     t0 = time.perf_counter()
     for _ in range(steps):
-        _, _, te, tr, _ = env.step(a)
-        if te or tr:
-            env.reset()
-    return steps / (time.perf_counter() - t0)
+        env.step(a)
+    return n_env * steps * env.t_step / (time.perf_counter() - t0)
 
 
 def main() -> None:
@@ -135,9 +142,11 @@ def main() -> None:
         # CPU seconds per wall second: how many cores the rollout threads got
         "vector_env_cores_used": {n: float(v[0] / v[1]) for n, v in med.items()},
     }
-    rp = rotorpy_env(args.seconds)
+    rp = rotorpy_env(max(args.envs), args.seconds)
+    ours = out["vector_env_robot_steps_per_s"][max(args.envs)] * 1e-3  # 1 ms steps
     if rp is not None:
-        out["rotorpy_quadrotor_v0_env_steps_per_s"] = rp
+        out["rotorpy_robot_sim_s_per_s"] = rp
+        out["vector_env_robot_sim_s_per_s"] = ours
     print(f"load average (1 min) over the run: {out['load_average_1min']}, {out['cpus']} CPUs")
     print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)})")
     print(f"  single environment (gym.make)     : {out['single_env_robot_steps_per_s']:.3g}"
@@ -148,7 +157,9 @@ def main() -> None:
               f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
               " cores)")  # fmt: skip
     if rp is not None:
-        print(f"  rotorpy Quadrotor-v0 (1 vehicle)  : {rp:.3g} env steps/s")
+        print(f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "
+              f"{ours:.3g} (teams of 3 on cables, 1 ms steps), rotorpy QuadrotorEnv {rp:.3g} "
+              f"(one vehicle each, 10 ms steps): {ours / rp:.0f}x")
     print(json.dumps(out))
 
 
