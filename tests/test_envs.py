@@ -207,6 +207,10 @@ def test_endings_and_bad_input():
         ScenarioEnv("hover", task="fly")
     with pytest.raises(AerotowError, match=r"^action_mode = 'force'"):
         ScenarioEnv("hover", action_mode="force")
+    with pytest.raises(AerotowError, match=r"^speed = 3: not an option of the environment \("):
+        gym.make(HOVER_ID, speed=3)
+    with pytest.raises(AerotowError, match=r"^num_envs = 0: must be at least 1$"):
+        gym.make_vec(HOVER_ID, num_envs=0, vectorization_mode="vector_entry_point")
     with pytest.raises(AerotowError, match=r"^robots_fixed"):
         ScenarioEnv("free-oscillation")
 

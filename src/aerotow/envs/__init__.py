@@ -96,7 +96,7 @@ def _make(kind: str, vector: bool):
     def make(num_envs: int | None = None, **kwargs: Any):
         cfg = (hover_config if kind == "hover" else transport_config)() | kwargs
         if vector:
-            return TeamVectorEnv(num_envs or 1, **cfg)
+            return TeamVectorEnv(1 if num_envs is None else num_envs, **cfg)
         return ScenarioEnv(**cfg)
 
     return make

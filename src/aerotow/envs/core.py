@@ -98,6 +98,19 @@ class TaskConfig:
             raise AerotowError(f"nthread = {self.nthread}: must be at least 1")
 
 
+def task_config(task: str, options: dict) -> TaskConfig:
+    """A ``TaskConfig`` from keyword options; an unknown option is refused by name."""
+    from dataclasses import fields
+
+    names = {f.name for f in fields(TaskConfig)} - {"task"}
+    for key, value in options.items():
+        if key not in names:
+            raise AerotowError(
+                f"{key} = {value!r}: not an option of the environment ({', '.join(sorted(names))})"
+            )
+    return TaskConfig(task=task, **options)
+
+
 def hover_scenario() -> Scenario:
     """Hover-v0's scenario: the built-in ``hover`` (the paper's team at the Fig. 9(b)
     configuration, 1 mm motion-capture noise, 20 Hz link), 10 s."""

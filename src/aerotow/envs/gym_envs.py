@@ -11,7 +11,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from aerotow.envs.core import TaskConfig, TaskCore
+from aerotow.envs.core import TaskCore, task_config
+from aerotow.errors import AerotowError
 from aerotow.sim.scenario import Scenario
 
 _SEED_RANGE = 2**31 - 1
@@ -50,7 +51,7 @@ class ScenarioEnv(gym.Env):
 
     def __init__(self, scenario: Scenario | str = "hover", task: str = "hover", **config: Any):
         config.setdefault("nthread", 1)
-        self.core = TaskCore(scenario, 1, TaskConfig(task=task, **config))
+        self.core = TaskCore(scenario, 1, task_config(task, config))
         self.observation_space, self.action_space = _spaces(self.core)
         self.physics_steps_per_action = self.core.physics_steps_per_action
         self.n_robots = self.core.n
@@ -81,7 +82,9 @@ class TeamVectorEnv(VectorEnv):
         self, num_envs: int = 1, scenario: Scenario | str = "hover", task: str = "hover",
         **config: Any,
     ):  # fmt: skip
-        self.core = TaskCore(scenario, num_envs, TaskConfig(task=task, **config))
+        if int(num_envs) < 1:
+            raise AerotowError(f"num_envs = {num_envs}: must be at least 1")
+        self.core = TaskCore(scenario, num_envs, task_config(task, config))
         self.num_envs = int(num_envs)
         self.single_observation_space, self.single_action_space = _spaces(self.core)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

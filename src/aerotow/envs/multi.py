@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from aerotow.envs.core import TaskConfig, TaskCore
+from aerotow.envs.core import TaskCore, task_config
 from aerotow.sim.scenario import Scenario
 
 
@@ -30,7 +30,7 @@ class TeamParallelEnv(ParallelEnv):
 
     def __init__(self, scenario: Scenario | str = "hover", task: str = "hover", **config: Any):
         config.setdefault("nthread", 1)
-        self.core = TaskCore(scenario, 1, TaskConfig(task=task, **config))
+        self.core = TaskCore(scenario, 1, task_config(task, config))
         n = self.core.n
         self.n_robots = n
         self.model = self.core.model
