@@ -10,7 +10,8 @@ and the machine's load average is printed (a shared machine: compare ratios, not
 Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
 get less than two cores, which the wall-clock ratio then hides. Also the single environment
 (``gym.make``), and rotorpy's batched ``QuadrotorEnv`` where it installs (one vehicle per
-environment, no cables, 10 ms steps: compared in simulated robot-seconds per second).
+environment, no cables, 10 ms steps) and crazyflow's ``Sim`` (JAX, no cables, 500 Hz), where
+they install, compared in simulated robot-seconds per second.
 
     python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
 """
@@ -109,6 +110,24 @@ def rotorpy_env(n_env: int, seconds: float) -> float | None:
     return n_env * steps * env.t_step / (time.perf_counter() - t0)
 
 
+def crazyflow_sim(n_worlds: int, seconds: float) -> float | None:
+    """Simulated robot-seconds per second of crazyflow's ``Sim`` (JAX; three drones per world, no
+    cables, 500 Hz steps, compiled before the timing), or None where it does not import."""
+    try:
+        from crazyflow.sim import Sim
+    except Exception:
+        return None
+    sim = Sim(n_worlds=n_worlds, n_drones=3)
+    sim.reset()
+    sim.step(10)  # compiles
+    np.asarray(sim.data.states.pos)
+    steps = max(10, round(min(seconds, 1.0) * sim.freq))
+    t0 = time.perf_counter()
+    sim.step(steps)
+    np.asarray(sim.data.states.pos)  # waits for the device
+    return n_worlds * 3 * steps / sim.freq / (time.perf_counter() - t0)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--envs", type=int, nargs="+", default=[4, 16, 64])
@@ -144,9 +163,12 @@ def main() -> None:
     }
     rp = rotorpy_env(max(args.envs), args.seconds)
     ours = out["vector_env_robot_steps_per_s"][max(args.envs)] * 1e-3  # 1 ms steps
+    out["vector_env_robot_sim_s_per_s"] = ours
     if rp is not None:
         out["rotorpy_robot_sim_s_per_s"] = rp
-        out["vector_env_robot_sim_s_per_s"] = ours
+    cf = {nw: crazyflow_sim(nw, args.seconds) for nw in (max(args.envs), 4096)}
+    if cf[4096] is not None:
+        out["crazyflow_robot_sim_s_per_s"] = cf
     print(f"load average (1 min) over the run: {out['load_average_1min']}, {out['cpus']} CPUs")
     print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)})")
     print(f"  single environment (gym.make)     : {out['single_env_robot_steps_per_s']:.3g}"
@@ -160,6 +182,10 @@ def main() -> None:
         print(f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "
               f"{ours:.3g} (teams of 3 on cables, 1 ms steps), rotorpy QuadrotorEnv {rp:.3g} "
               f"(one vehicle each, 10 ms steps): {ours / rp:.0f}x")
+    if cf[4096] is not None:
+        print(f"  crazyflow Sim (JAX, 3 drones per world, no cables, 500 Hz): "
+              f"{cf[max(args.envs)]:.3g} robot-seconds/s over {max(args.envs)} worlds, "
+              f"{cf[4096]:.3g} over 4096")  # fmt: skip
     print(json.dumps(out))
 
 
