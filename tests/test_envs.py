@@ -239,3 +239,45 @@ def test_transport_reaches_its_goal_with_the_paper_controller():
         _, _, te, tr, info = env.step(zero)
         done = te or tr
     assert tr and not te and info["goal_error_m"] < 0.05
+
+
+@pytest.mark.parametrize(
+    "name, update",
+    [
+        ("thrust-failure", {"duration": 6.0}),
+        ("hover", {"duration": 3.0, "rates": {"latency_s": 0.03},
+                   "wind": {"force": [0.3, 0.0, 0.0], "gust_std": 0.2, "gust_tau": 0.5},
+                   "control": {"payload_aware": {"enabled": True, "kp": 0.5}},
+                   "disturbances": [{"time": 1.0, "duration": 0.1, "force": [0.0, 2.0, 0.0]}]}),
+    ],
+)  # fmt: skip
+def test_lockstep_is_the_runner_with_faults_latency_gusts_and_payload_aware(tmp_path, name, update):
+    """The lock-step loop (keeping the hover inputs over the first period, as the runner does)
+    against the runner's own log: a robot's thrust cut (thrust-failure), and a 30 ms command
+    latency with wind gusts, a push and the payload-aware outer loop."""
+    from aerotow.sim import load_run, run
+    from aerotow.sim.lockstep import Lockstep
+    from aerotow.sim.scenario import load_scenario, scenario_from_dict
+    from aerotow.sim.setup import setup
+
+    base = load_scenario(name).model_dump(mode="python")
+    for key, value in update.items():
+        base[key] = base[key] | value if isinstance(value, dict) else value
+    sc = scenario_from_dict(base)
+    run(sc, tmp_path / "run", progress=False)
+    log, _ = load_run(tmp_path / "run")
+    theirs = log[["payload_x", "payload_y", "payload_z"]].to_numpy()[5::5]
+    s = setup(sc)
+    ls = Lockstep(s, 2, nthread=1, command_at_start=False)
+    for e in range(2):
+        ls.reset(e, sc.seed + e)  # team 1: another seed (other noise), stepped alongside
+    pq = s.index.payload_qpos
+    ours = []
+    for _ in range(len(theirs)):
+        ls.step()
+        ours.append(ls.qpos(0)[pq : pq + 3].copy())
+    ours = np.array(ours)
+    swing = np.abs(theirs - theirs[0]).max()
+    assert swing > 0.02  # something happened
+    assert np.abs(ours - theirs).max() < 2e-4  # measured 9e-6 m and 3.6e-5 m (swings 0.37, 0.25 m)
+    assert np.abs(ls.qpos(1)[pq : pq + 3] - ours[-1]).max() > 1e-6

@@ -19,8 +19,10 @@ on), so a vector environment can autoreset.
 Differences from ``runner.simulate``, on purpose: the controller also acts at t = 0 (the runner
 keeps the hover inputs until its first tick at one command period; an action must act from the
 first step), and MuJoCo's contact work is never skipped (the runner's gate skips it only where
-it cannot change the result). A test compares a zero-residual run with ``aerotow.sim.run`` on the
-same scenario and seed.
+it cannot change the result). Rollouts do not carry MuJoCo's solver warm start from one call to
+the next, so even with the runner's first period (``command_at_start=False``) the two routes
+differ by about 1e-5 m; tests compare them on the paper's push and on faults, latency, gusts and
+the payload-aware loop.
 """
 
 from __future__ import annotations
