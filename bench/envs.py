@@ -179,9 +179,11 @@ def main() -> None:
               f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
               " cores)")  # fmt: skip
     if rp is not None:
-        print(f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "
-              f"{ours:.3g} (teams of 3 on cables, 1 ms steps), rotorpy QuadrotorEnv {rp:.3g} "
-              f"(one vehicle each, 10 ms steps): {ours / rp:.0f}x")
+        print(
+            f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "
+            f"{ours:.3g} (teams of 3 on cables, 1 ms steps), rotorpy QuadrotorEnv {rp:.3g} "
+            f"(one vehicle each, 10 ms steps): {ours / rp:.0f}x"
+        )
     if cf[4096] is not None:
         print(f"  crazyflow Sim (JAX, 3 drones per world, no cables, 500 Hz): "
               f"{cf[max(args.envs)]:.3g} robot-seconds/s over {max(args.envs)} worlds, "

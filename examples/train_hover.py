@@ -205,7 +205,9 @@ def main() -> None:
     _plot(ep, args.out / "envs-learning-curve.png", rows)
     print(f"trained {venv.timesteps} steps ({len(ep)} episodes) in {train_s:.0f} s")
     keys = ("peak_error_m", "within_1cm_after_s", "time_constant_s", "max_tension_n")
-    print("| controller | peak error (m) | within 1 cm after (s) | time constant (s) | max tension (N) |")
+    print(
+        "| controller | peak error (m) | within 1 cm after (s) | time constant (s) | max tension (N) |"
+    )
     print("| --- | --- | --- | --- | --- |")
     for name, r in rows.items():
         vals = ["-" if r.get(k) is None else f"{r[k]:.2f}" for k in keys]

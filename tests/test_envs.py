@@ -138,7 +138,9 @@ def test_zero_residual_holds_as_the_simulator_does(tmp_path):
         ours.append(env.core.ls.qpos(0)[pq : pq + 3].copy())
         errs.append(info["payload_error_m"])
     ours = np.array(ours)
-    theirs = log[["payload_x", "payload_y", "payload_z"]].to_numpy()[5::5]  # 100 Hz log, 20 Hz ticks
+    theirs = log[["payload_x", "payload_y", "payload_z"]].to_numpy()[
+        5::5
+    ]  # 100 Hz log, 20 Hz ticks
     assert len(theirs) == len(ours)
     # the environment acts from t = 0, the runner from its first tick at 0.05 s: both hold the
     # payload within a fraction of a millimetre of each other, through the push (0.28 m swing)
@@ -222,7 +224,11 @@ def test_layers():
         (SRC / "sim" / "lockstep.py", low)
     ]:
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("aerotow."):
+            if (
+                isinstance(node, ast.ImportFrom)
+                and node.module
+                and node.module.startswith("aerotow.")
+            ):
                 assert node.module.split(".")[1] in allowed, (path.name, node.module)
 
 

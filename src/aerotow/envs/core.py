@@ -127,8 +127,13 @@ def transport_scenario() -> Scenario:
     goal = Step(pose=[0.8, 0.0, 1.4, 0.0, 0.0, 0.0], normalized=list(conf.normalized),
                 move_s=4.0, hold_s=5.0)  # fmt: skip
     return base.model_copy(
-        update={"name": "transport-v0", "duration": 10.0, "hold_s": 1.0, "configuration": conf,
-                "plan": [goal]}
+        update={
+            "name": "transport-v0",
+            "duration": 10.0,
+            "hold_s": 1.0,
+            "configuration": conf,
+            "plan": [goal],
+        }
     )
 
 
@@ -196,9 +201,7 @@ class TaskCore:
             rng = np.random.default_rng([int(seed), 7])
             pushes = (self.cfg.pushes.draw(rng),)
         if pushes or self.cfg.wind is not None:
-            dist = replace(
-                dist, pushes=dist.pushes + pushes, wind=self.cfg.wind or dist.wind
-            )
+            dist = replace(dist, pushes=dist.pushes + pushes, wind=self.cfg.wind or dist.wind)
         self.pushes[e] = dist.pushes
         self.ls.reset(e, int(seed), dist)
         self.step_count[e] = 0
@@ -222,7 +225,9 @@ class TaskCore:
 
     def step(self, action: np.ndarray):
         a = self.clip(action)
-        info = self.ls.step(residual=a) if self.cfg.action_mode == "residual" else self.ls.step(nu=a)
+        info = (
+            self.ls.step(residual=a) if self.cfg.action_mode == "residual" else self.ls.step(nu=a)
+        )
         self.step_count += 1
         obs = self.observe()
         err_p, err_a = self.errors()
@@ -295,7 +300,9 @@ class TaskCore:
         _, _, robots = self._truth()
         iu = np.triu_indices(self.n, 1)
         sep = np.linalg.norm(robots[:, iu[0]] - robots[:, iu[1]], axis=2).min(axis=1)
-        v_t = (np.maximum(self.tension_lo - tensions, 0) + np.maximum(tensions - self.tension_hi, 0)).sum(1)
+        v_t = (
+            np.maximum(self.tension_lo - tensions, 0) + np.maximum(tensions - self.tension_hi, 0)
+        ).sum(1)
         v_d = np.maximum(self.sep_min - sep, 0.0)
         r = (
             w.alive - w.pos * err_p - w.angle * err_a - w.tension * v_t

@@ -77,10 +77,24 @@ class TeamParallelEnv(ParallelEnv):
             others = [j for j in range(n) if j != i]
             rel_p = (mc.pos[others] - mc.pos[i]).ravel()
             rel_v = (mc.vel[others] - mc.vel[i]).ravel()
-            out[agent] = np.concatenate(
-                [mc.pos[i], mc.vel[i], [mc.yaw[i], tension[i]], pay, rel_p, rel_v, rpos[0, i],
-                 ppos[0], pquat[0], [min(frac, 1.0)]]
-            ).astype(np.float32).clip(self._lo, self._hi)
+            out[agent] = (
+                np.concatenate(
+                    [
+                        mc.pos[i],
+                        mc.vel[i],
+                        [mc.yaw[i], tension[i]],
+                        pay,
+                        rel_p,
+                        rel_v,
+                        rpos[0, i],
+                        ppos[0],
+                        pquat[0],
+                        [min(frac, 1.0)],
+                    ]
+                )
+                .astype(np.float32)
+                .clip(self._lo, self._hi)
+            )
         return out
 
     def reset(self, seed: int | None = None, options: dict | None = None):

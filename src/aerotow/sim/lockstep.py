@@ -333,9 +333,9 @@ class Lockstep:
             if advance:
                 a = self.gust_a[b][:, None, None]
                 noise = np.stack([self._gust_noise[e].next() for e in b.tolist()])
-                self.gust[b] = a * self.gust[b] + self.gust_std[b][:, None, None] * np.sqrt(
-                    1 - a * a
-                ) * noise
+                self.gust[b] = (
+                    a * self.gust[b] + self.gust_std[b][:, None, None] * np.sqrt(1 - a * a) * noise
+                )
             x[np.flatnonzero(blow)[:, None], self.ix.robot_body[None, :], :3] += (
                 self.wind_force[b][:, None, :] + self.gust[b]
             )
