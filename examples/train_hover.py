@@ -114,10 +114,7 @@ class LockstepVecEnv(VecEnv):
 def fly_policy(model, vecnorm, sc, seed: int) -> dict:
     """The trained policy on scenario ``sc`` through the environment (the scenario's own push,
     no random push, no extra wind): the error series at 20 Hz, the recovery metrics."""
-    try:
-        from aerotow.report.metrics import recovery
-    except ImportError:  # the metrics moved into sim
-        from aerotow.sim.metrics import recovery
+    from aerotow.sim.metrics import recovery
 
     env = aerotow.envs.ScenarioEnv(sc, task="hover", residual_limit_m=LIMIT)
     obs, _ = env.reset(seed=seed)

@@ -184,7 +184,7 @@ def test_endings_and_bad_input():
     assert ends[-1] == (False, True) and not any(any(e) for e in ends[:-1])
     # a box 0.2 m beyond robot 0's rotor disk (radius 0.3 m): a +0.3 m residual toward it flies
     # the robot into it
-    from aerotow.sim.scenario import Box
+    from aerotow.model.scene import ObstacleSpec as Box
     from aerotow.sim.setup import setup
 
     sc = short(4.0)

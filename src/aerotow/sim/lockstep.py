@@ -1,6 +1,6 @@
 """Teams stepped from outside, one command period at a time: the simulator's loop for learning.
 
-``runner.simulate`` is an event loop that runs a whole scenario; an environment must hand control
+``runner.event_loop`` is an event loop that runs a whole scenario; an environment must hand control
 back every command period (50 ms at the 20 Hz link) and take an action. ``Lockstep`` is that loop
 cut at the command ticks, for E copies of one ``Setup`` at once: the physics runs on
 ``mujoco.rollout``'s threads between events (as in ``batch``), and at each event the runner's parts act
@@ -16,7 +16,7 @@ called once per team and event cost more than the physics of a 3-robot team: mea
 environment has its own clock, seed and disturbances, and is reset on its own (the others go
 on), so a vector environment can autoreset.
 
-Differences from ``runner.simulate``, on purpose: the controller also acts at t = 0 (the runner
+Differences from ``runner.event_loop``, on purpose: the controller also acts at t = 0 (the runner
 keeps the hover inputs until its first tick at one command period; an action must act from the
 first step), and MuJoCo's contact work is never skipped (the runner's gate skips it only where
 it cannot change the result). Rollouts do not carry MuJoCo's solver warm start from one call to
@@ -77,7 +77,7 @@ class Lockstep:
     """E copies of the team of ``s``, stepped one command period per ``step``.
 
     s: the set-up (``aerotow.sim.setup.setup``); n_env: E; nthread: rollout threads;
-    command_at_start: False keeps the hover inputs over the first period, as ``runner.simulate``
+    command_at_start: False keeps the hover inputs over the first period, as ``runner.event_loop``
     does (then a zero residual reproduces the runner's run; an action at t = 0 is ignored).
     Every environment must be ``reset`` (with its seed and disturbances) before it is stepped.
 
