@@ -110,22 +110,40 @@ def rotorpy_env(n_env: int, seconds: float) -> float | None:
     return n_env * steps * env.t_step / (time.perf_counter() - t0)
 
 
+_CRAZYFLOW = """
+import json, sys, time
+import numpy as np
+from crazyflow.sim import Sim
+n_worlds, seconds = int(sys.argv[1]), float(sys.argv[2])
+sim = Sim(n_worlds=n_worlds, n_drones=3)
+sim.reset()
+sim.step(10)  # compiles
+np.asarray(sim.data.states.pos)
+steps = max(10, round(min(seconds, 1.0) * sim.freq))
+t0 = time.perf_counter()
+sim.step(steps)
+np.asarray(sim.data.states.pos)  # waits for the device
+print(json.dumps(n_worlds * 3 * steps / sim.freq / (time.perf_counter() - t0)))
+"""
+
+
 def crazyflow_sim(n_worlds: int, seconds: float) -> float | None:
     """Simulated robot-seconds per second of crazyflow's ``Sim`` (JAX; three drones per world, no
-    cables, 500 Hz steps, compiled before the timing), or None where it does not import."""
-    try:
-        from crazyflow.sim import Sim
-    except Exception:
+    cables, 500 Hz steps, compiled before the timing), or None where it does not run. In a child
+    process: crazyflow needs ``SCIPY_ARRAY_API=1`` before scipy is imported."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ, SCIPY_ARRAY_API="1")
+    r = subprocess.run(
+        [sys.executable, "-c", _CRAZYFLOW, str(n_worlds), str(seconds)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    if r.returncode != 0:
         return None
-    sim = Sim(n_worlds=n_worlds, n_drones=3)
-    sim.reset()
-    sim.step(10)  # compiles
-    np.asarray(sim.data.states.pos)
-    steps = max(10, round(min(seconds, 1.0) * sim.freq))
-    t0 = time.perf_counter()
-    sim.step(steps)
-    np.asarray(sim.data.states.pos)  # waits for the device
-    return n_worlds * 3 * steps / sim.freq / (time.perf_counter() - t0)
+    return float(r.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
