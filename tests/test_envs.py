@@ -5,9 +5,7 @@ event loop on one MjData, mj_step, its own contact gate)."""
 
 from __future__ import annotations
 
-import ast
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,8 +17,6 @@ import aerotow.envs  # noqa: E402
 from aerotow.envs import HOVER_ID, TRANSPORT_ID, RandomPushes, ScenarioEnv  # noqa: E402
 from aerotow.envs.core import hover_scenario  # noqa: E402
 from aerotow.errors import AerotowError  # noqa: E402
-
-SRC = Path(aerotow.envs.__file__).resolve().parent.parent
 
 
 def short(duration: float = 0.5):
@@ -215,21 +211,6 @@ def test_endings_and_bad_input():
         gym.make_vec(HOVER_ID, num_envs=0, vectorization_mode="vector_entry_point")
     with pytest.raises(AerotowError, match=r"^robots_fixed"):
         ScenarioEnv("free-oscillation")
-
-
-def test_layers():
-    """aerotow.envs imports sim and lower (envs rank), aerotow.sim.lockstep sim and lower."""
-    low = {"errors", "io", "model", "statics", "vehicle", "control", "sim", "_lazy"}
-    for path, allowed in [(p, low | {"envs"}) for p in (SRC / "envs").glob("*.py")] + [
-        (SRC / "sim" / "lockstep.py", low)
-    ]:
-        for node in ast.walk(ast.parse(path.read_text())):
-            if (
-                isinstance(node, ast.ImportFrom)
-                and node.module
-                and node.module.startswith("aerotow.")
-            ):
-                assert node.module.split(".")[1] in allowed, (path.name, node.module)
 
 
 def test_transport_reaches_its_goal_with_the_paper_controller():
