@@ -95,6 +95,10 @@ def test_vector_env_matches_single_env_step_for_step():
         vdone.append(te | tr)
     vobs, vrew, vdone = np.array(vobs), np.array(vrew), np.array(vdone)
     assert vdone[9].all() and vdone[20].all() and vdone.sum() == 2 * N
+    # gymnasium's own vectoriser over N single environments (same seeds, same autoreset mode)
+    sync = gym.make_vec(HOVER_ID, num_envs=N, vectorization_mode="sync", **kw)
+    sobs = [sync.reset(seed=11)[0]] + [sync.step(actions[t])[0] for t in range(T)]
+    assert np.array_equal(np.array(sobs), vobs)
     for i in range(N):
         env = gym.make(HOVER_ID, **kw)
         obs, _ = env.reset(seed=11 + i)

@@ -92,14 +92,24 @@ def transport_config() -> dict[str, Any]:
             "wind": Wind(gust_std=0.05, gust_tau=1.0)}  # fmt: skip
 
 
-def _make(kind: str, vector: bool):
-    def make(num_envs: int | None = None, **kwargs: Any):
-        cfg = (hover_config if kind == "hover" else transport_config)() | kwargs
-        if vector:
-            return TeamVectorEnv(1 if num_envs is None else num_envs, **cfg)
-        return ScenarioEnv(**cfg)
+def make_hover(**kwargs: Any) -> ScenarioEnv:
+    """Hover-v0 (``gym.make``'s entry point); keywords override ``hover_config()``'s."""
+    return ScenarioEnv(**(hover_config() | kwargs))
 
-    return make
+
+def make_hover_vector(num_envs: int = 1, **kwargs: Any) -> TeamVectorEnv:
+    """Hover-v0 on ``num_envs`` teams in lock-step (``gym.make_vec``'s vector entry point)."""
+    return TeamVectorEnv(num_envs, **(hover_config() | kwargs))
+
+
+def make_transport(**kwargs: Any) -> ScenarioEnv:
+    """Transport-v0 (``gym.make``'s entry point); keywords override ``transport_config()``'s."""
+    return ScenarioEnv(**(transport_config() | kwargs))
+
+
+def make_transport_vector(num_envs: int = 1, **kwargs: Any) -> TeamVectorEnv:
+    """Transport-v0 on ``num_envs`` teams in lock-step (``gym.make_vec``'s vector entry point)."""
+    return TeamVectorEnv(num_envs, **(transport_config() | kwargs))
 
 
 def parallel_env(task: str = "hover", scenario=None, **kwargs: Any):
@@ -115,12 +125,14 @@ def parallel_env(task: str = "hover", scenario=None, **kwargs: Any):
 
 
 def _register() -> None:
+    # entry points by name: a subprocess (gymnasium's async vector mode) imports them itself
     for env_id, kind in ((HOVER_ID, "hover"), (TRANSPORT_ID, "transport")):
-        if env_id in gym.registry:
-            continue
-        gym.register(
-            id=env_id, entry_point=_make(kind, False), vector_entry_point=_make(kind, True),
-        )  # fmt: skip
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point=f"aerotow.envs:make_{kind}",
+                vector_entry_point=f"aerotow.envs:make_{kind}_vector",
+            )
 
 
 _register()
