@@ -328,28 +328,38 @@ class TaskCore:
         quat = q[..., pq + 3 : pq + 7]
         quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
         robots = q[..., ix.robot_qpos[:, :3]]  # (E, K, n, 3)
-        from aerotow.model.pose import rotation_from_quaternion
-
-        R = rotation_from_quaternion(quat)
-        feet = p[..., None, :] + np.einsum("ekij,nj->ekni", R, self._att_body)  # (E, K, n, 3)
         lo, hi = self.box
-        pts = np.concatenate([robots, feet, p[..., None, :]], axis=2)
-        out = ((pts < lo) | (pts > hi)).any(axis=(1, 2, 3))
-        floor = np.zeros(self.E, dtype=bool)
-        if self.floor_check:
-            # the robot frame's half height is 0.03 m, a payload foot's radius 0.015 m
-            floor = (robots[..., 2] < 0.035).any(axis=(1, 2)) | (feet[..., 2] < 0.016).any(
-                axis=(1, 2)
-            )
-        hit = np.zeros(self.E, dtype=bool)
+        # the payload's feet lie within r_att of its centre of mass: only teams whose payload
+        # comes that close to the floor, a wall or an obstacle need them placed (most need not)
+        r_att = float(np.linalg.norm(self._att_body, axis=1).max()) + 0.016
+        near = (p[..., 2] < r_att) | (p - r_att < lo).any(-1) | (p + r_att > hi).any(-1)
+        olo = ohi = None
         if self.obstacles is not None:
             from aerotow.sim.obstacles import point_box_distance
 
             olo, ohi = self.obstacles
-            r = self.s.team.radii
-            dr = point_box_distance(robots, olo, ohi).min(axis=-1) - r  # (E, K, n)
-            dp = point_box_distance(feet, olo, ohi).min(axis=-1) - 0.015
-            hit = (dr < 0).any(axis=(1, 2)) | (dp < 0).any(axis=(1, 2))
+            near |= point_box_distance(p, olo, ohi).min(axis=-1) < r_att
+        close = np.flatnonzero(near.any(axis=1))
+        out = ((robots < lo) | (robots > hi)).any(axis=(1, 2, 3))
+        out |= ((p < lo) | (p > hi)).any(axis=(1, 2))
+        floor = np.zeros(self.E, dtype=bool)
+        if self.floor_check:
+            floor = (robots[..., 2] < 0.035).any(axis=(1, 2))  # the frame's half height 0.03 m
+        hit = np.zeros(self.E, dtype=bool)
+        if olo is not None:
+            dr = point_box_distance(robots, olo, ohi).min(axis=-1) - self.s.team.radii
+            hit = (dr < 0).any(axis=(1, 2))
+        if len(close):
+            from aerotow.model.pose import rotation_from_quaternion
+
+            R = rotation_from_quaternion(quat[close])
+            feet = p[close][..., None, :] + np.einsum("ekij,nj->ekni", R, self._att_body)
+            out[close] |= ((feet < lo) | (feet > hi)).any(axis=(1, 2, 3))
+            if self.floor_check:  # a payload foot's radius is 0.015 m
+                floor[close] |= (feet[..., 2] < 0.016).any(axis=(1, 2))
+            if olo is not None:
+                dp = point_box_distance(feet, olo, ohi).min(axis=-1) - 0.015
+                hit[close] |= (dp < 0).any(axis=(1, 2))
         why[out] = "left the room"
         why[hit] = "obstacle"
         why[floor] = "floor"
