@@ -177,6 +177,15 @@ def test_endings_and_bad_input():
     assert te and not tr and info["termination"] == "floor"
     t_fall = np.sqrt(2 * (1.49 - 0.016) / 9.81)
     assert t_fall <= info["time_s"] <= t_fall + 0.1
+    # full thrust: the team climbs away; the payload 2 m (away_m) from its reference ends it
+    full = np.tile(np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32), (3, 1))
+    env.reset(seed=0)
+    for _ in range(40):
+        _, _, te, _, info = env.step(full)
+        if te:
+            break
+    assert te and info["termination"] == "away from the reference"
+    assert 2.0 < info["payload_error_m"] < 3.0
     # truncation at the episode length
     env = gym.make(HOVER_ID, scenario=short(0.25))
     env.reset(seed=0)

@@ -36,8 +36,9 @@ Reward per step (``RewardWeights``): 1 - 5 e_p - 2 e_a - 0.5 v_T - 2 v_d - 0.1 u
 true payload position error e_p (m) and orientation error e_a (rad) from the commanded pose,
 tension outside [0.1, 2.5] x the largest statics tension v_T (N, summed over cables), robot
 separation below the paper's bound v_d (m), action effort u^2 (0..1). Terminated: the physics
-diverged (non-finite, reset by MuJoCo, or a speed above 50 m/s), a robot or the payload touched
-the floor or an obstacle, or anything left the room (the scenario's, else x, y in [-10, 10] m,
+diverged (non-finite, reset by MuJoCo, or a speed above 50 m/s), the payload is the scenario's
+``away_m`` (2 m) from its reference (the runner stops a run there too), a robot or the payload
+touched the floor or an obstacle, or anything left the room (the scenario's, else x, y in [-10, 10] m,
 z in [0, 10] m); truncated at the episode length. ``info``: errors (``payload_error_m``,
 ``payload_angle_error_rad``, ``goal_error_m``: from the schedule's last pose), ``tensions_n``,
 ``min_separation_m``, ``time_s`` and ``termination`` (why it ended, or '').

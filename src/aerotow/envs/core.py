@@ -233,6 +233,9 @@ class TaskCore:
         err_p, err_a = self.errors()
         reward, parts = self.reward(a, err_p, err_a, info.tensions)
         why = self.termination(info.diverged)
+        # as the runner stops a run: the team cannot hold the payload (scenario's away_m)
+        away = (err_p > self.s.away_m) & (why == "")
+        why[away] = "away from the reference"
         terminated = why != ""
         truncated = (self.step_count >= self.max_steps) & ~terminated
         out = {
@@ -312,7 +315,8 @@ class TaskCore:
 
     def termination(self, diverged: np.ndarray) -> np.ndarray:
         """(E,) why each environment ended ('' while it goes on): 'diverged', 'floor', 'obstacle'
-        or 'left the room', checked at every physics step of the last period."""
+        or 'left the room', checked at every physics step of the last period ('away from the
+        reference' is added by ``step``)."""
         why = np.full(self.E, "", dtype=object)
         ls = self.ls
         states = getattr(ls, "trace", ls.states[:, None, :])  # (E, K, nstate)
@@ -364,4 +368,4 @@ class TaskCore:
         why[hit] = "obstacle"
         why[floor] = "floor"
         why[bad] = "diverged"
-        return why.astype(str)
+        return why.astype("<U32")

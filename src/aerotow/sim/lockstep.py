@@ -40,9 +40,9 @@ from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.disturbances import Disturbances
-from aerotow.sim.mjcf import quadratic_drag_wrench, set_robot_state
+from aerotow.sim.mjcf import quadratic_drag_wrench
 from aerotow.sim.sensors import Normals, velocity_filter
-from aerotow.sim.setup import Setup, hover_inputs
+from aerotow.sim.setup import Setup, start_state
 
 __all__ = ["Lockstep", "StepInfo", "lockstep_unsupported"]
 
@@ -109,19 +109,11 @@ class Lockstep:
             s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, self.K * self.dt
         )
         self.filter_a, self.filter_c = velocity_filter(self.block, s.velocity_tau_s)
-        # the start state, as the runner sets it up
+        # the start state: the runner's own (``setup.start_state``)
         d = mujoco.MjData(m)
-        set_robot_state(d, ix, s.initial_robots)
-        mujoco.mj_forward(m, d)
+        self.nu0, cs = start_state(s, d)
+        self.integral0 = cs.integral
         n, E = self.n, self.E
-        self.nu0 = np.zeros((n, 4))
-        self.integral0 = np.zeros((n, 3))
-        if not s.from_ground:
-            self.nu0, cs = hover_inputs(s)
-            self.integral0 = cs.integral
-            d.ctrl[:] = self.nu0.ravel()
-            lagged = np.flatnonzero(m.actuator_actadr >= 0)
-            d.act[m.actuator_actadr[lagged]] = d.ctrl[lagged]
         self.state0 = np.empty(mujoco.mj_stateSize(m, _FULL))
         mujoco.mj_getState(m, d, self.state0, _FULL)
         off, sizes = 0, {}
