@@ -93,7 +93,8 @@ def solve_inverse(
         normalized: the free normalized coordinates (x_hat1, y_hat1, y_hat2) of the closed form
             (three robots); None: the tension allocation (any n >= 3).
         lambda_max: upper tension bound, N: checked, and imposed by the allocation.
-        d_min: robots must be more than this far apart, m (checked).
+        d_min: robots must be more than this far apart, m (checked; the allocation keeps them
+            apart, ``aerotow.statics.allocation.spread``).
         lambda_min: lower tension bound of the allocation, N (None: its default).
         max_angle: largest cable angle from the vertical of the allocation, rad.
         objective: the allocation's objective.
@@ -112,6 +113,7 @@ def solve_inverse(
             lambda_max=lambda_max,
             max_angle=max_angle,
             objective=objective,
+            min_separation=d_min,
         )
         robots, att, tens = sol.robots, sol.attachments, sol.tensions
         method, extra = (
