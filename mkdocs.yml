@@ -58,6 +58,7 @@ nav:
       - Planning in Q_M: planning.md
       - 3D replay and reports: replay.md
       - Campaigns: campaigns.md
+      - Learning environments: envs.md
       - File formats: formats.md
       - Bad input and limits: bad-input.md
   - Benchmarks: benchmarks.md
