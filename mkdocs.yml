@@ -73,6 +73,7 @@ nav:
       - sim: reference/sim.md
       - plan: reference/plan.md
       - campaign: reference/campaign.md
+      - envs: reference/envs.md
       - report: reference/report.md
 extra:
   # the offline plugin would add this shim from a CDN; the vendored copy keeps the site offline
