@@ -37,7 +37,7 @@ def main() -> None:
         for _ in range(args.repeat):
             for full in (False, True):
                 rtf[full].append(
-                    run(_variant(name, full), None, progress=False).summary["real_time_factor"]
+                    run(_variant(name, full), None, progress=False).summary.real_time_factor
                 )
         base, full = max(rtf[False]), max(rtf[True])
         out[name] = {
