@@ -26,12 +26,13 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 def last_json(text: str) -> object:
     """The last JSON object of ``text``: the one starting at the latest line that begins with
-    ``{`` and parses to the end."""
+    ``{`` and parses (a summary line may follow it)."""
     lines = text.splitlines()
+    decoder = json.JSONDecoder()
     for k in range(len(lines) - 1, -1, -1):
         if lines[k].startswith("{"):
             try:
-                return json.loads("\n".join(lines[k:]))
+                return decoder.raw_decode("\n".join(lines[k:]))[0]
             except json.JSONDecodeError:
                 continue
     raise SystemExit("record: the command printed no JSON object on stdout")
