@@ -131,7 +131,7 @@ def test_run_report_with_embedded_replay(page, run_dir, capsys):
     assert widths and all(w > 0 for w in widths)
     summary = json.loads((run_dir / "summary.json").read_text())
     assert f"{summary['max_tension_n']:.6g}" in text
-    assert len(summary["holds"]) == page.page.locator("h3:text('holds') + table tbody tr").count()
+    assert len(summary["holds"]) == page.page.locator("h3:text('holds') + div.scroll table tbody tr").count()
     # without scenario.yaml: the built-in scenario named in the summary
     (run_dir / "scenario.yaml").unlink()
     assert main(["report", str(run_dir)]) == 0
@@ -196,11 +196,18 @@ def test_folder_report_links_every_result(page, tmp_path, run_dir, plan_dir, cap
     page.page.goto((top / "report.html").as_uri())
     links = page.page.locator("nav a").all_inner_texts()
     assert links == ["move (plan)", "pose (run)"]
-    assert page.page.locator("iframe.replay").count() == 2
+    # one live replay at a time (one WebGL context): the first shown, the other on demand
+    assert page.page.locator("div.replay-slot").count() == 2
     for k in range(2):
-        page.page.frame_locator("iframe.replay").nth(k).locator("body[data-ready='1']").wait_for(
+        if k:
+            page.page.locator("div.replay-slot button.load-replay").first.click()
+        assert page.page.locator("iframe.replay").count() == 1
+        page.page.frame_locator("iframe.replay").locator("body[data-ready='1']").wait_for(
             timeout=30_000
         )
+        slot = page.page.locator("div.replay-slot").nth(k)
+        assert slot.locator("iframe.replay").count() == 1
+    assert not page.errors, page.errors
     assert "table1.md" in page.page.locator("body").inner_text()
 
 

@@ -74,12 +74,18 @@ def report(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None
     For a run: the scenario YAML, the summary (holds, recoveries, snaps), run.png and the 3D replay;
     for a plan: its figures, plan.json and the replay; for a campaign: the results table (click a
     header to sort) and its plots; for a folder of results (aerotow-demo): its summary, tables and
-    figures, then a section for every run, plan or campaign in it.
+    figures, then a section for every run, plan or campaign in it (a damaged one is named in a
+    warning and in the page, and left out). Its replays load one at a time: the first is shown,
+    a button shows another.
     """
     from aerotow.report.html import write_report
 
-    target = write_report(folder, out)
-    info = {"path": str(target), "bytes": target.stat().st_size}
+    skipped: list[str] = []
+    target = write_report(folder, out, skipped=skipped)
+    for line in skipped:
+        # a damaged result in a folder of results: named, left out, the others reported
+        sys.stderr.write(f"warning: skipped {line}\n")
+    info = {"path": str(target), "bytes": target.stat().st_size, "skipped": skipped}
     if as_json:
         _emit(info)
         return

@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow.parquet as pq
 from scipy.spatial.transform import Rotation
 
 from aerotow.errors import AerotowError, fail
@@ -110,9 +109,14 @@ def replay_data(
         if frames * len(names) * 2 * 4 / 3 <= budget or frames <= 2:
             break
         step += 1
-    t0, cols = _uniform(t, columns, dt)
     if step > 1:
-        cols = {k: v[::step] for k, v in cols.items()}
+        # resample straight onto the decimated grid: the fine grid of a long log would not fit
+        # in memory (its points are a subset of the fine grid's, so the frames are the same)
+        t0, cols = float(t[0]), {}
+        grid = t[0] + dt * step * np.arange(frames)
+        cols = {k: np.interp(grid, t, np.asarray(v, dtype=float)) for k, v in columns.items()}
+    else:
+        t0, cols = _uniform(t, columns, dt)
     values = np.stack([np.asarray(cols[k], dtype=float) for k in names], axis=1)
     if not np.all(np.isfinite(values)):
         bad = names[int(np.argwhere(~np.isfinite(values))[0, 1])]
@@ -166,21 +170,6 @@ def _errors(frame: pd.DataFrame) -> dict[str, np.ndarray]:
     return {"position_error": np.linalg.norm(p - r, axis=1), "orientation_error": ang}
 
 
-def _vec3(value: object, field: str) -> list[float]:
-    """Three finite numbers, or one error line naming the field."""
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        v = np.zeros(0)
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        fail(
-            field,
-            value if value is not None else "missing",
-            "must be three finite numbers [x, y, z] (m)",
-        )
-    return v.tolist()
-
-
 def _robot_count(columns) -> int:
     return sum(1 for c in columns if c.startswith("tension"))
 
@@ -212,38 +201,32 @@ def _require(frame: pd.DataFrame, names: list[str], where: Path) -> None:
 
 def read_json(path: Path) -> dict:
     """A JSON object from a file, or one error line naming the file."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise AerotowError(f"{path}: not readable JSON ({' '.join(str(err).split())})") from None
-    if not isinstance(data, dict):
-        raise AerotowError(f"{path}: must hold a JSON object, not {type(data).__name__}")
-    return data
+    from aerotow.sim.folders import read_json_object
+
+    return read_json_object(path)
 
 
-def _read_parquet(path: Path) -> pd.DataFrame:
-    try:
-        return pq.read_table(path).to_pandas()
-    except Exception as err:  # pyarrow raises several types for unreadable files
-        raise AerotowError(
-            f"{path}: not a readable Parquet file ({' '.join(str(err).split())})"
-        ) from None
+def _frame(log) -> pd.DataFrame:
+    return log.to_pandas()
 
 
 def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
-    """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present)."""
-    from aerotow.report.timeline import events, phases, run_scenario
+    """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present), read
+    and checked by ``aerotow.sim.folders.read_run``."""
+    from aerotow.report.timeline import events, phases
+    from aerotow.sim.folders import read_run
 
     run_dir = Path(run_dir)
-    frame = _read_parquet(run_dir / "log.parquet")
+    run = read_run(run_dir, min_rows=2)
+    frame = _frame(run.log)
     n = _robot_count(frame.columns)
     need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
     for i in range(n):
         need += [f"robot{i}_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
         need += [f"tension{i}", f"taut{i}"]
     _require(frame, need, run_dir / "log.parquet")
-    summary = read_json(run_dir / "summary.json") if (run_dir / "summary.json").is_file() else {}
-    sc = run_scenario(run_dir, summary)
+    summary = run.summary_dict()
+    sc = run.scenario
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
     has_ref = all(
@@ -270,49 +253,40 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
 
 
 def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
-    """The replay data of a plan folder (plan.parquet, plan.json: room, obstacles, radius, team)."""
+    """The replay data of a plan folder (plan.parquet, plan.json: room, obstacles, radius, team),
+    read and checked by ``aerotow.sim.folders.read_plan``."""
+    from aerotow.sim.folders import read_plan
+
     plan_dir = Path(plan_dir)
-    frame = _read_parquet(plan_dir / "plan.parquet")
-    meta = read_json(plan_dir / "plan.json") if (plan_dir / "plan.json").is_file() else {}
+    plan = read_plan(plan_dir, min_rows=2)
+    frame = _frame(plan.log)
+    meta = plan.meta
     n = _robot_count(frame.columns)
     need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
     for i in range(n):
         need += [f"robot{i}_{a}" for a in ("x", "y", "z")] + [f"tension{i}"]
     _require(frame, need, plan_dir / "plan.parquet")
-    team = _load_team(meta.get("team"), plan_dir, n, str(plan_dir / "plan.json"))
+    team = _load_team(None if meta is None else meta.team, plan_dir, n, str(plan_dir / "plan.json"))
     geo = Geometry.of(team)
-    radius = meta.get("radius", meta.get("robot_radius"))
+    radius = (
+        None if meta is None else (meta.radius if meta.radius is not None else meta.robot_radius)
+    )
     if radius is not None:
-        r = np.asarray(radius, dtype=float) if isinstance(radius, int | float | list) else None
-        if r is None or r.shape not in ((), (n,)) or not np.all(np.isfinite(r)) or np.any(r < 0):
+        r = np.asarray(radius, dtype=float)
+        if r.shape not in ((), (n,)) or np.any(r < 0):
             fail("plan.json: radius", radius, f"must be one non-negative number or {n} (m)")
-        geo = Geometry(
-            geo.attachments, geo.outline, np.broadcast_to(np.asarray(radius, float), (n,))
-        )
+        geo = Geometry(geo.attachments, geo.outline, np.broadcast_to(r, (n,)))
     cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
     for i in range(n):
         cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
-    room = meta.get("room")
-    if room is not None:
-        room = {
-            k: _vec3(room.get(k) if isinstance(room, dict) else None, f"plan.json: room.{k}")
-            for k in ("min", "max")
-        }
-        if not all(a < b for a, b in zip(room["min"], room["max"], strict=True)):
-            fail(
-                "plan.json: room",
-                [room["min"], room["max"]],
-                "min must lie below max on every axis",
-            )
-    obstacles = []
-    for k, o in enumerate(meta.get("obstacles") or []):
-        o = o if isinstance(o, dict) else {}
-        size = _vec3(o.get("size"), f"plan.json: obstacles.{k}.size")
-        if min(size) <= 0:
-            fail(f"plan.json: obstacles.{k}.size", size, "must be positive (m)")
-        obstacles.append(
-            {"center": _vec3(o.get("center"), f"plan.json: obstacles.{k}.center"), "size": size}
-        )
+    room = None
+    if meta is not None and meta.room is not None:
+        room = {"min": list(meta.room.min), "max": list(meta.room.max)}
+    obstacles = (
+        []
+        if meta is None
+        else [{"center": list(o.center), "size": list(o.size)} for o in meta.obstacles]
+    )
     return replay_data(
         frame["t"].to_numpy(dtype=float),
         cols,
@@ -333,11 +307,16 @@ def folder_kind(folder: str | Path) -> str:
         raise AerotowError(f"DIR = {folder}: not a folder")
     for name, kind in (
         ("log.parquet", "run"),
+        ("log.partial.arrows", "run"),
         ("plan.parquet", "plan"),
         ("results.parquet", "campaign"),
     ):
         if (folder / name).is_file():
             return kind
+    if (folder / "plan.json").is_file():
+        raise AerotowError(
+            f"DIR = {folder}: holds plan.json but no plan.parquet: not a complete plan folder"
+        )
     raise AerotowError(
         f"DIR = {folder}: holds no log.parquet (run), plan.parquet (plan) or results.parquet (campaign)"
     )

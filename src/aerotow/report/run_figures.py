@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,7 +17,7 @@ from aerotow.model.pose import (
     rotation_angle,
     rotvec_from_quaternion,
 )
-from aerotow.sim.log import column, read_parquet
+from aerotow.sim.log import column
 
 if TYPE_CHECKING:
     from aerotow.report.timeline import Phase
@@ -113,13 +112,14 @@ def run_figure(
     """
     from aerotow.report.timeline import events, run_scenario
     from aerotow.report.timeline import phases as phases_of
+    from aerotow.sim.folders import read_parquet_log, read_summary
 
     log_path = Path(log_path)
     if summary is None:
         f = log_path.parent / "summary.json"
-        summary = json.loads(f.read_text()) if f.is_file() else {}
+        summary = read_summary(f).to_dict() if f.is_file() else {}
     sc = scenario if scenario is not None else run_scenario(log_path.parent, summary)
-    table = read_parquet(log_path)
+    table = read_parquet_log(log_path)
 
     def cols(*names: str) -> np.ndarray:
         return np.stack([column(table, c) for c in names], axis=-1)

@@ -3,14 +3,11 @@ pushes from the scenario; snaps and recoveries from the summary), for the replay
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from aerotow.errors import AerotowError
-from aerotow.io import parse_yaml
-from aerotow.sim.scenario import Scenario, builtin_names, load_scenario, scenario_from_dict
+from aerotow.sim.scenario import Scenario
 
 if TYPE_CHECKING:
     from aerotow.sim.schedule import Schedule
@@ -39,31 +36,11 @@ class Event:
 def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
     built-in scenario named in summary['scenario'], in the control mode the name gives if it came
-    from ``with_mode`` (None when neither is available)."""
-    run_dir = Path(run_dir)
-    f = run_dir / "scenario.yaml"
-    if f.is_file():
-        return scenario_from_dict(parse_yaml(f.read_text(), str(f)), str(f))
-    if summary is None and (run_dir / "summary.json").is_file():
-        try:
-            summary = json.loads((run_dir / "summary.json").read_text())
-        except (OSError, json.JSONDecodeError) as err:
-            raise AerotowError(f"{run_dir / 'summary.json'}: not readable JSON ({err})") from None
-    name = (summary or {}).get("scenario")
-    if isinstance(name, dict):
-        return scenario_from_dict(name, "summary.json: scenario")
-    if isinstance(name, str) and name in builtin_names():
-        return load_scenario(name)
-    if isinstance(name, str) and name.endswith(")") and " (" in name:
-        # aerotow.sim.experiments.with_mode names a built-in scenario run in one control mode
-        # "NAME (configuration only)" or "NAME (payload aware)"
-        from aerotow.sim.experiments import MODES, with_mode
+    from ``with_mode`` (None when neither is available). Read by the one reader of run folders,
+    ``aerotow.sim.folders``."""
+    from aerotow.sim.folders import run_scenario as read_run_scenario
 
-        base, mode = name[:-1].split(" (", 1)
-        mode = mode.replace(" ", "_")
-        if base in builtin_names() and mode in MODES:
-            return with_mode(load_scenario(base), mode)
-    return None
+    return read_run_scenario(run_dir, summary)
 
 
 def phases(sc: Scenario, schedule: Schedule | None = None) -> list[Phase]:

@@ -15,8 +15,6 @@ from typing import TYPE_CHECKING, NamedTuple
 
 from pydantic import BaseModel, ConfigDict
 
-from aerotow.errors import AerotowError
-
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -149,10 +147,10 @@ class RunSummary(_Record):
 
     @classmethod
     def read(cls, path: Path) -> RunSummary:
-        try:
-            return cls.model_validate(json.loads(Path(path).read_text()))
-        except (OSError, ValueError) as err:
-            raise AerotowError(f"{path}: not a run summary: {err}") from None
+        """summary.json, checked (``aerotow.sim.folders.read_summary``)."""
+        from aerotow.sim.folders import read_summary
+
+        return read_summary(path)
 
 
 class LoadedRun(NamedTuple):
@@ -166,12 +164,10 @@ class LoadedRun(NamedTuple):
 def load_run(folder: str | Path) -> LoadedRun:
     """Read a run folder: ``log, summary = load_run("runs/hover")``.
 
-    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``."""
-    from aerotow.sim.log import LOG, STREAM, read_log
+    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``. Every file is
+    checked as it is read (``aerotow.sim.folders.read_run``): a damaged folder is one
+    ``AerotowError`` line naming the file and the field."""
+    from aerotow.sim.folders import read_run
 
-    folder = Path(folder)
-    if not (folder / LOG).is_file() and not (folder / STREAM).is_file():
-        raise AerotowError(f"{folder}: not a run folder (no {LOG})")
-    table, complete = read_log(folder)
-    summary = RunSummary.read(folder / SUMMARY) if (folder / SUMMARY).is_file() else None
-    return LoadedRun(table.to_pandas(), summary if complete else None)
+    run = read_run(folder, scenario=False)
+    return LoadedRun(run.frame(), run.summary)
