@@ -151,9 +151,28 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
             continue
         if key in active:
             raise AerotowError(f"{source}: YAML alias refers to itself (a recursive structure)")
+        if isinstance(node, yaml.MappingNode):
+            _check_keys(node, source)
         active.add(key)
         stack.append((node, True))
         stack.extend((k, False) for k in _children(node) if id(k) not in size)
+
+
+def _check_keys(node: yaml.MappingNode, source: str) -> None:
+    """A key given twice in one mapping: refused naming it (YAML would keep the last silently)."""
+    seen: set[tuple[str, str]] = set()
+    for k, _ in node.value:
+        if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
+            continue
+        ident = (k.tag, k.value)
+        if ident in seen:
+            mark = k.start_mark
+            shown = k.value if len(k.value) <= 40 else k.value[:37] + "..."
+            raise AerotowError(
+                f"{source}: key {shown!r} given twice in one mapping (line {mark.line + 1}); "
+                "YAML would keep only the last"
+            )
+        seen.add(ident)
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
@@ -169,7 +188,7 @@ def parse_yaml(text: str, source: str) -> object:
 
     Refused before any object is built: more than ``MAX_TEXT_BYTES`` of text, nesting deeper than
     ``MAX_YAML_DEPTH``, more than ``MAX_YAML_NODES`` nodes once aliases are expanded, recursive
-    aliases.
+    aliases, a key given twice in one mapping (named; YAML would keep the last silently).
     """
     if len(text) > MAX_TEXT_BYTES:
         raise AerotowError(f"{source}: YAML larger than {MAX_TEXT_BYTES >> 20} MiB (the limit)")

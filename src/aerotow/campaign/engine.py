@@ -57,7 +57,11 @@ def _one_line(err: BaseException) -> str:
 
 
 def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
-    summary = json.loads((final / "summary.json").read_text())
+    """A finished run's result, read by the one reader of run folders (a damaged summary is an
+    ``AerotowError`` naming the file and the field)."""
+    from aerotow.sim.folders import read_summary
+
+    summary = read_summary(final / "summary.json").to_dict()
     out = {"status": "ok", "error": "", "summary": summary, "executed": False}
     if modal:
         out["modal"] = _modal(final, scenario)
@@ -69,7 +73,9 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
     run without a push; {"error": ...} when the fit itself fails)."""
     f = folder / "modal.json"
     if f.is_file():
-        return json.loads(f.read_text())
+        from aerotow.sim.folders import read_json_object
+
+        return read_json_object(f, "modal fit")
     from aerotow.campaign.modal_fit import run_modal_decay
     from aerotow.sim.scenario import Scenario
 
@@ -94,11 +100,14 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
     runs = Path(out) / "runs"
     final = runs / run_id
     if (final / "summary.json").is_file():
-        return {
-            **_read_done(final, scenario, modal),
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
+        try:
+            return {
+                **_read_done(final, scenario, modal),
+                "worker_pid": os.getpid(),
+                "task_s": time.perf_counter() - t0,
+            }
+        except AerotowError:
+            shutil.rmtree(final, ignore_errors=True)  # a damaged run is not done: run it again
     tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
     tmp.mkdir(parents=True)
     try:
@@ -143,23 +152,95 @@ def _warm_worker() -> None:
     run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
 
 
+_QUIET_CHILD = "aerotow.campaign._quiet_child"
+
+
 @contextlib.contextmanager
 def _main_hidden_from_spawn() -> Iterator[None]:
-    """Worker processes are spawned, and spawn re-runs the parent's main script by its path in
-    each: a script without an ``if __name__ == "__main__"`` guard would start its campaign again
-    there, and one read from stdin (``python -``, path '<stdin>') cannot be found at all. The
-    tasks live in aerotow, not in the script: hide its path while the cluster lives (restarted
-    workers spawn too). Modules run with ``-m`` are re-imported by name, as usual."""
+    """Worker processes are spawned, and spawn re-runs the parent's main module in each: a script
+    without an ``if __name__ == "__main__"`` guard would start its campaign again there, and one
+    read from stdin (``python -``, path '<stdin>') cannot be found at all. The tasks live in
+    aerotow, not in the script: while the cluster lives (restarted workers spawn too), each
+    worker runs ``aerotow.campaign._quiet_child`` as its main module instead, which makes the
+    worker ignore SIGINT (a Ctrl-C reaches every process of the terminal's group; the client
+    alone ends the campaign, and no worker prints a KeyboardInterrupt traceback)."""
+    from importlib.machinery import ModuleSpec
+
     main = sys.modules.get("__main__")
-    path = getattr(main, "__file__", None)
-    hide = path is not None and getattr(main, "__spec__", None) is None
-    if hide:
+    if main is None:
+        yield
+        return
+    missing = object()
+    path = main.__dict__.get("__file__", missing)
+    spec = main.__dict__.get("__spec__", missing)
+    if path is not missing:
         del main.__file__
+    main.__spec__ = ModuleSpec(_QUIET_CHILD, None)
     try:
         yield
     finally:
-        if hide:
+        if path is not missing:
             main.__file__ = path
+        if spec is missing:
+            del main.__spec__
+        else:
+            main.__spec__ = spec
+
+
+#: Schemes of a Dask scheduler's address this engine connects to.
+SCHEMES = ("tcp", "tls")
+#: Seconds to reach a scheduler before its address is refused.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def check_scheduler(address: str) -> str:
+    """A Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``; ``HOST:PORT`` means tcp),
+    checked in form (scheme, host, port) and then reached within ``CONNECT_TIMEOUT_S``; one
+    ``AerotowError`` line otherwise, before anything is created. Returns the address in full."""
+    import socket
+    from urllib.parse import urlsplit
+
+    shown = repr(address)
+    if not isinstance(address, str) or not address.strip():
+        raise AerotowError(f"scheduler = {shown}: needs an address, tcp://HOST:PORT")
+    text = address.strip()
+    if "://" not in text:
+        text = f"tcp://{text}"
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError as err:
+        raise AerotowError(
+            f"scheduler = {shown}: not an address ({err}); give tcp://HOST:PORT"
+        ) from None
+    if parts.scheme not in SCHEMES:
+        raise AerotowError(
+            f"scheduler = {shown}: scheme {parts.scheme!r} is not a Dask scheduler's "
+            f"({', '.join(s + '://' for s in SCHEMES)}); give tcp://HOST:PORT"
+        )
+    host = parts.hostname
+    if not host or parts.path not in ("", "/") or parts.query or parts.fragment:
+        raise AerotowError(f"scheduler = {shown}: not an address; give tcp://HOST:PORT")
+    if port is None or not 1 <= port <= 65535:
+        raise AerotowError(
+            f"scheduler = {shown}: needs a port in [1, 65535] (a scheduler listens on 8786)"
+        )
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except socket.gaierror as err:
+        raise AerotowError(f"scheduler = {shown}: unknown host {host!r} ({err.strerror})") from None
+    except TimeoutError:
+        raise AerotowError(
+            f"scheduler = {shown}: no answer within {CONNECT_TIMEOUT_S:g} s; is a dask "
+            "scheduler running there?"
+        ) from None
+    except OSError as err:
+        raise AerotowError(
+            f"scheduler = {shown}: cannot connect ({err.strerror or err}); is a dask scheduler "
+            "running there?"
+        ) from None
+    return f"{parts.scheme}://{parts.netloc}"
 
 
 def _worker_pids(cluster) -> list[int]:
@@ -190,8 +271,78 @@ def _unique(runs: list[ResolvedRun]) -> list[ResolvedRun]:
     return out
 
 
+#: Seconds between two status lines when stderr is not a terminal (a log file, a pipe).
+STATUS_EVERY_S = 5.0
+
+
+def _clock(seconds: float) -> str:
+    h, rest = divmod(round(seconds), 3600)
+    m, sec = divmod(rest, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+class StatusLines:
+    """What a campaign does, for a stderr that is not a terminal (the rich bar draws only on
+    one): a line as each stage starts (cluster, warm-up, runs), then one at least every
+    ``STATUS_EVERY_S`` seconds from a daemon thread, whatever the main thread waits on: runs
+    done / total, ok and failed, elapsed, estimated remaining."""
+
+    def __init__(self, total: int, stream=None, every: float = STATUS_EVERY_S) -> None:
+        import threading
+
+        self.total = total
+        self.stream = stream if stream is not None else sys.stderr
+        self.every = every
+        self.t0 = time.perf_counter()
+        self.stage = "starting"
+        self.ok = self.failed = 0
+        self.running = False
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._tick, daemon=True, name="aerotow-status")
+
+    def say(self, text: str) -> None:
+        with self._lock:
+            self.stream.write(f"campaign: {text}\n")
+            self.stream.flush()
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        if not self.running:
+            return f"{self.stage}, {_clock(elapsed)} elapsed"
+        done = self.ok + self.failed
+        left = _clock(elapsed / done * (self.total - done)) if done else "unknown"
+        return (
+            f"{done} of {self.total} runs done ({self.ok} ok, {self.failed} failed), "
+            f"{_clock(elapsed)} elapsed, about {left} remaining"
+        )
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.every):
+            with contextlib.suppress(Exception):  # a closed stream: stay silent
+                self.say(self.line())
+
+    def start(self, stage: str) -> None:
+        self.stage = stage
+        self.say(stage)
+        self._thread.start()
+
+    def runs_started(self) -> None:
+        self.t0 = time.perf_counter()
+        self.running = True
+        self.say(self.line())
+
+    def update(self, ok: int, failed: int) -> None:
+        self.ok, self.failed = ok, failed
+
+    def stop(self, final: bool = False) -> None:
+        self._stop.set()
+        if final and self.running:
+            self.say(self.line())
+
+
 def _progress(enabled: bool) -> Progress | None:
-    if not enabled:
+    if not enabled or not sys.stderr.isatty():
         return None
     return Progress(
         TextColumn("[bold]{task.description}"),
@@ -221,10 +372,20 @@ def run(
     stderr. Writes ``out/campaign.json`` (spec, counts, wall time) and ``out/plots/``. On
     KeyboardInterrupt the table of what finished is written, then the interrupt is re-raised.
     """
+    from aerotow.campaign.spec import MAX_WORKERS
+
     t0 = time.perf_counter()
     spec = _as_spec(spec)
-    if workers is not None and workers < 1:
-        raise AerotowError(f"workers = {workers}: must be at least 1")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
+        raise AerotowError(f"workers = {workers!r}: must be a whole number")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise AerotowError(
+            f"workers = {workers}: must be in [1, {MAX_WORKERS}] (local worker processes; "
+            "a larger cluster is given by --scheduler)"
+        )
+    if scheduler is not None:
+        # refused before the folder is made: a wrong or unreachable address leaves nothing
+        scheduler = check_scheduler(scheduler)
     from aerotow.sim.outdir import claim
 
     # the folder is this campaign's until its table is written: a second one is refused at once,
@@ -249,7 +410,9 @@ def _run(
         if (final / "summary.json").is_file() and (
             not spec.modal_fit or (final / "modal.json").is_file()
         ):
-            results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
+            # a run whose files are damaged is not done: its task runs it again
+            with contextlib.suppress(AerotowError):
+                results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
     todo = [r for r in unique if r.run_id not in results]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(
@@ -325,10 +488,15 @@ def _compute(
     from distributed.client import FutureCancelledError
 
     t_cluster = time.perf_counter()
+    status = StatusLines(len(todo)) if progress and not sys.stderr.isatty() else None
     with contextlib.ExitStack() as stack:
+        if status:
+            stack.callback(status.stop)
         stack.enter_context(_main_hidden_from_spawn())
         if scheduler is None:
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+            if status:
+                status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
             cluster = stack.enter_context(
                 LocalCluster(
                     n_workers=n,
@@ -336,10 +504,15 @@ def _compute(
                     processes=True,
                     dashboard_address=None,
                     silence_logs=40,
+                    # no dashboard; its HTTP server on a free port of the loopback, not on 8787
+                    # (taken by any other cluster running: a multi-line warning)
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                 )
             )
             client = stack.enter_context(Client(cluster))
         else:
+            if status:
+                status.start(f"{len(todo)} runs to do; connecting to {scheduler}")
             try:
                 client = stack.enter_context(Client(scheduler, timeout="10s"))
             except (OSError, TimeoutError) as err:
@@ -347,6 +520,9 @@ def _compute(
                     f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
                 ) from None
         # every worker imports the simulator and loads its compiled kernels once, up front
+        if status:
+            status.stage = "workers up; loading the simulator in each"
+            status.say(status.stage)
         client.run(_warm_worker)
         info["cluster_start_s"] = time.perf_counter() - t_cluster
         threads = sum(client.nthreads().values())
@@ -368,6 +544,8 @@ def _compute(
         prog = _progress(progress)
         task = prog.add_task("runs", total=len(futures), detail="") if prog else None
         t_start = time.perf_counter()
+        if status:
+            status.runs_started()
         ok = failed = 0
         pending = set(futures)
         try:
@@ -389,6 +567,8 @@ def _compute(
                     results[rid] = res
                     ok += res["status"] == "ok"
                     failed += res["status"] == "failed"
+                if status:
+                    status.update(ok, failed)
                 if prog:
                     running = min(len(pending), threads)
                     rate = (ok + failed) / max(time.perf_counter() - t_start, 1e-9)
@@ -410,6 +590,8 @@ def _compute(
         finally:
             if prog:
                 prog.stop()
+            if status:
+                status.stop(final=not pending)  # no status line after an interrupt
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
                 t_close = time.perf_counter()

@@ -114,7 +114,9 @@ def expand(spec: CampaignSpec) -> list[ResolvedRun]:
         for path, value in [*spec.set.items(), *point.items()]:
             if path != "scenario" and not path.startswith("tag."):
                 _set_path(base, path, copy.deepcopy(value))
-        for seed in spec.seed_list:
+        # a ``seed`` path (set, grid, zip or random) is each run's seed; else the seeds block
+        seeds = [base["seed"]] if spec.seed_path is not None else spec.seed_list
+        for seed in seeds:
             data = {**copy.deepcopy(base), "seed": seed}
             label = _label(point, seed)
             sc = scenario_from_dict(data, f"{spec.name}: {label}")

@@ -19,8 +19,8 @@ from typing import Any
 from pydantic import BaseModel, Field, field_validator, model_validator
 
 from aerotow.errors import AerotowError
-from aerotow.io import Strict, builtin_yaml_names, parse_yaml, validate_mapping
-from aerotow.sim.scenario import Scenario, load_scenario
+from aerotow.io import Strict, builtin_yaml_names, parse_yaml, read_text, validate_mapping
+from aerotow.sim.scenario import MAX_SEED, Scenario, load_scenario
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
 
@@ -43,11 +43,18 @@ class Choice(Strict):
     choice: list[Any] = Field(min_length=1)
 
 
+#: Most runs one campaign may ask for (grid x zip x random x seeds): at about a second a run,
+#: a day of 100 workers. More is refused before anything is expanded, with the size asked.
+MAX_RUNS = 1_000_000
+#: Most local worker processes (a machine with more cores gives a scheduler address instead).
+MAX_WORKERS = 1024
+
+
 class RandomSpec(Strict):
     """n points drawn with numpy's generator from ``seed``, each field independently."""
 
-    n: int = Field(0, ge=0)
-    seed: int = 0
+    n: int = Field(0, ge=0, le=MAX_RUNS)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     fields: dict[str, Uniform | LogUniform | Choice] = {}
 
 
@@ -80,10 +87,12 @@ class CampaignSpec(Strict):
     @field_validator("seeds")
     @classmethod
     def _seeds(cls, v):
-        if isinstance(v, int) and v < 1:
-            raise ValueError("a count of seeds must be at least 1")
+        if isinstance(v, int) and not 1 <= v <= MAX_RUNS:
+            raise ValueError(f"a count of seeds must be in [1, {MAX_RUNS}]")
         if isinstance(v, list) and (not v or len(set(v)) != len(v)):
             raise ValueError("a list of seeds must be non-empty, without repeats")
+        if isinstance(v, list) and any(not 0 <= s <= MAX_SEED for s in v):
+            raise ValueError("every seed must be in [0, 2**63 - 1]")
         return v
 
     @field_validator("grid", "zip")
@@ -102,9 +111,46 @@ class CampaignSpec(Strict):
             raise ValueError(f"zip: every path needs the same number of values ({shown})")
         return self
 
+    @model_validator(mode="after")
+    def _size(self):
+        # the number of runs, before anything is expanded (a grid of 10^6 points is refused
+        # in a millisecond, not after minutes of building scenarios)
+        size = 1
+        for values in self.grid.values():
+            size *= len(values)
+        if self.zip:
+            size *= len(next(iter(self.zip.values())))
+        size *= max(self.random.n, 1)
+        size *= self.seeds if isinstance(self.seeds, int) else len(self.seeds)
+        if size > MAX_RUNS:
+            raise ValueError(
+                f"runs = {size:.4g}: the grid, zip, random and seeds blocks ask for {size:,} runs;"
+                f" the limit is {MAX_RUNS:,} (split the campaign)"
+            )
+        return self
+
+    @property
+    def seeds_given(self) -> bool:
+        """Whether the file sets ``seeds`` (a ``seed`` path then may not vary the seed too)."""
+        return "seeds" in self.model_fields_set
+
     @property
     def seed_list(self) -> list[int]:
         return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+    @property
+    def seed_path(self) -> str | None:
+        """The block that sets the scenario's ``seed`` path (set, grid, zip, random.fields), if
+        any: then each run's seed is that value and ``seeds`` is not used."""
+        for block, paths in (
+            ("set", self.set),
+            ("grid", self.grid),
+            ("zip", self.zip),
+            ("random.fields", self.random.fields),
+        ):
+            if "seed" in paths:
+                return block
+        return None
 
     @property
     def varied(self) -> list[str]:
@@ -197,6 +243,12 @@ def check_spec(spec: CampaignSpec, source: str = "campaign") -> Scenario:
             raise AerotowError(f"{source}: path {p!r} is in both {seen[p]} and random.fields")
     if spec.random.fields and spec.random.n == 0:
         raise AerotowError(f"{source}: random.n = 0 with random.fields given: draw at least one")
+    block = spec.seed_path
+    if block is not None and spec.seeds_given:
+        raise AerotowError(
+            f"{source}: {block}.seed and seeds: the path 'seed' sets each run's seed; leave "
+            "seeds out (or vary seeds, not the path)"
+        )
     _check_compare(spec)
     return base
 
@@ -219,13 +271,13 @@ def load_campaign(name_or_path: str | Path) -> CampaignSpec:
         text = resources.files("aerotow.data").joinpath("campaigns", f"{name_or_path}.yaml")
         text, source, here = text.read_text(), str(name_or_path), None
     else:
-        try:
-            text, source, here = path.read_text(), str(path), path.parent
-        except OSError as err:
+        if not path.exists():
             raise AerotowError(
                 f"{name_or_path}: not a built-in campaign ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
+                "no such file"
+            )
+        # UTF-8 only, with the size limit every input file has (one line naming the file)
+        text, source, here = read_text(path, "campaign file"), str(path), path.parent
     data = parse_yaml(text, source)
     if here is not None and isinstance(data, dict):
         data = {**data, **_beside(data, here)}
@@ -243,6 +295,19 @@ def _beside(data: dict, here: Path) -> dict:
 
     if "scenario" in data:
         out["scenario"] = fix(data["scenario"])
+    # a team (or trajectory) file set or varied by the campaign is found beside it too
+    for block in ("set", "grid", "zip"):
+        values = out.get(block, data.get(block))
+        if not isinstance(values, dict):
+            continue
+        fixed = dict(values)
+        if "team" in fixed:
+            team = fixed["team"]
+            fixed["team"] = (
+                [fix(v) for v in team] if block != "set" and isinstance(team, list) else fix(team)
+            )
+        if fixed != values:
+            out[block] = fixed
     for block in ("grid", "zip"):
         if isinstance(data.get(block), dict) and isinstance(data[block].get("scenario"), list):
             out[block] = {**data[block], "scenario": [fix(v) for v in data[block]["scenario"]]}

@@ -76,7 +76,8 @@ def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
 def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
     """Rows in order; missing numbers are NaN; the leading columns first."""
     df = pd.DataFrame(rows)
-    lead = ["run_id", "status", "error", "seed", *varied]
+    # a varied ``seed`` path is the seed column itself
+    lead = list(dict.fromkeys(["run_id", "status", "error", "seed", *varied]))
     for col in lead:
         if col not in df:
             df[col] = pd.Series(dtype=object)

@@ -228,7 +228,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
     summary = run.summary_dict()
     sc = run.scenario
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
-    cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
+    cols = {c: np.array(frame[c], dtype=float) for c in need[1:]}  # writable copies
     has_ref = all(
         f"payload_ref_{a}" in frame.columns for a in ("x", "y", "z", "qw", "qx", "qy", "qz")
     )
@@ -276,7 +276,7 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         if r.shape not in ((), (n,)) or np.any(r < 0):
             fail("plan.json: radius", radius, f"must be one non-negative number or {n} (m)")
         geo = Geometry(geo.attachments, geo.outline, np.broadcast_to(r, (n,)))
-    cols = {c: frame[c].to_numpy(dtype=float) for c in need[1:]}
+    cols = {c: np.array(frame[c], dtype=float) for c in need[1:]}  # writable copies
     for i in range(n):
         cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
     room = None
