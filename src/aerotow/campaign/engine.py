@@ -152,7 +152,7 @@ def _warm_worker() -> None:
     run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
 
 
-_QUIET_CHILD = "aerotow.campaign._quiet_child"
+_QUIET_CHILD = "aerotow._quiet_child"  # in the package root: nothing heavy imported first
 
 
 @contextlib.contextmanager
@@ -161,7 +161,7 @@ def _main_hidden_from_spawn() -> Iterator[None]:
     without an ``if __name__ == "__main__"`` guard would start its campaign again there, and one
     read from stdin (``python -``, path '<stdin>') cannot be found at all. The tasks live in
     aerotow, not in the script: while the cluster lives (restarted workers spawn too), each
-    worker runs ``aerotow.campaign._quiet_child`` as its main module instead, which makes the
+    worker runs ``aerotow._quiet_child`` as its main module instead, which makes the
     worker ignore SIGINT (a Ctrl-C reaches every process of the terminal's group; the client
     alone ends the campaign, and no worker prints a KeyboardInterrupt traceback)."""
     from importlib.machinery import ModuleSpec
@@ -243,6 +243,31 @@ def check_scheduler(address: str) -> str:
     return f"{parts.scheme}://{parts.netloc}"
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Ctrl-C or SIGTERM while a cluster starts or a client connects is held until that is done,
+    then delivered (to the handlers in place before): Dask cannot close a cluster that is half
+    started (it prints tracebacks at exit), a started one it closes cleanly. Main thread only."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+
+    def hold(signum, frame) -> None:
+        got.append(signum)
+
+    saved = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        if got:
+            signal.raise_signal(got[0])
+
+
 def _worker_pids(cluster) -> list[int]:
     """PIDs of a LocalCluster's worker processes (started by its nannies in this process)."""
     pids = []
@@ -252,6 +277,14 @@ def _worker_pids(cluster) -> list[int]:
         if pid is not None:
             pids.append(pid)
     return pids
+
+
+def _kill_workers(cluster) -> None:
+    """The runs in progress are dropped whole: end our workers now rather than wait for the
+    nanny's graceful close (it waits 4 s for a task that will not finish)."""
+    for pid in _worker_pids(cluster):
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
 
 
 def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
@@ -497,24 +530,30 @@ def _compute(
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
             if status:
                 status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
+            held = stack.enter_context(contextlib.ExitStack())
+            held.enter_context(_signals_deferred())
             cluster = stack.enter_context(
                 LocalCluster(
                     n_workers=n,
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
-                    silence_logs=40,
+                    # workers log nothing below CRITICAL: a run's error comes back as its result,
+                    # and a worker whose scheduler closed (an interrupt) would print tracebacks
+                    silence_logs=50,
                     # no dashboard; its HTTP server on a free port of the loopback, not on 8787
                     # (taken by any other cluster running: a multi-line warning)
                     scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                 )
             )
             client = stack.enter_context(Client(cluster))
+            held.close()  # an interrupt held meanwhile is raised here, with the cluster up
         else:
             if status:
                 status.start(f"{len(todo)} runs to do; connecting to {scheduler}")
             try:
-                client = stack.enter_context(Client(scheduler, timeout="10s"))
+                with _signals_deferred():
+                    client = stack.enter_context(Client(scheduler, timeout="10s"))
             except (OSError, TimeoutError) as err:
                 raise AerotowError(
                     f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
@@ -523,7 +562,14 @@ def _compute(
         if status:
             status.stage = "workers up; loading the simulator in each"
             status.say(status.stage)
-        client.run(_warm_worker)
+        try:
+            client.run(_warm_worker)
+        except KeyboardInterrupt:
+            if scheduler is None:
+                _kill_workers(cluster)
+                with _signals_deferred():
+                    stack.close()
+            raise
         info["cluster_start_s"] = time.perf_counter() - t_cluster
         threads = sum(client.nthreads().values())
         info["workers"] = len(client.nthreads())
@@ -581,11 +627,7 @@ def _compute(
         except KeyboardInterrupt:
             client.cancel(list(pending))
             if scheduler is None:
-                # the runs in progress are dropped whole: end our workers now rather than wait
-                # for the nanny's graceful close (it waits 4 s for a task that will not finish)
-                for pid in _worker_pids(cluster):
-                    with contextlib.suppress(OSError):
-                        os.kill(pid, signal.SIGKILL)
+                _kill_workers(cluster)
             raise
         finally:
             if prog:
@@ -595,7 +637,8 @@ def _compute(
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
                 t_close = time.perf_counter()
-                stack.close()
+                with _signals_deferred():  # a cluster interrupted while it closes hangs at exit
+                    stack.close()
                 info["cluster_close_s"] = time.perf_counter() - t_close
                 for r in todo:
                     for tmp in (out / "runs").glob(f".{r.run_id}.*.tmp"):

@@ -45,7 +45,7 @@ class Choice(Strict):
 
 #: Most runs one campaign may ask for (grid x zip x random x seeds): at about a second a run,
 #: a day of 100 workers. More is refused before anything is expanded, with the size asked.
-MAX_RUNS = 1_000_000
+MAX_RUNS = 100_000
 #: Most local worker processes (a machine with more cores gives a scheduler address instead).
 MAX_WORKERS = 1024
 

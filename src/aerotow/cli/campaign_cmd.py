@@ -33,6 +33,19 @@ def _stats(df, columns: list[str]) -> dict[str, dict[str, float]]:
     return out
 
 
+def _interrupted(out: Path, err: KeyboardInterrupt) -> None:
+    """One line for an interrupted campaign, then exit 130 (Ctrl-C) or 143 (SIGTERM)."""
+    from aerotow.sim.interrupts import Terminated
+
+    try:
+        info = json.loads((out / "campaign.json").read_text())
+        done = f"{info['ok'] + info['failed']} of {info['runs']} runs done, in {out}"
+        sys.stderr.write(f"interrupted: {done}; run the same command again to finish\n")
+    except (OSError, ValueError, KeyError, TypeError):
+        sys.stderr.write("interrupted: before any run finished\n")
+    raise typer.Exit(143 if isinstance(err, Terminated) else 130) from None
+
+
 def campaign(
     spec: Annotated[
         str,
@@ -74,22 +87,18 @@ def campaign(
     values runs only the new ones. A run that fails is recorded with its error and the campaign
     goes on (exit status 1 when any failed; 130 when interrupted).
     """
-    from aerotow.campaign import load_campaign
-    from aerotow.campaign import run as run_campaign
-    from aerotow.campaign.table import metric_column
-
-    sp = load_campaign(spec)
     if scheduler is not None and workers is not None:
         raise AerotowError("--workers: sets a local cluster's size; not with --scheduler")
     try:
+        from aerotow.campaign import load_campaign
+        from aerotow.campaign import run as run_campaign
+        from aerotow.campaign.table import metric_column
+
+        sp = load_campaign(spec)
         df = run_campaign(sp, out, scheduler=scheduler, workers=workers, progress=not as_json)
-    except KeyboardInterrupt:
-        info = json.loads((out / "campaign.json").read_text())
-        sys.stderr.write(
-            f"interrupted: {info['ok'] + info['failed']} of {info['runs']} runs done, in {out}; "
-            "run the same command again to finish\n"
-        )
-        raise typer.Exit(130) from None
+    except KeyboardInterrupt as err:
+        # at any moment (loading, the cluster starting, runs, the cluster closing): one line
+        _interrupted(out, err)
     info = json.loads((out / "campaign.json").read_text())
     if info.get("missing_metrics"):
         names = ", ".join(info["missing_metrics"])
@@ -156,9 +165,11 @@ def simulate_seeds(
     interrupted = False
     try:
         df = run_campaign(spec, out, workers=workers, progress=not as_json)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         import pandas as pd
 
+        if not (out / "results.parquet").is_file():
+            _interrupted(out, err)  # before the cluster was up: one line
         interrupted = True
         df = pd.read_parquet(out / "results.parquet")
     folders = {r.seed: r.run_id for r in expand(spec)}

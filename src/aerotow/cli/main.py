@@ -759,11 +759,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
-    from typer._click.exceptions import NoArgsIsHelpError
+    from aerotow.cli import exit_on_interrupt
 
-    from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
-    from aerotow.io import os_error_message
-    from aerotow.sim.interrupts import Terminated
+    with exit_on_interrupt():  # an interrupt while these load: one line, not a traceback
+        from typer._click.exceptions import NoArgsIsHelpError
+
+        from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
+        from aerotow.io import os_error_message
+        from aerotow.sim.interrupts import Terminated
 
     printable_streams()
     cmd = typer.main.get_command(app)
