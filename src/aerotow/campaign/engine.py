@@ -164,12 +164,45 @@ def _main_hidden_from_spawn() -> Iterator[None]:
     worker runs ``aerotow._quiet_child`` as its main module instead, which makes the
     worker ignore SIGINT (a Ctrl-C reaches every process of the terminal's group; the client
     alone ends the campaign, and no worker prints a KeyboardInterrupt traceback)."""
-    from importlib.machinery import ModuleSpec
-
     main = sys.modules.get("__main__")
-    if main is None:
+    with _spawned_ignoring_sigint():
+        if main is None:
+            yield
+        else:
+            with _main_replaced(main):
+                yield
+
+
+@contextlib.contextmanager
+def _spawned_ignoring_sigint() -> Iterator[None]:
+    """Spawned processes start through a two-line shell wrapper that ignores SIGINT before it
+    runs Python (an ignored signal stays ignored through exec, and Python then leaves it so), so
+    a worker ignores Ctrl-C from its very first instruction, before ``_quiet_child`` runs."""
+    import multiprocessing.spawn as mp_spawn
+    import shlex
+    import tempfile
+
+    if os.name != "posix" or not os.path.exists("/bin/sh"):
         yield
         return
+    folder = tempfile.mkdtemp(prefix="aerotow-spawn-")
+    wrapper = Path(folder) / "python"
+    wrapper.write_text(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(sys.executable)} \"$@\"\n")
+    wrapper.chmod(0o755)
+    before = mp_spawn.get_executable()
+    mp_spawn.set_executable(str(wrapper))
+    try:
+        yield
+    finally:
+        mp_spawn.set_executable(before)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _main_replaced(main) -> Iterator[None]:
+    """``main`` seen by spawn as the module ``_QUIET_CHILD`` (its path hidden)."""
+    from importlib.machinery import ModuleSpec
+
     missing = object()
     path = main.__dict__.get("__file__", missing)
     spec = main.__dict__.get("__spec__", missing)

@@ -768,8 +768,8 @@ def _main(argv: list[str] | None) -> int:
         from aerotow.io import os_error_message
         from aerotow.sim.interrupts import Terminated
 
-    printable_streams()
-    cmd = typer.main.get_command(app)
+        printable_streams()
+        cmd = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         check_arity(cmd, args)
