@@ -341,7 +341,11 @@ def test_demo_writes_everything(capsys, tmp_path):
         "summary.json",
     ]
     report = (tmp_path / "report.html").read_text()
-    assert report.count("<iframe class='replay'") == 1 and "fig9a.png" in report
+    # one replay, loaded by the page on demand (a folder report inlines the viewer once)
+    assert report.count("class='replay-slot'") == 1 and "fig9a.png" in report
+    # the count it says is the count of files it wrote
+    written = [p for p in tmp_path.rglob("*") if p.is_file() and not p.name.startswith(".")]
+    assert f"wrote {len(written)} files in" in err, err[-400:]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["valid"] for c in summary["configs"].values())
     direct = summary["direct"]["configs"]

@@ -456,7 +456,7 @@ def run(
 
     # the folder is this campaign's until its table is written: a second one is refused at once,
     # naming the first (both would run the same runs and write one table)
-    with claim(out):
+    with claim(out, kind="campaign"):
         return _run(spec, Path(out), scheduler, workers, progress, t0)
 
 

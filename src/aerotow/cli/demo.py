@@ -343,4 +343,5 @@ def _simulation_part(out: Path, console: Console, status: Status) -> tuple[dict,
         f"{sm.real_time_factor:.0f}x real time"
     )
     by_mode = {name: {m: r.to_dict() for m, r in modes.items()} for name, modes in results.items()}
-    return by_mode, [folder / "log.parquet", folder / "summary.json", fig]
+    # every file the run wrote (the resolved scenario.yaml too), so the count said is true
+    return by_mode, [folder / "log.parquet", folder / "summary.json", folder / "scenario.yaml", fig]

@@ -603,7 +603,7 @@ def _simulate(
         return
     try:
         # the folder is this run's until its figure is written: a second run is refused
-        with claim(out):
+        with claim(out, kind="run"):
             result = run_scenario(sc, out, progress=not as_json, duration=duration, seed=seed)
             if figure is not None:
                 from aerotow.report.timeline import phases

@@ -52,6 +52,14 @@ def plan(
     if time_limit is not None:
         check_number("--time-limit", time_limit, 0.0, 3600.0, lo_open=True, unit="s")
     check_output(out, "--out", "dir")
+    from aerotow.sim.outdir import held_kind
+
+    held = held_kind(out)
+    if held is not None and held[0] != "plan":  # before planning: refused at once
+        raise AerotowError(
+            f"--out {out}: holds a {held[0]} ({held[1]}); a plan there would mix with it: "
+            "choose another folder"
+        )
     if export is not None:
         check_output(export[1], "--export DIR", "dir")
     ms = load_mission(mission)
@@ -85,7 +93,13 @@ def plan(
             sys.stderr.write(f"error: {err}\n")
             raise typer.Exit(1) from None
         prog.update(task, description="writing plan files")
-        summary = write_plan(p, out)
+        from aerotow.sim.outdir import PLAN_OUTPUTS, claim, clear_outputs
+
+        # the folder is this plan's while it is written (a second plan, a run or a replay
+        # there is refused), holds no other kind of result, and keeps nothing of an earlier plan
+        with claim(out, kind="plan"):
+            clear_outputs(out, PLAN_OUTPUTS)
+            summary = write_plan(p, out)
         if export is not None:
             from aerotow.plan.export import export_crazyswarm
 

@@ -31,6 +31,20 @@ def _emit(obj: dict) -> None:
     sys.stdout.write(json.dumps(obj) + "\n")
 
 
+def _held(folder: Path, out: Path | None):
+    """DIR's lock while it is read and its page written: a run or plan being written there is
+    refused in one line rather than read half old, half new (a folder only read, with the page
+    written elsewhere, is not locked when it cannot be written)."""
+    import contextlib
+    import os
+
+    from aerotow.sim.outdir import claim
+
+    if not folder.is_dir() or (out is not None and not os.access(folder, os.W_OK)):
+        return contextlib.nullcontext()
+    return claim(folder, option="DIR")
+
+
 def replay(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None:
     """Write DIR/replay.html: a self-contained 3D replay (three.js, no network, opens from file://).
 
@@ -44,10 +58,12 @@ def replay(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None
     from aerotow.io import atomic_write
     from aerotow.report.replay import replay_data_of, replay_html
 
-    data = replay_data_of(folder)
-    page = replay_html(data)
     target = out if out is not None else folder / "replay.html"
-    atomic_write(target, lambda f: f.write(page.encode("utf-8")))
+    with _held(folder, out):
+        data = replay_data_of(folder)
+        page = replay_html(data)
+        # complete or absent: a temporary file renamed into place
+        atomic_write(target, lambda f: f.write(page.encode("utf-8")))
     info = {
         "path": str(target),
         "kind": data["kind"],
@@ -81,7 +97,8 @@ def report(folder: DirArg, out: OutOpt = None, as_json: JsonOpt = False) -> None
     from aerotow.report.html import write_report
 
     skipped: list[str] = []
-    target = write_report(folder, out, skipped=skipped)
+    with _held(folder, out):
+        target = write_report(folder, out, skipped=skipped)
     for line in skipped:
         # a damaged result in a folder of results: named, left out, the others reported
         sys.stderr.write(f"warning: skipped {line}\n")

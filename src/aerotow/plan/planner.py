@@ -106,7 +106,12 @@ def _solve_leg(
     return W, dt, count[0]
 
 
-def _child(conn, checker, space, states, planner, time_limit, simplify, seed, step) -> None:
+def _child(
+    conn, checker, space, states, planner, time_limit, simplify, seed, step, parent_pid
+) -> None:
+    from aerotow._children import end_with_parent
+
+    end_with_parent(parent_pid)  # a parent killed outright (SIGKILL) takes this child along
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides about Ctrl-C
     try:
         from ompl import util as ou
@@ -150,7 +155,18 @@ def plan_path(
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(
         target=_child,
-        args=(child, checker, space, states, planner, time_limit, simplify, seed, step),
+        args=(
+            child,
+            checker,
+            space,
+            states,
+            planner,
+            time_limit,
+            simplify,
+            seed,
+            step,
+            os.getpid(),
+        ),
         daemon=True,
     )
     proc.start()

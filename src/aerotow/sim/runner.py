@@ -126,7 +126,7 @@ def run(
 
             out = Path(out)
             # the folder is taken once the run is set up (a bad scenario leaves nothing behind)
-            with claim(out):
+            with claim(out, kind="run"):
                 clear_outputs(out)
                 text = _yaml(resolved(sc, team, vehicle, duration=T, seed=seed))
                 atomic_write(out / SCENARIO, lambda f: f.write(text), "w")
