@@ -9,16 +9,23 @@ from collections.abc import Callable
 
 
 def lazy_exports(
-    package: str, namespace: dict, exports: dict[str, str]
+    package: str,
+    namespace: dict,
+    exports: dict[str, str],
+    wrap: Callable[[str, object], object] | None = None,
 ) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
     """``__getattr__`` and ``__dir__`` for a package whose public ``name`` lives in module
-    ``exports[name]``; an imported name is cached in ``namespace`` (the package's globals)."""
+    ``exports[name]``; an imported name is cached in ``namespace`` (the package's globals).
+    wrap: ``wrap(name, value)`` is what the package exports instead (e.g. the function with its
+    arguments checked, ``aerotow._boundary``)."""
 
     def getattr_(name: str) -> object:
         module = exports.get(name)
         if module is None:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         value = getattr(importlib.import_module(module), name)
+        if wrap is not None:
+            value = wrap(name, value)
         namespace[name] = value
         return value
 

@@ -36,5 +36,19 @@ _MODULES = {
     ],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
-__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+
+
+def _checked(name: str, value: object) -> object:
+    """The public functions with their arguments checked at the boundary (``aerotow._boundary``):
+    one line naming the function, the argument, its value and why."""
+    import inspect
+
+    if not inspect.isfunction(value):
+        return value
+    from aerotow._boundary import checked
+
+    return checked(value, None, f"aerotow.sim.{name}")
+
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)
 __all__ = sorted(_EXPORTS)

@@ -107,9 +107,17 @@ def run(
     summary (``interrupted: true``) are written, then ``KeyboardInterrupt`` (``Terminated``) is
     raised. Another run holding ``out``, bad input, or physics that diverge: ``AerotowError``.
     """
+    from aerotow.errors import check_int, check_number
+    from aerotow.sim.scenario import MAX_SEED
+
     sc = as_scenario(scenario)
-    T = sc.duration if duration is None else float(duration)
-    seed = sc.seed if seed is None else int(seed)
+    # as the CLI bounds them: at least one log period (a shorter run logs nothing), at most a day
+    T = (
+        sc.duration
+        if duration is None
+        else check_number("duration", duration, 1 / sc.rates.log_hz, 86_400.0, unit="s")
+    )
+    seed = sc.seed if seed is None else check_int("seed", seed, 0, MAX_SEED)
     with Interrupts() as signals:
         # until the stepping starts a signal only marks the run (raised inside an import or a
         # compiled library it could be swallowed or turned into another error); it is acted on

@@ -43,5 +43,45 @@ _MODULES = {
     ],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
-__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+
+#: Trailing axes of the array arguments of the public functions (names: sizes that must agree).
+_SHAPES: dict[str, dict[str, tuple]] = {
+    "cable_directions": {"robots": ("n", 3), "attachments": ("n", 3)},
+    "wrench_matrix": {"robots": ("n", 3), "attachments": ("n", 3), "com": (3,)},
+    "equilibrium_residual": {
+        "robots": ("n", 3),
+        "attachments": ("n", 3),
+        "com": (3,),
+        "tensions": ("n",),
+    },
+    "tensions_from_positions": {"robots": ("n", 3), "attachments": ("n", 3), "com": (3,)},
+    "solve_tensions": {"W": (6, "n"), "g": (6,)},
+    "affine_normalized": {"position": (3,), "rotation": (3, 3)},
+    "solve_normalized": {"position": (3,), "rotation": (3, 3)},
+    "normalized_from_robots": {"position": (3,), "rotation": (3, 3), "robots": (3, 3)},
+    "min_separation": {"points": ("n", 3)},
+    "violations": {"robots": ("n", 3), "tensions": ("n",), "radii": ("n",)},
+    "classify_points": {"points": (3,)},
+    "analyze": {"robots": ("n", 3)},
+    "rests": {"robots": ("n", 3)},
+    "uniqueness": {"robots": ("n", 3)},
+    "equilibria": {"robots": ("n", 3)},
+    "settle": {"robots": ("n", 3)},
+    "solve_taut_set": {"robots": ("n", 3)},
+}
+
+
+def _checked(name: str, value: object) -> object:
+    """The public functions with their arguments checked at the boundary (``aerotow._boundary``):
+    one line naming the function, the argument, its value and why."""
+    import inspect
+
+    if not inspect.isfunction(value):
+        return value
+    from aerotow._boundary import checked
+
+    return checked(value, _SHAPES.get(name), f"aerotow.statics.{name}")
+
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)
 __all__ = sorted(_EXPORTS)

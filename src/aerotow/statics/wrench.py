@@ -37,8 +37,13 @@ def wrench_matrix(robots: np.ndarray, attachments: np.ndarray, com: np.ndarray) 
 def gravity_wrench(
     mass: float | np.ndarray, gravity: float, batch_shape: tuple[int, ...] = ()
 ) -> np.ndarray:
-    """Gravity wrench about C: [-m g e3; 0]. mass: kg. Returns (..., 6), N and N m."""
+    """Gravity wrench about C: [-m g e3; 0]. mass: kg, a number or an array that broadcasts to
+    ``batch_shape``. Returns (..., 6), N and N m."""
     w = np.zeros(batch_shape + (6,))
+    if np.shape(mass) and np.broadcast_shapes(np.shape(mass), batch_shape) != tuple(batch_shape):
+        from aerotow.errors import fail
+
+        fail("mass", np.shape(mass), f"must broadcast to batch_shape {tuple(batch_shape)}")
     w[..., 2] = -np.asarray(mass, dtype=float) * gravity
     return w
 
