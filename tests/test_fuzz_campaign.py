@@ -333,3 +333,35 @@ def test_no_port_warning_while_another_cluster_holds_8787(tmp_path):
     assert not [w for w in warned if "8787" in w or "already in use" in w], warned
     assert "8787" not in err and "already in use" not in err
     assert json.loads(out)["ok"] == 1
+
+
+@pytest.fixture
+def small_fs(tmp_path):
+    """A 400 kB file system (tmpfs), where a campaign of a few runs fills the disk."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    p = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)], capture_output=True
+    )
+    if p.returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def test_full_disk_stops_the_campaign_without_a_partial_table(small_fs, tmp_path):
+    """Runs fail for want of space: the campaign stops in one line saying how many finished,
+    keeps them (a run again resumes), and writes no results.parquet of the part done."""
+    spec = tmp_path / "c.yaml"
+    spec.write_text("name: c\nscenario: hover\nseeds: 8\nset: {duration: 2.0}\n")
+    out = small_fs / "out"
+    code, stdout, err, _ = run_here(["campaign", str(spec), "--out", str(out), "--workers", "2"])
+    lines = [ln for ln in err.splitlines() if not ln.startswith("campaign: ")]
+    assert code == 2 and stdout == "", err
+    assert len(lines) == 1 and "no space left on the device" in lines[0], err
+    assert not (out / "results.parquet").exists()
+    # every run folder kept is a whole run; no temporary folder is left
+    for run in (out / "runs").iterdir():
+        assert not run.name.startswith(".") and (run / "summary.json").is_file()

@@ -16,6 +16,7 @@ Local by default: a ``LocalCluster`` of worker processes with one thread each; o
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import shutil
@@ -88,6 +89,22 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
     return fit
 
 
+_FULL = (errno.ENOSPC, errno.EDQUOT)
+
+
+def _disk_full(err: BaseException) -> bool:
+    """Whether a run failed because its folder's file system is full (no run can succeed then)."""
+    if isinstance(err, OSError) and err.errno in _FULL:
+        return True
+    text = str(err)
+    return any(os.strerror(e) in text for e in _FULL)
+
+
+class DiskFullError(AerotowError):
+    """The campaign's folder filled up: the campaign stops (every further run would fail too),
+    keeping the runs finished, without a results table of the part done."""
+
+
 def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
     """One run, as a task: skipped when ``out/runs/run_id/summary.json`` exists; otherwise run
     into a temporary folder renamed into place. Returns {status, error, summary, modal,
@@ -135,6 +152,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         return {
             "status": "failed",
             "error": _one_line(err),
+            "disk_full": _disk_full(err),
             "executed": True,
             "worker_pid": os.getpid(),
             "task_s": time.perf_counter() - t0,
@@ -643,6 +661,14 @@ def _compute(
                         continue
                     except Exception as err:  # KilledWorker after the allowed failures
                         res = {"status": "failed", "error": _one_line(err), "executed": True}
+                    if res.get("disk_full"):
+                        client.cancel(list(pending))
+                        done_runs = sum(1 for r in results.values() if r["status"] == "ok")
+                        raise DiskFullError(
+                            f"--out {out}: no space left on the device ({done_runs} of "
+                            f"{len(todo)} runs finished, kept in {out / 'runs'}); free space and "
+                            "run the same command again to finish"
+                        )
                     results[rid] = res
                     ok += res["status"] == "ok"
                     failed += res["status"] == "failed"
@@ -657,7 +683,7 @@ def _compute(
                         detail=f"{ok} ok, {failed} failed, {running} running, {rate:.2f} runs/s",
                     )
             info["compute_s"] = time.perf_counter() - t_submit
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, DiskFullError):
             client.cancel(list(pending))
             if scheduler is None:
                 _kill_workers(cluster)
