@@ -23,10 +23,24 @@ from aerotow.io import (
     builtin_yaml_names,
     builtin_yaml_text,
     parse_yaml,
+    read_text,
     validate_mapping,
 )
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
+
+# Bounds on what a mission file can ask for, refused before any work (each beyond what a
+# room-sized transport needs, and each past the size where planning or timing would hang or
+# run out of memory):
+#: smallest side of an obstacle, m (MuJoCo refuses geoms of size 0; 1e-20 passes as positive)
+MIN_OBSTACLE_SIDE_M = 1e-3
+#: most obstacles (each is checked against every state and edge) and goal waypoints (one leg each)
+MAX_OBSTACLES = 1000
+MAX_WAYPOINTS = 100
+#: longest planning time per leg, and for all legs together, s
+MAX_TIME_LIMIT_S = 3600.0
+MAX_PLANNING_S = 3600.0
+MAX_SEED = 2**63 - 1
 
 
 class Room(Strict):
@@ -46,8 +60,10 @@ class Obstacle(Strict):
 
     @model_validator(mode="after")
     def _positive(self):
-        if not all(s > 0 for s in self.size):
-            raise ValueError(f"obstacle size {self.size}: every side must be positive")
+        if not all(s >= MIN_OBSTACLE_SIDE_M for s in self.size):
+            raise ValueError(
+                f"obstacle size {self.size}: every side must be at least {MIN_OBSTACLE_SIDE_M:g} m"
+            )
         return self
 
 
@@ -59,7 +75,7 @@ class Waypoint(Strict):
 class Goal(Strict):
     pose: Vec6 | None = None
     normalized: Vec3 | None = None
-    waypoints: list[Waypoint] | None = None
+    waypoints: list[Waypoint] | None = Field(None, max_length=MAX_WAYPOINTS)
 
     @model_validator(mode="after")
     def _one(self):
@@ -79,14 +95,14 @@ class Limits(Strict):
 
 
 class RobotLimits(Strict):
-    v_max: float = Field(0.5, gt=0)  # m/s, speed of each robot
-    a_max: float = Field(0.5, gt=0)  # m/s^2, acceleration of each robot
+    v_max: float = Field(0.5, ge=1e-3, le=100.0)  # m/s, speed of each robot
+    a_max: float = Field(0.5, ge=1e-3, le=1000.0)  # m/s^2, acceleration of each robot
 
 
 class PlannerSpec(Strict):
     name: Literal["RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar"] = "RRTConnect"
-    time_limit_s: float = Field(1.0, gt=0)
-    seed: int = Field(0, ge=0)
+    time_limit_s: float = Field(1.0, gt=0, le=MAX_TIME_LIMIT_S)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     simplify: bool = True
     range: float = Field(0.25, ge=0)  # longest edge the planner grows, state units (0: OMPL's)
 
@@ -94,9 +110,9 @@ class PlannerSpec(Strict):
 class Timing(Strict):
     """How slow the motion is kept relative to the payload's swing (see ``aerotow.plan.timing``)."""
 
-    quasi_static_m: float = Field(0.02, gt=0)  # allowed swing a / omega_min^2, m
-    margin: float = Field(0.9, gt=0, le=1)  # fraction of the limits given to toppra
-    rate_hz: float = Field(100.0, gt=0)  # plan samples per second
+    quasi_static_m: float = Field(0.02, ge=1e-4, le=1.0)  # allowed swing a / omega_min^2, m
+    margin: float = Field(0.9, ge=0.01, le=1)  # fraction of the limits given to toppra
+    rate_hz: float = Field(100.0, ge=1.0, le=1000.0)  # plan samples per second
 
 
 class Mission(Strict):
@@ -104,13 +120,24 @@ class Mission(Strict):
     description: str = ""
     team: str | None = None
     room: Room = Room()
-    obstacles: list[Obstacle] = []
+    obstacles: list[Obstacle] = Field([], max_length=MAX_OBSTACLES)
     start: Waypoint
     goal: Goal
     limits: Limits = Limits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
+
+    @model_validator(mode="after")
+    def _planning_time(self):
+        legs = 1 if self.goal.waypoints is None else len(self.goal.waypoints)
+        total = legs * self.planner.time_limit_s
+        if total > MAX_PLANNING_S:
+            raise ValueError(
+                f"planner.time_limit_s = {self.planner.time_limit_s:g}: {legs} legs of it would "
+                f"plan for up to {total:g} s; the limit is {MAX_PLANNING_S:g} s in all"
+            )
+        return self
 
 
 @dataclass(frozen=True)
@@ -154,13 +181,13 @@ def load_mission(name_or_path: str) -> Mission:
     if name_or_path in builtin_names() and not path.is_file():
         text, source = builtin_text(name_or_path), name_or_path
     else:
-        try:
-            text, source = path.read_text(), str(path)
-        except OSError as err:
+        if not path.exists():
             raise AerotowError(
                 f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
-                f"cannot read it as a file: {err.strerror}"
-            ) from None
+                "no such file"
+            )
+        # UTF-8 only, with the size limit every input file has (one line naming the file)
+        text, source = read_text(path, "mission file"), str(path)
     ms = mission_from_dict(parse_yaml(text, source), source)
     if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
         ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
