@@ -168,7 +168,10 @@ def test_read_only_arrays_are_accepted():
     [
         ({"robots": ROBOTS, "attachments": ATT[:2]}, "has 2 rows where robots has 3"),
         ({"robots": ROBOTS[:, :2], "attachments": ATT}, "needs (..., n, 3)"),
-        ({"robots": np.stack([ROBOTS] * 2), "attachments": np.stack([ATT] * 3)}, "do not broadcast"),
+        (
+            {"robots": np.stack([ROBOTS] * 2), "attachments": np.stack([ATT] * 3)},
+            "do not broadcast",
+        ),
         ({"robots": "abc", "attachments": ATT}, "robots = 'abc'"),
         ({"robots": ROBOTS}, "missing a required argument"),
     ],

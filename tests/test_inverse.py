@@ -183,5 +183,6 @@ def test_closed_form_needs_three_points(square):
 
 
 def test_nan_normalized_rejected(team):
-    with pytest.raises(AerotowError, match=r"normalized\.y_hat1"):
+    # the public function refuses it at its boundary, naming its argument (yh1)
+    with pytest.raises(AerotowError, match=r"normalized\.y_hat1|yh1 = nan"):
         solve_normalized(team, np.zeros(3), np.eye(3), 0, np.nan, 0)

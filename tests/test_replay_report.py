@@ -131,7 +131,10 @@ def test_run_report_with_embedded_replay(page, run_dir, capsys):
     assert widths and all(w > 0 for w in widths)
     summary = json.loads((run_dir / "summary.json").read_text())
     assert f"{summary['max_tension_n']:.6g}" in text
-    assert len(summary["holds"]) == page.page.locator("h3:text('holds') + div.scroll table tbody tr").count()
+    assert (
+        len(summary["holds"])
+        == page.page.locator("h3:text('holds') + div.scroll table tbody tr").count()
+    )
     # without scenario.yaml: the built-in scenario named in the summary
     (run_dir / "scenario.yaml").unlink()
     assert main(["report", str(run_dir)]) == 0

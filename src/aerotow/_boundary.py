@@ -81,12 +81,13 @@ class _Check:
     def __init__(self, annotation: str, func: Callable, shape: tuple | None):
         alts = _alternatives(annotation) if isinstance(annotation, str) else []
         self.none_ok = "None" in alts
-        self.array = any("ndarray" in a for a in alts)
+        # an array itself (a tuple or list of arrays is left to the function)
+        self.array = any(a in ("np.ndarray", "ndarray", "numpy.ndarray") for a in alts)
         self.simple = [a for a in alts if a in _SIMPLE]
         self.classes = [
             c
             for a in alts
-            if a not in _SIMPLE and "ndarray" not in a and a != "None"
+            if a not in _SIMPLE and "[" not in a and "ndarray" not in a and a != "None"
             for c in [_resolve(a.split("[")[0], func)]
             if c is not None
         ]
