@@ -146,8 +146,15 @@ class LazyReplays:
     def __init__(self) -> None:
         self.count = 0
 
-    def slot(self, folder: Path) -> str:
-        data = replay_data_of(folder, FOLDER_DATA_BUDGET)
+    def slot(self, folder: Path, run=None) -> str:
+        """run: the folder's ``RunFolder`` if read already (it is not read twice)."""
+        from aerotow.report.replay import run_data
+
+        data = (
+            run_data(folder, FOLDER_DATA_BUDGET, run)
+            if run is not None
+            else replay_data_of(folder, FOLDER_DATA_BUDGET)
+        )
         k = self.count
         self.count += 1
         label = _esc(data["title"])
@@ -203,10 +210,15 @@ _LAZY_JS = """
 """
 
 
-def _replay_frame(folder: Path, lazy: LazyReplays | None = None) -> str:
+def _replay_frame(folder: Path, lazy: LazyReplays | None = None, run=None) -> str:
     if lazy is not None:
-        return lazy.slot(folder)
-    page = replay_html(replay_data_of(folder), autoplay=False)
+        return lazy.slot(folder, run)
+    if run is not None:
+        from aerotow.report.replay import run_data
+
+        page = replay_html(run_data(folder, run=run), autoplay=False)
+    else:
+        page = replay_html(replay_data_of(folder), autoplay=False)
     return (
         "<iframe class='replay' title='3D replay' "
         f'srcdoc="{html.escape(page, quote=True)}"></iframe>' + _HELP
@@ -255,7 +267,7 @@ def run_section(folder: Path, level: int = 2, lazy: LazyReplays | None = None) -
     for png in sorted(folder.glob("*.png")):
         parts.append(f"<{h}>Figure</{h}>" + _image(png))
     if run.log.num_rows >= 2:
-        parts.append(f"<{h}>Replay</{h}>" + _replay_frame(folder, lazy))
+        parts.append(f"<{h}>Replay</{h}>" + _replay_frame(folder, lazy, run))
     else:
         parts.append(f"<{h}>Replay</{h}><p>(the log holds one row: nothing to replay)</p>")
     parts.append(f"<{h}>Scenario</{h}><p>{_esc(source)}</p><pre>{_esc(scenario_text)}</pre>")

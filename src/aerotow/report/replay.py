@@ -174,20 +174,44 @@ def _robot_count(columns) -> int:
     return sum(1 for c in columns if c.startswith("tension"))
 
 
+#: Teams built for replays, by what names them (a report of a folder of runs of one team builds
+#: it once: about 50 ms each, mostly the payload's drag model).
+_TEAMS: dict[tuple, Team] = {}
+
+
 def _load_team(spec, base: Path, n: int, where: str) -> Team:
     """The team of a run or plan: None (the paper's), a team file (found beside ``base`` too), or
     what a resolved scenario holds (an inline team mapping or a ``Team``)."""
     if spec is None:
-        team = paper_team()
+        key: tuple = ("paper",)
     elif not isinstance(spec, str):
-        from aerotow.sim.scenario import Scenario, scenario_team
-
-        team = scenario_team(Scenario(team=spec))
+        try:
+            key = ("inline", json.dumps(spec, sort_keys=True, default=str))
+        except (TypeError, ValueError):
+            key = ("object", id(spec))
     else:
         path = Path(spec)
         if not path.is_file() and (base / path).is_file():
             path = base / path
-        team = load_team(str(path))
+        try:
+            st = path.stat()
+            key = ("file", str(path.resolve()), st.st_mtime_ns, st.st_size)
+        except OSError:
+            key = ("missing", str(path))
+    team = _TEAMS.get(key)
+    if team is None:
+        if spec is None:
+            team = paper_team()
+        elif not isinstance(spec, str):
+            from aerotow.sim.scenario import Scenario, scenario_team
+
+            team = scenario_team(Scenario(team=spec))
+        else:
+            team = load_team(str(path))
+        if len(_TEAMS) >= 64:
+            _TEAMS.clear()
+        if key[0] != "object":
+            _TEAMS[key] = team
     if team.n != n:
         raise AerotowError(f"{where}: team has {team.n} robots but the log has {n}")
     return team
@@ -210,14 +234,15 @@ def _frame(log) -> pd.DataFrame:
     return log.to_pandas()
 
 
-def run_data(run_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
+def run_data(run_dir: str | Path, budget: int = DATA_BUDGET, run=None) -> dict:
     """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present), read
-    and checked by ``aerotow.sim.folders.read_run``."""
+    and checked by ``aerotow.sim.folders.read_run`` (run: that reading, if done already)."""
     from aerotow.report.timeline import events, phases
     from aerotow.sim.folders import read_run
 
     run_dir = Path(run_dir)
-    run = read_run(run_dir, min_rows=2)
+    if run is None or run.log.num_rows < 2:
+        run = read_run(run_dir, min_rows=2)
     frame = _frame(run.log)
     n = _robot_count(frame.columns)
     need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]

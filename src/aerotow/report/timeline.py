@@ -43,15 +43,28 @@ def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario |
     return read_run_scenario(run_dir, summary)
 
 
+_PHASES: dict[str, tuple[Phase, ...]] = {}
+
+
 def phases(sc: Scenario, schedule: Schedule | None = None) -> list[Phase]:
     """The schedule's segments named: take-off before the first hold, moves and holds, then set-down
     (lowering the payload until the feedforward has faded out: the cables released) and landing
     (descent, motors off). schedule: the run's (``RunResult.schedule``); by default it is built
     again from ``sc`` (with the run's model: a few tens of ms)."""
     if schedule is None:
+        # the same scenario (every field) has the same schedule: a report of a folder of its runs
+        # builds it once
+        key = sc.model_dump_json()
+        cached = _PHASES.get(key)
+        if cached is not None:
+            return list(cached)
         from aerotow.sim.setup import setup
 
-        schedule = setup(sc).schedule
+        out = phases(sc, setup(sc).schedule)
+        if len(_PHASES) >= 64:
+            _PHASES.clear()
+        _PHASES[key] = tuple(out)
+        return out
     segs = schedule.segments
     first_hold = next((k for k, s in enumerate(segs) if s.hold >= 0), len(segs))
     last_hold = max((k for k, s in enumerate(segs) if s.hold >= 0), default=-1)
