@@ -31,11 +31,19 @@ import numpy as np
 
 from aerotow.errors import AerotowError, fmt
 
-#: Largest absolute value of an array element at the boundary (as in every input file).
-MAX_ABS = 1e6
+#: Largest absolute value of an array element at the boundary: a thousand times the bound of every
+#: input file (1e6), so positions derived from those (a robot a cable away from a payload at 1e6 m)
+#: pass, and squares and sums stay far from overflow.
+MAX_ABS = 1e9
 #: Largest absolute value of a scalar number (durations, masses, bounds; the functions bound
 #: them further where they mean something physical).
 MAX_SCALAR = 1e12
+#: Ranges of the parameters that mean the same in every function, by name: a mass of 5e-324 kg
+#: or a gravity of 0 is no statics problem (a residual relative to m g divides by zero).
+RANGES: dict[str, tuple[float, float, str]] = {
+    "mass": (1e-6, 1e6, "kg"),
+    "gravity": (1e-3, 1e3, "m/s^2"),
+}
 
 _SIMPLE = {"float", "int", "bool", "str"}
 
@@ -78,7 +86,9 @@ def _resolve(name: str, func: Callable) -> type | None:
 class _Check:
     """What one parameter accepts."""
 
-    def __init__(self, annotation: str, func: Callable, shape: tuple | None):
+    def __init__(
+        self, annotation: str, func: Callable, shape: tuple | None, bounds: tuple | None = None
+    ):
         alts = _alternatives(annotation) if isinstance(annotation, str) else []
         self.none_ok = "None" in alts
         # an array itself (a tuple or list of arrays is left to the function)
@@ -101,6 +111,7 @@ class _Check:
             )
         )
         self.shape = shape
+        self.bounds = bounds
 
     def __call__(self, where: str, name: str, value: Any, sizes: dict, batches: list) -> None:
         def bad(why: str) -> AerotowError:
@@ -136,6 +147,7 @@ class _Check:
                     raise bad(f"must be a number, not {type(value).__name__}")
                 if not math.isfinite(float(value)) or abs(float(value)) > MAX_SCALAR:
                     raise bad(f"must be a finite number within +-{MAX_SCALAR:g}")
+                self._range(np.asarray(float(value)), bad)
                 return
             self._array(value, bad, sizes, batches, name)
             return
@@ -143,6 +155,13 @@ class _Check:
             return
         wanted = [*self.simple, *(c.__name__ for c in self.classes)]
         raise bad(f"must be {' or '.join(wanted)}, not {type(value).__name__}")
+
+    def _range(self, arr: np.ndarray, bad) -> None:
+        if self.bounds is None or not arr.size:
+            return
+        lo, hi, unit = self.bounds
+        if np.min(arr) < lo or np.max(arr) > hi:
+            raise bad(f"must be in [{lo:g}, {hi:g}] {unit}")
 
     def _array(self, value, bad, sizes: dict, batches: list, name: str) -> None:
         try:
@@ -157,6 +176,7 @@ class _Check:
             raise bad("contains NaN or inf")
         if arr.size and np.max(np.abs(arr)) > MAX_ABS:
             raise bad(f"holds values beyond +-{MAX_ABS:g}")
+        self._range(arr, bad)
         if self.shape is None:
             return
         need = self.shape
@@ -179,7 +199,7 @@ def checked(func: Callable, shapes: dict[str, tuple] | None = None, where: str |
     sig = inspect.signature(func)
     shapes = shapes or {}
     checks = {
-        name: _Check(p.annotation, func, shapes.get(name))
+        name: _Check(p.annotation, func, shapes.get(name), RANGES.get(name))
         for name, p in sig.parameters.items()
         if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
     }

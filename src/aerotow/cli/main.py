@@ -719,7 +719,10 @@ def demo(
     aio.check_output(out, "--out", "dir", create=True)
     # with --json: no tables (the module's console otherwise); run_demo then prints the JSON
     console = JsonOutput() if as_json else globals()["console"]
-    run_demo(out, grid, console)
+    from aerotow.sim.outdir import claim
+
+    with claim(out):  # the folder is this demo's while it writes (a second one is refused)
+        run_demo(out, grid, console)
 
 
 # the 3D replay and HTML reports (aerotow/cli/replay_cmd.py)
