@@ -63,23 +63,10 @@ def _alternatives(annotation: str) -> list[str]:
     return [a.strip() for a in annotation.replace("Optional[", "").rstrip("]").split("|")]
 
 
-def _resolve(name: str, func: Callable) -> type | None:
-    """The class an annotation names, from the function's module (None: not a class here)."""
-    obj = func.__globals__.get(name)
-    if obj is None:
-        module = inspect.getmodule(func)
-        obj = getattr(module, name, None)
-    if obj is None:
-        import importlib
-
-        # names imported for type checking only: the layers that define them
-        for mod in ("aerotow.model", "aerotow.statics", "aerotow.sim.scenario", "pathlib"):
-            try:
-                obj = getattr(importlib.import_module(mod), name, None)
-            except ImportError:
-                obj = None
-            if obj is not None:
-                break
+def _resolve(name: str, func: Callable, names: dict[str, type]) -> type | None:
+    """The class an annotation names: given by the package (``names``: the classes its functions
+    take, imported there, at its own rank or lower), else from the function's module."""
+    obj = names.get(name) or func.__globals__.get(name)
     return obj if isinstance(obj, type) else None
 
 
@@ -87,7 +74,12 @@ class _Check:
     """What one parameter accepts."""
 
     def __init__(
-        self, annotation: str, func: Callable, shape: tuple | None, bounds: tuple | None = None
+        self,
+        annotation: str,
+        func: Callable,
+        shape: tuple | None,
+        bounds: tuple | None = None,
+        names: dict[str, type] | None = None,
     ):
         alts = _alternatives(annotation) if isinstance(annotation, str) else []
         self.none_ok = "None" in alts
@@ -98,7 +90,7 @@ class _Check:
             c
             for a in alts
             if a not in _SIMPLE and "[" not in a and "ndarray" not in a and a != "None"
-            for c in [_resolve(a.split("[")[0], func)]
+            for c in [_resolve(a.split("[")[0], func, names or {})]
             if c is not None
         ]
         self.opaque = (
@@ -193,13 +185,19 @@ class _Check:
         batches.append((name, arr.shape[: arr.ndim - len(need)]))
 
 
-def checked(func: Callable, shapes: dict[str, tuple] | None = None, where: str | None = None):
+def checked(
+    func: Callable,
+    shapes: dict[str, tuple] | None = None,
+    where: str | None = None,
+    names: dict[str, type] | None = None,
+):
     """``func`` with its arguments checked first (see the module docstring). shapes: parameter ->
-    trailing axes (ints, or names that must agree across parameters)."""
+    trailing axes (ints, or names that must agree across parameters); names: the classes the
+    annotations name (the package's own imports: nothing here imports upward)."""
     sig = inspect.signature(func)
     shapes = shapes or {}
     checks = {
-        name: _Check(p.annotation, func, shapes.get(name), RANGES.get(name))
+        name: _Check(p.annotation, func, shapes.get(name), RANGES.get(name), names)
         for name, p in sig.parameters.items()
         if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
     }

@@ -45,9 +45,12 @@ def _checked(name: str, value: object) -> object:
 
     if not inspect.isfunction(value):
         return value
-    from aerotow._boundary import checked
+    from pathlib import Path
 
-    return checked(value, None, f"aerotow.sim.{name}")
+    from aerotow._boundary import checked
+    from aerotow.sim.scenario import Scenario
+
+    return checked(value, None, f"aerotow.sim.{name}", {"Scenario": Scenario, "Path": Path})
 
 
 __getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)

@@ -79,8 +79,11 @@ def _checked(name: str, value: object) -> object:
     if not inspect.isfunction(value):
         return value
     from aerotow._boundary import checked
+    from aerotow.model import Payload, Pose, Team
+    from aerotow.statics.workspace import Limits
 
-    return checked(value, _SHAPES.get(name), f"aerotow.statics.{name}")
+    names = {"Team": Team, "Pose": Pose, "Payload": Payload, "Limits": Limits}
+    return checked(value, _SHAPES.get(name), f"aerotow.statics.{name}", names)
 
 
 __getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)
