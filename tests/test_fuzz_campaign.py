@@ -135,7 +135,7 @@ def test_duplicate_keys_refused_in_every_yaml():
     """The one YAML parser (aerotow.io.parse_yaml) refuses them, so every file type does: a
     scenario, a team, a mission."""
     from aerotow.io import parse_yaml
-    from aerotow.model.io import team_from_dict  # noqa: F401  (the team reader uses parse_yaml)
+    from aerotow.model.team_file import team_from_dict  # noqa: F401  (it reads through parse_yaml)
 
     for text in ("a: 1\na: 2\n", "planner: {seed: 1, seed: 2}\n", "- {x: 1, x: 1}\n"):
         with pytest.raises(AerotowError, match="given twice"):

@@ -232,7 +232,7 @@ def test_read_only_buffers_replay(good_run):
     """Columns read straight from Arrow buffers are read-only (pandas 3 and pyarrow hand out
     views): the reader and the replay work on them without writing into them."""
     from aerotow.model import paper_team
-    from aerotow.report.replay import Geometry, replay_data
+    from aerotow.report.replay import ViewerGeometry, replay_data
     from aerotow.sim.folders import read_run
 
     run = read_run(good_run)
@@ -244,7 +244,7 @@ def test_read_only_buffers_replay(good_run):
         assert not v.flags.writeable  # the case this test is about
         cols[c] = v
     t = cols.pop("t")
-    data = replay_data(t, cols, Geometry.of(paper_team()), kind="run", title="read-only")
+    data = replay_data(t, cols, ViewerGeometry.of(paper_team()), kind="run", title="read-only")
     assert data["frames"] >= 2
 
 

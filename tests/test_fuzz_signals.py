@@ -41,7 +41,7 @@ def test_sigkill_of_the_planner_parent_ends_its_child(tmp_path):
         from aerotow.plan.mission import load_mission
         from aerotow.plan.planner import plan_path
         from aerotow.plan.space import initial_states, space_bounds
-        from aerotow.plan.validity import Checker
+        from aerotow.plan.validator import Checker
         ms = load_mission("reorient")
         chk = Checker.of(paper_team(), ms)
         st = initial_states(chk, ms)

@@ -9,31 +9,27 @@ left out, the planner picks a valid configuration at that pose (see ``aerotow.pl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from aerotow.errors import AerotowError
 from aerotow.io import (
     Strict,
     Vec3,
     Vec6,
     builtin_yaml_names,
     builtin_yaml_text,
-    parse_yaml,
-    read_text,
+    load_named_yaml,
     validate_mapping,
 )
+from aerotow.model.scene import ObstacleSpec, RoomSpec
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
 
 # Bounds on what a mission file can ask for, refused before any work (each beyond what a
 # room-sized transport needs, and each past the size where planning or timing would hang or
-# run out of memory):
-#: smallest side of an obstacle, m (MuJoCo refuses geoms of size 0; 1e-20 passes as positive)
-MIN_OBSTACLE_SIDE_M = 1e-3
+# run out of memory; an obstacle's smallest side is model.scene's):
 #: most obstacles (each is checked against every state and edge) and goal waypoints (one leg each)
 MAX_OBSTACLES = 1000
 MAX_WAYPOINTS = 100
@@ -41,30 +37,6 @@ MAX_WAYPOINTS = 100
 MAX_TIME_LIMIT_S = 3600.0
 MAX_PLANNING_S = 3600.0
 MAX_SEED = 2**63 - 1
-
-
-class Room(Strict):
-    min: Vec3 = [-3.35, -2.2, 0.0]
-    max: Vec3 = [3.35, 2.2, 2.75]
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if not all(h > lo for lo, h in zip(self.min, self.max, strict=True)):
-            raise ValueError(f"room: max {self.max} must exceed min {self.min} on x, y and z")
-        return self
-
-
-class Obstacle(Strict):
-    center: Vec3
-    size: Vec3
-
-    @model_validator(mode="after")
-    def _positive(self):
-        if not all(s >= MIN_OBSTACLE_SIDE_M for s in self.size):
-            raise ValueError(
-                f"obstacle size {self.size}: every side must be at least {MIN_OBSTACLE_SIDE_M:g} m"
-            )
-        return self
 
 
 class Waypoint(Strict):
@@ -86,7 +58,7 @@ class Goal(Strict):
         return self
 
 
-class Limits(Strict):
+class MissionLimits(Strict):
     lambda_max_frac: float = Field(0.5, gt=0)  # of the payload weight m g
     lambda_min_n: float = Field(0.0, ge=0)
     min_separation_m: float = Field(1.0, ge=0)
@@ -119,11 +91,11 @@ class Mission(Strict):
     name: str = "mission"
     description: str = ""
     team: str | None = None
-    room: Room = Room()
-    obstacles: list[Obstacle] = Field([], max_length=MAX_OBSTACLES)
+    room: RoomSpec = RoomSpec()
+    obstacles: list[ObstacleSpec] = Field([], max_length=MAX_OBSTACLES)
     start: Waypoint
     goal: Goal
-    limits: Limits = Limits()
+    limits: MissionLimits = MissionLimits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
@@ -176,19 +148,7 @@ def builtin_text(name: str) -> str:
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a YAML file (a team file it names is found beside it)."""
-    path = Path(name_or_path)
-    if name_or_path in builtin_names() and not path.is_file():
-        text, source = builtin_text(name_or_path), name_or_path
-    else:
-        if not path.exists():
-            raise AerotowError(
-                f"{name_or_path}: not a built-in mission ({', '.join(builtin_names())}) and "
-                "no such file"
-            )
-        # UTF-8 only, with the size limit every input file has (one line naming the file)
-        text, source = read_text(path, "mission file"), str(path)
-    ms = mission_from_dict(parse_yaml(text, source), source)
-    if ms.team is not None and path.is_file() and not Path(ms.team).is_absolute():
-        ms = ms.model_copy(update={"team": str((path.parent / ms.team).resolve())})
-    return ms
+    """A built-in mission by name, or a YAML file (a team file it names is found relative to it)."""
+    doc = load_named_yaml(name_or_path, "missions", "mission")
+    ms = mission_from_dict(doc.data, doc.source)
+    return ms if ms.team is None else ms.model_copy(update={"team": doc.beside(ms.team)})

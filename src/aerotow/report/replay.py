@@ -22,6 +22,8 @@ from scipy.spatial.transform import Rotation
 from aerotow.errors import AerotowError, fail
 from aerotow.io import atomic_write
 from aerotow.model import Team, load_team, paper_team
+from aerotow.model.payload import hull_indices
+from aerotow.sim import columns as logcols
 
 #: Bytes of base64 data the replay may hold; longer logs are decimated to stay under it, so a
 #: replay stays below 2 MB with the 0.58 MB viewer (a 70 s, 100 Hz, 3-robot log needs 0.8 MB).
@@ -31,7 +33,7 @@ COLORS = {"payload": 0x1F5FBF, "robot": 0xF08020}
 
 
 @dataclass(frozen=True)
-class Geometry:
+class ViewerGeometry:
     """What the viewer draws of the team: attachments (n, 3) relative to the centre of mass in the
     body frame, m; the plate's outline (k, 3), same frame, ordered around it; radius (n,), m."""
 
@@ -40,14 +42,10 @@ class Geometry:
     radius: np.ndarray
 
     @classmethod
-    def of(cls, team: Team) -> Geometry:
+    def of(cls, team: Team) -> ViewerGeometry:
         att = team.payload.attachments - team.payload.com
-        # order the points around their centroid in the plate's plane (the outline of the plate)
-        centered = team.payload.attachments - team.payload.attachments.mean(axis=0)
-        basis = np.linalg.svd(centered)[2][:2]
-        uv = centered @ basis.T
-        order = np.argsort(np.arctan2(uv[:, 1], uv[:, 0]))
-        return cls(att, att[order], team.radii)
+        # the plate the physics simulates: the convex hull of the attachments, in its order
+        return cls(att, att[hull_indices(team.payload.attachments)], team.radii)
 
 
 def viewer_script() -> str:
@@ -75,7 +73,7 @@ def _quantise(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def replay_data(
     t: np.ndarray,
     columns: dict[str, np.ndarray],
-    geometry: Geometry,
+    geometry: ViewerGeometry,
     *,
     kind: str,
     title: str,
@@ -112,7 +110,7 @@ def replay_data(
     if step > 1:
         # resample straight onto the decimated grid: the fine grid of a long log would not fit
         # in memory (its points are a subset of the fine grid's, so the frames are the same)
-        t0, cols = float(t[0]), {}
+        t0 = float(t[0])
         grid = t[0] + dt * step * np.arange(frames)
         cols = {k: np.interp(grid, t, np.asarray(v, dtype=float)) for k, v in columns.items()}
     else:
@@ -123,7 +121,7 @@ def replay_data(
         raise AerotowError(f"replay: column {bad} holds NaN or infinite values")
     codes, lo, scale = _quantise(values)
     n = geometry.attachments.shape[0]
-    tensions = np.stack([cols[f"tension{i}"] for i in range(n)])
+    tensions = np.stack([cols[logcols.tension(i)] for i in range(n)])
     if tension_scale is None:
         tension_scale = float(np.percentile(tensions, 99.5)) if tensions.size else 1.0
     return {
@@ -162,16 +160,13 @@ def decode(data: dict) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
 
 def _errors(frame: pd.DataFrame) -> dict[str, np.ndarray]:
-    p = frame[["payload_x", "payload_y", "payload_z"]].to_numpy()
-    r = frame[["payload_ref_x", "payload_ref_y", "payload_ref_z"]].to_numpy()
-    q = frame[["payload_qx", "payload_qy", "payload_qz", "payload_qw"]].to_numpy()
-    qr = frame[["payload_ref_qx", "payload_ref_qy", "payload_ref_qz", "payload_ref_qw"]].to_numpy()
+    p = frame[logcols.PAYLOAD_POSITION].to_numpy()
+    r = frame[logcols.PAYLOAD_REF_POSITION].to_numpy()
+    # scipy's order: x, y, z, w
+    q = frame[logcols.PAYLOAD_QUATERNION[1:] + logcols.PAYLOAD_QUATERNION[:1]].to_numpy()
+    qr = frame[logcols.PAYLOAD_REF_QUATERNION[1:] + logcols.PAYLOAD_REF_QUATERNION[:1]].to_numpy()
     ang = (Rotation.from_quat(q) * Rotation.from_quat(qr).inv()).magnitude()
     return {"position_error": np.linalg.norm(p - r, axis=1), "orientation_error": ang}
-
-
-def _robot_count(columns) -> int:
-    return sum(1 for c in columns if c.startswith("tension"))
 
 
 #: Teams built for replays, by what names them (a report of a folder of runs of one team builds
@@ -230,10 +225,6 @@ def read_json(path: Path) -> dict:
     return read_json_object(path)
 
 
-def _frame(log) -> pd.DataFrame:
-    return log.to_pandas()
-
-
 def run_data(run_dir: str | Path, budget: int = DATA_BUDGET, run=None) -> dict:
     """The replay data of a run folder (log.parquet, summary.json, scenario.yaml if present), read
     and checked by ``aerotow.sim.folders.read_run`` (run: that reading, if done already)."""
@@ -243,23 +234,22 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET, run=None) -> dict:
     run_dir = Path(run_dir)
     if run is None or run.log.num_rows < 2:
         run = read_run(run_dir, min_rows=2)
-    frame = _frame(run.log)
-    n = _robot_count(frame.columns)
-    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    frame = run.frame()
+    n = logcols.robot_count(frame.columns)
+    need = ["t", *logcols.PAYLOAD_POSITION, *logcols.PAYLOAD_QUATERNION]
     for i in range(n):
-        need += [f"robot{i}_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
-        need += [f"tension{i}", f"taut{i}"]
+        need += logcols.robot_position(i) + logcols.robot_quaternion(i)
+        need += [logcols.tension(i), logcols.taut(i)]
     _require(frame, need, run_dir / "log.parquet")
     summary = run.summary_dict()
     sc = run.scenario
     team = _load_team(None if sc is None else sc.team, run_dir, n, str(run_dir))
     cols = {c: np.array(frame[c], dtype=float) for c in need[1:]}  # writable copies
-    has_ref = all(
-        f"payload_ref_{a}" in frame.columns for a in ("x", "y", "z", "qw", "qx", "qy", "qz")
-    )
+    ref = logcols.PAYLOAD_REF_POSITION + logcols.PAYLOAD_REF_QUATERNION
+    has_ref = all(c in frame.columns for c in ref)
     if has_ref:
-        for a in ("x", "y", "z", "qw", "qx", "qy", "qz"):
-            cols[f"payload_ref_{a}"] = frame[f"payload_ref_{a}"].to_numpy(dtype=float)
+        for c in ref:
+            cols[c] = np.array(frame[c], dtype=float)
         cols.update(_errors(frame))
     ph = [] if sc is None else [p.__dict__ for p in phases(sc)]
     ev = [{k: v for k, v in e.__dict__.items() if v is not None} for e in events(sc, summary)]
@@ -267,7 +257,7 @@ def run_data(run_dir: str | Path, budget: int = DATA_BUDGET, run=None) -> dict:
     return replay_data(
         frame["t"].to_numpy(dtype=float),
         cols,
-        Geometry.of(team),
+        ViewerGeometry.of(team),
         kind="run",
         tension_scale=team.weight,
         title=f"{name} ({run_dir.name})",
@@ -284,15 +274,15 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
 
     plan_dir = Path(plan_dir)
     plan = read_plan(plan_dir, min_rows=2)
-    frame = _frame(plan.log)
+    frame = plan.log.to_pandas()
     meta = plan.meta
-    n = _robot_count(frame.columns)
-    need = ["t"] + [f"payload_{a}" for a in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+    n = logcols.robot_count(frame.columns)
+    need = ["t", *logcols.PAYLOAD_POSITION, *logcols.PAYLOAD_QUATERNION]
     for i in range(n):
-        need += [f"robot{i}_{a}" for a in ("x", "y", "z")] + [f"tension{i}"]
+        need += logcols.robot_position(i) + [logcols.tension(i)]
     _require(frame, need, plan_dir / "plan.parquet")
     team = _load_team(None if meta is None else meta.team, plan_dir, n, str(plan_dir / "plan.json"))
-    geo = Geometry.of(team)
+    geo = ViewerGeometry.of(team)
     radius = (
         None if meta is None else (meta.radius if meta.radius is not None else meta.robot_radius)
     )
@@ -300,10 +290,10 @@ def plan_data(plan_dir: str | Path, budget: int = DATA_BUDGET) -> dict:
         r = np.asarray(radius, dtype=float)
         if r.shape not in ((), (n,)) or np.any(r < 0):
             fail("plan.json: radius", radius, f"must be one non-negative number or {n} (m)")
-        geo = Geometry(geo.attachments, geo.outline, np.broadcast_to(r, (n,)))
+        geo = ViewerGeometry(geo.attachments, geo.outline, np.broadcast_to(r, (n,)))
     cols = {c: np.array(frame[c], dtype=float) for c in need[1:]}  # writable copies
     for i in range(n):
-        cols[f"taut{i}"] = (cols[f"tension{i}"] > 1e-9).astype(float)
+        cols[logcols.taut(i)] = (cols[logcols.tension(i)] > 1e-9).astype(float)
     room = None
     if meta is not None and meta.room is not None:
         room = {"min": list(meta.room.min), "max": list(meta.room.max)}

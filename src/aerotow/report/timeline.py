@@ -33,14 +33,14 @@ class Event:
     t_end: float | None = None
 
 
-def run_scenario(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
+def scenario_of_run(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
     built-in scenario named in summary['scenario'], in the control mode the name gives if it came
     from ``with_mode`` (None when neither is available). Read by the one reader of run folders,
     ``aerotow.sim.folders``."""
-    from aerotow.sim.folders import run_scenario as read_run_scenario
+    from aerotow.sim.folders import scenario_of_run as read_scenario_of_run
 
-    return read_run_scenario(run_dir, summary)
+    return read_scenario_of_run(run_dir, summary)
 
 
 _PHASES: dict[str, tuple[Phase, ...]] = {}

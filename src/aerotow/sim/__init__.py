@@ -12,7 +12,8 @@ from aerotow._lazy import lazy_exports
 
 _MODULES = {
     "aerotow.sim.batch": ["run_batch"],
-    "aerotow.sim.results": ["LoadedRun", "RunSummary", "load_run"],
+    "aerotow.sim.results": ["RunSummary"],
+    "aerotow.sim.folders": ["LoadedRun", "load_run", "read_plan", "read_run"],
     "aerotow.sim.interrupts": ["Terminated"],
     "aerotow.sim.runner": ["DivergenceError", "RunResult", "run"],
     "aerotow.sim.scenario": [

@@ -24,7 +24,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -195,6 +195,24 @@ def read_parquet_log(path: str | Path, min_rows: int = 1) -> pa.Table:
     return check_log(table, path, min_rows)
 
 
+class LoadedRun(NamedTuple):
+    """log: one row per sample (columns: ``aerotow.sim.columns``); summary: None for a run that
+    was killed (its log then holds every block completed before the kill)."""
+
+    log: pd.DataFrame
+    summary: RunSummary | None
+
+
+def load_run(folder: str | Path) -> LoadedRun:
+    """Read a run folder: ``log, summary = load_run("runs/hover")``.
+
+    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``. Every file is
+    checked as it is read (``read_run``): a damaged folder is one ``AerotowError`` line naming the
+    file and the field."""
+    run = read_run(folder, scenario=False)
+    return LoadedRun(run.frame(), run.summary)
+
+
 @dataclass(frozen=True)
 class RunFolder:
     """A run folder, read and checked. log: the table (columns ``aerotow.sim.columns``);
@@ -251,11 +269,13 @@ def read_run(folder: str | Path, min_rows: int = 1, scenario: bool = True) -> Ru
             raise _bad(folder, f"not a run folder (no {LOG})")
         table = read_parquet_log(folder / LOG, min_rows)
     summary = read_summary(folder / SUMMARY) if (folder / SUMMARY).is_file() else None
-    sc = run_scenario(folder, summary) if scenario else None
+    sc = scenario_of_run(folder, summary) if scenario else None
     return RunFolder(folder, table, complete, summary if complete else None, sc)
 
 
-def run_scenario(folder: str | Path, summary: RunSummary | dict | None = None) -> Scenario | None:
+def scenario_of_run(
+    folder: str | Path, summary: RunSummary | dict | None = None
+) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
     built-in scenario named in the summary, in the control mode the name gives if it came from
     ``with_mode`` (None when neither is available)."""
@@ -359,17 +379,19 @@ def read_plan(folder: str | Path, min_rows: int = 1) -> PlanFolder:
 
 
 __all__ = [
+    "LoadedRun",
     "PlanFolder",
     "PlanMeta",
     "RunFolder",
     "check_log",
     "is_plan_folder",
     "is_run_folder",
+    "load_run",
     "read_json_object",
     "read_parquet_log",
     "read_plan",
     "read_run",
     "read_scenario",
     "read_summary",
-    "run_scenario",
+    "scenario_of_run",
 ]

@@ -1,5 +1,5 @@
-"""What a run leaves behind, typed: ``RunSummary`` (``summary.json``) and ``load_run``, which
-reads a run folder back (the log as a pandas table, the summary, the scenario as run).
+"""What a run leaves behind, typed: ``RunSummary`` (``summary.json``); ``load_run`` (in
+``aerotow.sim.folders``, the one reader of run folders) reads a run folder back.
 
 A run folder holds ``scenario.yaml`` (the fully resolved scenario: every field, the team and the
 vehicle written out, seed and duration as run), ``log.parquet`` (columns: ``aerotow.sim.columns``)
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict
 
 if TYPE_CHECKING:
-    import pandas as pd
+    pass
 
 SUMMARY = "summary.json"
 SCENARIO = "scenario.yaml"
@@ -48,7 +48,7 @@ class Hold(_Record):
 
 class Recovery(_Record):
     """How the payload came back after ``event`` (ending at ``t``, s); see
-    ``aerotow.report.metrics.recovery``."""
+    ``aerotow.sim.metrics.recovery``."""
 
     event: str
     t: float
@@ -144,30 +144,3 @@ class RunSummary(_Record):
 
         text = json.dumps(self.to_dict(), indent=2)
         return atomic_write(Path(folder) / SUMMARY, lambda f: f.write(text), "w")
-
-    @classmethod
-    def read(cls, path: Path) -> RunSummary:
-        """summary.json, checked (``aerotow.sim.folders.read_summary``)."""
-        from aerotow.sim.folders import read_summary
-
-        return read_summary(path)
-
-
-class LoadedRun(NamedTuple):
-    """log: one row per sample (columns: ``aerotow.sim.columns``); summary: None for a run that
-    was killed (its log then holds every block completed before the kill)."""
-
-    log: pd.DataFrame
-    summary: RunSummary | None
-
-
-def load_run(folder: str | Path) -> LoadedRun:
-    """Read a run folder: ``log, summary = load_run("runs/hover")``.
-
-    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``. Every file is
-    checked as it is read (``aerotow.sim.folders.read_run``): a damaged folder is one
-    ``AerotowError`` line naming the file and the field."""
-    from aerotow.sim.folders import read_run
-
-    run = read_run(folder, scenario=False)
-    return LoadedRun(run.frame(), run.summary)
