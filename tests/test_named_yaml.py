@@ -29,7 +29,10 @@ def test_paths_are_relative_to_the_file_that_names_them(tmp_path, monkeypatch):
     sub.mkdir()
     (sub / "team.yaml").write_text(TEAM)
     (sub / "s.yaml").write_text("name: s\nteam: team.yaml\ntrajectory: plan/plan.parquet\n")
-    mission = mission_text("transport-arena") + "\nteam: team.yaml\n"
+    # the built-in's own team line replaced (a key given twice is refused: aerotow.io.parse_yaml)
+    base = mission_text("transport-arena")
+    assert "\nteam: null\n" in base
+    mission = base.replace("\nteam: null\n", "\nteam: team.yaml\n")
     (sub / "m.yaml").write_text(mission)
     (sub / "c.yaml").write_text("name: c\nscenario: s.yaml\nseeds: 1\n")
     elsewhere = tmp_path / "elsewhere"
