@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -117,8 +118,8 @@ class _Check:
             return
         if "bool" in self.simple and isinstance(value, (bool, np.bool_)):
             return
-        if "str" in self.simple and isinstance(value, str):
-            return
+        if "str" in self.simple and isinstance(value, (str, os.PathLike)):
+            return  # a name or a path: the functions that take one read both
         if self.classes and "Path" in {c.__name__ for c in self.classes} and isinstance(value, str):
             return
         numeric = self.array or "float" in self.simple or "int" in self.simple

@@ -73,6 +73,38 @@ class Strict(BaseModel):
         return data
 
 
+#: Largest JSON file read (a summary of a day-long run with a snap every second is about 10 MB).
+MAX_JSON_BYTES = 64 << 20
+
+
+def read_json_object(path: str | Path, what: str = "JSON file") -> dict:
+    """The JSON object in ``path``; missing, unreadable, oversized, not UTF-8, not JSON, or not an
+    object: one ``AerotowError`` line naming the file."""
+    import json
+
+    path = Path(path)
+    where = shown_path(path)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_JSON_BYTES + 1)
+    except OSError as err:
+        raise AerotowError(f"{where}: cannot read {what}: {err.strerror}") from None
+    if len(data) > MAX_JSON_BYTES:
+        raise AerotowError(f"{where}: {what} larger than {MAX_JSON_BYTES >> 20} MiB (the limit)")
+    try:
+        obj = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise AerotowError(
+            f"{where}: {what} is not UTF-8 text (byte at offset {err.start})"
+        ) from None
+    except (ValueError, RecursionError) as err:
+        reason = " ".join(str(err).split())[:120]
+        raise AerotowError(f"{where}: {what} is not readable JSON ({reason})") from None
+    if not isinstance(obj, dict):
+        raise AerotowError(f"{where}: {what} must hold a JSON object, not {type(obj).__name__}")
+    return obj
+
+
 def read_text(path: str | Path, what: str = "file") -> str:
     """The UTF-8 text of ``path``; a missing, unreadable, binary, oversized or non-UTF-8 file is
     one ``AerotowError`` line naming the path."""

@@ -20,7 +20,6 @@ nothing read can make a later step hang or run out of memory:
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,6 +32,7 @@ from aerotow.errors import AerotowError
 from aerotow.io import (
     Vec3,
     pydantic_message,
+    read_json_object,
     read_text,
     shown_path,
 )
@@ -49,8 +49,6 @@ SCENARIO = "scenario.yaml"
 PLAN_LOG = "plan.parquet"
 PLAN_JSON = "plan.json"
 
-#: Largest JSON file read (a summary of a day-long run with a snap every second is about 10 MB).
-MAX_JSON_BYTES = 64 << 20
 #: Largest absolute time in a log, s: ten days, beyond the longest run a scenario allows (one day).
 MAX_LOG_TIME_S = 864_000.0
 #: Norm below which a logged quaternion is no rotation at all.
@@ -61,39 +59,11 @@ def _bad(path: Path, message: str) -> AerotowError:
     return AerotowError(f"{shown_path(path)}: {message}")
 
 
-def read_json_object(path: str | Path, what: str = "JSON file") -> dict:
-    """The JSON object in ``path``; missing, unreadable, oversized, not UTF-8, not JSON, or not an
-    object: one ``AerotowError`` line naming the file."""
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_JSON_BYTES + 1)
-    except OSError as err:
-        raise _bad(path, f"cannot read {what}: {err.strerror}") from None
-    if len(data) > MAX_JSON_BYTES:
-        raise _bad(path, f"{what} larger than {MAX_JSON_BYTES >> 20} MiB (the limit)")
-    try:
-        obj = json.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as err:
-        raise _bad(path, f"{what} is not UTF-8 text (byte at offset {err.start})") from None
-    except (ValueError, RecursionError) as err:
-        reason = " ".join(str(err).split())[:120]
-        raise _bad(path, f"{what} is not readable JSON ({reason})") from None
-    if not isinstance(obj, dict):
-        raise _bad(path, f"{what} must hold a JSON object, not {type(obj).__name__}")
-    return obj
-
-
 def read_summary(path: str | Path) -> RunSummary:
     """summary.json validated as ``RunSummary`` (one line naming the file and the field)."""
     from aerotow.sim.results import RunSummary
 
-    path = Path(path)
-    data = read_json_object(path, "run summary")
-    try:
-        return RunSummary.model_validate(data)
-    except ValidationError as err:
-        raise AerotowError(pydantic_message(err, shown_path(path))) from None
+    return RunSummary.read(Path(path))
 
 
 def read_scenario(path: str | Path) -> Scenario:

@@ -112,10 +112,19 @@ class PayloadAware(Strict):
 
 
 class Gains(Strict):
+    """Position PID per axis (kp 1/s^2, kd 1/s, ki 1/s^3), yaw gain; i_limit: bound on each
+    integral, m s (ki i_limit: the steady acceleration the integrators can supply); max_acc: bound
+    on the feedback acceleration, m/s^2; i_rate: the error the integrals integrate is clamped to
+    +-i_rate, m. Anti-windup by clamping: the integrals also stop growing while the command
+    saturates (``aerotow.control.position.PIDGains``)."""
+
     kp: GainVec = [3.0, 3.0, 4.0]
     kd: GainVec = [3.0, 3.0, 3.5]
     ki: GainVec = [0.6, 0.6, 1.0]
     yaw: Gain = 1.5
+    i_limit: float = Field(4.0, ge=0, le=1e3)
+    max_acc: float = Field(4.0, gt=0, le=1e3)
+    i_rate: float = Field(0.15, ge=0, le=1e3)
     payload_aware: PayloadAware = PayloadAware()
 
 
@@ -220,6 +229,9 @@ class Scenario(Strict):
     trajectory: str | None = Field(None, min_length=1, max_length=4096)
     obstacles: list[ObstacleSpec] = Field([], max_length=MAX_ITEMS)
     room: RoomSpec | None = None
+    # the run stops, reported like a divergence, once the payload is this far from its commanded
+    # position (a team that cannot hold against a wind), m
+    away_m: float = Field(2.0, gt=0, le=1e4)
 
     @field_validator("vehicle")
     @classmethod
@@ -388,20 +400,56 @@ def scenario_vehicle(sc: Scenario) -> QuadrotorParams:
     return load_quadrotor(**sc.vehicle)
 
 
-def team_to_dict(team: Team) -> dict:
-    """A team as the mapping of a team file (every field explicit: com, inertia, one length per
-    cable), which ``team_from_dict`` turns back into the same team."""
+def team_to_dict(team: Team, outline: bool = False) -> dict:
+    """A team as the mapping of a team file, which ``team_from_dict`` turns back into the same
+    team: one length per cable, the cables' stiffness and damping ratio, the robots, gravity, the
+    payload's mass, attachments, centre of mass and inertia in full, and a drag that is not the
+    one its shape gives. outline: a payload whose inertia follows from its outline (a plate or a
+    frame) is written as such instead (its ``inertia_model``, and its ``com`` where it is not the
+    outline's), so a campaign that varies ``team.payload.mass`` gets the inertia of that mass."""
+    import numpy as np
+
+    from aerotow.model.drag import payload_drag
+    from aerotow.model.payload import Payload
+
     p = team.payload
+    payload: dict[str, Any] = {"mass": float(p.mass), "attachments": p.attachments.tolist()}
+    if outline and p.inertia_model in ("plate", "frame") and p.n >= 3:
+        try:
+            outline = Payload.from_outline(p.attachments, p.mass, p.inertia_model)
+        except AerotowError:
+            outline = None
+        if outline is not None:
+            com = None if np.array_equal(outline.com, p.com) else p.com
+            again = Payload.from_outline(p.attachments, p.mass, p.inertia_model, com)
+            if np.array_equal(again.inertia, p.inertia) and np.array_equal(again.com, p.com):
+                payload["inertia_model"] = p.inertia_model
+                if com is not None:
+                    payload["com"] = p.com.tolist()
+    if "inertia_model" not in payload:
+        payload["com"] = p.com.tolist()
+        payload["inertia"] = p.inertia.tolist()
+        if p.inertia_model in ("plate", "frame"):
+            payload["inertia_model"] = p.inertia_model
+    default_drag = payload_drag(p)
+    drag = team.payload_drag
+    if drag is not None and any(
+        not np.array_equal(getattr(drag, k), getattr(default_drag, k))
+        for k in ("linear", "quadratic", "rotational", "rotational_quadratic")
+    ):
+        payload["drag"] = {
+            k: [float(x) for x in getattr(drag, k)]
+            for k in ("linear", "quadratic", "rotational", "rotational_quadratic")
+        }
     robots = [{"mass": float(r.mass), "radius": float(r.radius)} for r in team.robots]
     return {
         "name": p.name,
-        "payload": {
-            "mass": float(p.mass),
-            "attachments": p.attachments.tolist(),
-            "com": p.com.tolist(),
-            "inertia": p.inertia.tolist(),
+        "payload": payload,
+        "cables": {
+            "length": team.cable_lengths.tolist(),
+            "axial_stiffness": float(team.cable_stiffness),
+            "damping_ratio": float(team.cable_damping_ratio),
         },
-        "cables": {"length": team.cable_lengths.tolist()},
         # one mapping when the robots are alike (as a team file usually says it), else one each
         "robots": robots[0] if all(r == robots[0] for r in robots) else robots,
         "gravity": float(team.gravity),

@@ -89,6 +89,35 @@ class Schedule:
             seg.ff_from + wf * (seg.ff_to - seg.ff_from),
         )
 
+    def phase(self, t: float) -> str:
+        """The name of the phase at time t (s), as ``aerotow.report.timeline.phases`` names it:
+        "take-off", "hold k", "move to pose k", "set-down" or "landing" (the last segment lasts
+        to the end of the run)."""
+        segs = self.segments
+        k = self._index(t)
+        s = segs[k]
+        if s.hold >= 0:
+            return f"hold {s.hold}"
+        first = next((j for j, g in enumerate(segs) if g.hold >= 0), len(segs))
+        last = max((j for j, g in enumerate(segs) if g.hold >= 0), default=-1)
+        if k < first:
+            return "take-off"
+        if k > last:
+            return "set-down" if (s.ff_from.any() or s.ff_to.any()) else "landing"
+        return f"move to pose {segs[k + 1].hold}" if k + 1 < len(segs) else "move"
+
+    def payload_position(self, t: float) -> np.ndarray:
+        """(3,) m: the payload position commanded at time t (s), as ``commanded`` gives it, for
+        one time (cheap enough for every command update)."""
+        seg = self.segments[self._index(t)]
+        if seg.track is not None:
+            return seg.track.commanded(np.array([t]))[0][0]
+        if seg.pose_from is None:
+            return seg.pose.position
+        x = float((t - seg.t0) / max(seg.t1 - seg.t0, 1e-12))
+        w = float(smoothstep(x))
+        return seg.pose_from.position + w * (seg.pose.position - seg.pose_from.position)
+
     def commanded(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For sample times (k,): payload position (k, 3), quaternion w x y z (k, 4), robot
         references (k, n, 3), and the hold index (k,) where the sample lies in the second half of a
