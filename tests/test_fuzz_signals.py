@@ -38,14 +38,14 @@ def test_sigkill_of_the_planner_parent_ends_its_child(tmp_path):
         """
         import numpy as np, sys
         from aerotow.model import paper_team
+        from aerotow.plan.forces import ForceChecker
         from aerotow.plan.mission import load_mission
         from aerotow.plan.planner import plan_path
         from aerotow.plan.space import initial_states, space_bounds
-        from aerotow.plan.validator import Checker
         ms = load_mission("reorient")
-        chk = Checker.of(paper_team(), ms)
+        chk = ForceChecker.of(paper_team(), ms)
         st = initial_states(chk, ms)
-        sp = space_bounds(ms, np.array([s[:6] for s in st]))
+        sp = space_bounds(chk, ms, np.array([s[:6] for s in st]))
         print("planning", flush=True)
         plan_path(chk, sp, st, "RRTstar", time_limit=60.0)
         """

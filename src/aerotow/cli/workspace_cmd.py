@@ -131,7 +131,12 @@ def choose(
         emit_json(c.to_dict())
         return
     console.print(
-        f"normalized (x_hat1, y_hat1, y_hat2) = {np.round(c.normalized, 4).tolist()}; natural "
+        (
+            f"normalized (x_hat1, y_hat1, y_hat2) = {np.round(c.normalized, 4).tolist()}"
+            if c.normalized is not None
+            else f"free force coordinates (m g) = {np.round(c.free, 4).tolist()}"
+        )
+        + "; natural "
         f"frequencies {np.round(c.frequencies_hz, 4).tolist()} Hz; tensions "
         f"{np.round(c.tensions, 4).tolist()} N; only stable rest: {'yes' if c.unique else 'no'}"
     )
