@@ -456,7 +456,7 @@ def run(
     stderr. Writes ``out/campaign.json`` (spec, counts, wall time) and ``out/plots/``. On
     KeyboardInterrupt the table of what finished is written, then the interrupt is re-raised.
     """
-    from aerotow.campaign.spec import MAX_WORKERS
+    from aerotow.limits import MAX_WORKERS
 
     t0 = time.perf_counter()
     spec = _as_spec(spec)

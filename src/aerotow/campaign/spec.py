@@ -25,8 +25,9 @@ from aerotow.io import (
     load_named_yaml,
     validate_mapping,
 )
+from aerotow.limits import MAX_SEED
 from aerotow.model.team_file import TeamSpec
-from aerotow.sim.scenario import MAX_SEED, Scenario, load_scenario
+from aerotow.sim.scenario import Scenario, load_scenario
 from aerotow.vehicle.params import QuadrotorParams, load_quadrotor
 
 
@@ -52,8 +53,6 @@ class Choice(Strict):
 #: Most runs one campaign may ask for (grid x zip x random x seeds): at about a second a run,
 #: a day of 100 workers. More is refused before anything is expanded, with the size asked.
 MAX_RUNS = 100_000
-#: Most local worker processes (a machine with more cores gives a scheduler address instead).
-MAX_WORKERS = 1024
 
 
 class RandomSpec(Strict):
