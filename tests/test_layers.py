@@ -23,6 +23,11 @@ RANKS: dict[str, int] = {
     "errors": 0,
     "io": 0,
     "_lazy": 0,
+    # argument checks at a package's boundary, child processes that end with their parent, a
+    # campaign worker's first module: helpers of the bottom rank (numpy, signals, errors only)
+    "_boundary": 0,
+    "_children": 0,
+    "_quiet_child": 0,
     "data": 0,
     "limits": 0,
     "model": 1,

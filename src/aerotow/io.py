@@ -73,6 +73,38 @@ class Strict(BaseModel):
         return data
 
 
+#: Largest JSON file read (a summary of a day-long run with a snap every second is about 10 MB).
+MAX_JSON_BYTES = 64 << 20
+
+
+def read_json_object(path: str | Path, what: str = "JSON file") -> dict:
+    """The JSON object in ``path``; missing, unreadable, oversized, not UTF-8, not JSON, or not an
+    object: one ``AerotowError`` line naming the file."""
+    import json
+
+    path = Path(path)
+    where = shown_path(path)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_JSON_BYTES + 1)
+    except OSError as err:
+        raise AerotowError(f"{where}: cannot read {what}: {err.strerror}") from None
+    if len(data) > MAX_JSON_BYTES:
+        raise AerotowError(f"{where}: {what} larger than {MAX_JSON_BYTES >> 20} MiB (the limit)")
+    try:
+        obj = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise AerotowError(
+            f"{where}: {what} is not UTF-8 text (byte at offset {err.start})"
+        ) from None
+    except (ValueError, RecursionError) as err:
+        reason = " ".join(str(err).split())[:120]
+        raise AerotowError(f"{where}: {what} is not readable JSON ({reason})") from None
+    if not isinstance(obj, dict):
+        raise AerotowError(f"{where}: {what} must hold a JSON object, not {type(obj).__name__}")
+    return obj
+
+
 def read_text(path: str | Path, what: str = "file") -> str:
     """The UTF-8 text of ``path``; a missing, unreadable, binary, oversized or non-UTF-8 file is
     one ``AerotowError`` line naming the path."""
@@ -148,9 +180,28 @@ def _check_expansion(root: yaml.Node, source: str) -> None:
             continue
         if key in active:
             raise AerotowError(f"{source}: YAML alias refers to itself (a recursive structure)")
+        if isinstance(node, yaml.MappingNode):
+            _check_keys(node, source)
         active.add(key)
         stack.append((node, True))
         stack.extend((k, False) for k in _children(node) if id(k) not in size)
+
+
+def _check_keys(node: yaml.MappingNode, source: str) -> None:
+    """A key given twice in one mapping: refused naming it (YAML would keep the last silently)."""
+    seen: set[tuple[str, str]] = set()
+    for k, _ in node.value:
+        if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
+            continue
+        ident = (k.tag, k.value)
+        if ident in seen:
+            mark = k.start_mark
+            shown = k.value if len(k.value) <= 40 else k.value[:37] + "..."
+            raise AerotowError(
+                f"{source}: key {shown!r} given twice in one mapping (line {mark.line + 1}); "
+                "YAML would keep only the last"
+            )
+        seen.add(ident)
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
@@ -166,7 +217,7 @@ def parse_yaml(text: str, source: str) -> object:
 
     Refused before any object is built: more than ``MAX_TEXT_BYTES`` of text, nesting deeper than
     ``MAX_YAML_DEPTH``, more than ``MAX_YAML_NODES`` nodes once aliases are expanded, recursive
-    aliases.
+    aliases, a key given twice in one mapping (named; YAML would keep the last silently).
     """
     if len(text) > MAX_TEXT_BYTES:
         raise AerotowError(f"{source}: YAML larger than {MAX_TEXT_BYTES >> 20} MiB (the limit)")

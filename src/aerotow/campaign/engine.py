@@ -16,6 +16,7 @@ Local by default: a ``LocalCluster`` of worker processes with one thread each; o
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import shutil
@@ -57,7 +58,11 @@ def _one_line(err: BaseException) -> str:
 
 
 def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
-    summary = json.loads((final / "summary.json").read_text())
+    """A finished run's result, read by the one reader of run folders (a damaged summary is an
+    ``AerotowError`` naming the file and the field)."""
+    from aerotow.sim.folders import read_summary
+
+    summary = read_summary(final / "summary.json").to_dict()
     out = {"status": "ok", "error": "", "summary": summary, "executed": False}
     if modal:
         out["modal"] = _modal(final, scenario)
@@ -69,7 +74,9 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
     run without a push; {"error": ...} when the fit itself fails)."""
     f = folder / "modal.json"
     if f.is_file():
-        return json.loads(f.read_text())
+        from aerotow.sim.folders import read_json_object
+
+        return read_json_object(f, "modal fit")
     from aerotow.campaign.modal_fit import run_modal_decay
     from aerotow.sim.scenario import Scenario
 
@@ -80,6 +87,22 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
         fit = {"error": _one_line(err)}
     _json_write(f, fit)
     return fit
+
+
+_FULL = (errno.ENOSPC, errno.EDQUOT)
+
+
+def _disk_full(err: BaseException) -> bool:
+    """Whether a run failed because its folder's file system is full (no run can succeed then)."""
+    if isinstance(err, OSError) and err.errno in _FULL:
+        return True
+    text = str(err)
+    return any(os.strerror(e) in text for e in _FULL)
+
+
+class DiskFullError(AerotowError):
+    """The campaign's folder filled up: the campaign stops (every further run would fail too),
+    keeping the runs finished, without a results table of the part done."""
 
 
 def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
@@ -110,11 +133,14 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
     runs = Path(out) / "runs"
     final = runs / run_id
     if (final / "summary.json").is_file():
-        return {
-            **_read_done(final, scenario, modal),
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
+        try:
+            return {
+                **_read_done(final, scenario, modal),
+                "worker_pid": os.getpid(),
+                "task_s": time.perf_counter() - t0,
+            }
+        except AerotowError:
+            shutil.rmtree(final, ignore_errors=True)  # a damaged run is not done: run it again
     tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
     tmp.mkdir(parents=True)
     try:
@@ -142,6 +168,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         return {
             "status": "failed",
             "error": _one_line(err),
+            "disk_full": _disk_full(err),
             "executed": True,
             "worker_pid": os.getpid(),
             "task_s": time.perf_counter() - t0,
@@ -159,23 +186,153 @@ def _warm_worker() -> None:
     run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
 
 
+_QUIET_CHILD = "aerotow._quiet_child"  # in the package root: nothing heavy imported first
+
+
 @contextlib.contextmanager
 def _main_hidden_from_spawn() -> Iterator[None]:
-    """Worker processes are spawned, and spawn re-runs the parent's main script by its path in
-    each: a script without an ``if __name__ == "__main__"`` guard would start its campaign again
-    there, and one read from stdin (``python -``, path '<stdin>') cannot be found at all. The
-    tasks live in aerotow, not in the script: hide its path while the cluster lives (restarted
-    workers spawn too). Modules run with ``-m`` are re-imported by name, as usual."""
+    """Worker processes are spawned, and spawn re-runs the parent's main module in each: a script
+    without an ``if __name__ == "__main__"`` guard would start its campaign again there, and one
+    read from stdin (``python -``, path '<stdin>') cannot be found at all. The tasks live in
+    aerotow, not in the script: while the cluster lives (restarted workers spawn too), each
+    worker runs ``aerotow._quiet_child`` as its main module instead, which makes the
+    worker ignore SIGINT (a Ctrl-C reaches every process of the terminal's group; the client
+    alone ends the campaign, and no worker prints a KeyboardInterrupt traceback)."""
     main = sys.modules.get("__main__")
-    path = getattr(main, "__file__", None)
-    hide = path is not None and getattr(main, "__spec__", None) is None
-    if hide:
-        del main.__file__
+    with _spawned_ignoring_sigint():
+        if main is None:
+            yield
+        else:
+            with _main_replaced(main):
+                yield
+
+
+@contextlib.contextmanager
+def _spawned_ignoring_sigint() -> Iterator[None]:
+    """Spawned processes start through a two-line shell wrapper that ignores SIGINT before it
+    runs Python (an ignored signal stays ignored through exec, and Python then leaves it so), so
+    a worker ignores Ctrl-C from its very first instruction, before ``_quiet_child`` runs."""
+    import multiprocessing.spawn as mp_spawn
+    import shlex
+    import tempfile
+
+    if os.name != "posix" or not os.path.exists("/bin/sh"):
+        yield
+        return
+    folder = tempfile.mkdtemp(prefix="aerotow-spawn-")
+    wrapper = Path(folder) / "python"
+    wrapper.write_text(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(sys.executable)} \"$@\"\n")
+    wrapper.chmod(0o755)
+    before = mp_spawn.get_executable()
+    mp_spawn.set_executable(str(wrapper))
     try:
         yield
     finally:
-        if hide:
+        mp_spawn.set_executable(before)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _main_replaced(main) -> Iterator[None]:
+    """``main`` seen by spawn as the module ``_QUIET_CHILD`` (its path hidden)."""
+    from importlib.machinery import ModuleSpec
+
+    missing = object()
+    path = main.__dict__.get("__file__", missing)
+    spec = main.__dict__.get("__spec__", missing)
+    if path is not missing:
+        del main.__file__
+    main.__spec__ = ModuleSpec(_QUIET_CHILD, None)
+    try:
+        yield
+    finally:
+        if path is not missing:
             main.__file__ = path
+        if spec is missing:
+            del main.__spec__
+        else:
+            main.__spec__ = spec
+
+
+#: Schemes of a Dask scheduler's address this engine connects to.
+SCHEMES = ("tcp", "tls")
+#: Seconds to reach a scheduler before its address is refused.
+CONNECT_TIMEOUT_S = 5.0
+
+
+def check_scheduler(address: str) -> str:
+    """A Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``; ``HOST:PORT`` means tcp),
+    checked in form (scheme, host, port) and then reached within ``CONNECT_TIMEOUT_S``; one
+    ``AerotowError`` line otherwise, before anything is created. Returns the address in full."""
+    import socket
+    from urllib.parse import urlsplit
+
+    shown = repr(address)
+    if not isinstance(address, str) or not address.strip():
+        raise AerotowError(f"scheduler = {shown}: needs an address, tcp://HOST:PORT")
+    text = address.strip()
+    if "://" not in text:
+        text = f"tcp://{text}"
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError as err:
+        raise AerotowError(
+            f"scheduler = {shown}: not an address ({err}); give tcp://HOST:PORT"
+        ) from None
+    if parts.scheme not in SCHEMES:
+        raise AerotowError(
+            f"scheduler = {shown}: scheme {parts.scheme!r} is not a Dask scheduler's "
+            f"({', '.join(s + '://' for s in SCHEMES)}); give tcp://HOST:PORT"
+        )
+    host = parts.hostname
+    if not host or parts.path not in ("", "/") or parts.query or parts.fragment:
+        raise AerotowError(f"scheduler = {shown}: not an address; give tcp://HOST:PORT")
+    if port is None or not 1 <= port <= 65535:
+        raise AerotowError(
+            f"scheduler = {shown}: needs a port in [1, 65535] (a scheduler listens on 8786)"
+        )
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except socket.gaierror as err:
+        raise AerotowError(f"scheduler = {shown}: unknown host {host!r} ({err.strerror})") from None
+    except TimeoutError:
+        raise AerotowError(
+            f"scheduler = {shown}: no answer within {CONNECT_TIMEOUT_S:g} s; is a dask "
+            "scheduler running there?"
+        ) from None
+    except OSError as err:
+        raise AerotowError(
+            f"scheduler = {shown}: cannot connect ({err.strerror or err}); is a dask scheduler "
+            "running there?"
+        ) from None
+    return f"{parts.scheme}://{parts.netloc}"
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Ctrl-C or SIGTERM while a cluster starts or a client connects is held until that is done,
+    then delivered (to the handlers in place before): Dask cannot close a cluster that is half
+    started (it prints tracebacks at exit), a started one it closes cleanly. Main thread only."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+
+    def hold(signum, frame) -> None:
+        got.append(signum)
+
+    saved = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        if got:
+            signal.raise_signal(got[0])
 
 
 def _worker_pids(cluster) -> list[int]:
@@ -187,6 +344,14 @@ def _worker_pids(cluster) -> list[int]:
         if pid is not None:
             pids.append(pid)
     return pids
+
+
+def _kill_workers(cluster) -> None:
+    """The runs in progress are dropped whole: end our workers now rather than wait for the
+    nanny's graceful close (it waits 4 s for a task that will not finish)."""
+    for pid in _worker_pids(cluster):
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
 
 
 def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
@@ -206,8 +371,78 @@ def _unique(runs: list[ResolvedRun]) -> list[ResolvedRun]:
     return out
 
 
+#: Seconds between two status lines when stderr is not a terminal (a log file, a pipe).
+STATUS_EVERY_S = 5.0
+
+
+def _clock(seconds: float) -> str:
+    h, rest = divmod(round(seconds), 3600)
+    m, sec = divmod(rest, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
+
+
+class StatusLines:
+    """What a campaign does, for a stderr that is not a terminal (the rich bar draws only on
+    one): a line as each stage starts (cluster, warm-up, runs), then one at least every
+    ``STATUS_EVERY_S`` seconds from a daemon thread, whatever the main thread waits on: runs
+    done / total, ok and failed, elapsed, estimated remaining."""
+
+    def __init__(self, total: int, stream=None, every: float = STATUS_EVERY_S) -> None:
+        import threading
+
+        self.total = total
+        self.stream = stream if stream is not None else sys.stderr
+        self.every = every
+        self.t0 = time.perf_counter()
+        self.stage = "starting"
+        self.ok = self.failed = 0
+        self.running = False
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._tick, daemon=True, name="aerotow-status")
+
+    def say(self, text: str) -> None:
+        with self._lock:
+            self.stream.write(f"campaign: {text}\n")
+            self.stream.flush()
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        if not self.running:
+            return f"{self.stage}, {_clock(elapsed)} elapsed"
+        done = self.ok + self.failed
+        left = _clock(elapsed / done * (self.total - done)) if done else "unknown"
+        return (
+            f"{done} of {self.total} runs done ({self.ok} ok, {self.failed} failed), "
+            f"{_clock(elapsed)} elapsed, about {left} remaining"
+        )
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.every):
+            with contextlib.suppress(Exception):  # a closed stream: stay silent
+                self.say(self.line())
+
+    def start(self, stage: str) -> None:
+        self.stage = stage
+        self.say(stage)
+        self._thread.start()
+
+    def runs_started(self) -> None:
+        self.t0 = time.perf_counter()
+        self.running = True
+        self.say(self.line())
+
+    def update(self, ok: int, failed: int) -> None:
+        self.ok, self.failed = ok, failed
+
+    def stop(self, final: bool = False) -> None:
+        self._stop.set()
+        if final and self.running:
+            self.say(self.line())
+
+
 def _progress(enabled: bool) -> Progress | None:
-    if not enabled:
+    if not enabled or not sys.stderr.isatty():
         return None
     return Progress(
         TextColumn("[bold]{task.description}"),
@@ -258,15 +493,25 @@ def run(
             reached.
         KeyboardInterrupt: re-raised after the table of what finished has been written.
     """
+    from aerotow.limits import MAX_WORKERS
+
     t0 = time.perf_counter()
     spec = _as_spec(spec)
-    if workers is not None and workers < 1:
-        raise AerotowError(f"workers = {workers}: must be at least 1")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
+        raise AerotowError(f"workers = {workers!r}: must be a whole number")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise AerotowError(
+            f"workers = {workers}: must be in [1, {MAX_WORKERS}] (local worker processes; "
+            "a larger cluster is given by --scheduler)"
+        )
+    if scheduler is not None:
+        # refused before the folder is made: a wrong or unreachable address leaves nothing
+        scheduler = check_scheduler(scheduler)
     from aerotow.sim.outdir import claim
 
     # the folder is this campaign's until its table is written: a second one is refused at once,
     # naming the first (both would run the same runs and write one table)
-    with claim(out):
+    with claim(out, kind="campaign"):
         return _run(spec, Path(out), scheduler, workers, progress, t0)
 
 
@@ -286,7 +531,9 @@ def _run(
         if (final / "summary.json").is_file() and (
             not spec.modal_fit or (final / "modal.json").is_file()
         ):
-            results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
+            # a run whose files are damaged is not done: its task runs it again
+            with contextlib.suppress(AerotowError):
+                results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
     todo = [r for r in unique if r.run_id not in results]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(
@@ -362,29 +609,55 @@ def _compute(
     from distributed.client import FutureCancelledError
 
     t_cluster = time.perf_counter()
+    status = StatusLines(len(todo)) if progress and not sys.stderr.isatty() else None
     with contextlib.ExitStack() as stack:
+        if status:
+            stack.callback(status.stop)
         stack.enter_context(_main_hidden_from_spawn())
         if scheduler is None:
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+            if status:
+                status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
+            held = stack.enter_context(contextlib.ExitStack())
+            held.enter_context(_signals_deferred())
             cluster = stack.enter_context(
                 LocalCluster(
                     n_workers=n,
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
-                    silence_logs=40,
+                    # workers log nothing below CRITICAL: a run's error comes back as its result,
+                    # and a worker whose scheduler closed (an interrupt) would print tracebacks
+                    silence_logs=50,
+                    # no dashboard; its HTTP server on a free port of the loopback, not on 8787
+                    # (taken by any other cluster running: a multi-line warning)
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                 )
             )
             client = stack.enter_context(Client(cluster))
+            held.close()  # an interrupt held meanwhile is raised here, with the cluster up
         else:
+            if status:
+                status.start(f"{len(todo)} runs to do; connecting to {scheduler}")
             try:
-                client = stack.enter_context(Client(scheduler, timeout="10s"))
+                with _signals_deferred():
+                    client = stack.enter_context(Client(scheduler, timeout="10s"))
             except (OSError, TimeoutError) as err:
                 raise AerotowError(
                     f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
                 ) from None
         # every worker imports the simulator and loads its compiled kernels once, up front
-        client.run(_warm_worker)
+        if status:
+            status.stage = "workers up; loading the simulator in each"
+            status.say(status.stage)
+        try:
+            client.run(_warm_worker)
+        except KeyboardInterrupt:
+            if scheduler is None:
+                _kill_workers(cluster)
+                with _signals_deferred():
+                    stack.close()
+            raise
         info["cluster_start_s"] = time.perf_counter() - t_cluster
         threads = sum(client.nthreads().values())
         info["workers"] = len(client.nthreads())
@@ -405,6 +678,8 @@ def _compute(
         prog = _progress(progress)
         task = prog.add_task("runs", total=len(futures), detail="") if prog else None
         t_start = time.perf_counter()
+        if status:
+            status.runs_started()
         ok = failed = 0
         pending = set(futures)
         try:
@@ -423,9 +698,19 @@ def _compute(
                         continue
                     except Exception as err:  # KilledWorker after the allowed failures
                         res = {"status": "failed", "error": _one_line(err), "executed": True}
+                    if res.get("disk_full"):
+                        client.cancel(list(pending))
+                        done_runs = sum(1 for r in results.values() if r["status"] == "ok")
+                        raise DiskFullError(
+                            f"--out {out}: no space left on the device ({done_runs} of "
+                            f"{len(todo)} runs finished, kept in {out / 'runs'}); free space and "
+                            "run the same command again to finish"
+                        )
                     results[rid] = res
                     ok += res["status"] == "ok"
                     failed += res["status"] == "failed"
+                if status:
+                    status.update(ok, failed)
                 if prog:
                     running = min(len(pending), threads)
                     rate = (ok + failed) / max(time.perf_counter() - t_start, 1e-9)
@@ -435,22 +720,21 @@ def _compute(
                         detail=f"{ok} ok, {failed} failed, {running} running, {rate:.2f} runs/s",
                     )
             info["compute_s"] = time.perf_counter() - t_submit
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, DiskFullError):
             client.cancel(list(pending))
             if scheduler is None:
-                # the runs in progress are dropped whole: end our workers now rather than wait
-                # for the nanny's graceful close (it waits 4 s for a task that will not finish)
-                for pid in _worker_pids(cluster):
-                    with contextlib.suppress(OSError):
-                        os.kill(pid, signal.SIGKILL)
+                _kill_workers(cluster)
             raise
         finally:
             if prog:
                 prog.stop()
+            if status:
+                status.stop(final=not pending)  # no status line after an interrupt
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
                 t_close = time.perf_counter()
-                stack.close()
+                with _signals_deferred():  # a cluster interrupted while it closes hangs at exit
+                    stack.close()
                 info["cluster_close_s"] = time.perf_counter() - t_close
                 for r in todo:
                     for tmp in (out / "runs").glob(f".{r.run_id}.*.tmp"):

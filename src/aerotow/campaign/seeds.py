@@ -103,6 +103,8 @@ def run_seeds(
     except KeyboardInterrupt as err:
         import pandas as pd
 
+        if not (out / "results.parquet").is_file():
+            raise  # interrupted before any table was written: nothing to sum up
         interrupted = "SIGTERM" if isinstance(err, Terminated) else "SIGINT"
         df = pd.read_parquet(out / "results.parquet")
     folders = {r.seed: f"runs/{r.run_id}" for r in expand(spec)}

@@ -124,7 +124,8 @@ def make_table(rows: list[dict], varied: list[str]) -> pd.DataFrame:
     censored number is NaN), a column of flags is pandas' nullable boolean (missing: <NA>), a
     column of names is text."""
     df = pd.DataFrame(rows)
-    lead = [*LEAD_COLUMNS, *varied]
+    # a varied ``seed`` path is the seed column itself
+    lead = list(dict.fromkeys([*LEAD_COLUMNS, *varied]))
     for col in lead:
         if col not in df:
             df[col] = pd.Series(dtype=object)

@@ -39,7 +39,10 @@ def demo(
     check_grid(grid, "kernel", "--grid")
     aio.check_output(out, "--out", "dir", create=True)
     # with --json: no tables (the shared console otherwise), then summary.json's object
-    result = run_demo(out, grid, Console(quiet=True) if as_json else console)
+    from aerotow.sim.outdir import claim
+
+    with claim(out):  # the folder is this demo's while it writes (a second one is refused)
+        result = run_demo(out, grid, Console(quiet=True) if as_json else console)
     if as_json:
         emit_json(result.to_dict())
 

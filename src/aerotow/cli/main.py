@@ -44,13 +44,16 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
-    from typer._click.exceptions import NoArgsIsHelpError
+    from aerotow.cli import exit_on_interrupt
 
-    from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
-    from aerotow.sim.interrupts import Terminated
+    with exit_on_interrupt():  # an interrupt while these load: one line, not a traceback
+        from typer._click.exceptions import NoArgsIsHelpError
 
-    printable_streams()
-    cmd = typer.main.get_command(app)
+        from aerotow.cli.guard import check_arity, printable_streams, stdout_closed
+        from aerotow.sim.interrupts import Terminated
+
+        printable_streams()
+        cmd = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         check_arity(cmd, args)

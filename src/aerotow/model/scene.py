@@ -30,14 +30,21 @@ class RoomSpec(Strict):
         return self
 
 
+#: Smallest side of an obstacle, m: MuJoCo refuses a box of size 0, and one of 1e-20 m passes a
+#: "positive" check and then fails in MuJoCo (``size 0 must be positive in geom``).
+MIN_OBSTACLE_SIDE_M = 1e-3
+
+
 class ObstacleSpec(Strict):
-    """An axis-aligned box obstacle: center and size, m."""
+    """An axis-aligned box obstacle: center and size, m (every side at least 1 mm)."""
 
     center: Vec3
     size: Vec3
 
     @model_validator(mode="after")
     def _positive(self):
-        if not all(v > 0 for v in self.size):
-            raise ValueError(f"size {self.size}: every side must be positive")
+        if not all(v >= MIN_OBSTACLE_SIDE_M for v in self.size):
+            raise ValueError(
+                f"size {self.size}: every side must be at least {MIN_OBSTACLE_SIDE_M:g} m"
+            )
         return self

@@ -28,6 +28,17 @@ from aerotow.model.scene import ObstacleSpec, RoomSpec
 
 PLANNERS = ("RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar")
 
+# Bounds on what a mission file can ask for, refused before any work (each beyond what a
+# room-sized transport needs, and each past the size where planning or timing would hang or
+# run out of memory; an obstacle's smallest side is model.scene's):
+#: most obstacles (each is checked against every state and edge) and goal waypoints (one leg each)
+MAX_OBSTACLES = 1000
+MAX_WAYPOINTS = 100
+#: longest planning time per leg, and for all legs together, s
+MAX_TIME_LIMIT_S = 3600.0
+MAX_PLANNING_S = 3600.0
+MAX_SEED = 2**63 - 1
+
 
 class Waypoint(Strict):
     pose: Vec6
@@ -39,7 +50,7 @@ class Goal(Strict):
     pose: Vec6 | None = None
     normalized: Vec3 | None = None
     free: list[float] | None = None
-    waypoints: list[Waypoint] | None = None
+    waypoints: list[Waypoint] | None = Field(None, max_length=MAX_WAYPOINTS)
 
     @model_validator(mode="after")
     def _one(self):
@@ -61,15 +72,15 @@ class MissionLimits(Strict):
 
 
 class RobotLimits(Strict):
-    v_max: float = Field(0.5, gt=0)  # m/s, speed of each robot
-    a_max: float = Field(0.5, gt=0)  # m/s^2, acceleration of each robot
-    f_max: float | None = Field(None, gt=0)  # N, thrust of each robot (None: the vehicle's)
+    v_max: float = Field(0.5, ge=1e-3, le=100.0)  # m/s, speed of each robot
+    a_max: float = Field(0.5, ge=1e-3, le=1000.0)  # m/s^2, acceleration of each robot
+    f_max: float | None = Field(None, gt=0, le=1e4)  # N, thrust of each robot (None: the vehicle's)
 
 
 class PlannerSpec(Strict):
     name: Literal["RRTConnect", "RRTstar", "BITstar", "AORRTC", "PRMstar"] = "RRTConnect"
-    time_limit_s: float = Field(1.0, gt=0)
-    seed: int = Field(0, ge=0)
+    time_limit_s: float = Field(1.0, gt=0, le=MAX_TIME_LIMIT_S)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
     simplify: bool = True
     range: float = Field(0.25, ge=0)  # longest edge the planner grows, state units (0: OMPL's)
 
@@ -80,9 +91,9 @@ class Timing(Strict):
     payload's swing instead (quasi_static_m)."""
 
     model: Literal["dynamic", "quasi-static"] = "dynamic"
-    quasi_static_m: float = Field(0.02, gt=0)  # allowed swing a / omega_min^2, m
-    margin: float = Field(0.9, gt=0, le=1)  # fraction of the limits given to toppra
-    rate_hz: float = Field(100.0, gt=0)  # plan samples per second
+    quasi_static_m: float = Field(0.02, ge=1e-4, le=1.0)  # allowed swing a / omega_min^2, m
+    margin: float = Field(0.9, ge=0.01, le=1)  # fraction of the limits given to toppra
+    rate_hz: float = Field(100.0, ge=1.0, le=1000.0)  # plan samples per second
 
 
 class Mission(Strict):
@@ -90,13 +101,24 @@ class Mission(Strict):
     description: str = ""
     team: str | None = None
     room: RoomSpec = RoomSpec()
-    obstacles: list[ObstacleSpec] = []
+    obstacles: list[ObstacleSpec] = Field([], max_length=MAX_OBSTACLES)
     start: Waypoint
     goal: Goal
     limits: MissionLimits = MissionLimits()
     robot_limits: RobotLimits = RobotLimits()
     planner: PlannerSpec = PlannerSpec()
     timing: Timing = Timing()
+
+    @model_validator(mode="after")
+    def _planning_time(self):
+        legs = 1 if self.goal.waypoints is None else len(self.goal.waypoints)
+        total = legs * self.planner.time_limit_s
+        if total > MAX_PLANNING_S:
+            raise ValueError(
+                f"planner.time_limit_s = {self.planner.time_limit_s:g}: {legs} legs of it would "
+                f"plan for up to {total:g} s; the limit is {MAX_PLANNING_S:g} s in all"
+            )
+        return self
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,8 @@ from aerotow._lazy import lazy_exports
 
 _MODULES = {
     "aerotow.sim.batch": ["run_batch"],
-    "aerotow.sim.results": ["LoadedRun", "RunSummary", "load_run"],
+    "aerotow.sim.results": ["RunSummary"],
+    "aerotow.sim.folders": ["LoadedRun", "load_run", "read_plan", "read_run"],
     "aerotow.sim.interrupts": ["Terminated"],
     "aerotow.sim.runner": ["DivergenceError", "RunResult", "run"],
     "aerotow.sim.scenario": [
@@ -36,5 +37,22 @@ _MODULES = {
     ],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
-__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+
+
+def _checked(name: str, value: object) -> object:
+    """The public functions with their arguments checked at the boundary (``aerotow._boundary``):
+    one line naming the function, the argument, its value and why."""
+    import inspect
+
+    if not inspect.isfunction(value):
+        return value
+    from pathlib import Path
+
+    from aerotow._boundary import checked
+    from aerotow.sim.scenario import Scenario
+
+    return checked(value, None, f"aerotow.sim.{name}", {"Scenario": Scenario, "Path": Path})
+
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)
 __all__ = sorted(_EXPORTS)

@@ -1,5 +1,5 @@
-"""What a run leaves behind, typed: ``RunSummary`` (``summary.json``) and ``load_run``, which
-reads a run folder back (the log as a pandas table, the summary, the scenario as run).
+"""What a run leaves behind, typed: ``RunSummary`` (``summary.json``); ``load_run`` (in
+``aerotow.sim.folders``, the one reader of run folders) reads a run folder back.
 
 A run folder holds ``scenario.yaml`` (the fully resolved scenario: every field, the team and the
 vehicle written out, seed and duration as run), ``log.parquet`` (columns: ``aerotow.sim.columns``)
@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict
 
-from aerotow.errors import AerotowError
-
 if TYPE_CHECKING:
-    import pandas as pd
+    pass
 
 SUMMARY = "summary.json"
 SCENARIO = "scenario.yaml"
@@ -150,37 +148,24 @@ class RunSummary(_Record):
         """Plain JSON-ready values (the layout of summary.json)."""
         return self.model_dump(mode="python")
 
+    @classmethod
+    def read(cls, path: Path) -> RunSummary:
+        """summary.json, checked: a missing, oversized, non-UTF-8 or non-JSON file, or a field of
+        the wrong type (a ``snaps`` list of numbers), is one ``AerotowError`` line naming the file
+        and the field."""
+        from pydantic import ValidationError
+
+        from aerotow.errors import AerotowError
+        from aerotow.io import pydantic_message, read_json_object, shown_path
+
+        data = read_json_object(path, "run summary")
+        try:
+            return cls.model_validate(data)
+        except ValidationError as err:
+            raise AerotowError(pydantic_message(err, shown_path(path))) from None
+
     def write(self, folder: Path) -> Path:
         from aerotow.io import atomic_write
 
         text = json.dumps(self.to_dict(), indent=2)
         return atomic_write(Path(folder) / SUMMARY, lambda f: f.write(text), "w")
-
-    @classmethod
-    def read(cls, path: Path) -> RunSummary:
-        try:
-            return cls.model_validate(json.loads(Path(path).read_text()))
-        except (OSError, ValueError) as err:
-            raise AerotowError(f"{path}: not a run summary: {err}") from None
-
-
-class LoadedRun(NamedTuple):
-    """log: one row per sample (columns: ``aerotow.sim.columns``); summary: None for a run that
-    was killed (its log then holds every block completed before the kill)."""
-
-    log: pd.DataFrame
-    summary: RunSummary | None
-
-
-def load_run(folder: str | Path) -> LoadedRun:
-    """Read a run folder: ``log, summary = load_run("runs/hover")``.
-
-    The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``."""
-    from aerotow.sim.log import LOG, STREAM, read_log
-
-    folder = Path(folder)
-    if not (folder / LOG).is_file() and not (folder / STREAM).is_file():
-        raise AerotowError(f"{folder}: not a run folder (no {LOG})")
-    table, complete = read_log(folder)
-    summary = RunSummary.read(folder / SUMMARY) if (folder / SUMMARY).is_file() else None
-    return LoadedRun(table.to_pandas(), summary if complete else None)

@@ -67,6 +67,10 @@ def gravity_wrench(
         g: (*batch_shape, 6) force (N, entries 0-2) and moment (N m, entries 3-5, zero about C).
     """
     w = np.zeros(batch_shape + (6,))
+    if np.shape(mass) and np.broadcast_shapes(np.shape(mass), batch_shape) != tuple(batch_shape):
+        from aerotow.errors import fail
+
+        fail("mass", np.shape(mass), f"must broadcast to batch_shape {tuple(batch_shape)}")
     w[..., 2] = -np.asarray(mass, dtype=float) * gravity
     return w
 
