@@ -73,11 +73,31 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
 def run_batch(
     sc: Scenario | str | Path, n_env: int, duration: float, nthread: int = 2, seed: int = 0
 ) -> dict:
-    """Simulate ``n_env`` copies of ``sc`` (a ``Scenario``, a built-in name or a YAML file, as
-    ``runner.run`` takes) (the team holding its configuration, with motion-capture
-    noise, collision avoidance, the 20 Hz PID) for ``duration`` s. Returns final payload positions
-    (n_env, 3), robot-steps per second and the wall time. Scenarios that need more (schedules,
-    faults, pushes, wind, latency, the payload-aware loop) are refused: run a campaign instead."""
+    """Simulate many copies of one scenario in lock step with ``mujoco.rollout``.
+
+    Every copy holds the scenario's configuration, closed loop (motion-capture noise of its own,
+    collision avoidance, the PID at the command rate): the throughput mode. Scenarios that need
+    more (schedules, faults, pushes, wind, latency, the payload-aware loop, obstacles, a planned
+    trajectory) are refused: run a campaign (``aerotow.campaign``) instead.
+
+    Args:
+        sc: a ``Scenario``, a built-in scenario's name or a scenario YAML file (as
+            ``aerotow.sim.run`` takes).
+        n_env: number of copies (environments), at least 1.
+        duration: simulated time, s (whole motion-capture periods).
+        nthread: threads of the rollout.
+        seed: seed of the motion-capture noise of every copy.
+
+    Returns:
+        A mapping: ``n_env``; ``sim_time_s`` (s); ``wall_time_s`` (s); ``robot_steps_per_s`` and
+        ``env_steps_per_s`` (physics steps per wall-clock second, over robots or environments);
+        ``payload_positions`` ((n_env, 3) final payload positions, world frame, m); ``v0`` (the
+        offset of qvel in MuJoCo's full-physics state).
+
+    Raises:
+        AerotowError: a scenario with fields this mode does not simulate (named), or
+            ``n_env < 1``.
+    """
     sc = as_scenario(sc)
     unsupported = _lockstep_unsupported(sc)
     if unsupported:

@@ -166,8 +166,14 @@ def read_parquet_log(path: str | Path, min_rows: int = 1) -> pa.Table:
 
 
 class LoadedRun(NamedTuple):
-    """log: one row per sample (columns: ``aerotow.sim.columns``); summary: None for a run that
-    was killed (its log then holds every block completed before the kill)."""
+    """A run folder read back by ``load_run``: the log and the summary.
+
+    Attributes:
+        log: one row per log sample (columns: ``aerotow.sim.columns``; times in s, positions in
+            m, tensions in N).
+        summary: the run's summary; None for a run that was killed (its log then holds every
+            block completed before the kill).
+    """
 
     log: pd.DataFrame
     summary: RunSummary | None
@@ -177,18 +183,35 @@ def load_run(folder: str | Path) -> LoadedRun:
     """Read a run folder: ``log, summary = load_run("runs/hover")``.
 
     The scenario as run is ``aerotow.sim.load_scenario(folder / "scenario.yaml")``. Every file is
-    checked as it is read (``read_run``): a damaged folder is one ``AerotowError`` line naming the
-    file and the field."""
+    checked as it is read (``read_run``). A run killed outright left its log as a stream
+    (``log.partial.arrows``): every complete block of it is recovered.
+
+    Args:
+        folder: the run folder (``aerotow.sim.run``'s ``out``).
+
+    Returns:
+        The log as a pandas table and the summary (None for a killed run).
+
+    Raises:
+        AerotowError: a damaged or missing folder or file: one line naming the file and the
+            field.
+    """
     run = read_run(folder, scenario=False)
     return LoadedRun(run.frame(), run.summary)
 
 
 @dataclass(frozen=True)
 class RunFolder:
-    """A run folder, read and checked. log: the table (columns ``aerotow.sim.columns``);
-    complete: False for a run killed outright (its log is every block written before the kill;
-    summary is then None); summary: summary.json, None when absent; scenario: scenario.yaml, else
-    the built-in scenario the summary names, else None."""
+    """A run folder, read and checked (``read_run``).
+
+    Attributes:
+        folder: the folder.
+        log: the table (columns ``aerotow.sim.columns``).
+        complete: False for a run killed outright (its log is every block written before the
+            kill; summary is then None).
+        summary: summary.json, None when absent.
+        scenario: scenario.yaml, else the built-in scenario the summary names, else None.
+    """
 
     folder: Path
     log: pa.Table
@@ -213,11 +236,22 @@ def is_run_folder(folder: str | Path) -> bool:
 
 
 def read_run(folder: str | Path, min_rows: int = 1, scenario: bool = True) -> RunFolder:
-    """Read a run folder (``log.parquet`` or a killed run's stream, ``summary.json``,
-    ``scenario.yaml``), every file checked; one ``AerotowError`` line naming the file and field.
+    """Read a run folder, every file checked: the tools' common reader.
 
-    min_rows: fewer logged rows are refused (a replay needs two); scenario: read the scenario
-    too (False: ``RunFolder.scenario`` is None)."""
+    Reads ``log.parquet`` (or a killed run's stream), ``summary.json`` and ``scenario.yaml``.
+
+    Args:
+        folder: the run folder.
+        min_rows: fewer logged rows are refused (a replay needs two).
+        scenario: read the scenario too (False: ``RunFolder.scenario`` is None).
+
+    Returns:
+        The folder's log, completeness, summary and scenario.
+
+    Raises:
+        AerotowError: not a folder, no log, or a damaged file: one line naming the file and the
+            field.
+    """
     from aerotow.sim.log import LOG, STREAM, read_stream
 
     folder = Path(folder)
@@ -303,8 +337,14 @@ class PlanMeta(BaseModel):
 
 @dataclass(frozen=True)
 class PlanFolder:
-    """A plan folder, read and checked: samples (``plan.parquet``), meta (``plan.json``, None
-    when absent) and its raw values (for the report)."""
+    """A plan folder, read and checked (``read_plan``).
+
+    Attributes:
+        folder: the folder.
+        log: the samples (``plan.parquet``).
+        meta: ``plan.json``'s typed keys, None when absent.
+        raw: ``plan.json``'s raw values (for the report; empty when absent).
+    """
 
     folder: Path
     log: pa.Table
@@ -317,7 +357,20 @@ def is_plan_folder(folder: str | Path) -> bool:
 
 
 def read_plan(folder: str | Path, min_rows: int = 1) -> PlanFolder:
-    """Read a plan folder (``plan.parquet``, ``plan.json``), every file checked."""
+    """Read a plan folder (``plan.parquet``, ``plan.json``), every file checked.
+
+    Args:
+        folder: the plan folder (``aerotow plan``'s output).
+        min_rows: fewer samples are refused.
+
+    Returns:
+        The samples, the typed meta and the raw plan.json.
+
+    Raises:
+        AerotowError: not a folder, no plan.parquet (a plan.json alone is not a plan), a damaged
+            file, an obstacle of non-positive size or a room whose min is not below its max: one
+            line naming the file and the field.
+    """
     folder = Path(folder)
     if not folder.is_dir():
         raise _bad(folder, "not a folder")

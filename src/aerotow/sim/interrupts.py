@@ -13,7 +13,12 @@ import threading
 
 
 class Terminated(KeyboardInterrupt):
-    """Stopped by SIGTERM (handled as Ctrl-C is: what was done is kept)."""
+    """Stopped by SIGTERM (handled as Ctrl-C is: what was done is kept).
+
+    A ``KeyboardInterrupt``, so code that catches Ctrl-C catches it too; a separate class so a
+    command can exit 143 (SIGTERM) instead of 130 (Ctrl-C). ``aerotow.sim.run`` raises it after
+    writing the log so far and the summary (``interrupted: true``).
+    """
 
 
 def raise_terminated(signum, frame) -> None:

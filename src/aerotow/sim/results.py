@@ -106,12 +106,45 @@ class Clearance(_Record):
 
 
 class RunSummary(_Record):
-    """summary.json. Errors are of the payload against its commanded pose, rms over the log;
-    ``diverged``: why the run was stopped (a non-finite or unstable state, or a payload the team
-    could not hold), else None. ``max_tension_n``: the largest cable tension over the whole run,
-    at ``max_tension_t_s`` in the phase ``max_tension_phase``; ``max_tension_holds_n``: over the
-    second halves of the holds only (None: no hold reached); ``min_separation_m``: the robots'
-    least centre distance over the whole run, at ``min_separation_t_s``."""
+    """A run's summary, as ``summary.json`` holds it (``RunResult.summary``, ``LoadedRun.summary``).
+
+    Errors are of the payload against its commanded pose, rms over the log's rows. Summaries
+    written by other versions may carry more keys: those are ignored.
+
+    Attributes:
+        scenario: the scenario's name.
+        seed: the seed the run used.
+        interrupted: the run was stopped by Ctrl-C or SIGTERM.
+        diverged: why the run was stopped (a non-finite or unstable state, or a payload the team
+            could not hold), else None.
+        sim_time_s: simulated time, s.
+        wall_time_s: wall-clock time of the stepping, s.
+        real_time_factor: simulated over wall-clock time.
+        payload_position_error_rms_m: rms payload position error, m.
+        payload_orientation_error_rms_rad: rms payload orientation error, rad.
+        max_tension_n: the largest cable tension over the whole run, N.
+        max_tension_t_s: when it was reached, s.
+        max_tension_phase: the schedule's phase it was reached in.
+        max_tension_holds_n: the largest tension over the second halves of the holds only, N
+            (None: no hold reached).
+        min_separation_m: the robots' least centre distance over the whole run, m.
+        min_separation_t_s: when it was reached, s.
+        slack_events: how many times a cable went from taut to slack (summed over cables).
+        snap_events: how many times a cable went from slack to taut (summed over cables).
+        snaps: the log rows where cables went taut, with which (the first 1000).
+        log_rows: rows in the log.
+        holds: per hold, the errors over its second half.
+        recoveries: per disturbance or fault, how the payload came back.
+        statics_tensions_n: (n,) the statics tensions at the configuration, N.
+        natural_frequencies_hz: with the robots held, the swing's measured frequencies against
+            the stability analysis's (None otherwise).
+        contacts: per kind (robot_floor, payload_floor, robot_payload, robot_robot): samples in
+            contact, onsets and the first onset.
+        obstacle_contact_samples: log samples with a contact against an obstacle box (None:
+            no obstacles).
+        trajectory: how the payload tracked a planned trajectory (None: none flown).
+        clearance: the least distance from the obstacles and walls (None: none).
+    """
 
     scenario: str
     seed: int | None = None
@@ -150,9 +183,18 @@ class RunSummary(_Record):
 
     @classmethod
     def read(cls, path: Path) -> RunSummary:
-        """summary.json, checked: a missing, oversized, non-UTF-8 or non-JSON file, or a field of
-        the wrong type (a ``snaps`` list of numbers), is one ``AerotowError`` line naming the file
-        and the field."""
+        """Read a summary.json, checked.
+
+        Args:
+            path: the summary.json file.
+
+        Returns:
+            The summary.
+
+        Raises:
+            AerotowError: a missing, oversized, non-UTF-8 or non-JSON file, or a field of the
+                wrong type (a ``snaps`` list of numbers): one line naming the file and the field.
+        """
         from pydantic import ValidationError
 
         from aerotow.errors import AerotowError
@@ -165,6 +207,14 @@ class RunSummary(_Record):
             raise AerotowError(pydantic_message(err, shown_path(path))) from None
 
     def write(self, folder: Path) -> Path:
+        """Write ``folder/summary.json`` atomically (temporary file and rename).
+
+        Args:
+            folder: the run folder.
+
+        Returns:
+            The path written.
+        """
         from aerotow.io import atomic_write
 
         text = json.dumps(self.to_dict(), indent=2)

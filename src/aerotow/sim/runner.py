@@ -63,9 +63,12 @@ _MOCAP, _LOG, _CMD, _EDGE = 1, 2, 4, 8
 
 
 class DivergenceError(AerotowError):
-    """The run was stopped: the physics produced a non-finite or unstable state, or the team could
-    not hold the payload (``away_m`` from its reference, or out of the room); the message names
-    the time and what happened (the log up to then is kept)."""
+    """The run was stopped: the physics diverged or the team could not hold the payload.
+
+    Raised when the physics produced a non-finite or unstable state, or the payload got
+    ``away_m`` from its reference or out of the room; the message names the time and what
+    happened (the log up to then is kept, and the summary written).
+    """
 
 
 def _events(steps: int, k: RateSteps, edges: list[float], dt: float):
@@ -86,8 +89,13 @@ def _events(steps: int, k: RateSteps, edges: list[float], dt: float):
 
 @dataclass
 class RunResult:
-    """summary: the run's ``RunSummary``; log_path: its log.parquet (None without a folder);
-    schedule: the ``Schedule`` it followed (its phases: ``aerotow.report.timeline.phases``)."""
+    """What ``run`` returns: the summary, where the log is, and the schedule followed.
+
+    Attributes:
+        summary: the run's ``RunSummary``.
+        log_path: its log.parquet (None without an output folder).
+        schedule: the ``Schedule`` it followed (its phases: ``aerotow.report.timeline.phases``).
+    """
 
     summary: RunSummary
     log_path: Path | None
@@ -101,13 +109,31 @@ def run(
     duration: float | None = None,
     seed: int | None = None,
 ) -> RunResult:
-    """Simulate a scenario (a ``Scenario``, a built-in name or a YAML file); with ``out``, write
-    ``out/scenario.yaml``, ``out/log.parquet`` and ``out/summary.json``.
+    """Simulate a scenario in MuJoCo, closed loop; optionally write its output folder.
 
-    duration (s) and seed override the scenario's. Ctrl-C or SIGTERM: the log so far and the
-    summary (``interrupted: true``) are written, then ``KeyboardInterrupt`` (``Terminated``) is
-    raised. Another run holding ``out``, bad input, or physics that diverge or a team that cannot
-    hold the payload (``DivergenceError``, the log kept): ``AerotowError``.
+    With ``out``, ``out/scenario.yaml`` (every field as run, the team and vehicle in full),
+    ``out/log.parquet`` and ``out/summary.json`` are written; the folder is taken only once the
+    run is set up, so a bad scenario leaves nothing behind. Ctrl-C or SIGTERM: the log so far and
+    the summary (``interrupted: true``) are written, then ``KeyboardInterrupt`` (``Terminated``
+    for SIGTERM) is raised.
+
+    Args:
+        scenario: a ``Scenario``, a built-in scenario's name or a scenario YAML file.
+        out: the output folder (None: nothing written, the summary only returned).
+        progress: show a progress bar (for runs longer than 1 s).
+        duration: simulated time, s, overriding the scenario's (at least one log period, at
+            most a day).
+        seed: the seed of the run's random streams, overriding the scenario's.
+
+    Returns:
+        The summary, the log's path and the schedule followed.
+
+    Raises:
+        DivergenceError: the physics diverged or the team could not hold the payload (the log up
+            to then kept).
+        AerotowError: bad input (scenario, duration, seed), a set-up the team cannot hold, or
+            another run holding ``out``.
+        KeyboardInterrupt: Ctrl-C (``Terminated``: SIGTERM), after the partial output is written.
     """
     from aerotow.errors import check_int, check_number
     from aerotow.sim.scenario import MAX_SEED

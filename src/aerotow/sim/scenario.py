@@ -56,6 +56,18 @@ class _RobotSource(Strict):
 
 
 class Configuration(_RobotSource):
+    """The configuration the team starts in and holds: the payload's pose and the robots.
+
+    Give exactly one of ``normalized`` (three robots, the paper's closed form) or ``robots``.
+
+    Attributes:
+        pose: (6,) the payload's pose, centre-of-mass position (m, world) then roll, pitch, yaw
+            (rad).
+        normalized: (3,) the free normalized coordinates (x_hat1, y_hat1, y_hat2) of the closed
+            form, dimensionless (three robots only), or None.
+        robots: (n, 3) robot positions, world frame, m (one per cable), or None.
+    """
+
     pose: Vec6 = [0.0, 0.0, 1.5, 0.0, 0.0, 0.0]
     normalized: NormalizedVec | None = [-0.2724, -0.3054, -0.3054]
     robots: list[Vec3] | None = Field(None, max_length=MAX_ITEMS)
@@ -73,13 +85,30 @@ class RateSteps:
 
 
 class Rates(Strict):
+    """The rates of the loop; each period must be a whole number of physics steps.
+
+    Attributes:
+        mocap_hz: motion-capture sample rate, Hz.
+        command_hz: rate at which the controller computes commands, Hz.
+        latency_s: delay from a command's computation to its application, s (0: the same step).
+        log_hz: rate of the log's rows, Hz.
+    """
+
     mocap_hz: float = Field(100.0, gt=0, le=1e4)
     command_hz: float = Field(20.0, gt=0, le=1e4)
     latency_s: float = Field(0.0, ge=0, le=10.0)
     log_hz: float = Field(100.0, gt=0, le=1e4)
 
     def steps(self, dt: float) -> RateSteps:
-        """Physics steps per period at timestep ``dt`` (s); the scenario checks they are whole."""
+        """Physics steps per period at timestep ``dt``; the scenario checks they are whole.
+
+        Args:
+            dt: the physics timestep, s.
+
+        Returns:
+            The periods of motion capture, commands, log and the latency, in physics steps (at
+            least 1, the latency at least 0).
+        """
         return RateSteps(
             mocap=max(1, round(1 / (self.mocap_hz * dt))),
             command=max(1, round(1 / (self.command_hz * dt))),
@@ -89,21 +118,41 @@ class Rates(Strict):
 
 
 class Noise(Strict):
+    """Motion-capture noise: zero-mean normal, seeded by the scenario's seed.
+
+    Attributes:
+        position_m: standard deviation of each measured position component, m.
+        attitude_rad: standard deviation of the measured yaw, rad.
+    """
+
     position_m: float = Field(0.001, ge=0, le=1.0)
     attitude_rad: float = Field(0.0087, ge=0, le=1.0)
 
 
 class Estimation(Strict):
-    """velocity_tau_s: time constant of the first-order filter of the motion-capture finite
-    differences that estimates the velocities (with 1 mm noise at 100 Hz raw differences are
-    0.1 m/s)."""
+    """Velocity estimation from the motion capture.
+
+    Attributes:
+        velocity_tau_s: time constant of the first-order filter of the motion-capture finite
+            differences that estimates the velocities, s (with 1 mm noise at 100 Hz raw
+            differences are 0.1 m/s).
+    """
 
     velocity_tau_s: float = Field(0.08, gt=0, allow_inf_nan=False)
 
 
 class PayloadAware(Strict):
-    """Outer loop on the measured payload: every robot's setpoint moves by
-    kp * (payload position error) + kd * (payload velocity), horizontal components only."""
+    """Outer loop on the measured payload.
+
+    Every robot's setpoint moves by kp * (payload position error) + kd * (payload velocity),
+    horizontal components only.
+
+    Attributes:
+        enabled: whether the outer loop acts.
+        kp: gain on the payload's position error, dimensionless (m of setpoint per m).
+        kd: gain on the payload's velocity, s (m of setpoint per m/s).
+        limit_m: bound on each robot's setpoint shift, m.
+    """
 
     enabled: bool = False
     kp: float = Field(0.0, ge=0, le=100)
@@ -112,11 +161,21 @@ class PayloadAware(Strict):
 
 
 class Gains(Strict):
-    """Position PID per axis (kp 1/s^2, kd 1/s, ki 1/s^3), yaw gain; i_limit: bound on each
-    integral, m s (ki i_limit: the steady acceleration the integrators can supply); max_acc: bound
-    on the feedback acceleration, m/s^2; i_rate: the error the integrals integrate is clamped to
-    +-i_rate, m. Anti-windup by clamping: the integrals also stop growing while the command
-    saturates (``aerotow.control.position.PIDGains``)."""
+    """The robots' position PID and yaw gain (``aerotow.control.position.PIDGains``).
+
+    Anti-windup by clamping: the integrals also stop growing while the command saturates.
+
+    Attributes:
+        kp: (3,) proportional gains per axis (x, y, z), 1/s^2.
+        kd: (3,) derivative gains per axis, 1/s.
+        ki: (3,) integral gains per axis, 1/s^3.
+        yaw: yaw gain.
+        i_limit: bound on each integral, m s (ki i_limit: the steady acceleration the
+            integrators can supply).
+        max_acc: bound on the feedback acceleration, m/s^2.
+        i_rate: the error the integrals integrate is clamped to +-i_rate, m.
+        payload_aware: the outer loop on the measured payload.
+    """
 
     kp: GainVec = [3.0, 3.0, 4.0]
     kd: GainVec = [3.0, 3.0, 3.5]
@@ -129,6 +188,15 @@ class Gains(Strict):
 
 
 class Fault(Strict):
+    """An actuator fault: one robot's thrust scaled for an interval.
+
+    Attributes:
+        robot: index of the robot (0 to n - 1; the scenario checks it against the team).
+        start: when the fault begins, s.
+        end: when it ends, s (after ``start``).
+        thrust_scale: factor on the robot's thrust meanwhile, 0 to 1 (0: no thrust).
+    """
+
     robot: int = Field(ge=0, le=MAX_ITEMS)
     start: Time
     end: Time
@@ -142,6 +210,15 @@ class Fault(Strict):
 
 
 class Disturbance(Strict):
+    """A push: a constant force on the payload for a while.
+
+    Attributes:
+        time: when the push begins, s.
+        duration: how long it lasts, s.
+        force: (3,) the force, world frame, N.
+        target: what is pushed (only "payload").
+    """
+
     time: Time
     duration: float = Field(0.05, gt=0, le=MAX_TIME)
     force: ForceVec
@@ -149,18 +226,44 @@ class Disturbance(Strict):
 
 
 class Wind(Strict):
+    """Wind on every robot: a constant force plus a gust (Ornstein-Uhlenbeck, seeded).
+
+    Attributes:
+        force: (3,) constant force on every robot, world frame, N.
+        gust_std: standard deviation of the gust force, N (0: no gust).
+        gust_tau: correlation time of the gust, s.
+    """
+
     force: ForceVec = [0.0, 0.0, 0.0]
     gust_std: float = Field(0.0, ge=0, le=MAX_FORCE)
     gust_tau: float = Field(1.0, gt=0, le=MAX_TIME)
 
 
 class Mismatch(Strict):
+    """What the controller believes differs from the simulated team (model error).
+
+    Attributes:
+        payload_mass_factor: the believed payload mass (and inertia) over the true one.
+        cable_length_factor: the believed cable lengths over the true ones.
+    """
+
     payload_mass_factor: float = Field(1.0, gt=0, le=10)
     cable_length_factor: float = Field(1.0, gt=0, le=10)
 
 
 class Step(_RobotSource):
-    """One stop of a pose sequence: move there in move_s, then hold it for hold_s."""
+    """One stop of a pose sequence: move there in ``move_s``, then hold it for ``hold_s``.
+
+    Give exactly one of ``normalized`` (three robots) or ``robots``.
+
+    Attributes:
+        pose: (6,) the payload's pose, centre-of-mass position (m, world) then roll, pitch, yaw
+            (rad).
+        normalized: (3,) the free normalized coordinates (x_hat1, y_hat1, y_hat2), or None.
+        robots: (n, 3) robot positions, world frame, m, or None.
+        move_s: duration of the move from the previous stop, s.
+        hold_s: duration of the hold, s.
+    """
 
     pose: Vec6
     normalized: NormalizedVec | None = None
@@ -170,8 +273,15 @@ class Step(_RobotSource):
 
 
 class Avoidance(Strict):
-    """influence_m: clearance below which the field acts (default: d_min - 2R = 1 - 0.6 m, so a
-    configuration that satisfies the paper's separation bound feels nothing at rest)."""
+    """Collision avoidance between robots (``aerotow.control.avoidance.repulsion``).
+
+    Attributes:
+        enabled: whether the repulsive field acts.
+        influence_m: clearance below which the field acts, m (default: d_min - 2R = 1 - 0.6 m,
+            so a configuration that satisfies the paper's separation bound feels nothing at
+            rest).
+        gain: the barrier's gain k, m^4/s^2.
+    """
 
     enabled: bool = True
     influence_m: float = Field(0.4, gt=0, le=100)
@@ -179,10 +289,16 @@ class Avoidance(Strict):
 
 
 class Physics(Strict):
-    """skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
-    next motion-capture sample (same results, fewer operations per step). drag: the vehicle's and
-    the team's aerodynamic drag (false: none). contact: robots collide with each other and with
-    the payload (the ground always)."""
+    """The MuJoCo model's physics options.
+
+    Attributes:
+        timestep: the physics timestep, s (every rate's period must be a multiple of it).
+        integrator: MuJoCo's integrator.
+        skip_far_contacts: skip MuJoCo's contact work while no contact pair can touch before the
+            next motion-capture sample (same results, fewer operations per step).
+        drag: the vehicle's and the team's aerodynamic drag (false: none).
+        contact: robots collide with each other and with the payload (the ground always).
+    """
 
     timestep: float = Field(0.001, gt=0, le=0.01)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
@@ -193,9 +309,51 @@ class Physics(Strict):
 
 class Scenario(Strict):
     """A run: team, vehicle, physics, configuration and schedule, rates, noise, control,
-    disturbances. ``team``: None (the paper's team), a team YAML file, an inline team mapping (as
-    in a team file) or a ``Team`` built in Python. ``vehicle``: overrides of the built-in vehicle's
-    parameters, or a ``QuadrotorParams``."""
+    disturbances.
+
+    Every field has a default, so a scenario file states only what differs
+    (``aerotow scenarios show hover`` prints a complete one). Validation refuses unknown fields,
+    out-of-range or non-finite numbers, a duration shorter than one log period and rates whose
+    periods are not whole numbers of physics steps (pydantic's ``ValidationError``;
+    ``scenario_from_dict`` and ``load_scenario`` turn it into one ``AerotowError`` line).
+
+    Attributes:
+        name: the run's name.
+        description: free text.
+        duration: simulated time, s.
+        seed: seed of every random stream of the run (noise, gusts).
+        team: None (the paper's team), a team YAML file, an inline team mapping (as in a team
+            file) or a ``Team`` built in Python.
+        paper_inertia_model: the built-in paper team's payload (team: null): the paper's
+            "frame" or a uniform "plate".
+        vehicle: overrides of the built-in vehicle's parameters, or a ``QuadrotorParams``.
+        physics: the MuJoCo model's options.
+        configuration: the pose and robots the team holds first.
+        robots_fixed: robots held still in space (no vehicle dynamics).
+        start: "configuration" (at rest in equilibrium there) or "ground" (payload on the
+            ground, robots landed under their targets: a pick-up first).
+        hold_s: duration of the first hold at the configuration, s.
+        plan: the stops of a pose sequence flown after the first hold.
+        land: set the payload down and land at the end.
+        avoidance: collision avoidance between robots.
+        payload_offset: (6,) offset of the payload's start from the configuration's pose,
+            position (m) then roll, pitch, yaw (rad).
+        rates: motion-capture, command and log rates, command latency.
+        noise: motion-capture noise.
+        estimation: velocity estimation.
+        control: the position loop's gains.
+        faults: actuator faults.
+        disturbances: pushes on the payload.
+        wind: wind on the robots.
+        mismatch: the controller's model error.
+        trajectory: a planned trajectory (``aerotow plan`` output, plan.parquet or its
+            directory, relative to the scenario file) flown after the first hold and the
+            ``plan`` steps, or None.
+        obstacles: obstacles in the room.
+        room: the room's bounds, or None.
+        away_m: the run stops, reported like a divergence, once the payload is this far from
+            its commanded position, m (a team that cannot hold against a wind).
+    """
 
     model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
 
@@ -341,10 +499,29 @@ def _check_thrust(sc: Scenario, team, specs, source: str) -> None:
 
 
 def scenario_from_dict(data: object, source: str = "scenario") -> Scenario:
+    """A scenario from a mapping of its fields (as a scenario YAML file holds them).
+
+    Args:
+        data: the mapping of scenario fields.
+        source: the scenario's name or file, for the message.
+
+    Returns:
+        The validated scenario (a team file or trajectory it names is not resolved here; see
+        ``load_scenario``).
+
+    Raises:
+        AerotowError: ``data`` is not a mapping, or a field is unknown, missing or invalid (one
+            line naming the field and why).
+    """
     return validate_mapping(Scenario, data, source, "of scenario fields")
 
 
 def builtin_names() -> list[str]:
+    """The names of the built-in scenarios (``aerotow/data/scenarios``).
+
+    Returns:
+        The names, each one ``load_scenario`` accepts.
+    """
     return builtin_yaml_names("scenarios")
 
 
@@ -353,8 +530,20 @@ def builtin_text(name: str) -> str:
 
 
 def load_scenario(name_or_path: str) -> Scenario:
-    """A built-in scenario by name, or a YAML file (a team file or trajectory it names is found
-    relative to it)."""
+    """A built-in scenario by name, or a scenario YAML file.
+
+    A team file or trajectory the file names is found relative to it.
+
+    Args:
+        name_or_path: a built-in name (``builtin_names``) or a path to a YAML file.
+
+    Returns:
+        The validated scenario, with its team file and trajectory paths resolved.
+
+    Raises:
+        AerotowError: no such built-in scenario or file, a file that is not YAML, or a field
+            that is unknown or invalid (one line naming it and why).
+    """
     doc = load_named_yaml(name_or_path, "scenarios", "scenario")
     sc = scenario_from_dict(doc.data, doc.source)
     update = {}
