@@ -31,9 +31,23 @@ from aerotow.statics.workspace import Limits, classify_grid, classify_points
 
 @dataclass(frozen=True)
 class Choice:
-    """normalized: (x_hat1, y_hat1, y_hat2). robots: (n, 3) m. frequencies_hz: ascending.
-    paper_min_eigenvalue: smallest eigenvalue of (9) (None where the chart is singular).
-    unique: the design pose is the only stable rest for these robots."""
+    """The configuration ``choose_configuration`` picked, with its stability.
+
+    Attributes:
+        normalized: (3,) the normalized coordinates (x_hat1, y_hat1, y_hat2), dimensionless
+            (three robots; None for other teams, see ``free``).
+        robots: (n, 3) robot positions, world frame, m.
+        tensions: (n,) cable tensions at the design pose, N.
+        frequencies_hz: (k,) the payload's natural frequencies, Hz, ascending (empty where six
+            or more independent taut cables hold it rigidly).
+        paper_min_eigenvalue: smallest eigenvalue of the paper's Hessian (9), J/rad^2 (None
+            where the chart is singular).
+        unique: the design pose is the only stable rest for these robots.
+        evaluated: how many configurations were scored (grid points and Nelder-Mead
+            evaluations).
+        free: (3n - 6,) the free force coordinates, units of m g (teams other than three
+            robots; None for three).
+    """
 
     normalized: np.ndarray
     robots: np.ndarray
@@ -62,8 +76,23 @@ class Choice:
 def design_frequencies(
     team: Team, pose: Pose, free: np.ndarray
 ) -> tuple[np.ndarray, float | None, bool]:
-    """(natural frequencies Hz, smallest eigenvalue of (9), stable) of the design pose held by the
-    robots of normalized coordinates ``free`` (x_hat1, y_hat1, y_hat2)."""
+    """Natural frequencies and stability of the design pose held by a three-robot configuration.
+
+    The design pose is an equilibrium of its own robots with the closed-form tensions, so no
+    direct problem is solved: ``aerotow.statics.stability.analyze`` at that equilibrium.
+
+    Args:
+        team: the payload, cables and robots (three robots).
+        pose: the payload's design pose.
+        free: (3,) normalized coordinates (x_hat1, y_hat1, y_hat2) of the robots, dimensionless.
+
+    Returns:
+        The natural frequencies ((k,) Hz, ascending), the smallest eigenvalue of the paper's
+        Hessian (9) (J/rad^2; None where the chart is singular), and whether the pose is stable.
+
+    Raises:
+        AerotowError: coordinates for which the closed form has no solution.
+    """
     sol = solve_normalized(team, pose.position, pose.rotation, *free)
     eq = Equilibrium(
         pose.position,
@@ -90,8 +119,30 @@ def choose_configuration(
     hi: float = 1.5,
     refine: int = 3,
 ) -> Choice:
-    """The valid configuration whose smallest natural frequency is largest, at ``pose``; for
-    teams other than three robots see ``choose_any_n``."""
+    """The valid configuration whose smallest natural frequency is largest, at ``pose``.
+
+    Three robots: the valid points of a ``grid``^3 grid of normalized coordinates in [lo, hi]
+    (compiled workspace kernel) are scored, then Nelder-Mead refines the best ``refine`` of them
+    with invalid points rejected; the winner is checked to be the only stable rest. Other teams:
+    ``choose_any_n`` (candidates in the free force coordinates; ``grid``, ``lo``, ``hi`` and
+    ``refine`` are not used).
+
+    Args:
+        team: the payload, cables and robots.
+        pose: the payload's pose.
+        limits: the validity limits (tension bounds, separation, optional room).
+        grid: grid points per normalized coordinate.
+        lo: lower end of the grid, dimensionless.
+        hi: upper end of the grid, dimensionless.
+        refine: how many of the best grid points Nelder-Mead starts from.
+
+    Returns:
+        The chosen configuration with its tensions, frequencies and uniqueness.
+
+    Raises:
+        AerotowError: no valid configuration at this pose under these limits (for other teams
+            the message names the binding constraint).
+    """
     if team.n != 3:
         return choose_any_n(team, pose, limits)
     axis = np.linspace(lo, hi, grid)

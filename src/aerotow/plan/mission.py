@@ -157,8 +157,21 @@ def builtin_text(name: str) -> str:
 
 
 def load_mission(name_or_path: str) -> Mission:
-    """A built-in mission by name, or a YAML file (a team file it names is found relative to it;
-    a built-in mission's beside it in aerotow/data/missions)."""
+    """A built-in mission by name, or a mission YAML file.
+
+    A team file the mission names is found relative to the file (a built-in mission's beside it
+    in aerotow/data/missions).
+
+    Args:
+        name_or_path: a built-in mission's name or a path to a YAML file.
+
+    Returns:
+        The validated mission, its team path resolved.
+
+    Raises:
+        AerotowError: no such mission or file, a file that is not YAML, or a field that is
+            unknown or invalid (one line naming it and why).
+    """
     doc = load_named_yaml(name_or_path, "missions", "mission")
     ms = mission_from_dict(doc.data, doc.source)
     if ms.team is None:

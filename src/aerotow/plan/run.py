@@ -30,6 +30,18 @@ UNIQUE_SAMPLES = 5
 
 @dataclass(frozen=True)
 class Plan:
+    """A planned, timed mission (``plan_mission``): what ``write_plan`` writes.
+
+    Attributes:
+        mission: the mission planned.
+        team: the team it plans for.
+        checker: the planner's validity checker (clearance_m + tracking_margin_m).
+        path: the geometric path OMPL found (waypoints in the planning space).
+        timed: the time-scaled plan (samples of states, robots, tensions, thrust).
+        summary: the plan.json object (planner, duration, bounds met, clearance).
+        clearance: (k,) smallest clearance at each sample (dynamic robots), m.
+    """
+
     mission: Mission
     team: Team
     checker: ForceChecker  # the planner's: clearance_m + tracking_margin_m
@@ -44,7 +56,23 @@ def mission_team(mission: Mission) -> Team:
 
 
 def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan:
-    """Plan, time and summarise a mission (see the module docstring)."""
+    """Plan, time and summarise a mission: validity, OMPL, time scaling.
+
+    Args:
+        mission: the mission (``load_mission``).
+        unique_samples: how many evenly spaced samples are checked to be the only stable rest
+            (the direct problem; 0: none, no ``unique_stable_fraction`` in the summary).
+
+    Returns:
+        The plan: path, timed samples, summary (plan.json) and clearance.
+
+    Raises:
+        PlanningFailedError: a leg has no exact solution within the planner's time limit.
+        InfeasibleError: a start, goal or waypoint pose with no valid configuration (naming
+            the binding constraint).
+        AerotowError: a team of fewer than three robots, a tilt beyond the bounds, start and
+            goal that coincide, or a planner failure.
+    """
     team = mission_team(mission)
     if team.n < 3:
         raise AerotowError(f"team: has {team.n} robots; planning needs at least 3")
