@@ -74,11 +74,20 @@ __all__ = [
 ]
 
 HOVER_ID = "aerotow/Hover-v0"
+"""Gymnasium id of the hover task (``gym.make(HOVER_ID)``; keywords: ``hover_config``)."""
 TRANSPORT_ID = "aerotow/Transport-v0"
+"""Gymnasium id of the transport task (``gym.make(TRANSPORT_ID)``; keywords:
+``transport_config``)."""
 
 
 def hover_config() -> dict[str, Any]:
-    """Hover-v0's keywords: the hover scenario, one random push per episode, light gusts."""
+    """Hover-v0's keywords: the hover scenario, one random push per episode, light gusts.
+
+    Returns:
+        The keywords of ``ScenarioEnv`` for Hover-v0: ``scenario`` (the built-in hover, 10 s),
+        ``task`` ("hover"), ``pushes`` (``RandomPushes()``: 1.5-3 N for 0.1 s at 1-5 s) and
+        ``wind`` (gusts of 0.05 N standard deviation, 1 s correlation time).
+    """
     from aerotow.envs.core import hover_scenario
 
     return {"scenario": hover_scenario(), "task": "hover", "pushes": RandomPushes(),
@@ -86,7 +95,13 @@ def hover_config() -> dict[str, Any]:
 
 
 def transport_config() -> dict[str, Any]:
-    """Transport-v0's keywords: the transport scenario (a 0.8 m, 0.2 m up move), light gusts."""
+    """Transport-v0's keywords: the transport scenario (a 0.8 m, 0.2 m up move), light gusts.
+
+    Returns:
+        The keywords of ``ScenarioEnv`` for Transport-v0: ``scenario`` (0.8 m along x and 0.2 m
+        up in 4 s from the Fig. 9(b) configuration at 1.2 m, then a hold), ``task``
+        ("transport") and ``wind`` (gusts of 0.05 N standard deviation, 1 s correlation time).
+    """
     from aerotow.envs.core import transport_scenario
 
     return {"scenario": transport_scenario(), "task": "transport",
@@ -114,8 +129,25 @@ def make_transport_vector(num_envs: int = 1, **kwargs: Any) -> TeamVectorEnv:
 
 
 def parallel_env(task: str = "hover", scenario=None, **kwargs: Any):
-    """A PettingZoo ParallelEnv of Hover-v0's or Transport-v0's set-up (or of ``scenario``), one
-    agent per robot (``aerotow.envs.multi``)."""
+    """A PettingZoo ParallelEnv of Hover-v0's or Transport-v0's set-up, one agent per robot.
+
+    Agent ``robot_i`` observes its own robot, its cable's tension, the payload, its neighbours
+    relative to it and the reference, and acts on its own robot (layouts:
+    ``aerotow.envs.multi``); every agent gets the team's reward.
+
+    Args:
+        task: "hover" or "transport" (the set-up of Hover-v0 or Transport-v0).
+        scenario (Scenario | str | None): a ``Scenario``, a built-in name or a YAML file in
+            place of the task's scenario (None: the task's).
+        **kwargs: ``TaskConfig``'s options (action_mode, residual_limit_m, pushes, wind,
+            weights, ...), overriding the task's.
+
+    Returns:
+        (TeamParallelEnv): the ``aerotow.envs.multi.TeamParallelEnv``.
+
+    Raises:
+        AerotowError: an unknown task or option, or an option out of its range.
+    """
     from aerotow.envs.multi import TeamParallelEnv
 
     cfg = hover_config() if task == "hover" else transport_config() if task == "transport" else {}

@@ -28,11 +28,22 @@ ACTION_MODES = ("residual", "nu")
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """r = alive - pos * e_p - angle * e_a - tension * v_T - separation * v_d - effort * u^2.
+    """Weights of the reward per step.
 
-    e_p: payload position error, m; e_a: payload orientation error, rad (both against the
-    reference at that time); v_T: tension outside [tension_min, tension_max] summed over cables,
-    N; v_d: separation below the bound, m; u^2: mean squared action over its bound (0..1)."""
+    r = alive - pos * e_p - angle * e_a - tension * v_T - separation * v_d - effort * u^2, with
+    e_p the payload position error, m, and e_a its orientation error, rad (both against the
+    reference at that time); v_T the tension outside [tension_min, tension_max] summed over
+    cables, N; v_d the separation below the bound, m; u^2 the mean squared action over its bound
+    (0..1).
+
+    Attributes:
+        alive: reward per step, dimensionless.
+        pos: weight of e_p, 1/m.
+        angle: weight of e_a, 1/rad.
+        tension: weight of v_T, 1/N.
+        separation: weight of v_d, 1/m.
+        effort: weight of u^2.
+    """
 
     alive: float = 1.0
     pos: float = 5.0
@@ -44,15 +55,31 @@ class RewardWeights:
 
 @dataclass(frozen=True)
 class RandomPushes:
-    """One push on the payload per episode, drawn from the episode's seed: a horizontal force of
-    ``force_n`` N in a uniformly random direction for ``duration_s`` s, starting uniformly in
-    ``window_s`` (the paper's push is 2.5 N for 0.1 s, 0.25 N s)."""
+    """One push on the payload per episode, drawn from the episode's seed.
+
+    A horizontal force of magnitude uniform in ``force_n`` in a uniformly random direction, for
+    ``duration_s``, starting uniformly in ``window_s`` (the paper's push is 2.5 N for 0.1 s,
+    0.25 N s).
+
+    Attributes:
+        force_n: (min, max) of the force's magnitude, N.
+        duration_s: how long the push lasts, s.
+        window_s: (earliest, latest) start, s.
+    """
 
     force_n: tuple[float, float] = (1.5, 3.0)
     duration_s: float = 0.1
     window_s: tuple[float, float] = (1.0, 5.0)
 
     def draw(self, rng: np.random.Generator) -> Push:
+        """Draw one push.
+
+        Args:
+            rng: the episode's generator.
+
+        Returns:
+            The push: start time, s; duration, s; force (3,), world frame, N (horizontal).
+        """
         f = rng.uniform(*self.force_n)
         a = rng.uniform(0.0, 2 * np.pi)
         t = rng.uniform(*self.window_s)
@@ -61,15 +88,26 @@ class RandomPushes:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """task: 'hover' (hold the reference pose) or 'transport' (follow the schedule to its last
-    pose: the goal). action_mode: 'residual' (m, added to each robot's position command of the
-    paper's controller; zero flies the paper's control) or 'nu' (the paper's inputs: roll and
-    pitch as fractions of their limits, yaw rate fraction, thrust as a fraction of f_max).
-    residual_limit_m: bound of each residual component. pushes: random pushes per episode, or
-    None (the scenario's own disturbances only). wind: extra wind (gusts) on the robots, or None.
-    tension_bounds_n: (min, max) cable tension without penalty, N (None: 0.1 and 2.5 times the
-    largest statics tension). bounds_m: (min, max) corners of the box the team must stay in when
-    the scenario has no room. max_speed: a speed above it (m/s) counts as divergence."""
+    """The options of a learning environment (the keywords of ``ScenarioEnv``).
+
+    Attributes:
+        task: "hover" (hold the reference pose) or "transport" (follow the schedule to its last
+            pose: the goal).
+        action_mode: "residual" (m, added to each robot's position command of the paper's
+            controller; zero flies the paper's control) or "nu" (the paper's inputs: roll and
+            pitch as fractions of their limits, yaw rate fraction, thrust as a fraction of
+            f_max).
+        residual_limit_m: bound of each residual component, m, in (0, 10].
+        pushes: random pushes per episode, or None (the scenario's own disturbances only).
+        wind: extra wind (gusts) on the robots, or None.
+        weights: the reward's weights.
+        tension_bounds_n: (min, max) cable tension without penalty, N (None: 0.1 and 2.5 times
+            the largest statics tension).
+        bounds_m: (min, max) corners of the box the team must stay in when the scenario has no
+            room, each (3,), m.
+        max_speed: a speed above it counts as divergence, m/s.
+        nthread: threads of the rollout, at least 1.
+    """
 
     task: str = "hover"
     action_mode: str = "residual"
@@ -86,6 +124,12 @@ class TaskConfig:
     nthread: int = 2
 
     def check(self) -> None:
+        """Check the options (``TaskCore`` calls it).
+
+        Raises:
+            AerotowError: an unknown task or action mode, ``residual_limit_m`` outside (0, 10]
+                or ``nthread < 1``.
+        """
         if self.task not in TASKS:
             raise AerotowError(f"task = {self.task!r}: one of {', '.join(TASKS)}")
         if self.action_mode not in ACTION_MODES:
@@ -142,7 +186,28 @@ class TaskCore:
 
     Per environment: ``reset(e, seed)``; for all: ``step(action)`` with action (E, n, 3) m
     (residual) or (E, n, 4) (nu), returning observations (E, obs_dim), rewards (E,),
-    terminated (E,), truncated (E,) and an info dict of (E, ...) arrays."""
+    terminated (E,), truncated (E,) and an info dict of (E, ...) arrays. The Gymnasium, vector
+    and PettingZoo environments are views of it.
+
+    Args:
+        scenario: a ``Scenario``, a built-in name or a YAML file.
+        n_env: number of environments E.
+        config: the task's options.
+
+    Attributes:
+        n: robots of the team.
+        model: the MuJoCo model.
+        dt_cmd: duration of a step (one command period), s.
+        physics_steps_per_action: physics steps per step.
+        max_steps: steps of an episode (the scenario's duration).
+        obs_dim: observation length, 18 + 10 n.
+        act_dim: action components per robot, 3 (residual) or 4 (nu).
+        obs_low: (obs_dim,) lower bounds of the observation.
+        obs_high: (obs_dim,) upper bounds of the observation.
+
+    Raises:
+        AerotowError: bad options (``TaskConfig.check``) or a bad scenario.
+    """
 
     def __init__(self, scenario: Scenario | str, n_env: int, config: TaskConfig):
         config.check()
@@ -224,6 +289,18 @@ class TaskCore:
         return ((a - self.ls.nu0) ** 2).mean(axis=(1, 2))
 
     def step(self, action: np.ndarray):
+        """Step every environment by one command period.
+
+        Args:
+            action: (E, n, 3) residuals, m, or (E, n, 4) inputs nu; clipped to the bounds.
+
+        Returns:
+            (tuple): observations (E, obs_dim) float32, rewards (E,), terminated (E,), truncated
+                (E,) and an info dict of ``time_s`` (E,) s, ``payload_error_m`` (E,) m,
+                ``payload_angle_error_rad`` (E,) rad, ``goal_error_m`` (E,) m, ``tensions_n``
+                (E, n) N, ``min_separation_m`` (E,) m and ``termination`` (E,), why each
+                ended ('' while it goes on).
+        """
         a = self.clip(action)
         info = (
             self.ls.step(residual=a) if self.cfg.action_mode == "residual" else self.ls.step(nu=a)

@@ -40,11 +40,26 @@ def _info(out: dict, e: int | slice) -> dict:
 class ScenarioEnv(gym.Env):
     """One team of a scenario as a Gymnasium environment.
 
-    scenario: a ``Scenario``, a built-in name or a YAML file (any team, any schedule); task:
-    'hover' or 'transport'; the other keywords are ``aerotow.envs.core.TaskConfig``'s
-    (action_mode, residual_limit_m, pushes, wind, weights, tension_bounds_n, bounds_m, ...).
-    One step is one command period (``physics_steps_per_action`` physics steps); ``n_robots``,
-    ``model`` (the MuJoCo model), ``max_episode_steps`` (the scenario's duration) are exposed.
+    One step is one command period (``physics_steps_per_action`` physics steps). Observation
+    (18 + 10 n,) float32 and action (n, 3) m (residual) or (n, 4) (nu): layouts, reward and
+    endings in ``aerotow.envs``.
+
+    Args:
+        scenario: a ``Scenario``, a built-in name or a YAML file (any team, any schedule).
+        task: "hover" (hold the reference pose) or "transport" (follow the schedule to its last
+            pose).
+        **config: ``aerotow.envs.core.TaskConfig``'s options (action_mode, residual_limit_m,
+            pushes, wind, weights, tension_bounds_n, bounds_m, max_speed, nthread: 1 here).
+
+    Attributes:
+        physics_steps_per_action: physics steps per step.
+        n_robots: robots of the team, n.
+        model: the MuJoCo model.
+        max_episode_steps: steps of an episode (the scenario's duration).
+        dt: duration of a step, s.
+
+    Raises:
+        AerotowError: an unknown task or option, an option out of its range, or a bad scenario.
     """
 
     metadata = {"render_modes": []}
@@ -71,10 +86,29 @@ class ScenarioEnv(gym.Env):
 
 
 class TeamVectorEnv(VectorEnv):
-    """N teams of a scenario stepped in lock-step on ``mujoco.rollout``'s threads, with next-step
-    autoreset: the step after an episode ends resets that team (its action ignored, reward 0).
-    Environment i seeded with ``seed`` starts as ``ScenarioEnv`` seeded with ``seed + i``, and
-    later episodes draw their seeds the same way, so both give the same numbers."""
+    """N teams of a scenario stepped in lock-step on ``mujoco.rollout``'s threads.
+
+    Next-step autoreset: the step after an episode ends resets that team (its action ignored,
+    reward 0). Environment i seeded with ``seed`` starts as ``ScenarioEnv`` seeded with
+    ``seed + i``, and later episodes draw their seeds the same way, so both give the same
+    numbers. Observations (num_envs, 18 + 10 n), actions (num_envs, n, 3) or (num_envs, n, 4).
+
+    Args:
+        num_envs: number of teams, at least 1.
+        scenario: a ``Scenario``, a built-in name or a YAML file.
+        task: "hover" or "transport".
+        **config: ``aerotow.envs.core.TaskConfig``'s options (as ``ScenarioEnv``).
+
+    Attributes:
+        num_envs: number of teams.
+        physics_steps_per_action: physics steps per step.
+        n_robots: robots of each team, n.
+        model: the MuJoCo model.
+
+    Raises:
+        AerotowError: ``num_envs < 1``, an unknown task or option, or an option out of its
+            range.
+    """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
