@@ -26,6 +26,7 @@ f / f_max in [0, 1]. Actions outside the box are clipped.
 
 Observation (18 + 10 n,) float32, n robots; the motion capture's (noisy as the scenario says),
 then the reference:
+
     0:3     payload position, m            3:6    payload velocity, m/s (filtered differences)
     6:10    payload quaternion w x y z     10:10+3n  robot positions, m (robot after robot)
     10+3n:10+6n  robot velocities, m/s     10+6n:10+7n  robot yaw, rad
