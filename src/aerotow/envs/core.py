@@ -259,7 +259,12 @@ class TaskCore:
 
     # ---- reset ------------------------------------------------------------------------------
     def reset(self, e: int, seed: int) -> None:
-        """Environment e to its start, its noise, gusts and pushes drawn from ``seed``."""
+        """Environment e to its start, its noise, gusts and pushes drawn from ``seed``.
+
+        Args:
+            e: the environment's index, 0 to E - 1.
+            seed: the episode's seed.
+        """
         dist = self.s.disturbances
         pushes: tuple[Push, ...] = ()
         if self.cfg.pushes is not None:
@@ -274,7 +279,15 @@ class TaskCore:
 
     # ---- step ------------------------------------------------------------------------------
     def clip(self, action: np.ndarray) -> np.ndarray:
-        """The action (E, n, act_dim) inside its bounds."""
+        """The action inside its bounds.
+
+        Args:
+            action: (E, n, act_dim) residuals, m (within +-residual_limit_m) or inputs nu
+                (within [-1, 1]^3 x [0, 1]).
+
+        Returns:
+            (E, n, act_dim) the action clipped, float.
+        """
         a = np.asarray(action, dtype=float).reshape(self.E, self.n, self.act_dim)
         if self.cfg.action_mode == "residual":
             lim = self.cfg.residual_limit_m

@@ -75,12 +75,33 @@ class ScenarioEnv(gym.Env):
         self.dt = self.core.dt_cmd
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode.
+
+        Args:
+            seed: the episode's seed (noise, gusts, push); None: drawn from the generator the
+                last seed started.
+            options: unused (Gymnasium's signature).
+
+        Returns:
+            (tuple): the observation (18 + 10 n,) float32 and info ``{"episode_seed": s}``.
+        """
         super().reset(seed=seed)
         ep = seed if seed is not None else int(self.np_random.integers(_SEED_RANGE))
         self.core.reset(0, int(ep))
         return self.core.observe()[0], {"episode_seed": int(ep)}
 
     def step(self, action):
+        """Advance one command period.
+
+        Args:
+            action (np.ndarray): (n, 3) residuals, m, or (n, 4) inputs nu (clipped to the
+                action space).
+
+        Returns:
+            (tuple): observation (18 + 10 n,) float32, reward, terminated, truncated and info
+                (``payload_error_m``, ``payload_angle_error_rad``, ``goal_error_m``,
+                ``tensions_n`` (n,) N, ``min_separation_m``, ``time_s``, ``termination``).
+        """
         obs, r, term, trunc, out = self.core.step(np.asarray(action)[None])
         return obs[0], float(r[0]), bool(term[0]), bool(trunc[0]), _info(out, 0)
 
@@ -135,6 +156,16 @@ class TeamVectorEnv(VectorEnv):
         return int(ep)
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        """Start an episode in every team.
+
+        Args:
+            seed: one seed (team i gets seed + i), one per team, or None (drawn).
+            options: unused (Gymnasium's signature).
+
+        Returns:
+            (tuple): observations (num_envs, 18 + 10 n) float32 and info
+                ``{"episode_seed": (num_envs,) seeds}``.
+        """
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -149,6 +180,16 @@ class TeamVectorEnv(VectorEnv):
         return self.core.observe(), {"episode_seed": np.array(eps)}
 
     def step(self, actions):
+        """Advance every team one command period; teams that ended last step are reset.
+
+        Args:
+            actions (np.ndarray): (num_envs, n, 3) residuals, m, or (num_envs, n, 4) inputs nu.
+
+        Returns:
+            (tuple): observations (num_envs, 18 + 10 n) float32, rewards, terminated and
+                truncated (num_envs,), and info of (num_envs, ...) arrays (as
+                ``TaskCore.step``; a reset team has reward 0 and its new episode's errors).
+        """
         redo = np.flatnonzero(self._autoreset)
         seeds = {int(i): self._reset_env(int(i)) for i in redo}
         obs, r, term, trunc, out = self.core.step(np.asarray(actions))
