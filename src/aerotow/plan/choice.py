@@ -91,7 +91,9 @@ def design_frequencies(
         Hessian (9) (J/rad^2; None where the chart is singular), and whether the pose is stable.
 
     Raises:
-        AerotowError: coordinates for which the closed form has no solution.
+        AerotowError: as ``aerotow.statics.solve_normalized``: a team that is not three
+            robots, coordinates or a pose that are not finite, a flipped pose, or no positive
+            tensions at that orientation.
     """
     sol = solve_normalized(team, pose.position, pose.rotation, *free)
     eq = Equilibrium(
