@@ -4,8 +4,11 @@ schedules of take-off, moves, holds, set-down and landing are the sim layer's
 
 from aerotow._lazy import lazy_exports
 
-_EXPORTS = {
-    name: "aerotow.plan.choice" for name in ("Choice", "choose_configuration", "design_frequencies")
+_MODULES = {
+    "aerotow.plan.choice": ["Choice", "choose_configuration", "design_frequencies"],
+    "aerotow.plan.mission": ["load_mission"],
+    "aerotow.plan.run": ["Plan", "plan_mission"],
 }
+_EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 __getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
 __all__ = sorted(_EXPORTS)
