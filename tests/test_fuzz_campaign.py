@@ -335,20 +335,58 @@ def test_no_port_warning_while_another_cluster_holds_8787(tmp_path):
     assert json.loads(out)["ok"] == 1
 
 
-@pytest.fixture
-def small_fs(tmp_path):
-    """A 400 kB file system (tmpfs), where a campaign of a few runs fills the disk."""
+def _tmpfs(tmp_path, size: str):
     mount = tmp_path / "small"
     mount.mkdir()
     p = subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(mount)], capture_output=True
+        ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mount)], capture_output=True
     )
     if p.returncode != 0:
         pytest.skip("cannot mount a small tmpfs here (needs root)")
+    return mount
+
+
+@pytest.fixture
+def small_fs(tmp_path):
+    """A 400 kB file system (tmpfs), where a campaign of a few runs fills the disk."""
+    mount = _tmpfs(tmp_path, "400k")
     try:
         yield mount
     finally:
         subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+@pytest.fixture
+def tiny_fs(tmp_path):
+    """A 64 kB file system: room for a workspace mask, not for its figure too."""
+    mount = _tmpfs(tmp_path, "64k")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def test_full_disk_workspace_writes_whole_files_or_none(tiny_fs):
+    """``workspace --out --plot`` into 64 kB: the mask fits and is whole (it loads, every
+    array), the figure does not: one line naming it, exit 2, and no partial or temporary file."""
+    import numpy as np
+
+    code, stdout, err, _ = run_here(
+        [
+            "workspace",
+            "--grid",
+            "151",
+            "--out",
+            str(tiny_fs / "map.npz"),
+            "--plot",
+            str(tiny_fs / "map.png"),
+        ]
+    )
+    assert code == 2 and stdout == "", err
+    assert len(err.strip().splitlines()) == 1 and "map.png" in err and "No space left" in err, err
+    assert sorted(p.name for p in tiny_fs.iterdir()) == ["map.npz"]
+    with np.load(tiny_fs / "map.npz") as d:
+        assert d["mask"].shape == (151, 151, 151)
 
 
 def test_full_disk_stops_the_campaign_without_a_partial_table(small_fs, tmp_path):

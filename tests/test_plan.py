@@ -343,3 +343,29 @@ def test_flight_replay_draws_room_and_obstacles(plans, flight):
     data = run_data(d / "flight")
     assert data["kind"] == "run" and data["room"]["max"] == [3.35, 2.2, 2.75]
     assert len(data["obstacles"]) == len(plan.mission.obstacles) == 2
+
+
+def test_a_flight_kept_in_its_plan_folder_moves_with_it(tmp_path):
+    """The flight's scenario.yaml names its plan relative to the run folder, so the plan folder
+    with its flight inside can be moved (or copied to another machine) and flown again."""
+    from pathlib import Path
+
+    from aerotow.io import parse_yaml
+    from aerotow.sim import load_scenario
+
+    plan_dir = tmp_path / "plan"
+    assert main(["plan", "reorient", "--out", str(plan_dir)]) == 0
+    flight = plan_dir / "flight"
+    fly = ["--duration", "0.5", "--no-plot"]
+    assert main(["simulate", str(plan_dir / "scenario.yaml"), "--out", str(flight), *fly]) == 0
+    written = parse_yaml((flight / "scenario.yaml").read_text(), "scenario.yaml")
+    assert written["trajectory"] == "../plan.parquet"
+    moved = tmp_path / "elsewhere" / "plan"
+    moved.parent.mkdir()
+    plan_dir.rename(moved)
+    sc = load_scenario(str(moved / "flight" / "scenario.yaml"))
+    assert Path(sc.trajectory).resolve() == (moved / "plan.parquet").resolve()
+    again = tmp_path / "again"
+    assert (
+        main(["simulate", str(moved / "flight" / "scenario.yaml"), "--out", str(again), *fly]) == 0
+    )

@@ -14,6 +14,8 @@ MuJoCo resets as unstable) stops it with ``DivergenceError``, the log kept.
 
 from __future__ import annotations
 
+import os
+
 import sys
 import time
 from collections import deque
@@ -164,7 +166,14 @@ def run(
             # the folder is taken once the run is set up (a bad scenario leaves nothing behind)
             with claim(out, kind="run"):
                 clear_outputs(out)
-                text = _yaml(resolved(sc, team, vehicle, duration=T, seed=seed))
+                data = resolved(sc, team, vehicle, duration=T, seed=seed)
+                if data.get("trajectory"):
+                    # relative to the run folder (load_scenario reads it so): a flight kept
+                    # inside its plan's folder still finds the plan when the folder moves
+                    data["trajectory"] = os.path.relpath(
+                        Path(data["trajectory"]).resolve(), out.resolve()
+                    )
+                text = _yaml(data)
                 atomic_write(out / SCENARIO, lambda f: f.write(text), "w")
                 signals.check()
                 return _run(s, out, progress, T, seed, signals)
