@@ -210,3 +210,42 @@ def test_load_run_and_scenario_boundary(value, tmp_path):
         with pytest.raises(AerotowError) as info:
             func(value)
         assert "\n" not in str(info.value)
+
+
+def _plan_cases():
+    import aerotow.plan as plan
+
+    pose = Pose.from_euler(np.array([0.0, 0.0, 1.5]), 0.0, 0.0, 0.0)
+    return [
+        (lambda: plan.plan_mission("transport-arena"), "plan_mission: mission = "),
+        (lambda: plan.load_mission(3), "load_mission: name_or_path = 3"),
+        (
+            lambda: plan.plan_mission(plan.load_mission("reorient"), unique_samples=2.5),
+            "unique_samples = 2.5",
+        ),
+        (
+            lambda: plan.design_frequencies(TEAM, pose, np.array([np.nan, 0.0, 0.0])),
+            "free = [nan",
+        ),
+        (lambda: plan.design_frequencies(TEAM, pose, np.array([0.1, 0.0])), "has shape (2,)"),
+        (lambda: plan.choose_configuration(TEAM, "pose", None), "pose = 'pose'"),
+    ]
+
+
+@pytest.mark.parametrize("k", range(6))
+def test_plan_boundary(k):
+    """The public functions of ``aerotow.plan`` refuse wrong types, shapes and NaN in one line
+    naming the function and the argument, as the statics and sim functions do."""
+    call, needle = _plan_cases()[k]
+    with pytest.raises(AerotowError) as err:
+        call()
+    text = str(err.value)
+    assert text.startswith("aerotow.plan.") and needle in text and "\n" not in text, text
+
+
+def test_plan_boundary_passes_valid_arguments():
+    import aerotow.plan as plan
+
+    pose = Pose.from_euler(np.array([0.0, 0.0, 1.5]), 0.0, 0.0, 0.0)
+    freqs, _, stable = plan.design_frequencies(TEAM, pose, np.array([-0.2724, -0.3054, -0.3054]))
+    assert stable and np.all(np.isfinite(freqs))

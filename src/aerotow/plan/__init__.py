@@ -10,5 +10,23 @@ _MODULES = {
     "aerotow.plan.run": ["Plan", "plan_mission"],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
-__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS)
+
+
+def _checked(name: str, value: object) -> object:
+    """The public functions with their arguments checked at the boundary (``aerotow._boundary``):
+    one line naming the function, the argument, its value and why."""
+    import inspect
+
+    if not inspect.isfunction(value):
+        return value
+    from aerotow._boundary import checked
+    from aerotow.model import Pose, Team
+    from aerotow.plan.mission import Mission
+    from aerotow.statics.workspace import Limits
+
+    classes = {"Mission": Mission, "Team": Team, "Pose": Pose, "Limits": Limits}
+    return checked(value, {"free": (3,)}, f"aerotow.plan.{name}", classes)
+
+
+__getattr__, __dir__ = lazy_exports(__name__, globals(), _EXPORTS, _checked)
 __all__ = sorted(_EXPORTS)
