@@ -338,23 +338,11 @@ def min_clearance(checker: ForceChecker, g: Geometry) -> np.ndarray:
 def stability(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:
     """(stable (N,), smallest natural frequency (N,) Hz; nan where rigid) of the all-taut rest of
     each state by ``aerotow.statics.stability.analyze`` (SVD null space, generalised
-    eigenproblem)."""
-    from aerotow.statics.direct import Equilibrium
-    from aerotow.statics.stability import analyze
+    eigenproblem): the three-robot reference route's function, which reads only the geometry's
+    robots, pose, attachments and tensions, so it serves any n."""
+    from aerotow.plan.reference import stable_and_frequency
 
-    N = len(g.robots)
-    stable = np.zeros(N, bool)
-    fmin = np.full(N, np.nan)
-    for j in range(N):
-        eq = Equilibrium(
-            g.position[j], g.rotation[j], g.attachments[j], g.tensions[j],
-            np.ones(team.n, bool), True, 0.0, 0.0, 0.0,
-        )  # fmt: skip
-        st = analyze(team, g.robots[j], eq)
-        stable[j] = st.stable
-        if len(st.frequencies_hz):
-            fmin[j] = st.frequencies_hz.min()
-    return stable, fmin
+    return stable_and_frequency(team, g)
 
 
 def frequencies(team: Team, g: Geometry) -> np.ndarray:
