@@ -15,7 +15,6 @@ MuJoCo resets as unstable) stops it with ``DivergenceError``, the log kept.
 from __future__ import annotations
 
 import os
-
 import sys
 import time
 from collections import deque
