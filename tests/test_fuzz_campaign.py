@@ -281,9 +281,12 @@ def test_ctrl_c_at_any_moment_ends_in_one_line(tmp_path, delay):
     too) while the campaign loads, while its cluster starts, while it runs: exit 130, one line
     (beside the status lines), no worker traceback, no process left."""
     spec = tmp_path / "c.yaml"
-    spec.write_text("name: c\nscenario: hover\nseeds: 6\nset: {duration: 30.0}\n")
+    # 600 s runs (about 5 s each at 100x real time): still running at the last delay on a quiet
+    # machine, where 30 s runs had all finished by then and the signal found nothing to stop
+    spec.write_text("name: c\nscenario: hover\nseeds: 6\nset: {duration: 600.0}\n")
     p = _campaign_process(spec, tmp_path / "out")
     time.sleep(delay)
+    assert p.poll() is None, "the campaign ended before the interrupt: lengthen its runs"
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     lines = [ln for ln in err.decode().splitlines() if not ln.startswith("campaign: ")]
