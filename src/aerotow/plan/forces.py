@@ -37,6 +37,7 @@ from aerotow.model.pose import rotation_from_euler
 from aerotow.model.team import Team
 from aerotow.plan import _forces_kernel as fk
 from aerotow.plan.mission import Mission, Scene
+from aerotow.plan.validator import edge_steps, smallest_clearance
 from aerotow.statics.nullspace import ForceMap, configuration, force_map
 
 REASONS = {
@@ -188,7 +189,7 @@ class ForceChecker:
 
     def steps(self, s1: np.ndarray, s2: np.ndarray) -> int:
         """Number of check intervals along s1 -> s2 at the resolution."""
-        return max(1, math.ceil(float(np.max(np.abs(np.subtract(s2, s1)) / self.resolution))))
+        return edge_steps(s1, s2, self.resolution)
 
     def edge(self, s1: np.ndarray, s2: np.ndarray) -> tuple[int, int]:
         """(code, index of the first invalid state or -1) along the straight edge s1 -> s2."""
@@ -286,10 +287,8 @@ def clearances(checker: ForceChecker, g: Geometry) -> dict:
     else:
         rob = cab = np.full((N, n, 0), np.inf)
         plate = np.full((N, 1, 0), np.inf)
-    room = checker.scene.room
-    r_room = np.minimum(g.robots - room[0], room[1] - g.robots).min(axis=(1, 2)) - checker.radius
-    p_room = np.minimum(g.attachments - room[0], room[1] - g.attachments).min(axis=(1, 2))
-    return {"robots": rob, "cables": cab, "plate": plate, "room": np.minimum(r_room, p_room)}
+    room = checker.scene.room_clearance(g.robots, g.attachments, checker.radius)
+    return {"robots": rob, "cables": cab, "plate": plate, "room": room}
 
 
 def reference_clearances(checker: ForceChecker, g: Geometry) -> dict:
@@ -318,21 +317,14 @@ def reference_clearances(checker: ForceChecker, g: Geometry) -> dict:
     else:
         rob = cab = np.full((N, n, 0), np.inf)
         plate = np.full((N, 1, 0), np.inf)
-    room = checker.scene.room
-    r_room = np.minimum(g.robots - room[0], room[1] - g.robots).min(axis=(1, 2)) - checker.radius
-    p_room = np.minimum(g.attachments - room[0], room[1] - g.attachments).min(axis=(1, 2))
-    return {"robots": rob, "cables": cab, "plate": plate, "room": np.minimum(r_room, p_room)}
+    room = checker.scene.room_clearance(g.robots, g.attachments, checker.radius)
+    return {"robots": rob, "cables": cab, "plate": plate, "room": room}
 
 
 def min_clearance(checker: ForceChecker, g: Geometry) -> np.ndarray:
     """(N,) the smallest clearance of any robot sphere, cable or the plate from the obstacles and
     the room, m."""
-    c = clearances(checker, g)
-    parts = [c["room"]]
-    for key in ("robots", "cables", "plate"):
-        if c[key].shape[-1]:
-            parts.append(c[key].min(axis=(1, 2)))
-    return np.min(np.stack(parts), axis=0)
+    return smallest_clearance(clearances(checker, g))
 
 
 def stability(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:

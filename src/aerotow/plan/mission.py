@@ -128,6 +128,14 @@ class Scene:
     room: np.ndarray
     boxes: np.ndarray
 
+    def room_clearance(self, robots: np.ndarray, attachments: np.ndarray, radius) -> np.ndarray:
+        """(N,) the smallest distance of a robot sphere (radius, m) or an attachment point from a
+        wall, the floor or the ceiling, m (negative: outside). robots, attachments: (N, n, 3) m."""
+        lo, hi = self.room
+        r_room = np.minimum(robots - lo, hi - robots).min(axis=(1, 2)) - radius
+        p_room = np.minimum(attachments - lo, hi - attachments).min(axis=(1, 2))
+        return np.minimum(r_room, p_room)
+
     @classmethod
     def of(cls, mission: Mission) -> Scene:
         room = np.array([mission.room.min, mission.room.max], dtype=float)

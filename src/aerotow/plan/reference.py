@@ -62,21 +62,16 @@ def clearances(checker, g: Geometry) -> dict:
     else:
         rob = cab = np.full((N, n, 0), np.inf)
         plate = np.full((N, 1, 0), np.inf)
-    room = checker.scene.room
-    r_room = np.minimum(g.robots - room[0], room[1] - g.robots).min(axis=(1, 2)) - checker.radius
-    p_room = np.minimum(g.attachments - room[0], room[1] - g.attachments).min(axis=(1, 2))
-    return {"robots": rob, "cables": cab, "plate": plate, "room": np.minimum(r_room, p_room)}
+    room = checker.scene.room_clearance(g.robots, g.attachments, checker.radius)
+    return {"robots": rob, "cables": cab, "plate": plate, "room": room}
 
 
 def min_clearance(checker, g: Geometry) -> np.ndarray:
     """(N,) the smallest clearance of any robot sphere, cable or the plate from the obstacles and
     the room, m."""
-    c = clearances(checker, g)
-    parts = [c["room"]]
-    for key in ("robots", "cables", "plate"):
-        if c[key].shape[-1]:
-            parts.append(c[key].min(axis=(1, 2)))
-    return np.min(np.stack(parts), axis=0)
+    from aerotow.plan.validator import smallest_clearance
+
+    return smallest_clearance(clearances(checker, g))
 
 
 def frequencies_batch(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:

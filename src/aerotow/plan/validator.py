@@ -61,6 +61,22 @@ POSITION_RESOLUTION_M = 0.01
 ANGLE_RESOLUTION_RAD = 0.01
 
 
+def edge_steps(s1: np.ndarray, s2: np.ndarray, resolution: np.ndarray) -> int:
+    """Number of check intervals along the straight edge s1 -> s2 so that no state coordinate
+    moves more than its resolution between two checked states (every checker's edge rule)."""
+    return max(1, math.ceil(float(np.max(np.abs(np.subtract(s2, s1)) / resolution))))
+
+
+def smallest_clearance(c: dict) -> np.ndarray:
+    """(N,) the smallest of a clearances mapping (robots, cables, plate: (N, m, k); room: (N,)),
+    m: the nearest approach of anything to an obstacle or the room's walls."""
+    parts = [c["room"]]
+    for key in ("robots", "cables", "plate"):
+        if c[key].shape[-1]:
+            parts.append(c[key].min(axis=(1, 2)))
+    return np.min(np.stack(parts), axis=0)
+
+
 @dataclass(frozen=True)
 class Checker:
     """Packed constants of the kernel for one team and mission (immutable)."""
@@ -135,7 +151,7 @@ class Checker:
 
     def steps(self, s1: np.ndarray, s2: np.ndarray) -> int:
         """Number of check intervals along s1 -> s2 at the resolution."""
-        return max(1, math.ceil(float(np.max(np.abs(np.subtract(s2, s1)) / self.resolution))))
+        return edge_steps(s1, s2, self.resolution)
 
     def edge(self, s1: np.ndarray, s2: np.ndarray) -> tuple[int, int]:
         """(code, index of the first invalid state or -1) along the straight edge s1 -> s2."""
