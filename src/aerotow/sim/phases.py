@@ -14,7 +14,6 @@ import numpy as np
 
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team
-from aerotow.model.pose import rotation_from_rotvec
 from aerotow.sim.schedule import Schedule, Segment
 from aerotow.statics import solve_normalized, tensions_from_positions
 
@@ -32,26 +31,6 @@ def configuration(team: Team, spec, field_name: str) -> tuple[Pose, np.ndarray]:
             raise AerotowError(f"{field_name}.robots: needs {team.n} positions, one per cable")
         return pose, q
     return pose, solve_normalized(team, pose.position, pose.rotation, *spec.normalized).robots
-
-
-def project_onto_cables(team: Team, robots: np.ndarray, pose: Pose, iterations: int = 50) -> Pose:
-    """The pose nearest ``pose`` (minimum-norm Gauss-Newton in (dr, dtheta)) with every cable at its
-    length. robots: (n, 3) m."""
-    a = team.payload.attachments - team.payload.com
-    r, R = pose.position.copy(), pose.rotation.copy()
-    for _ in range(iterations):
-        b = a @ R.T
-        e = r + b - robots
-        dist = np.linalg.norm(e, axis=1)
-        g = dist - team.cable_lengths
-        if np.abs(g).max() < 1e-13:
-            break
-        u = e / dist[:, None]
-        J = np.concatenate([u, np.cross(b, u)], axis=1)
-        step = -np.linalg.pinv(J) @ g
-        r = r + step[:3]
-        R = rotation_from_rotvec(step[3:]) @ R
-    return Pose(r, R)
 
 
 def feedforward(team: Team, pose: Pose, robots: np.ndarray, field_name: str) -> np.ndarray:
