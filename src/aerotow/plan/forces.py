@@ -298,27 +298,9 @@ def reference_clearances(checker: ForceChecker, g: Geometry) -> dict:
     from their sphere surfaces, cables (N, n, k), plate (N, 1, k) (the nearest of its fan
     triangles), room (N,): the smallest distance of a robot sphere or an attachment point from
     a wall, the floor or the ceiling (negative: outside)."""
-    from aerotow.sim.obstacles import (
-        point_box_distance,
-        segment_box_distance,
-        triangle_box_distance,
-    )
+    from aerotow.plan.reference import clearances as fan_clearances
 
-    lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
-    N, n = g.robots.shape[:2]
-    k = len(lo)
-    if k:
-        rob = point_box_distance(g.robots, lo, hi) - checker.radius
-        cab = segment_box_distance(g.robots, g.attachments, lo, hi)
-        tri = checker.consts[6]
-        plate = np.min([triangle_box_distance(g.attachments[:, t], lo, hi) for t in tri], axis=0)[
-            :, None
-        ]
-    else:
-        rob = cab = np.full((N, n, 0), np.inf)
-        plate = np.full((N, 1, 0), np.inf)
-    room = checker.scene.room_clearance(g.robots, g.attachments, checker.radius)
-    return {"robots": rob, "cables": cab, "plate": plate, "room": room}
+    return fan_clearances(checker, g, triangles=checker.consts[6])
 
 
 def min_clearance(checker: ForceChecker, g: Geometry) -> np.ndarray:

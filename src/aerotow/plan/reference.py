@@ -46,19 +46,24 @@ def geometry(team: Team, states: np.ndarray) -> Geometry:
     return Geometry(sol.robots, sol.attachments, sol.tensions, S[:, :3], R)
 
 
-def clearances(checker, g: Geometry) -> dict:
+def clearances(checker, g: Geometry, triangles=None) -> dict:
     """Exact clearances (m) of geometry g from the checker's obstacles and room.
 
     Returns robots (N, n, k), cables (N, n, k), plate (N, 1, k) from the boxes (k of them; the
     robots' from their sphere surfaces), and room (N,): the smallest distance of a robot sphere or
-    an attachment point from a wall, the floor or the ceiling (negative: outside)."""
+    an attachment point from a wall, the floor or the ceiling (negative: outside). triangles:
+    (t, 3) attachment indices of the plate's fan (None: the three points are the plate)."""
     lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
     N, n = g.robots.shape[:2]
     k = len(lo)
     if k:
         rob = point_box_distance(g.robots, lo, hi) - checker.radius
         cab = segment_box_distance(g.robots, g.attachments, lo, hi)
-        plate = triangle_box_distance(g.attachments, lo, hi)[:, None]
+        if triangles is None:
+            plate = triangle_box_distance(g.attachments, lo, hi)[:, None]
+        else:
+            fan = [triangle_box_distance(g.attachments[:, t], lo, hi) for t in triangles]
+            plate = np.min(fan, axis=0)[:, None]
     else:
         rob = cab = np.full((N, n, 0), np.inf)
         plate = np.full((N, 1, 0), np.inf)
