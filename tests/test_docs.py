@@ -24,6 +24,8 @@ DOCS = ROOT / "docs"
 PAGES = sorted(p for p in DOCS.rglob("*.md") if "hooks" not in p.parts)
 REQUIRE = os.environ.get("AEROTOW_REQUIRE_DOCS") == "1" or os.environ.get("CI") == "true"
 
+if not REQUIRE:
+    pytest.importorskip("mkdocs", reason='mkdocs is not installed (pip install -e ".[test]")')
 sys.path.insert(0, str(DOCS / "hooks"))
 import reference  # noqa: E402  (the hook that generates the reference pages)
 
