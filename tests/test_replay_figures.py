@@ -162,25 +162,38 @@ def test_figure_process_draws_what_this_process_draws(pose_run, tmp_path):
 
 def test_figure_process_stopped_mid_figure_leaves_nothing(pose_run, tmp_path):
     """Stopped while it writes run.png (the caller interrupted), the process removes the
-    half-written file: no run.png, no temporary file."""
+    half-written file: no run.png, no temporary file. On a quiet machine the write may finish
+    between seeing its temporary file and the signal: that try must then have left a whole
+    run.png and nothing else, and the test tries again until a signal lands mid-write."""
     import json as _json
     import time
 
     from aerotow.report import FigureProcess
 
     _, out = pose_run
-    fp = FigureProcess()
-    proc = fp._proc
     png = tmp_path / "run.png"
-    proc.stdin.write(
-        _json.dumps({"log": str(out / "log.parquet"), "png": str(png), "title": "", "phases": None})
-        + "\n"
-    )
-    proc.stdin.flush()
-    deadline = time.monotonic() + 60
-    while not list(tmp_path.glob(".run.png.*.tmp")) and time.monotonic() < deadline:
-        time.sleep(0.002)
-    assert list(tmp_path.glob(".run.png.*.tmp")), "the figure was never being written"
-    fp.close()
+    for _ in range(10):
+        fp = FigureProcess()
+        proc = fp._proc
+        proc.stdin.write(
+            _json.dumps(
+                {"log": str(out / "log.parquet"), "png": str(png), "title": "", "phases": None}
+            )
+            + "\n"
+        )
+        proc.stdin.flush()
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob(".run.png.*.tmp")) and time.monotonic() < deadline:
+            time.sleep(0.002)
+        assert list(tmp_path.glob(".run.png.*.tmp")) or png.is_file(), (
+            "the figure was never being written"
+        )
+        fp.close()
+        if proc.returncode == 0:  # the figure was done before the signal: whole, and alone
+            assert [p.name for p in tmp_path.iterdir()] == ["run.png"]
+            assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            png.unlink()
+            continue
+        break
     assert proc.returncode == 143
     assert list(tmp_path.iterdir()) == []
