@@ -221,7 +221,7 @@ def test_team_file_set_in_a_campaign_is_found_beside_it(tmp_path, monkeypatch):
 def test_status_lines_for_a_stderr_that_is_not_a_terminal():
     """At least one line every interval whatever the main thread waits on (here: a sleep), with
     runs done / total, elapsed and estimated remaining."""
-    from aerotow.campaign.engine import StatusLines
+    from aerotow.campaign.status import StatusLines
 
     stream = io.StringIO()
     status = StatusLines(10, stream=stream, every=0.05)
