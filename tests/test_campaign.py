@@ -121,7 +121,7 @@ def test_modal_fit_separates_the_modes_of_a_synthetic_swing():
     at its own known rate: the projection and fit give every rate back, and the dominant mode."""
     from aerotow.sim.runner import setup
     from aerotow.sim.scenario import load_scenario
-    from aerotow.statics.direct import settle
+    from aerotow.statics.settle import settle
     from aerotow.statics.stability import analyze, mass_matrix
 
     s = setup(load_scenario("disturbance-fig9b"))

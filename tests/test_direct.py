@@ -11,8 +11,9 @@ from aerotow.statics import (
     equilibrium_residual,
     solve_normalized,
 )
-from aerotow.statics.direct import check_robots, equilibria, settle, solve_taut_set
+from aerotow.statics.direct import check_robots, equilibria, solve_taut_set
 from aerotow.statics.normalized import sample_designs
+from aerotow.statics.settle import settle
 from aerotow.statics.stability import analyze, rests, uniqueness
 
 from .rigid_rod import dominant_frequency, simulate

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import curve_fit
 from scipy.spatial.transform import Rotation
 
-from aerotow.statics.direct import settle
+from aerotow.statics.settle import settle
 from aerotow.statics.stability import analyze, mass_matrix
 
 
