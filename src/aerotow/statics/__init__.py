@@ -9,7 +9,8 @@ from aerotow._lazy import lazy_exports
 _MODULES = {
     "aerotow.errors": ["AerotowError", "InfeasibleError"],
     "aerotow.statics.allocation": ["Allocation", "allocate"],
-    "aerotow.statics.direct": ["Equilibrium", "equilibria", "solve_taut_set"],
+    "aerotow.statics.direct": ["equilibria", "solve_taut_set"],
+    "aerotow.statics.equilibrium": ["Equilibrium"],
     "aerotow.statics.settle": ["settle"],
     "aerotow.statics.inverse": ["InverseResult", "solve_inverse"],
     "aerotow.statics.normalized": [

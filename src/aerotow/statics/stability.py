@@ -33,7 +33,7 @@ import scipy.linalg
 
 from aerotow.model.pose import Pose, skew
 from aerotow.model.team import Team
-from aerotow.statics.direct import Equilibrium
+from aerotow.statics.equilibrium import Equilibrium
 from aerotow.statics.hessian import lagrangian_hessian, tangent_basis
 
 
