@@ -15,7 +15,7 @@ from aerotow.sim.batch import run_batch
 from aerotow.sim.scenario import scenario_from_dict
 from aerotow.sim.setup import setup
 from aerotow.statics import allocate, rests
-from aerotow.statics.direct import _single_cable_families
+from aerotow.statics.hanging import _single_cable_families
 
 SQUARE = [[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]]
 SQUARE_ROBOTS = [
