@@ -294,7 +294,7 @@ def test_bad_robot_input(team, robots, needle):
 def test_morse_check_repairs_a_sparse_search(team):
     """With very few starts rests are missed; the Morse count notices and fresh, denser deflated
     searches add the missing ones (never spurious ones)."""
-    from aerotow.statics.direct import _morse_complete
+    from aerotow.statics.taut_set import _morse_complete
 
     repaired = 0
     for _, q in random_designs(team, 5, 6):

@@ -9,7 +9,7 @@ from aerotow._lazy import lazy_exports
 _MODULES = {
     "aerotow.errors": ["AerotowError", "InfeasibleError"],
     "aerotow.statics.allocation": ["Allocation", "allocate"],
-    "aerotow.statics.direct": ["equilibria", "solve_taut_set"],
+    "aerotow.statics.direct": ["equilibria"],
     "aerotow.statics.equilibrium": ["Equilibrium"],
     "aerotow.statics.settle": ["settle"],
     "aerotow.statics.inverse": ["InverseResult", "solve_inverse"],
@@ -28,6 +28,7 @@ _MODULES = {
         "rests",
         "uniqueness",
     ],
+    "aerotow.statics.taut_set": ["solve_taut_set"],
     "aerotow.statics.validity": ["RoomBounds", "min_separation", "violations"],
     "aerotow.statics.workspace": [
         "Limits",

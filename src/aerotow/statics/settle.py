@@ -12,8 +12,8 @@ from aerotow.errors import AerotowError
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics import _direct_kernel as kernel
-from aerotow.statics.direct import TOL
 from aerotow.statics.equilibrium import Equilibrium, _length_scale, _make, check_robots
+from aerotow.statics.taut_set import TOL
 
 
 def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -> Equilibrium:
