@@ -2,6 +2,7 @@
 cluster here: tests/test_campaign_dask.py runs the engine)."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -207,29 +208,32 @@ def test_modal_decay_of_a_real_push_agrees_with_the_error_envelope(tmp_path):
 def test_a_run_task_skips_done_work_and_never_counts_a_partial_folder(tmp_path):
     """execute_run (the task, called here without a cluster): a folder holding a partial log
     but no summary is not done, so it is simulated and replaced; the second call reads it."""
-    from aerotow.campaign import execute_run
+    from aerotow.campaign import RunStatus, execute_run
 
     run = expand(spec_from_dict({"scenario": "hover", "set": {"duration": 1.0}}))[0]
     final = tmp_path / "runs" / run.run_id
     final.mkdir(parents=True)
     (final / "log.parquet").write_bytes(b"PAR1 half a file")
     first = execute_run(run.run_id, run.scenario, str(tmp_path))
-    assert first["status"] == "ok" and first["executed"], first.get("error")
-    assert json.loads((final / "summary.json").read_text()) == json.loads(
-        json.dumps(first["summary"])
-    )
+    assert first.status is RunStatus.OK and first.executed, first.error
+    # the typed result's summary is the object of the summary.json written, key for key
+    written = json.loads((final / "summary.json").read_text())
+    assert json.loads(json.dumps(first.to_dict()["summary"])) == written
+    assert first.to_dict()["status"] == "ok" and first.worker_pid == os.getpid()
     import pandas as pd
 
     assert len(pd.read_parquet(final / "log.parquet")) == 101  # the real log, 1 s at 100 Hz
     stamp = (final / "summary.json").stat().st_mtime_ns
     second = execute_run(run.run_id, run.scenario, str(tmp_path))
-    assert not second["executed"] and second["summary"] == first["summary"]
+    assert not second.executed and second.to_dict()["summary"] == first.to_dict()["summary"]
     assert (final / "summary.json").stat().st_mtime_ns == stamp
     assert [p.name for p in (tmp_path / "runs").iterdir()] == [run.run_id]
     # a run that raises is a failed result with one line, and leaves no folder
     bad = dict(run.scenario, team=str(tmp_path / "nosuch.yaml"))
     res = execute_run("f" * 16, bad, str(tmp_path))
-    assert res["status"] == "failed" and "nosuch.yaml" in res["error"] and "\n" not in res["error"]
+    assert res.status is RunStatus.FAILED and res.summary is None and not res.disk_full
+    assert "nosuch.yaml" in res.error and "\n" not in res.error
+    assert res.to_dict()["status"] == "failed"
     assert [p.name for p in (tmp_path / "runs").iterdir()] == [run.run_id]
 
 

@@ -222,6 +222,16 @@ def test_external_scheduler_by_address_and_a_failing_run(tmp_path, capsys):
         assert text.count("\n") == 1 and info["scheduler"] == addr and info["workers"] == 2
         assert info["ok"] == 2 and info["failed"] == 2
         df = pd.read_parquet(out / "results.parquet")
+        # the status column holds RunStatus's values as plain text (the typed results came back
+        # from the workers pickled)
+        import pyarrow.parquet as pq
+
+        from aerotow.campaign import RunStatus
+
+        kind = pq.read_schema(out / "results.parquet").field("status").type
+        assert str(kind) in ("string", "large_string"), kind
+        assert sorted(df["status"]) == ["failed", "failed", "ok", "ok"]
+        assert {s.value for s in RunStatus} == {"ok", "failed"}
         bad = df[df["status"] == "failed"]
         assert len(bad) == 2 and all(
             "missing-team.yaml" in e and "\n" not in e for e in bad["error"]

@@ -5,11 +5,13 @@ from aerotow.campaign.engine import run
 from aerotow.campaign.expand import ResolvedRun, expand, run_hash
 from aerotow.campaign.spec import CampaignSpec, builtin_names, load_campaign, spec_from_dict
 from aerotow.campaign.table import summary_numbers
-from aerotow.campaign.task import execute_run
+from aerotow.campaign.task import RunResult, RunStatus, execute_run
 
 __all__ = [
     "CampaignSpec",
     "ResolvedRun",
+    "RunResult",
+    "RunStatus",
     "builtin_names",
     "execute_run",
     "expand",

@@ -13,6 +13,7 @@ import pandas as pd
 
 from aerotow.campaign.spec import Compare
 from aerotow.campaign.table import _cell, metric_column
+from aerotow.campaign.task import RunStatus
 
 
 def crossover(df: pd.DataFrame, cmp: Compare) -> dict:
@@ -20,7 +21,7 @@ def crossover(df: pd.DataFrame, cmp: Compare) -> dict:
     a and b the medians for values[0] and values[1] at each x (ascending); crossover the x where
     a - b changes sign (None if it does not)."""
     metric = metric_column(cmp.metric)
-    ok = df[df["status"] == "ok"]
+    ok = df[df["status"] == RunStatus.OK.value]
     va, vb = (_cell(v) for v in cmp.values)
     curves = []
     groups = [(None, ok)] if cmp.series is None else list(ok.groupby(cmp.series, sort=True))

@@ -35,6 +35,8 @@ from aerotow.campaign.status import StatusLines, _progress
 from aerotow.campaign.table import make_table, metric_column, row, write_table
 from aerotow.campaign.task import (
     DiskFullError,
+    RunResult,
+    RunStatus,
     _json_write,
     _one_line,
     _read_done,
@@ -130,7 +132,7 @@ def _run(
 ) -> pd.DataFrame:
     runs = expand(spec)
     unique = _unique(runs)
-    results: dict[str, dict] = {}
+    results: dict[str, RunResult] = {}
     for r in unique:
         final = out / "runs" / r.run_id
         if (final / "summary.json").is_file() and (
@@ -158,22 +160,20 @@ def _run(
         spec.varied,
     )
     write_table(df, out / "results.parquet")
-    executed = sum(1 for r in unique if results.get(r.run_id, {}).get("executed"))
+    executed = sum(1 for r in unique if r.run_id in results and results[r.run_id].executed)
     report: dict[str, Any] = {
         "name": spec.name,
         "spec": spec.model_dump(),
         "runs": len(runs),
         "unique_runs": len(unique),
-        "ok": int((df["status"] == "ok").sum()),
-        "failed": int((df["status"] == "failed").sum()),
+        "ok": int((df["status"] == RunStatus.OK.value).sum()),
+        "failed": int((df["status"] == RunStatus.FAILED.value).sum()),
         "missing": len(runs) - len(df),
         "executed": executed,
         "already_done": sum(1 for r in unique if r.run_id in results) - executed,
         "interrupted": interrupted,
         # time inside the tasks, summed (compute_s minus this, per worker, is the scheduler's)
-        "task_time_s": sum(
-            results[r.run_id].get("task_s", 0.0) for r in todo if r.run_id in results
-        ),
+        "task_time_s": sum(results[r.run_id].task_s for r in todo if r.run_id in results),
         **info,
     }
     missing_metrics = [m for m in spec.metrics if metric_column(m) not in df]
@@ -207,7 +207,7 @@ def _compute(
     scheduler: str | None,
     workers: int | None,
     progress: bool,
-    results: dict[str, dict],
+    results: dict[str, RunResult],
     info: dict,
 ) -> None:
     from distributed import Client, LocalCluster, wait
@@ -302,18 +302,18 @@ def _compute(
                     except FutureCancelledError:
                         continue
                     except Exception as err:  # KilledWorker after the allowed failures
-                        res = {"status": "failed", "error": _one_line(err), "executed": True}
-                    if res.get("disk_full"):
+                        res = RunResult(RunStatus.FAILED, _one_line(err))
+                    if res.disk_full:
                         client.cancel(list(pending))
-                        done_runs = sum(1 for r in results.values() if r["status"] == "ok")
+                        done_runs = sum(1 for r in results.values() if r.ok)
                         raise DiskFullError(
                             f"--out {out}: no space left on the device ({done_runs} of "
                             f"{len(todo)} runs finished, kept in {out / 'runs'}); free space and "
                             "run the same command again to finish"
                         )
                     results[rid] = res
-                    ok += res["status"] == "ok"
-                    failed += res["status"] == "failed"
+                    ok += res.status is RunStatus.OK
+                    failed += res.status is RunStatus.FAILED
                 if status:
                     status.update(ok, failed)
                 if prog:

@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 
 from aerotow.campaign.spec import CampaignSpec
 from aerotow.campaign.table import as_float, median_range, metric_column
+from aerotow.campaign.task import RunStatus
 from aerotow.io import atomic_write
 
 
@@ -46,7 +47,7 @@ def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, folder: Path) -> list[Pa
     written: list[Path] = []
     ax_paths = axes(spec)
     metrics = [metric_column(m) for m in spec.metrics]
-    ok = df[df["status"] == "ok"]
+    ok = df[df["status"] == RunStatus.OK.value]
     for metric in metrics:
         if metric not in df or ok[metric].notna().sum() == 0:
             continue

@@ -86,6 +86,7 @@ def run_seeds(
     from aerotow.campaign import CampaignSpec, expand
     from aerotow.campaign import run as run_campaign
     from aerotow.campaign.table import TIMING_COLUMNS, number_columns, statistics
+    from aerotow.campaign.task import RunStatus
     from aerotow.sim.interrupts import Terminated
 
     if count < 1:
@@ -108,7 +109,7 @@ def run_seeds(
         interrupted = "SIGTERM" if isinstance(err, Terminated) else "SIGINT"
         df = pd.read_parquet(out / "results.parquet")
     folders = {r.seed: f"runs/{r.run_id}" for r in expand(spec)}
-    ok = df[df["status"] == "ok"]
+    ok = df[df["status"] == RunStatus.OK.value]
     # a seeds campaign varies nothing: every column after the leading ones is a number
     numbers = [c for c in number_columns(df, []) if c not in TIMING_COLUMNS or c == "wall_time_s"]
     runs = {}
@@ -121,7 +122,10 @@ def run_seeds(
         statistics=statistics(df, numbers),
         folders=folders,
         runs=runs,
-        failed=[(int(r.seed), str(r.error)) for r in df[df["status"] == "failed"].itertuples()],
+        failed=[
+            (int(r.seed), str(r.error))
+            for r in df[df["status"] == RunStatus.FAILED.value].itertuples()
+        ],
         interrupted_by=interrupted,
     )
     text = json.dumps(result.to_dict(), indent=2)

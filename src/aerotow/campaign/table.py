@@ -1,10 +1,11 @@
 """The results table: one row per run, the varied values and every number of its summary.
 
-Columns: run_id, status (``ok`` or ``failed``), error (one line, empty when ok), seed, one column
-per varied path (named by the path; lists and mappings as JSON text), then every scalar and flag
-of the summary (recoveries and holds flattened: ``recovery0_peak_error_m``,
-``recovery0_returned_within_5cm``, ``hold0_robot_error_m``; a metric that did not happen is
-null) and, with ``modal_fit``, the modal fit's (``modal_decay_rate_dominant_1_s``, ...).
+Columns: run_id, status (``ok`` or ``failed``: ``task.RunStatus``'s values, as text), error (one
+line, empty when ok), seed, one column per varied path (named by the path; lists and mappings as
+JSON text), then every scalar and flag of the summary (recoveries and holds flattened:
+``recovery0_peak_error_m``, ``recovery0_returned_within_5cm``, ``hold0_robot_error_m``; a metric
+that did not happen is null) and, with ``modal_fit``, the modal fit's
+(``modal_decay_rate_dominant_1_s``, ...).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from aerotow.campaign.task import RunResult, RunStatus
 from aerotow.io import atomic_write
 
 #: Columns that differ between two runs of the same scenario (not results).
@@ -100,20 +102,20 @@ def _cell(v: Any) -> Any:
     return json.dumps(v) if isinstance(v, (list, dict, tuple)) else v
 
 
-def row(run_id: str, seed: int, values: dict, result: dict) -> dict:
-    """One table row from a run's result (``status``, ``error``, ``summary``, ``modal``)."""
+def row(run_id: str, seed: int, values: dict, result: RunResult) -> dict:
+    """One table row from a run's result: its status as text, error, summary numbers, modal fit."""
     out = {
         "run_id": run_id,
-        "status": result["status"],
-        "error": result.get("error", ""),
+        "status": result.status.value,
+        "error": result.error,
         "seed": seed,
     }
     out.update({p: _cell(v) for p, v in values.items()})
-    if result.get("summary"):
+    if result.summary is not None:
         # the varied values and the run's identity keep their columns (a varied ``scenario``
         # names what was asked for, the summary's the scenario's own name)
-        out.update({k: v for k, v in summary_numbers(result["summary"]).items() if k not in out})
-    for k, v in (result.get("modal") or {}).items():
+        out.update({k: v for k, v in summary_numbers(result.summary).items() if k not in out})
+    for k, v in (result.modal or {}).items():
         if _number(v):
             out[f"modal_{k}"] = v
     return out
@@ -166,7 +168,7 @@ def same_results(a: pd.DataFrame, b: pd.DataFrame) -> bool:
 
 def median_range(df: pd.DataFrame, by: list[str], metric: str) -> pd.DataFrame:
     """Median, min and max of ``metric`` over the ok rows of each group of ``by``."""
-    ok = df[df["status"] == "ok"]
+    ok = df[df["status"] == RunStatus.OK.value]
     g = ok.groupby(by, sort=True, dropna=False)[metric]
     return pd.DataFrame({"median": g.median(), "min": g.min(), "max": g.max(), "n": g.count()})
 
@@ -188,7 +190,7 @@ def statistics(df: pd.DataFrame, columns: list[str]) -> dict[str, dict[str, floa
 
     Returns:
         column -> {"median", "min", "max"}."""
-    ok = df[df["status"] == "ok"]
+    ok = df[df["status"] == RunStatus.OK.value]
     out = {}
     for c in columns:
         if ok[c].dtype != float:

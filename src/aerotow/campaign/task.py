@@ -4,19 +4,86 @@ partial run never counts as done); an exception in the run is its result, not ra
 
 from __future__ import annotations
 
+import dataclasses
 import errno
 import json
 import os
 import shutil
 import time
 import uuid
+from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from aerotow.errors import AerotowError
 from aerotow.io import atomic_write
+
+if TYPE_CHECKING:
+    from aerotow.sim.results import RunSummary
+
+
+class RunStatus(StrEnum):
+    """How one run of a campaign ended: the values of the results table's ``status`` column (its
+    cells hold ``status.value``, plain text, so pandas and parquet readers see strings)."""
+
+    #: simulated (or read back from its folder), its summary written
+    OK = "ok"
+    #: the run raised (an invalid scenario, diverged physics, a full disk...) or its worker was
+    #: lost more often than Dask allows; ``RunResult.error`` says why in one line
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The result of one campaign task (``execute_run``), what the engine tabulates.
+
+    Attributes:
+        status: how the run ended.
+        error: why it failed, one line; "" when ok.
+        summary: the run's summary (the object of its summary.json); None when failed.
+        modal: the modal fit (modal.json's mapping: {} without a push, {"error": ...} when the
+            fit failed); None when not asked for or failed.
+        executed: False when the run was read back from its folder, not simulated.
+        worker_pid: the process that ran the task; None when the task never returned (its
+            worker lost).
+        task_s: wall time spent in the task, s.
+        disk_full: it failed because the campaign's file system is full (the campaign stops).
+    """
+
+    status: RunStatus
+    error: str = ""
+    summary: RunSummary | None = None
+    modal: dict | None = None
+    executed: bool = True
+    worker_pid: int | None = None
+    task_s: float = 0.0
+    disk_full: bool = False
+
+    @property
+    def ok(self) -> bool:
+        """Whether the run succeeded."""
+        return self.status is RunStatus.OK
+
+    @classmethod
+    def failed(cls, err: BaseException, **kw: Any) -> RunResult:
+        """A failed result: ``err`` as one line (``_one_line``)."""
+        return cls(RunStatus.FAILED, _one_line(err), disk_full=_disk_full(err), **kw)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON types: ``status`` as its text, ``summary`` as summary.json's object (or None)."""
+        return {
+            "status": self.status.value,
+            "error": self.error,
+            "summary": None if self.summary is None else self.summary.to_dict(),
+            "modal": self.modal,
+            "executed": self.executed,
+            "worker_pid": self.worker_pid,
+            "task_s": self.task_s,
+            "disk_full": self.disk_full,
+        }
 
 
 def _json_write(path: Path, obj: Any) -> None:
@@ -28,16 +95,14 @@ def _one_line(err: BaseException) -> str:
     return text if isinstance(err, AerotowError) else f"{type(err).__name__}: {text}"
 
 
-def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
+def _read_done(final: Path, scenario: dict, modal: bool, **kw: Any) -> RunResult:
     """A finished run's result, read by the one reader of run folders (a damaged summary is an
     ``AerotowError`` naming the file and the field)."""
     from aerotow.sim.folders import read_summary
 
-    summary = read_summary(final / "summary.json").to_dict()
-    out = {"status": "ok", "error": "", "summary": summary, "executed": False}
-    if modal:
-        out["modal"] = _modal(final, scenario)
-    return out
+    summary = read_summary(final / "summary.json")
+    fit = _modal(final, scenario) if modal else None
+    return RunResult(RunStatus.OK, summary=summary, modal=fit, executed=False, **kw)
 
 
 def _modal(folder: Path, scenario: dict) -> dict | None:
@@ -76,7 +141,7 @@ class DiskFullError(AerotowError):
     keeping the runs finished, without a results table of the part done."""
 
 
-def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
+def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> RunResult:
     """One run of a campaign, as a Dask task; safe to repeat and to kill.
 
     Skipped (read back) when ``out/runs/<run_id>/summary.json`` exists; otherwise simulated into
@@ -91,11 +156,9 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
         modal: also fit the payload's modes (``modal.json``).
 
     Returns:
-        result: a dict with ``status`` ("ok" or "failed"), ``error`` (one line, "" when ok),
-            ``summary`` (summary.json's mapping; absent when failed), ``modal`` (the fit, None
-            without ``modal``), ``executed`` (False when read back), ``worker_pid`` and
-            ``task_s`` (s spent in this call). An exception in the run is returned as
-            ``failed``, not raised.
+        result: its status (ok or failed) with a one-line error, the summary, the modal fit,
+            whether it was simulated or read back, the worker's pid and the time spent. An
+            exception in the run is returned as ``RunStatus.FAILED``, not raised.
     """
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import Scenario
@@ -105,11 +168,8 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
     final = runs / run_id
     if (final / "summary.json").is_file():
         try:
-            return {
-                **_read_done(final, scenario, modal),
-                "worker_pid": os.getpid(),
-                "task_s": time.perf_counter() - t0,
-            }
+            done = _read_done(final, scenario, modal, worker_pid=os.getpid())
+            return dataclasses.replace(done, task_s=time.perf_counter() - t0)
         except AerotowError:
             shutil.rmtree(final, ignore_errors=True)  # a damaged run is not done: run it again
     tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
@@ -125,25 +185,16 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> d
             else:
                 shutil.rmtree(final)  # a folder without a summary is not a run: replace it
                 os.rename(tmp, final)
-        return {
-            "status": "ok",
-            "error": "",
-            "summary": res.summary.to_dict(),
-            "modal": fit,
-            "executed": True,
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
+        return RunResult(
+            RunStatus.OK,
+            summary=res.summary,
+            modal=fit,
+            worker_pid=os.getpid(),
+            task_s=time.perf_counter() - t0,
+        )
     except Exception as err:
         shutil.rmtree(tmp, ignore_errors=True)
-        return {
-            "status": "failed",
-            "error": _one_line(err),
-            "disk_full": _disk_full(err),
-            "executed": True,
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
+        return RunResult.failed(err, worker_pid=os.getpid(), task_s=time.perf_counter() - t0)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

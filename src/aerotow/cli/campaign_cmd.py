@@ -112,7 +112,10 @@ def campaign(
             f"{info['wall_time_s']:.1f} s; wrote {out / 'results.parquet'}, "
             f"{out / 'campaign.json'}, {len(info.get('plots', []))} plots in {out / 'plots'}"
         )
-        for line in df.loc[df["status"] == "failed", ["run_id", "error"]].itertuples():
+        from aerotow.campaign.task import RunStatus
+
+        failed = df["status"] == RunStatus.FAILED.value
+        for line in df.loc[failed, ["run_id", "error"]].itertuples():
             sys.stderr.write(f"failed: run {line.run_id}: {line.error}\n")
     if info["failed"]:
         raise typer.Exit(1)
