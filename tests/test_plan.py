@@ -258,11 +258,34 @@ def test_obstacles_are_mujoco_geometry(tmp_path):
     assert x.min() < q0[0] - 0.005  # pushed away from the box (toward -x)
 
 
+def test_plan_summary_is_the_plan_json_written(plans, tmp_path):
+    """``PlanSummary.to_dict()`` is plan.json key for key and in order (written again here by
+    ``write_plan``, which returns the summary with the flight's length); before writing, the
+    summary has no flight length and leaves the key out."""
+    import dataclasses
+
+    from aerotow.plan import PlanSummary
+
+    plan, d = plans["transport-arena"]
+    assert isinstance(plan.summary, PlanSummary) and plan.summary.flight_duration_s is None
+    assert "flight_duration_s" not in plan.summary.to_dict()
+    written = write_plan(plan, tmp_path)
+    on_disk = json.loads((tmp_path / "plan.json").read_text())
+    assert list(written.to_dict()) == list(on_disk)
+    assert json.loads(json.dumps(written.to_dict())) == on_disk
+    assert on_disk == json.loads((d / "plan.json").read_text())  # the fixture's, same plan
+    assert written.flight_duration_s == on_disk["flight_duration_s"] > written.duration_s
+    assert 0 <= written.unique_stable_fraction <= 1 and written.unique_checked_samples == 5
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        written.duration_s = 0.0
+
+
 def test_plan_cli_json_and_refusals(tmp_path, capsys):
     assert main(["plan", "reorient", "--out", str(tmp_path / "r"), "--json"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     assert len(out) == 1
     s = json.loads(out[0])
+    assert s == json.loads((tmp_path / "r" / "plan.json").read_text())  # --json is plan.json
     assert s["solved"] and (tmp_path / "r" / "scenario.yaml").is_file()
     assert main(["missions", "show", "reorient", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["goal"]["pose"] == [0, 0, 1.3, -0.3, 0, 1.5]

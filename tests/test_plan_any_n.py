@@ -384,7 +384,7 @@ def test_quasi_static_model_is_kept():
     ms = ms.model_copy(update={"timing": ms.timing.model_copy(update={"model": "quasi-static"})})
     p = plan_mission(ms, unique_samples=0)
     tp = p.timed
-    assert p.summary["timing_model"] == "quasi-static"
+    assert p.summary.timing_model == "quasi-static"
     # the static balance holds exactly at every sample
     from aerotow.statics.wrench import equilibrium_residual
 

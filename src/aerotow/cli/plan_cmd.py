@@ -121,9 +121,9 @@ def plan(
     finally:
         figure.close()
     if as_json:
-        emit_json(summary)
+        emit_json(summary.to_dict())
     else:
-        s = summary
+        s = summary.to_dict()
         f = s["min_natural_frequency_hz"]
         freq = "rigid (six or more taut cables)" if f is None else f"{f:.3f} Hz"
         console.print(

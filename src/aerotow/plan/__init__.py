@@ -7,7 +7,7 @@ from aerotow._lazy import lazy_exports
 _MODULES = {
     "aerotow.plan.choice": ["Choice", "choose_configuration", "design_frequencies"],
     "aerotow.plan.mission": ["load_mission"],
-    "aerotow.plan.run": ["Plan", "plan_mission"],
+    "aerotow.plan.run": ["Plan", "PlanSummary", "plan_mission"],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 

@@ -8,9 +8,11 @@ plan with its feedforward, sets down and lands), each through a temporary file; 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -29,6 +31,120 @@ UNIQUE_SAMPLES = 5
 
 
 @dataclass(frozen=True)
+class PlanSummary:
+    """What a plan achieved, the object of ``plan.json`` (``to_dict()``, keys in this order).
+
+    A field is one line here and one keyword where ``plan_mission`` builds the summary; a field
+    that is None and named in ``OPTIONAL`` is left out of ``plan.json`` (not computed).
+
+    Attributes:
+        mission: the mission's name.
+        solved: a plan was found.
+        robots: robots in the team.
+        free_coordinates: free force coordinates per state, 3n - 6.
+        planner: the OMPL planner.
+        seed: the planner's seed.
+        planning_time_s: OMPL's solve and simplify, s.
+        edges_checked: edges the motion validator checked.
+        waypoints: waypoints of the geometric path.
+        timing_model: ``dynamic`` (the cables carry the payload's motion) or ``quasi-static``.
+        duration_s: the timed plan's length, s.
+        duration_lower_bound_s: the least time the robot limits allow, s.
+        time_scale: the factor by which the timing was slowed until every sample passed.
+        path_length: the geometric path's length, state units.
+        payload_path_length_m: the payload's path, m.
+        min_separation_m: smallest robot separation along the plan, m.
+        min_tension_n: smallest tension, N.
+        max_tension_n: largest tension, N.
+        lambda_max_n: the tension bound, N.
+        max_thrust_n: largest thrust a robot needs, N.
+        f_max_n: the vehicle's thrust limit, N.
+        min_clearance_m: smallest clearance from the room and obstacles, m.
+        clearance_m: the mission's clearance, m.
+        tracking_margin_m: the margin planned beyond it for the flight's tracking error, m.
+        min_natural_frequency_hz: smallest natural frequency of the payload, Hz (None: rigid).
+        acceleration_bound_m_s2: the robots' acceleration bound the timing used, m/s^2.
+        max_speed_m_s: fastest robot speed, m/s.
+        max_acceleration_m_s2: largest robot acceleration, m/s^2.
+        max_payload_acceleration_m_s2: largest payload acceleration, m/s^2.
+        corner_blend: size of the corner blends, state units.
+        start: the start state (payload pose, m and rad, then the free coordinates).
+        goal: the goal state, as ``start``.
+        room: the room, ``{"min": [x, y, z], "max": [x, y, z]}``, m.
+        obstacles: the obstacles, ``[{"center": [...], "size": [...]}]``, m.
+        robot_radius_m: the largest robot radius, m.
+        radius: each robot's radius, m (what the replay draws).
+        team: the team file, or None for the paper's.
+        unique_stable_fraction: share of the checked samples where the planned rest is the only
+            stable one (None: not checked).
+        unique_checked_samples: samples checked by the direct problem (None: not checked).
+        unique_checked_times_s: their times, s (None: not checked).
+        flight_duration_s: the flight scenario's length with take-off and landing, s (set by
+            ``write_plan``; None before).
+    """
+
+    mission: str
+    solved: bool
+    robots: int
+    free_coordinates: int
+    planner: str
+    seed: int
+    planning_time_s: float
+    edges_checked: int
+    waypoints: int
+    timing_model: str
+    duration_s: float
+    duration_lower_bound_s: float
+    time_scale: float
+    path_length: float
+    payload_path_length_m: float
+    min_separation_m: float
+    min_tension_n: float
+    max_tension_n: float
+    lambda_max_n: float
+    max_thrust_n: float
+    f_max_n: float
+    min_clearance_m: float
+    clearance_m: float
+    tracking_margin_m: float
+    min_natural_frequency_hz: float | None
+    acceleration_bound_m_s2: float
+    max_speed_m_s: float
+    max_acceleration_m_s2: float
+    max_payload_acceleration_m_s2: float
+    corner_blend: float
+    start: list[float]
+    goal: list[float]
+    room: dict[str, list[float]]
+    obstacles: list[dict[str, list[float]]]
+    robot_radius_m: float
+    radius: list[float]
+    team: str | None
+    unique_stable_fraction: float | None = None
+    unique_checked_samples: int | None = None
+    unique_checked_times_s: list[float] | None = None
+    flight_duration_s: float | None = None
+
+    #: Fields left out of ``plan.json`` while None (not computed for this plan).
+    OPTIONAL = frozenset(
+        {
+            "unique_stable_fraction",
+            "unique_checked_samples",
+            "unique_checked_times_s",
+            "flight_duration_s",
+        }
+    )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The object of ``plan.json``: every field in order, the unset optional ones left out."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if not (f.name in self.OPTIONAL and getattr(self, f.name) is None)
+        }
+
+
+@dataclass(frozen=True)
 class Plan:
     """A planned, timed mission (``plan_mission``): what ``write_plan`` writes.
 
@@ -38,7 +154,7 @@ class Plan:
         checker: the planner's validity checker (clearance_m + tracking_margin_m).
         path: the geometric path OMPL found (waypoints in the planning space).
         timed: the time-scaled plan (samples of states, robots, tensions, thrust).
-        summary: the plan.json object (planner, duration, bounds met, clearance).
+        summary: what the plan achieved (planner, duration, bounds met, clearance): plan.json.
         clearance: (k,) smallest clearance at each sample (dynamic robots), m.
     """
 
@@ -47,7 +163,7 @@ class Plan:
     checker: ForceChecker  # the planner's: clearance_m + tracking_margin_m
     path: GeometricPath
     timed: TimedPlan
-    summary: dict
+    summary: PlanSummary
     clearance: np.ndarray  # (k,) smallest clearance at each sample (dynamic robots), m
 
 
@@ -100,51 +216,51 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
     clear = min_clearance(checker, g)
     stops = geometry(checker, np.array(states)).robots
     fmin = timed.fmin_hz
-    summary = {
-        "mission": mission.name,
-        "solved": True,
-        "robots": team.n,
-        "free_coordinates": checker.fm.dim,
-        "planner": path.planner,
-        "seed": p.seed,
-        "planning_time_s": path.planning_time_s,
-        "edges_checked": path.edges_checked,
-        "waypoints": len(path.waypoints),
-        "timing_model": timed.model,
-        "duration_s": float(timed.t[-1]),
-        "duration_lower_bound_s": duration_lower_bound(stops, rl.v_max, rl.a_max),
-        "time_scale": timed.scale,
-        "path_length": float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum()),
-        "payload_path_length_m": float(
+    unique = _uniqueness(team, timed, unique_samples) if unique_samples else {}
+    summary = PlanSummary(
+        mission=mission.name,
+        solved=True,
+        robots=team.n,
+        free_coordinates=checker.fm.dim,
+        planner=path.planner,
+        seed=p.seed,
+        planning_time_s=path.planning_time_s,
+        edges_checked=path.edges_checked,
+        waypoints=len(path.waypoints),
+        timing_model=timed.model,
+        duration_s=float(timed.t[-1]),
+        duration_lower_bound_s=duration_lower_bound(stops, rl.v_max, rl.a_max),
+        time_scale=timed.scale,
+        path_length=float(np.linalg.norm(np.diff(path.waypoints, axis=0), axis=1).sum()),
+        payload_path_length_m=float(
             np.linalg.norm(np.diff(timed.states[:, :3], axis=0), axis=1).sum()
         ),
-        "min_separation_m": float(min_separation(timed.robots).min()),
-        "min_tension_n": float(timed.tensions.min()),
-        "max_tension_n": float(timed.tensions.max()),
-        "lambda_max_n": checker.lambda_max,
-        "max_thrust_n": float(timed.thrust.max()),
-        "f_max_n": checker.f_max,
-        "min_clearance_m": float(clear.min()),
-        "clearance_m": lim.clearance_m,
-        "tracking_margin_m": lim.tracking_margin_m,
-        "min_natural_frequency_hz": float(np.nanmin(fmin)) if np.isfinite(fmin).any() else None,
-        "acceleration_bound_m_s2": timed.a_bound,
-        "max_speed_m_s": float(np.linalg.norm(timed.velocities, axis=2).max()),
-        "max_acceleration_m_s2": float(np.linalg.norm(timed.accelerations, axis=2).max()),
-        "max_payload_acceleration_m_s2": float(
+        min_separation_m=float(min_separation(timed.robots).min()),
+        min_tension_n=float(timed.tensions.min()),
+        max_tension_n=float(timed.tensions.max()),
+        lambda_max_n=checker.lambda_max,
+        max_thrust_n=float(timed.thrust.max()),
+        f_max_n=checker.f_max,
+        min_clearance_m=float(clear.min()),
+        clearance_m=lim.clearance_m,
+        tracking_margin_m=lim.tracking_margin_m,
+        min_natural_frequency_hz=float(np.nanmin(fmin)) if np.isfinite(fmin).any() else None,
+        acceleration_bound_m_s2=timed.a_bound,
+        max_speed_m_s=float(np.linalg.norm(timed.velocities, axis=2).max()),
+        max_acceleration_m_s2=float(np.linalg.norm(timed.accelerations, axis=2).max()),
+        max_payload_acceleration_m_s2=float(
             np.linalg.norm(timed.payload_acceleration, axis=1).max()
         ),
-        "corner_blend": timed.blend,
-        "start": timed.states[0].tolist(),
-        "goal": timed.states[-1].tolist(),
-        "room": {"min": list(mission.room.min), "max": list(mission.room.max)},
-        "obstacles": [{"center": o.center, "size": o.size} for o in mission.obstacles],
-        "robot_radius_m": float(team.radii.max()),
-        "radius": team.radii.tolist(),  # per robot, m (what the replay draws)
-        "team": mission.team,
-    }
-    if unique_samples:
-        summary.update(_uniqueness(team, timed, unique_samples))
+        corner_blend=timed.blend,
+        start=timed.states[0].tolist(),
+        goal=timed.states[-1].tolist(),
+        room={"min": list(mission.room.min), "max": list(mission.room.max)},
+        obstacles=[{"center": o.center, "size": o.size} for o in mission.obstacles],
+        robot_radius_m=float(team.radii.max()),
+        radius=team.radii.tolist(),  # per robot, m (what the replay draws)
+        team=mission.team,
+        **unique,
+    )
     return Plan(mission, team, checker, path, timed, summary, clear)
 
 
@@ -232,9 +348,10 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
     }
 
 
-def write_plan(plan: Plan, out: Path) -> dict:
+def write_plan(plan: Plan, out: Path) -> PlanSummary:
     """Write the plan's data files into ``out`` (plan.parquet, plan.json, scenario.yaml); returns
-    the summary. The figure (plan.png) is the report layer's: ``report.plan_figures.plan_figure``."""
+    the summary written (with ``flight_duration_s``). The figure (plan.png) is the report layer's:
+    ``report.plan_figures.plan_figure``."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     import yaml
@@ -257,6 +374,7 @@ def write_plan(plan: Plan, out: Path) -> dict:
         sc["team"] = str(Path(sc["team"]).resolve())
     text = yaml.safe_dump(sc, sort_keys=False, default_flow_style=None)
     atomic_write(out / "scenario.yaml", lambda f: f.write(text), "w")
-    summary = dict(plan.summary, flight_duration_s=sc["duration"])
-    atomic_write(out / "plan.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
+    summary = dataclasses.replace(plan.summary, flight_duration_s=sc["duration"])
+    text = json.dumps(summary.to_dict(), indent=2)
+    atomic_write(out / "plan.json", lambda f: f.write(text), "w")
     return summary

@@ -81,7 +81,7 @@ def plan_figure(plan: Plan, path: Path) -> Path:
     ax.axhline(plan.checker.d_min, color="k", ls=":", label="d_min")
     ax.set_xlabel("t (s)")
     ax.legend(fontsize=7)
-    s = plan.summary
+    s = plan.summary.to_dict()
     fig.suptitle(
         f"{plan.mission.name}: {s['planner']} {s['planning_time_s'] * 1e3:.0f} ms, "
         f"{s['duration_s']:.1f} s, min clearance {s['min_clearance_m']:.3f} m"
