@@ -108,9 +108,9 @@ def record(keep: Path | None = None) -> dict:
             print(name, file=sys.stderr)
             del res
     b = run_batch(load_scenario("hover"), 4, 1.0, seed=0)
-    out["batch"] = hashlib.sha256(np.asarray(b["payload_positions"]).tobytes()).hexdigest()[:16]
+    out["batch"] = hashlib.sha256(np.asarray(b.payload_positions).tobytes()).hexdigest()[:16]
     if keep is not None:
-        np.save(keep / "batch_payload_positions.npy", np.asarray(b["payload_positions"]))
+        np.save(keep / "batch_payload_positions.npy", np.asarray(b.payload_positions))
     return out
 
 

@@ -86,7 +86,7 @@ def main() -> None:
     )
     n = setup(sc).team.n
     batch = max(
-        (run_batch(sc, args.envs, 2.0) for _ in range(2)), key=lambda r: r["robot_steps_per_s"]
+        (run_batch(sc, args.envs, 2.0) for _ in range(2)), key=lambda r: r.robot_steps_per_s
     )
     batch_physics = max(_rollout_ceiling(sc, args.envs) for _ in range(2))
     base_rsps = base * n / 1e-3  # robot-steps per second of the plain loop
@@ -98,10 +98,10 @@ def main() -> None:
         "single_share_of_physics_only": best / physics,
         "single_real_time_factor_2ms": best_2ms,
         "batch_envs": args.envs,
-        "batch_robot_steps_per_s": batch["robot_steps_per_s"],
+        "batch_robot_steps_per_s": batch.robot_steps_per_s,
         "batch_physics_only_robot_steps_per_s": batch_physics * n,
         "baseline_robot_steps_per_s": base_rsps,
-        "batch_ratio": batch["robot_steps_per_s"] / base_rsps,
+        "batch_ratio": batch.robot_steps_per_s / base_rsps,
     }
     print("simulator, hover scenario (3 robots + payload, 1 ms implicitfast steps)")
     print(f"  single environment, full stack : {best:7.1f}x real time")
@@ -111,7 +111,7 @@ def main() -> None:
         f"(full stack reaches {100 * best / physics:.0f}%)"
     )
     print(f"  full stack, 2 ms steps         : {best_2ms:7.1f}x real time")
-    rsps = batch["robot_steps_per_s"]
+    rsps = batch.robot_steps_per_s
     print(
         f"  batch, {args.envs} environments      : {rsps:.3g} robot-steps/s "
         f"(baseline {base_rsps:.3g}, ratio {rsps / base_rsps:.1f}x; open-loop rollouts alone "

@@ -110,6 +110,6 @@ def test_run_batch_takes_what_run_takes():
 
     by_name = run_batch("hover", 2, 0.5)
     by_object = run_batch(load_scenario("hover"), 2, 0.5)
-    np.testing.assert_array_equal(by_name["payload_positions"], by_object["payload_positions"])
+    np.testing.assert_array_equal(by_name.payload_positions, by_object.payload_positions)
     with pytest.raises(AerotowError, match="not a built-in scenario"):
         run_batch("no-such-scenario", 2, 0.5)

@@ -643,12 +643,17 @@ def test_lockstep_batch_matches_a_single_run_and_keeps_environments_apart(tmp_pa
     last = pq.read_table(tmp_path / "log.parquet").to_pandas().iloc[-1]
     assert last.t == pytest.approx(2.0)
     single = np.array([last.payload_x, last.payload_y, last.payload_z])
-    np.testing.assert_allclose(b["payload_positions"], np.tile(single, (3, 1)), atol=1e-8)
+    np.testing.assert_allclose(b.payload_positions, np.tile(single, (3, 1)), atol=1e-8)
+    assert b.payload_positions.shape == (3, 3) and b.n_env == 3
+    assert b.sim_time_s == pytest.approx(2.0) and b.robot_steps_per_s == pytest.approx(
+        3 * b.env_steps_per_s
+    )
+    assert b.to_dict()["payload_positions"] == b.payload_positions.tolist()
     noisy = run_batch(load_scenario("hover"), 4, 2.0, seed=1)
-    p = noisy["payload_positions"]
+    p = noisy.payload_positions
     assert len(np.unique(p[:, 0])) == 4
     assert np.abs(p - [0.0, 0.0, 1.5]).max() < 0.02
-    assert noisy["robot_steps_per_s"] > 0 and noisy["sim_time_s"] == pytest.approx(2.0)
+    assert noisy.robot_steps_per_s > 0 and noisy.sim_time_s == pytest.approx(2.0)
 
 
 def test_lockstep_batch_refuses_what_it_does_not_simulate():

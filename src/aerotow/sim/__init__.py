@@ -11,7 +11,7 @@ Names are imported on first use.
 from aerotow._lazy import lazy_exports
 
 _MODULES = {
-    "aerotow.sim.batch": ["run_batch"],
+    "aerotow.sim.batch": ["BatchResult", "run_batch"],
     "aerotow.sim.results": ["RunSummary"],
     "aerotow.sim.folders": ["LoadedRun", "load_run", "read_plan", "read_run"],
     "aerotow.sim.interrupts": ["Terminated"],

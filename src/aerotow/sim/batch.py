@@ -15,7 +15,9 @@ feature, is a campaign: ``aerotow.campaign.run`` (Dask workers).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -31,6 +33,41 @@ from aerotow.sim.sensors import velocity_filter
 from aerotow.sim.setup import setup, start_state
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """What ``run_batch`` measured and where every copy ended.
+
+    Attributes:
+        n_env: number of copies (environments) stepped.
+        sim_time_s: simulated time of each copy, s.
+        wall_time_s: wall-clock time of the stepping (set-up excluded), s.
+        robot_steps_per_s: physics steps per wall-clock second, summed over robots and copies.
+        env_steps_per_s: physics steps per wall-clock second, summed over copies.
+        payload_positions: (n_env, 3) final payload centre-of-mass positions, world frame, m.
+        v0: the offset of qvel in MuJoCo's full-physics state vector (for reading states).
+    """
+
+    n_env: int
+    sim_time_s: float
+    wall_time_s: float
+    robot_steps_per_s: float
+    env_steps_per_s: float
+    payload_positions: np.ndarray
+    v0: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON types: the same keys, ``payload_positions`` as nested lists."""
+        return {
+            "n_env": self.n_env,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "robot_steps_per_s": self.robot_steps_per_s,
+            "env_steps_per_s": self.env_steps_per_s,
+            "payload_positions": self.payload_positions.tolist(),
+            "v0": self.v0,
+        }
 
 
 def _offsets(model):
@@ -72,7 +109,7 @@ def _lockstep_unsupported(sc: Scenario) -> list[str]:
 
 def run_batch(
     sc: Scenario | str | Path, n_env: int, duration: float, nthread: int = 2, seed: int = 0
-) -> dict:
+) -> BatchResult:
     """Simulate many copies of one scenario in lock step with ``mujoco.rollout``.
 
     Every copy holds the scenario's configuration, closed loop (motion-capture noise of its own,
@@ -89,10 +126,8 @@ def run_batch(
         seed: seed of the motion-capture noise of every copy.
 
     Returns:
-        A mapping: ``n_env``; ``sim_time_s`` (s); ``wall_time_s`` (s); ``robot_steps_per_s`` and
-        ``env_steps_per_s`` (physics steps per wall-clock second, over robots or environments);
-        ``payload_positions`` ((n_env, 3) final payload positions, world frame, m); ``v0`` (the
-        offset of qvel in MuJoCo's full-physics state).
+        The throughput (physics steps per wall-clock second, over robots or environments) and
+        every copy's final payload position, (n_env, 3), m.
 
     Raises:
         AerotowError: a scenario with fields this mode does not simulate (named), or
@@ -157,12 +192,12 @@ def run_batch(
             nu, cstate = loop.command(cstate, meas, est_vel, yaw, reference)
     wall = time.perf_counter() - t0
     steps = ticks * k_mocap
-    return {
-        "n_env": n_env,
-        "sim_time_s": steps * dt,
-        "wall_time_s": wall,
-        "robot_steps_per_s": n_env * n * steps / wall,
-        "env_steps_per_s": n_env * steps / wall,
-        "payload_positions": states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
-        "v0": v0,
-    }
+    return BatchResult(
+        n_env=n_env,
+        sim_time_s=steps * dt,
+        wall_time_s=wall,
+        robot_steps_per_s=n_env * n * steps / wall,
+        env_steps_per_s=n_env * steps / wall,
+        payload_positions=states[:, q0 + ix.payload_qpos : q0 + ix.payload_qpos + 3],
+        v0=int(v0),
+    )
