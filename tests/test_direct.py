@@ -336,3 +336,35 @@ def test_direct_result_is_typed_and_matches_the_design():
     d = json.loads(json.dumps(res.to_dict()))  # no numpy left in it
     assert d["stable_count"] == 1 and len(d["equilibria"]) == len(found)
     assert d["design"]["index"] == res.design.index
+
+
+def test_single_cable_families_are_typed_and_the_json_is_their_to_dict(team, capsys):
+    """``Equilibrium.family`` is a ``HangingFamily`` (cable, side, yaw intervals); the ``family``
+    objects of ``aerotow direct --json`` are its ``to_dict()`` (the keys of before: kind,
+    free_yaw, valid_yaw_intervals_rad, yaw_rad), and the whole JSON is ``DirectResult``'s."""
+    import json
+
+    from aerotow.cli.main import main
+    from aerotow.statics import HangingFamily
+    from aerotow.statics.direct_result import DirectResult
+
+    q = design(team, FIG4_FREE)
+    args = ["direct", "--robots", *map(str, q.ravel()), "--samples", "16", "--json"]
+    assert main(args) == 0
+    printed = json.loads(capsys.readouterr().out)
+    found = rests(team, q, samples=16, seed=0)
+    assert printed == json.loads(json.dumps(DirectResult.of(q, found).to_dict()))
+    fams = [r.equilibrium.family for r in found if r.equilibrium.family is not None]
+    assert len(fams) == 2 * team.n  # one per cable and side
+    assert all(isinstance(f, HangingFamily) for f in fams)
+    assert sorted((f.cable, f.side) for f in fams) == sorted(
+        (i, s) for i in range(team.n) for s in ("below", "above")
+    )
+    shown = [e["family"] for e in printed["equilibria"] if e["family"] is not None]
+    assert shown == [json.loads(json.dumps(f.to_dict())) for f in fams]
+    for f, e in zip(fams, shown, strict=True):
+        assert set(e) == {"kind", "free_yaw", "valid_yaw_intervals_rad", "yaw_rad"}
+        assert e["free_yaw"] is True and e["kind"].startswith(f"hanging from cable {f.cable},")
+        if f.valid_yaw_intervals_rad:  # the member shown lies in its first valid interval
+            lo, hi = f.valid_yaw_intervals_rad[0]
+            assert lo <= f.yaw_rad <= hi

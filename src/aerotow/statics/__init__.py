@@ -12,6 +12,7 @@ _MODULES = {
     "aerotow.statics.direct": ["equilibria"],
     "aerotow.statics.equilibrium": ["Equilibrium"],
     "aerotow.statics.settle": ["settle"],
+    "aerotow.statics.hanging": ["HangingFamily"],
     "aerotow.statics.inverse": ["InverseResult", "solve_inverse"],
     "aerotow.statics.normalized": [
         "NormalizedSolution",

@@ -42,7 +42,7 @@ def _rest_json(rest: Rest) -> dict:
         "force_residual": e.force_residual,
         "moment_residual": e.moment_residual,
         "constraint_error_m": e.constraint_error,
-        "family": e.family,
+        "family": None if e.family is None else e.family.to_dict(),
         "indeterminate": e.indeterminate,
     }
 

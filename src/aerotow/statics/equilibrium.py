@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import nnls
@@ -13,6 +14,9 @@ from scipy.optimize import nnls
 from aerotow.errors import fail, require_finite
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
+
+if TYPE_CHECKING:
+    from aerotow.statics.hanging import HangingFamily
 
 
 @dataclass(frozen=True)
@@ -35,9 +39,8 @@ class Equilibrium:
         force_residual: |net force| / (m g), dimensionless.
         moment_residual: |net moment about C| / (m g), m.
         constraint_error: largest | |p_i - q_i| - l_i | over taut cables, m.
-        family: for a single taut cable, a dict describing the one-parameter family (free yaw
-            about the vertical): ``kind``, ``free_yaw``, ``valid_yaw_intervals_rad`` (list of
-            [start, end], rad) and ``yaw_rad`` (the member reported); None otherwise.
+        family: for a single taut cable, the one-parameter family this rest is a member of
+            (free yaw about the vertical: ``hanging.HangingFamily``); None otherwise.
         indeterminate: the taut cables' wrenches are dependent (parallel or concurrent cables of
             n > 3 robots), so rigid rods share the load in many ways; ``tensions`` is the
             least-squares distribution when it is non-negative, else a non-negative one (NNLS)
@@ -53,7 +56,7 @@ class Equilibrium:
     force_residual: float
     moment_residual: float
     constraint_error: float
-    family: dict | None = field(default=None)
+    family: HangingFamily | None = field(default=None)
     indeterminate: bool = False
 
     @property
@@ -100,7 +103,9 @@ def _length_scale(team: Team) -> float:
     return max(float(np.linalg.norm(a, axis=1).max()), 1e-3)
 
 
-def _make(team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family=None) -> Equilibrium:
+def _make(
+    team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family: HangingFamily | None = None
+) -> Equilibrium:
     n = team.n
     a = team.payload.attachments - team.payload.com
     p = r + a @ R.T

@@ -4,11 +4,51 @@ per cable and side, reported once with the yaw intervals where no slack cable is
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any, Literal
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aerotow.model.team import Team
 from aerotow.statics.equilibrium import Equilibrium, _make
+
+
+@dataclass(frozen=True)
+class HangingFamily:
+    """A one-parameter family of rests: the payload hanging from one taut cable, free to yaw
+    about the vertical through it (``Equilibrium.family``; the rest reported is one member).
+
+    Attributes:
+        cable: the taut cable's index.
+        side: ``"below"`` (centre of mass under its attachment: the stable side) or ``"above"``.
+        valid_yaw_intervals_rad: [start, end] yaw intervals, rad, where no slack cable would be
+            over-long (empty: none).
+        yaw_rad: the yaw of the member reported, rad (the middle of the first interval).
+    """
+
+    cable: int
+    side: Literal["below", "above"]
+    valid_yaw_intervals_rad: list[list[float]]
+    yaw_rad: float
+
+    #: every member differs only in its yaw about the vertical
+    free_yaw = True
+
+    @property
+    def kind(self) -> str:
+        """What the family is, in words."""
+        return f"hanging from cable {self.cable}, centre of mass {self.side} its attachment"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``family`` object of ``aerotow direct --json``: ``kind``, ``free_yaw``,
+        ``valid_yaw_intervals_rad``, ``yaw_rad``."""
+        return {
+            "kind": self.kind,
+            "free_yaw": self.free_yaw,
+            "valid_yaw_intervals_rad": [list(i) for i in self.valid_yaw_intervals_rad],
+            "yaw_rad": self.yaw_rad,
+        }
 
 
 def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
@@ -39,12 +79,7 @@ def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
                 if not intervals
                 else int(np.argmin(np.abs(psi - 0.5 * (intervals[0][0] + intervals[0][1]))))
             )
-            fam = {
-                "kind": f"hanging from cable {i}, centre of mass {label} its attachment",
-                "free_yaw": True,
-                "valid_yaw_intervals_rad": intervals,
-                "yaw_rad": float(psi[pick]),
-            }
+            fam = HangingFamily(i, label, intervals, float(psi[pick]))
             eq = _make(team, q, r, Rs[pick], np.array([team.weight]), np.array([i]), fam)
             out.append(eq)
     return out
