@@ -5,6 +5,8 @@ inside functions and under ``if TYPE_CHECKING``), resolved to the module it name
 against the ranks, lowest first: errors/io < model < statics, vehicle < control < sim < plan,
 campaign, envs < report < cli. An import goes to the same rank or lower. Among the modules of one
 rank, the imports that run (TYPE_CHECKING ones left out: they never execute) form no cycle.
+And a package that exports names lazily (``aerotow._lazy``, strings no type checker reads) names
+the same ones under ``if TYPE_CHECKING``.
 """
 
 from __future__ import annotations
@@ -119,13 +121,20 @@ def import_graph(src: Path = SRC) -> dict[str, list[tuple[str, int, bool]]]:
     return graph
 
 
+#: The package's own face: the bottom rank (what runs there imports only ``_lazy``), yet it
+#: exports a few model names lazily; its ``if TYPE_CHECKING`` imports of them (for type checkers,
+#: never run) are what it already exports, not a climb.
+FACE = "aerotow"
+
+
 def climbs(graph: dict[str, list[tuple[str, int, bool]]]) -> list[str]:
-    """Imports that go to a higher rank, as 'module:line -> target'."""
+    """Imports that go to a higher rank, as 'module:line -> target' (the face's type-only imports
+    aside)."""
     return [
         f"{mod}:{line} -> {target}"
         for mod, edges in graph.items()
-        for target, line, _ in edges
-        if rank_of(target) > rank_of(mod)
+        for target, line, runs in edges
+        if rank_of(target) > rank_of(mod) and (runs or mod != FACE)
     ]
 
 
@@ -212,3 +221,50 @@ def test_the_checks_can_fail(tmp_path):
 def test_an_unknown_package_has_no_rank():
     with pytest.raises(AssertionError, match="no rank"):
         rank_of("aerotow.gui.window")
+
+
+def _lazy_packages(src: Path = SRC) -> list[str]:
+    """The packages whose __init__ exports names through ``aerotow._lazy.lazy_exports``."""
+    return sorted(
+        _module_name(p, src)
+        for p in (src / "aerotow").rglob("__init__.py")
+        if "lazy_exports(" in p.read_text()
+    )
+
+
+def type_checking_names(source: str) -> dict[str, str]:
+    """name -> module of every ``from MODULE import NAME`` under a module-level
+    ``if TYPE_CHECKING:`` of ``source``."""
+    out: dict[str, str] = {}
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            for sub in node.body:
+                if isinstance(sub, ast.ImportFrom) and sub.module:
+                    out |= {a.asname or a.name: sub.module for a in sub.names}
+    return out
+
+
+@pytest.mark.parametrize("package", _lazy_packages())
+def test_type_checking_block_mirrors_the_lazy_map(package):
+    """Each package exporting names lazily (strings that type checkers and editors cannot see)
+    imports the same names from the same modules under ``if TYPE_CHECKING``, and each of them is
+    there: the two lists cannot drift apart."""
+    import importlib
+
+    pkg = importlib.import_module(package)
+    typed = type_checking_names(Path(pkg.__file__).read_text())
+    assert typed == pkg._EXPORTS, (
+        f"{package}: only in the lazy map {sorted(set(pkg._EXPORTS) - set(typed))}, only under "
+        f"TYPE_CHECKING {sorted(set(typed) - set(pkg._EXPORTS))}, or from other modules"
+    )
+    assert sorted(pkg.__all__) == sorted(typed)
+    for name, module in typed.items():
+        assert hasattr(importlib.import_module(module), name), f"{module} has no {name}"
+
+
+def test_the_mirror_check_can_fail():
+    """A block that misses a name, or imports it from another module, differs from the map."""
+    src = "if TYPE_CHECKING:\n    from aerotow.a import x\n    from aerotow.c import y as y\n"
+    assert type_checking_names(src) == {"x": "aerotow.a", "y": "aerotow.c"}
+    assert type_checking_names(src) != {"x": "aerotow.a", "y": "aerotow.b"}
+    assert type_checking_names("from aerotow.a import x\n") == {}  # runs: not type-only

@@ -6,7 +6,14 @@ MuJoCo simulator), ``plan``, ``report`` (figures), ``cli``. Names are imported o
 ``import aerotow`` loads nothing numerical.
 """
 
+from typing import TYPE_CHECKING
+
 from aerotow._lazy import lazy_exports
+
+if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test keeps
+    # them the same; F401: they are exported, through __all__, not used here)
+    from aerotow.errors import AerotowError, InfeasibleError  # noqa: F401
+    from aerotow.model import Payload, Pose, Robot, Team, paper_team  # noqa: F401
 
 _EXPORTS = {"AerotowError": "aerotow.errors", "InfeasibleError": "aerotow.errors"}
 _EXPORTS |= {name: "aerotow.model" for name in ("Payload", "Pose", "Robot", "Team", "paper_team")}

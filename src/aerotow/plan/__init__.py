@@ -2,7 +2,15 @@
 schedules of take-off, moves, holds, set-down and landing are the sim layer's
 ``aerotow.sim.phases``). Names are imported on first use."""
 
+from typing import TYPE_CHECKING
+
 from aerotow._lazy import lazy_exports
+
+if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test keeps
+    # them the same; F401: they are exported, through __all__, not used here)
+    from aerotow.plan.choice import Choice, choose_configuration, design_frequencies  # noqa: F401
+    from aerotow.plan.mission import load_mission  # noqa: F401
+    from aerotow.plan.run import Plan, PlanSummary, plan_mission  # noqa: F401
 
 _MODULES = {
     "aerotow.plan.choice": ["Choice", "choose_configuration", "design_frequencies"],

@@ -8,7 +8,36 @@ faults and disturbances, logs.
 Names are imported on first use.
 """
 
+from typing import TYPE_CHECKING
+
 from aerotow._lazy import lazy_exports
+
+if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test keeps
+    # them the same; F401: they are exported, through __all__, not used here)
+    from aerotow.sim.batch import BatchResult, run_batch  # noqa: F401
+    from aerotow.sim.folders import LoadedRun, load_run, read_plan, read_run  # noqa: F401
+    from aerotow.sim.interrupts import Terminated  # noqa: F401
+    from aerotow.sim.results import RunSummary  # noqa: F401
+    from aerotow.sim.runner import DivergenceError, RunResult, run  # noqa: F401
+    from aerotow.sim.scenario import (  # noqa: F401
+        Avoidance,
+        Configuration,
+        Disturbance,
+        Estimation,
+        Fault,
+        Gains,
+        Mismatch,
+        Noise,
+        PayloadAware,
+        Physics,
+        Rates,
+        Scenario,
+        Step,
+        Wind,
+        builtin_names,
+        load_scenario,
+        scenario_from_dict,
+    )
 
 _MODULES = {
     "aerotow.sim.batch": ["BatchResult", "run_batch"],

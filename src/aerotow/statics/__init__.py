@@ -4,7 +4,51 @@ direct problem (every rest of the payload for robots held still, with stability)
 Names are imported on first use (``from aerotow.statics import rests`` loads the direct problem
 only then)."""
 
+from typing import TYPE_CHECKING
+
 from aerotow._lazy import lazy_exports
+
+if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test keeps
+    # them the same; F401: they are exported, through __all__, not used here)
+    from aerotow.errors import AerotowError, InfeasibleError  # noqa: F401
+    from aerotow.statics.allocation import Allocation, allocate  # noqa: F401
+    from aerotow.statics.direct import equilibria  # noqa: F401
+    from aerotow.statics.equilibrium import Equilibrium  # noqa: F401
+    from aerotow.statics.hanging import HangingFamily  # noqa: F401
+    from aerotow.statics.inverse import InverseResult, solve_inverse  # noqa: F401
+    from aerotow.statics.normalized import (  # noqa: F401
+        NormalizedSolution,
+        affine_normalized,
+        normalized_from_robots,
+        paper_frame,
+        solve_normalized,
+    )
+    from aerotow.statics.settle import settle  # noqa: F401
+    from aerotow.statics.stability import (  # noqa: F401
+        Rest,
+        Stability,
+        Uniqueness,
+        analyze,
+        rests,
+        uniqueness,
+    )
+    from aerotow.statics.taut_set import solve_taut_set  # noqa: F401
+    from aerotow.statics.validity import RoomBounds, min_separation, violations  # noqa: F401
+    from aerotow.statics.workspace import (  # noqa: F401
+        Limits,
+        WorkspaceMap,
+        classify_grid,
+        classify_points,
+        workspace_map,
+    )
+    from aerotow.statics.wrench import (  # noqa: F401
+        cable_directions,
+        equilibrium_residual,
+        gravity_wrench,
+        solve_tensions,
+        tensions_from_positions,
+        wrench_matrix,
+    )
 
 _MODULES = {
     "aerotow.errors": ["AerotowError", "InfeasibleError"],
