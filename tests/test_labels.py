@@ -15,7 +15,7 @@ from aerotow.sim.batch import run_batch
 from aerotow.sim.scenario import scenario_from_dict
 from aerotow.sim.setup import setup
 from aerotow.statics import allocate, rests
-from aerotow.statics.hanging import _single_cable_families
+from aerotow.statics.hanging import single_cable_families
 
 SQUARE = [[-0.5, -0.5, 0], [0.5, -0.5, 0], [0.5, 0.5, 0], [-0.5, 0.5, 0]]
 SQUARE_ROBOTS = [
@@ -31,7 +31,7 @@ def _hanging_team():
     attachment points (slack cables)."""
     team = paper_team()
     q = np.array([[0.0, 0.0, 2.0], [3.0, 0.0, 2.0], [0.0, 3.0, 2.0]])
-    hang = _single_cable_families(team, q)[0]
+    hang = single_cable_families(team, q)[0]
     q[1] = hang.attachments[1] + [0.0, 0.0, 0.5]
     q[2] = hang.attachments[2] + [0.0, 0.0, 0.5]
     return team, q

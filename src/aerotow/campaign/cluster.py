@@ -67,7 +67,7 @@ def check_scheduler(address: str) -> str:
 
 
 @contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
+def signals_deferred() -> Iterator[None]:
     """Ctrl-C or SIGTERM while a cluster starts or a client connects is held until that is done,
     then delivered (to the handlers in place before): Dask cannot close a cluster that is half
     started (it prints tracebacks at exit), a started one it closes cleanly. Main thread only."""
@@ -102,7 +102,7 @@ def _worker_pids(cluster) -> list[int]:
     return pids
 
 
-def _kill_workers(cluster) -> None:
+def kill_workers(cluster) -> None:
     """The runs in progress are dropped whole: end our workers now rather than wait for the
     nanny's graceful close (it waits 4 s for a task that will not finish)."""
     for pid in _worker_pids(cluster):

@@ -26,22 +26,22 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from aerotow.campaign.cluster import _kill_workers, _signals_deferred, check_scheduler
+from aerotow.campaign.cluster import check_scheduler, kill_workers, signals_deferred
 from aerotow.campaign.compare import crossover
 from aerotow.campaign.expand import ResolvedRun, expand
-from aerotow.campaign.spawn import _main_hidden_from_spawn
+from aerotow.campaign.spawn import main_hidden_from_spawn
 from aerotow.campaign.spec import CampaignSpec, load_campaign, spec_from_dict
-from aerotow.campaign.status import StatusLines, _progress
+from aerotow.campaign.status import StatusLines, progress_bar
 from aerotow.campaign.table import make_table, metric_column, row, write_table
 from aerotow.campaign.task import (
     DiskFullError,
     RunResult,
     RunStatus,
-    _json_write,
-    _one_line,
-    _read_done,
-    _warm_worker,
     execute_run,
+    one_line,
+    read_done,
+    warm_worker,
+    write_json,
 )
 from aerotow.errors import AerotowError
 from aerotow.io import atomic_write
@@ -140,7 +140,7 @@ def _run(
         ):
             # a run whose files are damaged is not done: its task runs it again
             with contextlib.suppress(AerotowError):
-                results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
+                results[r.run_id] = read_done(final, r.scenario, spec.modal_fit)
     todo = [r for r in unique if r.run_id not in results]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(
@@ -194,7 +194,7 @@ def _run(
     wall = time.perf_counter() - t0
     report["wall_time_s"] = wall
     report["runs_per_s"] = executed / wall if wall > 0 else None
-    _json_write(out / "campaign.json", report)
+    write_json(out / "campaign.json", report)
     if interrupted:
         raise KeyboardInterrupt
     return df
@@ -218,13 +218,13 @@ def _compute(
     with contextlib.ExitStack() as stack:
         if status:
             stack.callback(status.stop)
-        stack.enter_context(_main_hidden_from_spawn())
+        stack.enter_context(main_hidden_from_spawn())
         if scheduler is None:
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
             if status:
                 status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
             held = stack.enter_context(contextlib.ExitStack())
-            held.enter_context(_signals_deferred())
+            held.enter_context(signals_deferred())
             cluster = stack.enter_context(
                 LocalCluster(
                     n_workers=n,
@@ -245,22 +245,22 @@ def _compute(
             if status:
                 status.start(f"{len(todo)} runs to do; connecting to {scheduler}")
             try:
-                with _signals_deferred():
+                with signals_deferred():
                     client = stack.enter_context(Client(scheduler, timeout="10s"))
             except (OSError, TimeoutError) as err:
                 raise AerotowError(
-                    f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
+                    f"scheduler = {scheduler!r}: cannot connect ({one_line(err)})"
                 ) from None
         # every worker imports the simulator and loads its compiled kernels once, up front
         if status:
             status.stage = "workers up; loading the simulator in each"
             status.say(status.stage)
         try:
-            client.run(_warm_worker)
+            client.run(warm_worker)
         except KeyboardInterrupt:
             if scheduler is None:
-                _kill_workers(cluster)
-                with _signals_deferred():
+                kill_workers(cluster)
+                with signals_deferred():
                     stack.close()
             raise
         info["cluster_start_s"] = time.perf_counter() - t_cluster
@@ -280,7 +280,7 @@ def _compute(
             ): r.run_id
             for r in todo
         }
-        prog = _progress(progress)
+        prog = progress_bar(progress)
         task = prog.add_task("runs", total=len(futures), detail="") if prog else None
         t_start = time.perf_counter()
         if status:
@@ -302,7 +302,7 @@ def _compute(
                     except FutureCancelledError:
                         continue
                     except Exception as err:  # KilledWorker after the allowed failures
-                        res = RunResult(RunStatus.FAILED, _one_line(err))
+                        res = RunResult(RunStatus.FAILED, one_line(err))
                     if res.disk_full:
                         client.cancel(list(pending))
                         done_runs = sum(1 for r in results.values() if r.ok)
@@ -328,7 +328,7 @@ def _compute(
         except (KeyboardInterrupt, DiskFullError):
             client.cancel(list(pending))
             if scheduler is None:
-                _kill_workers(cluster)
+                kill_workers(cluster)
             raise
         finally:
             if prog:
@@ -338,7 +338,7 @@ def _compute(
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
                 t_close = time.perf_counter()
-                with _signals_deferred():  # a cluster interrupted while it closes hangs at exit
+                with signals_deferred():  # a cluster interrupted while it closes hangs at exit
                     stack.close()
                 info["cluster_close_s"] = time.perf_counter() - t_close
                 for r in todo:

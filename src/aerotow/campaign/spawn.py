@@ -15,7 +15,7 @@ _QUIET_CHILD = "aerotow._quiet_child"  # in the package root: nothing heavy impo
 
 
 @contextlib.contextmanager
-def _main_hidden_from_spawn() -> Iterator[None]:
+def main_hidden_from_spawn() -> Iterator[None]:
     """Worker processes are spawned, and spawn re-runs the parent's main module in each: a script
     without an ``if __name__ == "__main__"`` guard would start its campaign again there, and one
     read from stdin (``python -``, path '<stdin>') cannot be found at all. The tasks live in

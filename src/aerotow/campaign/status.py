@@ -87,7 +87,8 @@ class StatusLines:
             self.say(self.line())
 
 
-def _progress(enabled: bool) -> Progress | None:
+def progress_bar(enabled: bool) -> Progress | None:
+    """A rich bar of runs done on stderr, when asked and stderr is a terminal; else None."""
     if not enabled or not sys.stderr.isatty():
         return None
     return Progress(

@@ -69,8 +69,8 @@ class RunResult:
 
     @classmethod
     def failed(cls, err: BaseException, **kw: Any) -> RunResult:
-        """A failed result: ``err`` as one line (``_one_line``)."""
-        return cls(RunStatus.FAILED, _one_line(err), disk_full=_disk_full(err), **kw)
+        """A failed result: ``err`` as one line (``one_line``)."""
+        return cls(RunStatus.FAILED, one_line(err), disk_full=_disk_full(err), **kw)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON types: ``status`` as its text, ``summary`` as summary.json's object (or None)."""
@@ -86,16 +86,18 @@ class RunResult:
         }
 
 
-def _json_write(path: Path, obj: Any) -> None:
+def write_json(path: Path, obj: Any) -> None:
+    """``obj`` as indented JSON at ``path``, through a temporary file (never half-written)."""
     atomic_write(path, lambda f: f.write(json.dumps(obj, indent=2, default=str)), "w")
 
 
-def _one_line(err: BaseException) -> str:
+def one_line(err: BaseException) -> str:
+    """An error as one line: an ``AerotowError``'s message, else prefixed by its type."""
     text = " ".join(str(err).split()) or type(err).__name__
     return text if isinstance(err, AerotowError) else f"{type(err).__name__}: {text}"
 
 
-def _read_done(final: Path, scenario: dict, modal: bool, **kw: Any) -> RunResult:
+def read_done(final: Path, scenario: dict, modal: bool, **kw: Any) -> RunResult:
     """A finished run's result, read by the one reader of run folders (a damaged summary is an
     ``AerotowError`` naming the file and the field)."""
     from aerotow.sim.folders import read_summary
@@ -120,8 +122,8 @@ def _modal(folder: Path, scenario: dict) -> dict | None:
         log = pd.read_parquet(folder / "log.parquet")
         fit = run_modal_decay(Scenario.model_validate(scenario), log) or {}
     except Exception as err:  # the run stands; its modal columns stay empty, with the reason
-        fit = {"error": _one_line(err)}
-    _json_write(f, fit)
+        fit = {"error": one_line(err)}
+    write_json(f, fit)
     return fit
 
 
@@ -168,7 +170,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> R
     final = runs / run_id
     if (final / "summary.json").is_file():
         try:
-            done = _read_done(final, scenario, modal, worker_pid=os.getpid())
+            done = read_done(final, scenario, modal, worker_pid=os.getpid())
             return dataclasses.replace(done, task_s=time.perf_counter() - t0)
         except AerotowError:
             shutil.rmtree(final, ignore_errors=True)  # a damaged run is not done: run it again
@@ -200,7 +202,7 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> R
         raise
 
 
-def _warm_worker() -> None:
+def warm_worker() -> None:
     """A 50 ms hover run without files: imports the simulator and loads numba's cache."""
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import scenario_from_dict

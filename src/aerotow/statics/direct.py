@@ -25,8 +25,8 @@ import numpy as np
 
 from aerotow.errors import check_memory, fail
 from aerotow.model.team import Team
-from aerotow.statics.equilibrium import Equilibrium, _make, check_robots
-from aerotow.statics.hanging import _single_cable_families
+from aerotow.statics.equilibrium import Equilibrium, check_robots, make_equilibrium
+from aerotow.statics.hanging import single_cable_families
 from aerotow.statics.taut_set import DEFAULT_SAMPLES, solve_taut_set
 
 #: Most Newton starts one request may ask for (taut sets x samples x 2 starts).
@@ -77,7 +77,9 @@ def _with_cables_at_length(team: Team, q: np.ndarray, e: Equilibrium) -> Equilib
     if not at.any():
         return e
     taut_idx = np.flatnonzero(e.taut | at)
-    return _make(team, q, e.position, e.rotation, e.tensions[taut_idx], taut_idx, e.family)
+    return make_equilibrium(
+        team, q, e.position, e.rotation, e.tensions[taut_idx], taut_idx, e.family
+    )
 
 
 def _listed(out: list[Equilibrium], e: Equilibrium) -> bool:
@@ -148,5 +150,5 @@ def equilibria(
         found = [e for e in found if not _listed(out, e)]
         out += sorted(found, key=lambda e: e.position[2])
     if include_slack and n >= 1:
-        out += _single_cable_families(team, q)
+        out += single_cable_families(team, q)
     return out

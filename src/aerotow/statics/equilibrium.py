@@ -98,14 +98,19 @@ def check_robots(team: Team, robots: np.ndarray) -> np.ndarray:
     return q
 
 
-def _length_scale(team: Team) -> float:
+def length_scale(team: Team) -> float:
+    """The payload's size (largest attachment distance from the centre of mass, >= 1 mm), m:
+    what turns rotations into lengths in the Newton system and in merging poses."""
     a = team.payload.attachments - team.payload.com
     return max(float(np.linalg.norm(a, axis=1).max()), 1e-3)
 
 
-def _make(
+def make_equilibrium(
     team: Team, q: np.ndarray, r, R, lam_taut, taut_idx, family: HangingFamily | None = None
 ) -> Equilibrium:
+    """The rest at pose (r (3,) m, R (3, 3)) for robots q (n, 3) m with cables ``taut_idx``
+    taut at tensions ``lam_taut`` (N): every tension, validity and residual, and for dependent
+    taut cables a load distribution that is non-negative where one exists."""
     n = team.n
     a = team.payload.attachments - team.payload.com
     p = r + a @ R.T

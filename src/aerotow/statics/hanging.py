@@ -11,7 +11,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aerotow.model.team import Team
-from aerotow.statics.equilibrium import Equilibrium, _make
+from aerotow.statics.equilibrium import Equilibrium, make_equilibrium
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class HangingFamily:
         }
 
 
-def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
+def single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
     """Payload hanging from one cable: CoM directly below (or above) the attachment, free yaw."""
     out = []
     a = team.payload.attachments - team.payload.com
@@ -80,7 +80,7 @@ def _single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
                 else int(np.argmin(np.abs(psi - 0.5 * (intervals[0][0] + intervals[0][1]))))
             )
             fam = HangingFamily(i, label, intervals, float(psi[pick]))
-            eq = _make(team, q, r, Rs[pick], np.array([team.weight]), np.array([i]), fam)
+            eq = make_equilibrium(team, q, r, Rs[pick], np.array([team.weight]), np.array([i]), fam)
             out.append(eq)
     return out
 

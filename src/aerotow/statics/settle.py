@@ -12,7 +12,7 @@ from aerotow.errors import AerotowError
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
 from aerotow.statics import _direct_kernel as kernel
-from aerotow.statics.equilibrium import Equilibrium, _length_scale, _make, check_robots
+from aerotow.statics.equilibrium import Equilibrium, check_robots, length_scale, make_equilibrium
 from aerotow.statics.taut_set import TOL
 
 
@@ -40,7 +40,7 @@ def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -
     a = team.payload.attachments - team.payload.com
     L = team.cable_lengths
     R0 = initial.rotation
-    Ls = _length_scale(team)
+    Ls = length_scale(team)
 
     def pose_of(x):
         return x[:3], Rotation.from_rotvec(x[3:] / Ls).as_matrix() @ R0
@@ -85,6 +85,6 @@ def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -
             np.zeros((0, 12)),
         )
         if ok[0]:
-            return _make(team, q, rr[0], RR[0], lam[0], taut)
+            return make_equilibrium(team, q, rr[0], RR[0], lam[0], taut)
     lam = np.array([team.weight]) if taut.size == 1 else np.zeros(taut.size)
-    return _make(team, q, r, R, lam, taut)
+    return make_equilibrium(team, q, r, R, lam, taut)

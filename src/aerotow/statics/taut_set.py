@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from aerotow.errors import fail
 from aerotow.model.team import Team
 from aerotow.statics import _direct_kernel as kernel
-from aerotow.statics.equilibrium import Equilibrium, _length_scale, _make, check_robots
+from aerotow.statics.equilibrium import Equilibrium, check_robots, length_scale, make_equilibrium
 
 #: Newton tolerance on the scaled residual (dimensionless / metres).
 TOL = 1e-13
@@ -206,7 +206,7 @@ def solve_taut_set(
     a = np.ascontiguousarray(team.payload.attachments - team.payload.com)
     qc = np.ascontiguousarray(q)
     L = team.cable_lengths.copy()
-    Ls = _length_scale(team)
+    Ls = length_scale(team)
     if known is None:
         known_r, known_R = np.zeros((0, 3)), np.zeros((0, 3, 3))
     else:
@@ -253,7 +253,10 @@ def solve_taut_set(
             )
         else:
             starts = tuple(np.ascontiguousarray(x) for x in twins)
-    out = [_make(team, q, found_r[k], found_R[k], found_l[k], idx) for k in range(len(found_r))]
+    out = [
+        make_equilibrium(team, q, found_r[k], found_R[k], found_l[k], idx)
+        for k in range(len(found_r))
+    ]
     if idx.size == 3 and morse_retries > 0 and not _morse_complete(team, q, out):
         # Three rods: the configuration set is a closed 3-manifold, Euler characteristic 0, so the
         # alternating count of rests by Morse index must vanish. It does not: a rest is missing.
