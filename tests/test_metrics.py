@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from aerotow.campaign.table import make_table, row, summary_numbers
+from aerotow.campaign.task import RunResult, RunStatus
 from aerotow.report import run_figure
 from aerotow.report.timeline import phases
 from aerotow.sim import RunSummary, load_run, load_scenario, run
@@ -47,13 +48,15 @@ def test_every_scalar_and_flag_of_the_summary_is_a_results_column(tmp_path):
         if k != "event":
             assert cells[f"recovery0_{k}"] == v
     assert rec["returned_within_1cm"] is False and rec["within_1cm_after_s"] is None
-    other = dict(sm, interrupted=True)
+    other = res.summary.model_copy(update={"interrupted": True})
+    ok, failed = RunStatus.OK, RunStatus.FAILED
     df = make_table(
-        [row("a", 0, {}, {"status": "ok", "summary": sm}),
-         row("b", 1, {}, {"status": "ok", "summary": other}),
-         row("c", 2, {}, {"status": "failed", "error": "x"})],
+        [row("a", 0, {}, RunResult(ok, summary=res.summary)),
+         row("b", 1, {}, RunResult(ok, summary=other)),
+         row("c", 2, {}, RunResult(failed, "x"))],
         [],
     )  # fmt: skip
+    assert df["status"].tolist() == ["ok", "ok", "failed"]  # the enum's values, as text
     assert str(df["interrupted"].dtype) == "boolean" and df["interrupted"].tolist()[:2] == [
         False,
         True,
