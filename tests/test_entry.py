@@ -3,9 +3,11 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -85,3 +87,59 @@ def test_help_does_not_load_numpy(tmp_path: Path):
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+# A real SIGINT delivered inside code run by exec() of a string (where dataclasses, typing and
+# pydantic build their methods while they import: where Ctrl-C often meets a command's imports).
+# "cli": inside a command of the real app, the interrupt left for the CLI to catch, and the
+# process ends through ``aerotow.cli.main.run``; "exit" (the control): caught at once, then plain
+# ``sys.exit(0)``. Both under ``python -m``, as the campaign tests start the CLI.
+_PROBE = """
+import os, signal, sys
+
+def interrupted_inside_an_exec():
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    os.kill(os.getpid(), signal.SIGINT)  # pending until the exec'd code unblocks it
+    exec("import signal\\nsignal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})\\n"
+         "while True: pass")
+
+signal.signal(signal.SIGINT, signal.default_int_handler)  # whatever the test runner left
+if sys.argv[1] == "cli":
+    from aerotow.cli.main import app, run
+    app.command("probe")(interrupted_inside_an_exec)
+    sys.argv = ["aerotow", "probe"]
+    run()
+try:
+    interrupted_inside_an_exec()
+except KeyboardInterrupt:
+    sys.stderr.write("caught\\n")
+sys.exit(0)
+"""
+
+
+def test_an_interrupt_caught_after_an_exec_keeps_the_exit_status(tmp_path):
+    """The campaign's flaky Ctrl-C (-2 after its one line): CPython marks a KeyboardInterrupt
+    that left an exec'd string as unhandled, caught later or not, and under ``python -m`` kills
+    itself with SIGINT at exit. The control shows this interpreter does; the CLI exits 130 with
+    its one line all the same."""
+    (tmp_path / "probe.py").write_text(textwrap.dedent(_PROBE))
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent / "src")}
+
+    def probe(how: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "probe", how],
+            cwd=tmp_path,
+            env=env,
+            capture_output=True,
+            timeout=60,
+        )
+
+    control = probe("exit")
+    assert control.stderr == b"caught\n", control.stderr
+    assert control.returncode == -signal.SIGINT, (
+        f"exit {control.returncode}: this Python no longer ends a process whose Ctrl-C was "
+        "caught after an exec with SIGINT; aerotow.cli.main._forget_interrupt_mark can go"
+    )
+    cli = probe("cli")
+    assert cli.stderr == b"interrupted: aerotow probe\n", cli.stderr.decode()[-1000:]
+    assert cli.returncode == 130

@@ -117,7 +117,22 @@ def run() -> None:
     # everything is written and closed: the collections while the interpreter shuts down would
     # only walk the objects numba, MuJoCo and pydantic left (a tenth of a second after a run)
     gc.freeze()
+    _forget_interrupt_mark()
     sys.exit(code)
+
+
+def _forget_interrupt_mark() -> None:
+    """Clear CPython's process-wide mark of an unhandled Ctrl-C, so the exit status is ours.
+
+    A ``KeyboardInterrupt`` that leaves an ``exec`` or ``eval`` of a string (dataclasses, typing
+    and pydantic build methods that way while they import, so Ctrl-C during a command's imports
+    often lands there) marks the process as ended by an uncaught Ctrl-C, even when ``main``
+    catches it a frame later; under ``python -m aerotow.cli.main`` the interpreter then kills
+    itself with SIGINT after ``sys.exit`` (status -2, after our one line) instead of exiting 130
+    (bpo-1054041's exit in ``Py_RunMain``). Every interrupt has been handled by now: an ``exec``
+    of an empty string that completes resets the mark (what each run of a string's code does
+    first)."""
+    exec("")
 
 
 if __name__ == "__main__":
