@@ -316,14 +316,18 @@ def _alive(group: int, wait_s: float = 15.0) -> list[str]:
 
 
 def test_no_port_warning_while_another_cluster_holds_8787(tmp_path):
-    """A campaign while port 8787 (Dask's dashboard default) is taken: no multi-line warning."""
+    """A campaign while port 8787 (Dask's dashboard default) is taken: no multi-line warning.
+
+    Held on the loopback only (the project's one address): the scheduler's HTTP server, left to
+    Dask's default, would listen on 127.0.0.1:8787 (the cluster's host) and so meet it taken, and
+    on Linux a wildcard bind of a port held on 127.0.0.1 fails the same way (EADDRINUSE)."""
     spec = tmp_path / "c.yaml"
     spec.write_text(BASE)
     holder = socket.socket()
     try:
         holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
-            holder.bind(("0.0.0.0", 8787))
+            holder.bind(("127.0.0.1", 8787))
             holder.listen(1)
         except OSError:
             pass  # another program holds it already: the case itself
