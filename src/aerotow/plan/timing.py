@@ -119,6 +119,8 @@ class _Leg:
 
 
 LEVELS = (256, 128, 64, 32, 16, 8, 4)  # smoothing half-widths, samples of 0.5 resolution steps
+# the chosen level is smoothed from above over this many samples (2 x the level 64's half-width)
+BLEND_WINDOW = 64  # samples over which the chosen level is smoothed from above
 
 
 def _smoothstep(f: np.ndarray) -> np.ndarray:
@@ -161,7 +163,7 @@ def _smooth_leg(checker: ForceChecker, W: np.ndarray, h: float = 0.5) -> list[_L
         return _polyline_legs(checker, W)
     u = h * np.arange(len(P))
     for _ in range(4):
-        w = -_below(-allowed, 2 * LEVELS[0])
+        w = -_below(-allowed, BLEND_WINDOW)
         w = np.clip(w, 0.0, len(LEVELS) - 1)
         X = _blend(Xs, w)
         X[0], X[-1] = P[0], P[-1]
@@ -233,31 +235,33 @@ def topp(
     a backward pass at the largest deceleration, a forward pass at the largest acceleration).
     envelope > 0: the maximum-velocity curve is first replaced by a smooth profile below it
     (``_below`` over 2 envelope + 1 samples), so the speed does not follow every wiggle of it."""
+    m = len(u)
+    v = np.broadcast_to(np.asarray(v, dtype=float), (m,))
+    a = np.broadcast_to(np.asarray(a, dtype=float), (m,))
     d1 = np.gradient(Q, u, axis=0)
     d2 = np.gradient(d1, u, axis=0)
     s1 = np.einsum("kij,kij->ki", d1, d1)
     cross = np.linalg.norm(np.cross(d1, d2), axis=2)
     perp = cross / np.sqrt(np.maximum(s1, 1e-30))  # |q''| across the path direction
     with np.errstate(divide="ignore"):
-        y_v = np.where(s1 > 1e-24, v * v / s1, np.inf).min(axis=1)
-        y_a = np.where(perp > 1e-12, a / perp, np.inf).min(axis=1)
+        y_v = np.where(s1 > 1e-24, (v * v)[:, None] / s1, np.inf).min(axis=1)
+        y_a = np.where(perp > 1e-12, a[:, None] / perp, np.inf).min(axis=1)
     ymax = np.minimum(y_v, y_a)
     ymax = np.minimum(ymax, 1e12)
     if cap is not None:
         ymax = np.minimum(ymax, cap)
     if envelope > 0:
         ymax = _below(np.sqrt(ymax), envelope) ** 2
-    m = len(u)
     du = np.diff(u)
     y = ymax.copy()
     y[-1] = 0.0
     for k in range(m - 2, -1, -1):
-        lo, _ = _accel_range(d1[k + 1], d2[k + 1], y[k + 1], a)
-        lo = -a / np.sqrt(max(s1[k + 1].max(), 1e-30)) if np.isnan(lo) else lo
+        lo, _ = _accel_range(d1[k + 1], d2[k + 1], y[k + 1], a[k + 1])
+        lo = -a[k + 1] / np.sqrt(max(s1[k + 1].max(), 1e-30)) if np.isnan(lo) else lo
         y[k] = min(y[k], max(0.0, y[k + 1] - 2.0 * lo * du[k]))
     y[0] = 0.0
     for k in range(m - 1):
-        _, hi = _accel_range(d1[k], d2[k], y[k], a)
+        _, hi = _accel_range(d1[k], d2[k], y[k], a[k])
         hi = 0.0 if np.isnan(hi) else max(hi, 0.0)
         y[k + 1] = min(y[k + 1], y[k] + 2.0 * hi * du[k])
     return np.maximum(y, 0.0)
@@ -503,6 +507,64 @@ def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
     return ev, lam, beta
 
 
+REPAIR_ITERS = 30
+REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
+REPAIR_STEP = 0.85  # the least it lowers one that fails in Q_M only
+REPAIR_RAISE = 1.1  # the most one step raises a local bound where every sample has slack
+DYNAMIC_SMOOTH_S = 1.3  # time-smoothing width of the dynamic law, s
+QUASI_STATIC_SMOOTH_S = 1.0
+
+
+def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) each sample's largest ratio of a robot's speed, acceleration or thrust to its
+    limit, and (K,) whether the sample with its wrench leaves Q_M."""
+    r = np.linalg.norm(ev.vel, axis=2).max(axis=1) / v_max
+    r = np.maximum(r, np.linalg.norm(ev.racc, axis=2).max(axis=1) / a_max)
+    r = np.maximum(r, ev.thrust.max(axis=1) / checker.f_max)
+    return r, checker.codes(ev.states, ev.wrench) != 0
+
+
+def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
+    """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
+    repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
+    bound s(u) a (s = 1 at first); the law is evaluated with the dynamic robots, and where a
+    sample fails (speed, acceleration or thrust over its limit, or outside Q_M) s is lowered by
+    the sample's ratio to its limit (between REPAIR_FLOOR and REPAIR_STEP) over the u the
+    time smoothing mixes into it (half its width each side), and where a passing law has slack
+    everywhere within that window s is raised by up to REPAIR_RAISE (never above 1). Each law
+    is C4 (the time smoothing), so only the corners that bind are slowed, not the mission."""
+    from scipy.ndimage import minimum_filter1d
+
+    m = LAW_GRID
+    scales = [np.ones(m) for _ in legs]
+    win = 2 * max(1, round(0.5 * smooth_s / dt)) + 1
+    best, best_scale = None, 0.0
+    for _ in range(REPAIR_ITERS):
+        laws = [
+            _time_law(checker, leg, margin * v_max, margin * a_max * scales[j], smooth_s, dt, 0.0)
+            for j, leg in enumerate(legs)
+        ]
+        ev = _evaluate(checker, legs, laws, 1.0, dt, "dynamic")
+        r, outside = _ratios(checker, ev, v_max, a_max)
+        bad = (r > 1.0) | outside
+        if not bad.any():
+            if best is None or ev.t[-1] < best.t[-1]:
+                best, best_scale = ev, float(min(s.min() for s in scales))
+            f = np.clip(1.0 / np.maximum(r, 1e-9), 1.0, REPAIR_RAISE)
+        else:
+            f = np.where(bad, np.clip(1.0 / np.maximum(r, 1e-9), REPAIR_FLOOR, REPAIR_STEP), 1.0)
+        f = minimum_filter1d(f, win)
+        for j, leg in enumerate(legs):
+            sel = ev.leg == j
+            idx = np.clip(np.round(ev.u[sel] / leg.U * (m - 1)).astype(int), 0, m - 1)
+            fac = np.full(m, np.inf)
+            np.minimum.at(fac, idx, f[sel])
+            fac = minimum_filter1d(fac, 5)  # grid points between two samples
+            fac[~np.isfinite(fac)] = 1.0
+            scales[j] = np.minimum(scales[j] * fac, 1.0)
+    return best, best_scale
+
+
 def time_path(
     checker: ForceChecker,
     W: np.ndarray,
@@ -513,18 +575,23 @@ def time_path(
     margin: float = 0.9,
     rate_hz: float = 100.0,
     fixed: tuple[int, ...] = (),
-    smooth_s: float = 1.0,
+    smooth_s: float | None = None,
     deviation_m: float = 0.01,
 ) -> TimedPlan:
     """Time the planned polyline W (k, 3n) (see the module docstring); ``fixed``: indices of
-    waypoints the path must pass (the robots stop there)."""
+    waypoints the path must pass (the robots stop there); smooth_s: the time-smoothing width
+    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S)."""
     if model not in ("dynamic", "quasi-static"):
         raise AerotowError(f"timing.model = {model!r}: must be dynamic or quasi-static")
     team = checker.team
+    if smooth_s is None:
+        smooth_s = DYNAMIC_SMOOTH_S if model == "dynamic" else QUASI_STATIC_SMOOTH_S
+    # the timed samples may give up deviation_m of the planned clearance (so may the smoothing)
+    flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
     legs = []
     for i0, i1 in itertools.pairwise(cuts):
-        legs += _smooth_leg(checker, W[i0 : i1 + 1])
+        legs += _smooth_leg(flown, W[i0 : i1 + 1])
     if not legs:
         raise AerotowError("plan: start and goal coincide; nothing to time")
     a_bound = a_max
@@ -534,9 +601,12 @@ def time_path(
         if np.isfinite(f).any():
             a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
     dt = 1.0 / (rate_hz * OVERSAMPLE)
-    # the timed samples may give up deviation_m of the planned clearance (dynamic robots)
-    flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
-    ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
+    ev = None
+    if model == "dynamic":
+        ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
+        scale = 1.0
+    if ev is None:
+        ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
     if ev is None and any(leg.half > 0 for leg in legs):
         # the smoothed legs cannot be timed in Q_M: fly the polyline, edge by edge
         legs = [p for i0, i1 in itertools.pairwise(cuts)
