@@ -220,7 +220,8 @@ def test_compiled_clearances_match_numpy():
 
 
 def test_body_rates_and_topp_against_finite_differences():
-    from aerotow.plan.timing import _euler_rates_to_body, topp
+    from aerotow.plan.evaluation import _euler_rates_to_body
+    from aerotow.plan.timelaw import topp
 
     t = np.linspace(0, 2, 2001)
     ang = np.stack([0.3 * np.sin(t), 0.2 * np.cos(1.3 * t), 0.7 * t**2], axis=1)

@@ -1,0 +1,136 @@
+"""Step 2 of the timing (``aerotow.plan.timing``): the time law of a leg.
+
+``topp`` is a time-optimal path speed (the maximum-velocity curve, a backward pass at the
+largest deceleration, a forward pass at the largest acceleration) that bounds every robot's
+speed and acceleration as vectors, with bounds that may vary along the path; ``_time_law``
+turns it into u(t) and convolves that in time with a quintic B-spline: a C4 rest-to-rest law.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aerotow.plan.forces import geometry
+from aerotow.plan.smoothing import _below, _kernel, _Leg
+
+
+def _accel_range(d1, d2, y, a):
+    """(lowest, highest) path acceleration x = u_dd at path speed squared y = u_d^2 keeping
+    every robot's |q' x + q'' y| <= a; d1, d2: (n, 3) dq/du, d2q/du2. (nan, nan) if none."""
+    A = np.einsum("ij,ij->i", d1, d1)
+    B = np.einsum("ij,ij->i", d1, d2) * y
+    C = np.einsum("ij,ij->i", d2, d2) * y * y - a * a
+    D = B * B - A * C
+    if np.any(D < 0):
+        return np.nan, np.nan
+    r = np.sqrt(D)
+    moving = A > 1e-24
+    lo = np.where(moving, (-B - r) / np.where(moving, A, 1.0), -np.inf)
+    hi = np.where(moving, (-B + r) / np.where(moving, A, 1.0), np.inf)
+    return float(lo.max()), float(hi.min())
+
+
+LAW_GRID = 600
+
+
+def _mvc(Q: np.ndarray, u: np.ndarray, v: float, a: float) -> np.ndarray:
+    """(m,) the maximum-velocity curve u_d^2 of robots Q (m, n, 3) along the grid u."""
+    d1 = np.gradient(Q, u, axis=0)
+    d2 = np.gradient(d1, u, axis=0)
+    s1 = np.einsum("kij,kij->ki", d1, d1)
+    perp = np.linalg.norm(np.cross(d1, d2), axis=2) / np.sqrt(np.maximum(s1, 1e-30))
+    with np.errstate(divide="ignore"):
+        y_v = np.where(s1 > 1e-24, v * v / s1, np.inf).min(axis=1)
+        y_a = np.where(perp > 1e-12, a / perp, np.inf).min(axis=1)
+    return np.minimum(np.minimum(y_v, y_a), 1e12)
+
+
+def topp(
+    Q: np.ndarray, u: np.ndarray, v: float, a: float, envelope: int = 0, cap=None
+) -> np.ndarray:
+    """Time-optimal path speed squared y = u_d^2 (m,) at the grid u (m,) for robots Q (m, n, 3)
+    along the path, rest to rest, with every robot's speed |q' u_d| <= v and acceleration
+    |q' u_dd + q'' u_d^2| <= a as vectors (numerical integration: the maximum-velocity curve,
+    a backward pass at the largest deceleration, a forward pass at the largest acceleration).
+    envelope > 0: the maximum-velocity curve is first replaced by a smooth profile below it
+    (``_below`` over 2 envelope + 1 samples), so the speed does not follow every wiggle of it."""
+    m = len(u)
+    v = np.broadcast_to(np.asarray(v, dtype=float), (m,))
+    a = np.broadcast_to(np.asarray(a, dtype=float), (m,))
+    d1 = np.gradient(Q, u, axis=0)
+    d2 = np.gradient(d1, u, axis=0)
+    s1 = np.einsum("kij,kij->ki", d1, d1)
+    cross = np.linalg.norm(np.cross(d1, d2), axis=2)
+    perp = cross / np.sqrt(np.maximum(s1, 1e-30))  # |q''| across the path direction
+    with np.errstate(divide="ignore"):
+        y_v = np.where(s1 > 1e-24, (v * v)[:, None] / s1, np.inf).min(axis=1)
+        y_a = np.where(perp > 1e-12, a[:, None] / perp, np.inf).min(axis=1)
+    ymax = np.minimum(y_v, y_a)
+    ymax = np.minimum(ymax, 1e12)
+    if cap is not None:
+        ymax = np.minimum(ymax, cap)
+    if envelope > 0:
+        ymax = _below(np.sqrt(ymax), envelope) ** 2
+    du = np.diff(u)
+    y = ymax.copy()
+    y[-1] = 0.0
+    for k in range(m - 2, -1, -1):
+        lo, _ = _accel_range(d1[k + 1], d2[k + 1], y[k + 1], a[k + 1])
+        lo = -a[k + 1] / np.sqrt(max(s1[k + 1].max(), 1e-30)) if np.isnan(lo) else lo
+        y[k] = min(y[k], max(0.0, y[k + 1] - 2.0 * lo * du[k]))
+    y[0] = 0.0
+    for k in range(m - 1):
+        _, hi = _accel_range(d1[k], d2[k], y[k], a[k])
+        hi = 0.0 if np.isnan(hi) else max(hi, 0.0)
+        y[k + 1] = min(y[k + 1], y[k] + 2.0 * hi * du[k])
+    return np.maximum(y, 0.0)
+
+
+def _time_law(
+    checker,
+    leg: _Leg,
+    v: float,
+    a: float,
+    smooth_s: float,
+    dt: float,
+    envelope: float = 30.0,
+    swing: float = 0.0,
+    robots: np.ndarray | None = None,
+):
+    """u(t) (C4 rest to rest) for one leg: the time-optimal profile of ``topp`` on the
+    quasi-static robots, sampled at dt and convolved in time with a quintic B-spline of width
+    smooth_s. ``robots``: (LAW_GRID, n, 3) the robots along the leg's grid to bound (default:
+    the quasi-static ones). Returns (quintic spline of u(t), its duration s)."""
+    from scipy.interpolate import make_interp_spline
+
+    m = LAW_GRID
+    us = np.linspace(0.0, leg.U, m)
+    Q = geometry(checker, leg.spline(us)).robots if robots is None else robots
+    cap = None
+    if swing > 0:
+        # the robots lead the payload by about l a_p / g; its second derivative, l / g times
+        # the payload path's fourth derivative times u_d^4, is kept to ``swing`` of a
+        x4 = np.linalg.norm(leg.spline(us, 4)[:, :3], axis=1)
+        lmax = float(checker.team.cable_lengths.max())
+        with np.errstate(divide="ignore"):
+            cap = np.where(x4 > 1e-12, (swing * a * checker.team.gravity / (lmax * x4)), np.inf)
+        cap = np.sqrt(np.minimum(cap, 1e24))  # u_d^4 <= cap^2 -> u_d^2 <= cap
+    y = topp(Q, us, v, a, max(2, round(envelope / max(us[1] - us[0], 1e-12))), cap)
+    sd = np.sqrt(y)
+    # constant path acceleration between grid points: dt_k = 2 du / (sd_k + sd_k+1)
+    dts = 2.0 * np.diff(us) / np.maximum(sd[:-1] + sd[1:], 1e-12)
+    tk = np.concatenate([[0.0], np.cumsum(dts)])
+    T = float(tk[-1])
+    t = np.arange(0.0, T + dt, dt)
+    k = np.clip(np.searchsorted(tk, t, side="right") - 1, 0, m - 2)
+    acc = (y[1:] - y[:-1]) / (2.0 * np.diff(us))
+    tau = np.minimum(t - tk[k], dts[k])
+    u = np.clip(us[k] + sd[k] * tau + 0.5 * acc[k] * tau * tau, 0.0, leg.U)
+    u[-1] = leg.U
+    half = max(2, round(smooth_s / (2 * dt)))
+    X = np.concatenate([np.zeros(2 * half), u, np.full(2 * half, leg.U)])
+    us_ = np.convolve(X, _kernel(2 * half + 1), mode="valid")
+    us_ = np.clip(us_, 0.0, leg.U)
+    us_[0], us_[-1] = 0.0, leg.U
+    tt = dt * np.arange(len(us_))
+    return make_interp_spline(tt, us_, k=5), float(tt[-1])
