@@ -92,7 +92,7 @@ class Timing(Strict):
 
     model: Literal["dynamic", "quasi-static"] = "dynamic"
     quasi_static_m: float = Field(0.02, ge=1e-4, le=1.0)  # allowed swing a / omega_min^2, m
-    margin: float = Field(0.9, ge=0.01, le=1)  # fraction of the limits given to toppra
+    margin: float = Field(0.9, ge=0.01, le=1)  # of the limits, for the time-optimal pass
     rate_hz: float = Field(100.0, ge=1.0, le=1000.0)  # plan samples per second
 
 

@@ -15,23 +15,28 @@ Two models (``timing.model``):
 
 Steps, per leg between the mission's waypoints (the robots stop at each):
 
-1. Geometry: the polyline, resampled uniformly in u (a step of u moves no coordinate more than
-   its checking resolution), is convolved along u with a quintic B-spline kernel (C4) of
-   half-width H state-resolution steps (odd reflection at the ends keeps them exact), and
-   interpolated by a quintic spline; every sample is checked by the compiled validator, and H is
-   halved until it is valid. Where no H > 0 is valid, the leg falls back to its polyline, flown
-   edge by edge with a stop at every corner: straight edges the planner checked, so the path never
-   leaves Q_M.
-2. Time law: toppra parameterises the quasi-static robot coordinates (and u) under per-axis
-   bounds v / sqrt(3), a / sqrt(3) (``margin`` of the limits); its u(t) (constant acceleration
-   pieces) is then convolved in time with a quintic B-spline kernel of width ``smooth_s``, which
-   gives a C4 rest-to-rest u(t) whose speeds and accelerations are averages of toppra's.
-3. Check and scale: the trajectory is evaluated at 5x the plan rate; the robots (from the
-   forces of the model) must keep every sample in Q_M (the validator with the sample's wrench:
-   tensions, the plane side, separation, room, obstacles with the planned margin, stability),
-   their speeds (finite differences) <= v_max, accelerations <= a_max and thrust
-   |m_r (q_dd + g e3) + f_i| <= f_max. The largest time scale lambda in (0, 1] (u(lambda t),
-   found by bisection) that passes is kept.
+1. Geometry (``aerotow.plan.smoothing``): the polyline, resampled uniformly in u (a step of u
+   moves no coordinate more than its checking resolution), is convolved along u with quintic
+   B-spline kernels (C4) of half-widths 2-128 checking steps; each sample takes the widest level
+   valid around it (at the planned clearance less ``deviation_m``, what the timed samples may
+   give up too), the levels are blended with a C4 step and every sample is checked; where no
+   smoothing is valid the leg falls back to its polyline, flown edge by edge with a stop at
+   every corner (straight edges the planner checked: the path never leaves Q_M).
+2. Time law (``aerotow.plan.timelaw``): a time-optimal path speed bounds every quasi-static
+   robot's speed and acceleration as vectors (``margin`` of the limits), and its u(t) is
+   convolved in time with a quintic B-spline of ``smooth_s``: a C4 rest-to-rest law.
+3. Check (``aerotow.plan.evaluation``): the trajectory is evaluated at 5x the plan rate; the
+   robots (from the forces of the model) must keep every sample in Q_M (the validator with the
+   sample's wrench: tensions, the plane side, separation, room, obstacles, stability), their
+   speeds (finite differences) <= v_max, accelerations <= a_max and thrust
+   |m_r (q_dd + g e3) + f_i| <= f_max.
+4. Repair. dynamic: the robots that swing with their cables accelerate more than the
+   quasi-static ones the law bounds, most where the payload's acceleration changes fast (at the
+   corners where the formation reconfigures), so the acceleration bound of step 2 is a function
+   of u, lowered only around the samples that fail and raised back where a passing law has
+   slack (``_repair``; one bound for the whole mission made one corner slow all of it). Where
+   that finds no law (and always for quasi-static), one bound is lowered by bisection and then
+   the time scale lambda (u(lambda t)).
 """
 
 from __future__ import annotations
@@ -64,7 +69,7 @@ class TimedPlan:
     tensions: (k, n) N; forces: (k, n, 3) world N; attachments: (k, n, 3) m; rotation:
     (k, 3, 3); wrenches: (k, 6) body N, N m; payload_acceleration: (k, 3) m/s^2; thrust: (k, n)
     N; fmin_hz: (k,) smallest natural frequency of the all-taut rest (nan: rigid); a_bound: the
-    robots' acceleration bound given to toppra, m/s^2; blend: the smallest smoothing half-width
+    smallest robots' acceleration bound given to the time-optimal pass, m/s^2; blend: the smallest smoothing half-width
     kept (state-resolution steps; 0: a polyline leg); scale: the time scale lambda kept."""
 
     t: np.ndarray
