@@ -88,16 +88,6 @@ def _evaluate(checker, legs, laws, lam: float, dt: float, model: str) -> _Eval:
     return _Eval(t, states, w, acc_s[:, :3], g, v, a, thrust, lu[:, 0].astype(int), lu[:, 1])
 
 
-def _violations(checker, ev: _Eval, v_max: float, a_max: float) -> np.ndarray:
-    """(K,) samples where a robot is too fast, accelerates too hard, needs too much thrust, or
-    the state with its wrench leaves Q_M."""
-    bad = np.linalg.norm(ev.vel, axis=2).max(axis=1) > v_max
-    bad |= np.linalg.norm(ev.racc, axis=2).max(axis=1) > a_max
-    bad |= ev.thrust.max(axis=1) > checker.f_max
-    bad |= checker.codes(ev.states, ev.wrench) != 0
-    return bad
-
-
 def _passes(checker, ev: _Eval, v_max: float, a_max: float) -> bool:
     """Every sample within the limits (the cheap tests first; Q_M only if they pass)."""
     if np.linalg.norm(ev.vel, axis=2).max() > v_max:

@@ -33,18 +33,6 @@ def _accel_range(d1, d2, y, a):
 LAW_GRID = 600
 
 
-def _mvc(Q: np.ndarray, u: np.ndarray, v: float, a: float) -> np.ndarray:
-    """(m,) the maximum-velocity curve u_d^2 of robots Q (m, n, 3) along the grid u."""
-    d1 = np.gradient(Q, u, axis=0)
-    d2 = np.gradient(d1, u, axis=0)
-    s1 = np.einsum("kij,kij->ki", d1, d1)
-    perp = np.linalg.norm(np.cross(d1, d2), axis=2) / np.sqrt(np.maximum(s1, 1e-30))
-    with np.errstate(divide="ignore"):
-        y_v = np.where(s1 > 1e-24, v * v / s1, np.inf).min(axis=1)
-        y_a = np.where(perp > 1e-12, a / perp, np.inf).min(axis=1)
-    return np.minimum(np.minimum(y_v, y_a), 1e12)
-
-
 def topp(
     Q: np.ndarray, u: np.ndarray, v: float, a: float, envelope: int = 0, cap=None
 ) -> np.ndarray:
