@@ -1,0 +1,69 @@
+"""The dynamic timing's local repair against one bound for the whole path, on the same legs.
+
+The path is transport-arena-fast's (robots 2 m/s, 2 m/s^2, a 1.4 m gap where the formation
+turns): the repaired law must pass every check at every sample (speeds, accelerations and
+thrust by finite differences of the dynamic robots, Q_M with each sample's wrench) and be
+clearly faster than lowering one acceleration bound until the worst corner passes; only the
+stretches around the corners that bind are slowed, so somewhere the repaired law keeps the
+full bound.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from aerotow.plan import evaluation, timing
+from aerotow.plan.forces import ForceChecker, load_kernels
+from aerotow.plan.mission import load_mission
+from aerotow.plan.planner import plan_path
+from aerotow.plan.run import mission_team
+from aerotow.plan.smoothing import _smooth_leg
+from aerotow.plan.space import initial_states, space_bounds
+
+
+@pytest.fixture(scope="module")
+def fast_legs():
+    ms = load_mission("transport-arena-fast")
+    checker = ForceChecker.of(mission_team(ms), ms, ms.limits.tracking_margin_m)
+    load_kernels(checker)
+    states = initial_states(checker, ms)
+    space = space_bounds(checker, ms, np.array([s[:6] for s in states]))
+    p = ms.planner
+    path = plan_path(checker, space, states, p.name, p.time_limit_s, p.simplify, 0, p.range)
+    flown = checker.with_clearance(checker.clearance - 0.01)
+    W = path.waypoints
+    cuts = sorted({0, len(W) - 1, *path.leg_ends})
+    legs = [
+        leg for i0, i1 in itertools.pairwise(cuts) for leg in _smooth_leg(flown, W[i0 : i1 + 1])
+    ]
+    return ms, flown, legs
+
+
+def test_local_repair_beats_one_bound_and_passes_everywhere(fast_legs):
+    ms, flown, legs = fast_legs
+    v, a = ms.robot_limits.v_max, ms.robot_limits.a_max
+    dt = 1.0 / (ms.timing.rate_hz * timing.OVERSAMPLE)
+    margin = ms.timing.margin
+    ev, smallest = timing._repair(flown, legs, v, a, margin, timing.DYNAMIC_SMOOTH_S, dt)
+    assert ev is not None
+    # every sample within the limits, recomputed here from the evaluation's robots
+    vel = np.gradient(ev.g.robots, dt, axis=0)
+    acc = np.gradient(vel, dt, axis=0)
+    assert np.linalg.norm(vel, axis=2).max() <= v
+    assert np.linalg.norm(acc, axis=2)[1:-1].max() <= a * 1.001
+    assert ev.thrust.max() <= flown.f_max
+    assert (flown.codes(ev.states, ev.wrench) == 0).all()
+    assert evaluation._passes(flown, ev, v, a)
+    # one bound for the whole path (bisection, the previous method) on the same legs
+    one, _lam, beta = timing._attempt(
+        flown, legs, v, a, a, margin, timing.DYNAMIC_SMOOTH_S, dt, "dynamic"
+    )
+    assert one is not None and evaluation._passes(flown, one, v, a)
+    assert ev.t[-1] < 0.8 * one.t[-1], (ev.t[-1], one.t[-1])
+    # slowed locally: the smallest local bound is well below the single one somewhere, yet the
+    # robots reach more of their acceleration limit than under the single bound
+    assert smallest < beta
+    assert np.linalg.norm(ev.racc, axis=2).max() > np.linalg.norm(one.racc, axis=2).max()
