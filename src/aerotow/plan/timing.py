@@ -18,10 +18,10 @@ Steps, per leg between the mission's waypoints (the robots stop at each):
 1. Geometry (``aerotow.plan.smoothing``): the polyline, resampled uniformly in u (a step of u
    moves no coordinate more than its checking resolution), is convolved along u with quintic
    B-spline kernels (C4) of half-widths 2-128 checking steps; each sample takes the widest level
-   valid around it (at the planned clearance less ``deviation_m``, what the timed samples may
-   give up too), the levels are blended with a C4 step and every sample is checked; where no
-   smoothing is valid the leg falls back to its polyline, flown edge by edge with a stop at
-   every corner (straight edges the planner checked: the path never leaves Q_M).
+   valid around it (at the planned clearance), the levels are blended with a C4 step and
+   every sample is checked; where no smoothing is valid the leg falls back to its polyline,
+   flown edge by edge with a stop at every corner (straight edges the planner checked: the
+   path never leaves Q_M).
 2. Time law (``aerotow.plan.timelaw``): a time-optimal path speed bounds every quasi-static
    robot's speed and acceleration as vectors (``margin`` of the limits), and its u(t) is
    convolved in time with a quintic B-spline of ``smooth_s``: a C4 rest-to-rest law.
@@ -220,12 +220,14 @@ def time_path(
     team = checker.team
     if smooth_s is None:
         smooth_s = DYNAMIC_SMOOTH_S if model == "dynamic" else QUASI_STATIC_SMOOTH_S
-    # the timed samples may give up deviation_m of the planned clearance (so may the smoothing)
+    # the timed samples may give up deviation_m of the planned clearance (the dynamic robots
+    # swing); the smoothed geometry may not (checked at the planned clearance: a geometry at
+    # the reduced one flew square-plate at 0.093 m against clearance_m 0.1)
     flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
     legs = []
     for i0, i1 in itertools.pairwise(cuts):
-        legs += _smooth_leg(flown, W[i0 : i1 + 1])
+        legs += _smooth_leg(checker, W[i0 : i1 + 1])
     if not legs:
         raise AerotowError("plan: start and goal coincide; nothing to time")
     a_bound = a_max
