@@ -3,7 +3,8 @@ description: >-
   transport-arena with robots allowed 2 m/s and 2 m/s^2: timed with the payload's dynamics it
   lasts a fraction of its quasi-static timing (the swing bound caps the quasi-static one). The
   robots, faster, track their plan less closely (up to 10-17 cm at 2 m/s^2), so the plan keeps
-  6 cm of clearance beyond clearance_m for it (3 cm in transport-arena).
+  8 cm of clearance beyond clearance_m for it (3 cm in transport-arena; with 6 cm it flew
+  with 11.7 cm of payload error).
 team: null
 room: {min: [-3.35, -2.2, 0.0], max: [3.35, 2.2, 2.75]}
 obstacles:
@@ -12,6 +13,6 @@ obstacles:
 start: {pose: [-2.5, 0, 1.2, 0, 0, 0]}
 goal: {pose: [2.5, 0, 1.2, 0, 0, 0]}
 limits: {lambda_max_frac: 0.5, min_separation_m: 1.0, clearance_m: 0.1, max_tilt_rad: 0.5,
-         tracking_margin_m: 0.06}
+         tracking_margin_m: 0.08}
 robot_limits: {v_max: 2.0, a_max: 2.0}
 planner: {name: RRTConnect, time_limit_s: 5.0, seed: 0}
