@@ -37,7 +37,7 @@ def fast_legs():
     W = path.waypoints
     cuts = sorted({0, len(W) - 1, *path.leg_ends})
     legs = [
-        leg for i0, i1 in itertools.pairwise(cuts) for leg in _smooth_leg(flown, W[i0 : i1 + 1])
+        leg for i0, i1 in itertools.pairwise(cuts) for leg in _smooth_leg(checker, W[i0 : i1 + 1])
     ]
     return ms, flown, legs
 
