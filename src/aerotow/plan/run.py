@@ -50,7 +50,8 @@ class PlanSummary:
         timing_model: ``dynamic`` (the cables carry the payload's motion) or ``quasi-static``.
         duration_s: the timed plan's length, s.
         duration_lower_bound_s: the least time the robot limits allow, s.
-        time_scale: the factor by which the timing was slowed until every sample passed.
+        time_scale: the factor by which the timing was slowed until every sample passed (1 where
+            the dynamic timing's local repair found a law).
         path_length: the geometric path's length, state units.
         payload_path_length_m: the payload's path, m.
         min_separation_m: smallest robot separation along the plan, m.
@@ -63,7 +64,8 @@ class PlanSummary:
         clearance_m: the mission's clearance, m.
         tracking_margin_m: the margin planned beyond it for the flight's tracking error, m.
         min_natural_frequency_hz: smallest natural frequency of the payload, Hz (None: rigid).
-        acceleration_bound_m_s2: the robots' acceleration bound the timing used, m/s^2.
+        acceleration_bound_m_s2: the smallest robots' acceleration bound the timing used, m/s^2
+            (dynamic: the local bound where the repair lowered it most).
         max_speed_m_s: fastest robot speed, m/s.
         max_acceleration_m_s2: largest robot acceleration, m/s^2.
         max_payload_acceleration_m_s2: largest payload acceleration, m/s^2.
