@@ -7,8 +7,9 @@
 Baseline for both, in the same run: one ``mj_step`` at a time from Python, with the motion
 capture, the controller and the attitude law computed per robot in Python at every step.
 Ceilings, in the same run: ``mj_step`` alone on the same model from the hover state (no control,
-no Python between steps, ground contact off as in the air), single and in open-loop rollouts on
-the same threads; the full stack can only approach them. Also: the full stack with a 2 ms step
+no Python between steps, ground contact off as in the air; the fastest of several 1 s bursts,
+``bench/_physics.py``), single and in open-loop rollouts on the same threads; the full stack can
+only approach them. Also: the full stack with a 2 ms step
 (``physics.timestep: 0.002``).
 
     python bench/sim.py [--duration 10] [--envs 256]
@@ -18,7 +19,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -28,7 +31,10 @@ from aerotow.sim.batch import run_batch
 from aerotow.sim.mjcf import set_robot_state
 from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario
-from aerotow.sim.setup import hover_inputs, pid_gains, setup
+from aerotow.sim.setup import setup
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _physics import physics_ceiling, rollout_ceiling
 
 
 def baseline(sc, duration: float) -> float:
@@ -76,7 +82,7 @@ def main() -> None:
         run(sc, None, progress=False, duration=args.duration).summary.real_time_factor
         for _ in range(3)
     )
-    physics = max(_physics_ceiling(sc) for _ in range(3))
+    physics = max(physics_ceiling(sc) for _ in range(3))
     base = baseline(sc, min(args.duration, 5.0))
     fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
     run(fast, None, progress=False, duration=1.0)
@@ -88,7 +94,7 @@ def main() -> None:
     batch = max(
         (run_batch(sc, args.envs, 2.0) for _ in range(2)), key=lambda r: r["robot_steps_per_s"]
     )
-    batch_physics = max(_rollout_ceiling(sc, args.envs) for _ in range(2))
+    batch_physics = max(rollout_ceiling(sc, args.envs) for _ in range(2))
     base_rsps = base * n / 1e-3  # robot-steps per second of the plain loop
     result = {
         "single_real_time_factor": best,
@@ -118,54 +124,6 @@ def main() -> None:
         f"{batch_physics * n:.3g})"
     )
     print(json.dumps(result))
-
-
-def _hover_state(sc):
-    s = setup(sc)
-    d = mujoco.MjData(s.model)
-    set_robot_state(d, s.index, s.targets)
-    nu, _ = hover_inputs(s, pid_gains(sc))
-    d.ctrl[:] = nu.ravel()
-    mujoco.mj_forward(s.model, d)
-    return s.model, d
-
-
-def _rollout_ceiling(sc, n_env: int, ticks: int = 200) -> float:
-    """Environment-steps per second of open-loop rollouts from the hover state (hover inputs
-    held), in the batch mode's chunks of one motion-capture period, on its two threads."""
-    from mujoco import rollout
-
-    m, d = _hover_state(sc)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
-    states = np.tile(state, (n_env, 1))
-    ctrl = np.tile(d.ctrl, (n_env, 10, 1))
-    datas = [mujoco.MjData(m) for _ in range(2)]
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        out, _ = rollout.rollout(m, datas, states, ctrl, nstep=10, persistent_pool=True)
-        states = out[:, -1, :]
-    return n_env * 10 * ticks / (time.perf_counter() - t0)
-
-
-def _physics_ceiling(sc) -> float:
-    """Real-time factor of mj_step alone from the hover state with the hover inputs held, in
-    bursts of 0.5 s (open loop drifts; the cables stay taut), restarted from the same state.
-    Ground contact is off, as the full stack has it while everything is in the air."""
-    m, d = _hover_state(sc)
-    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
-    wall = 0.0
-    for _ in range(10):
-        mujoco.mj_setState(m, d, state, spec)
-        mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d, nstep=500)
-        wall += time.perf_counter() - t0
-    return 5.0 / wall
 
 
 if __name__ == "__main__":

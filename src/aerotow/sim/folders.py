@@ -91,6 +91,8 @@ def check_log(table: pa.Table, path: str | Path, min_rows: int = 1) -> pa.Table:
     quaternions. Returns the table (float64 columns owning their memory)."""
     import pyarrow as pa
 
+    from aerotow.sim.log import float_values
+
     path = Path(path)
     _numeric(table, path)
     if "t" not in table.column_names:
@@ -103,10 +105,9 @@ def check_log(table: pa.Table, path: str | Path, min_rows: int = 1) -> pa.Table:
             f"{'a sample' if min_rows == 1 else 'enough samples'})",
         )
     # one copy into memory this process owns (a buffer read from a file may be read-only)
-    cols = {
-        name: np.array(table.column(name).to_numpy(zero_copy_only=False), dtype=float, copy=True)
-        for name in table.column_names
-    }
+    # (read from the Arrow buffers: ``to_numpy`` and ``pa.array`` would import pandas first, half
+    # a second before run.png can be drawn)
+    cols = {name: np.array(float_values(table.column(name))) for name in table.column_names}
     t = cols["t"]
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
@@ -138,7 +139,10 @@ def check_log(table: pa.Table, path: str | Path, min_rows: int = 1) -> pa.Table:
                 f"{prefix}_qw..qz at row {zero[0]} (t = {t[zero[0]]:.6g} s): a quaternion of "
                 f"norm {norm[zero[0]]:.3g}, not a rotation",
             )
-    return pa.table({k: pa.array(v, type=pa.float64()) for k, v in cols.items()})
+    arrays = [
+        pa.Array.from_buffers(pa.float64(), len(v), [None, pa.py_buffer(v)]) for v in cols.values()
+    ]
+    return pa.Table.from_arrays(arrays, names=list(cols))
 
 
 def _quaternion_prefixes(cols: dict[str, Any]) -> list[str]:

@@ -128,8 +128,37 @@ def read_parquet(path: str | Path) -> pa.Table:
 
 def column(table: pa.Table, name: str) -> np.ndarray:
     """(rows,) float64 values of a log column, read from the Arrow buffer (``to_numpy`` would load
-    pandas first, a quarter of a second, for a plot)."""
-    a = table.column(name).combine_chunks()
+    pandas first, a quarter of a second, for a plot); nulls read as NaN, integers as floats.
+
+    Args:
+        table: a table of numeric columns (a log).
+        name: the column.
+
+    Returns:
+        values: (rows,) float64; a read-only view of the table's buffer where the column is one
+            float64 chunk without nulls, else a new array.
+    """
+    return float_values(table.column(name))
+
+
+def float_values(values: pa.Array | pa.ChunkedArray) -> np.ndarray:
+    """(rows,) float64 values of a numeric Arrow array, nulls as NaN, without pandas (which
+    pyarrow's ``to_numpy`` imports first: a quarter to half a second for one log).
+
+    Args:
+        values: an integer or floating-point Arrow array or chunked array.
+
+    Returns:
+        values: (rows,) float64 (a view of the Arrow buffer where it is float64 without nulls).
+    """
+    a = values.combine_chunks() if isinstance(values, pa.ChunkedArray) else values
+    if a.type != pa.float64():
+        a = a.cast(pa.float64())
+    n = len(a)
+    if n == 0:
+        return np.zeros(0)
+    x = np.frombuffer(a.buffers()[1], dtype=np.float64, count=n, offset=8 * a.offset)
     if a.null_count:
-        return a.to_numpy(zero_copy_only=False)
-    return np.frombuffer(a.buffers()[1], dtype=np.float64, count=len(a), offset=8 * a.offset)
+        bits = np.unpackbits(np.frombuffer(a.buffers()[0], dtype=np.uint8), bitorder="little")
+        x = np.where(bits[a.offset : a.offset + n].astype(bool), x, np.nan)
+    return x
