@@ -2,10 +2,12 @@
 
 Importing the plotting stack (matplotlib and the figure code) takes about as long as simulating a
 10 s hover. ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once: it
-imports while the caller sets up and runs the simulation on another core, then waits for one
-request on its standard input, draws ``run.png`` (written to a temporary file, then renamed) and
-answers with one JSON line on its standard output. Closing it without a request (the run failed
-or was interrupted) ends it and writes nothing.
+imports, and builds the figure's empty panels (``run_figures.blank_run_figure``), while the
+caller sets up and runs the simulation on another core, then waits for one request on its
+standard input, draws ``run.png`` (written to a temporary file, then renamed) and answers with
+one JSON line on its standard output. What is left after the run is reading the log and drawing
+the data: what the user waits for beyond the run itself (``bench/startup.py``). Closing it
+without a request (the run failed or was interrupted) ends it and writes nothing.
 
 The caller owns the process: Ctrl-C reaches both (the terminal signals the whole process group),
 and this process ignores it, so that the caller alone decides; the caller ends it with SIGTERM,
@@ -146,9 +148,18 @@ def _serve() -> int:
     """The child: import, wait for one request, draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
     signal.signal(signal.SIGTERM, _terminated)
-    from aerotow.report.run_figures import plot_run
+    # while the run goes on: what the figure reads with (the folder's reader, its summary and
+    # scenario schemas), writes with (PIL's PNG encoder), and the empty panels with their ticks
+    import PIL.PngImagePlugin  # noqa: F401
+    import pyarrow.parquet  # noqa: F401
+
+    import aerotow.sim.folders
+    import aerotow.sim.results
+    import aerotow.sim.scenario  # noqa: F401
+    from aerotow.report.run_figures import blank_run_figure, plot_run
     from aerotow.report.timeline import Phase
 
+    blank = blank_run_figure()
     line = sys.stdin.readline()
     if not line:
         return 0
@@ -156,7 +167,8 @@ def _serve() -> int:
     try:
         req = json.loads(line)
         phases = None if req["phases"] is None else [Phase(**p) for p in req["phases"]]
-        reply = {"ok": str(plot_run(req["log"], req["png"], req["title"], phases=phases))}
+        png = plot_run(req["log"], req["png"], req["title"], phases=phases, figure=blank)
+        reply = {"ok": str(png)}
     except AerotowError as err:
         reply = {"error": str(err)}
     except Exception as err:  # one line back to the caller, not a traceback in this process

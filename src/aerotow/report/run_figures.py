@@ -103,6 +103,8 @@ def plot_run(
     scenario: Scenario | None = None,
     summary: dict | None = None,
     phases: list[Phase] | None = None,
+    *,
+    figure: Figure | None = None,
 ) -> Path:
     """Write ``run_figure`` of a run's log to ``path`` (PNG, temporary file then rename).
 
@@ -114,6 +116,7 @@ def plot_run(
             scenario its summary names).
         summary: the run's summary mapping (None: the folder's summary.json, if any).
         phases: the run's phases to shade (None: from the scenario).
+        figure: an unused ``blank_run_figure()`` to draw on (None: a new one).
 
     Returns:
         path: the PNG written.
@@ -122,8 +125,30 @@ def plot_run(
         AerotowError: the PNG cannot be written.
         OSError: the log is missing or unreadable (pyarrow's error, passed on as it is).
     """
-    fig = run_figure(log_path, title, scenario, summary, phases)
-    return atomic_write(Path(path), lambda f: fig.savefig(f, format="png"))
+    fig = run_figure(log_path, title, scenario, summary, phases, figure=figure)
+    # zlib level 1, not PIL's 6: a third of the encoding time for a file 5% larger, the same pixels
+    return atomic_write(
+        Path(path), lambda f: fig.savefig(f, format="png", pil_kwargs={"compress_level": 1})
+    )
+
+
+def blank_run_figure() -> Figure:
+    """The empty canvas of ``run_figure``: its six panels, drawn once without data.
+
+    What a process that waits for a run to finish builds while it waits
+    (``aerotow.report.figure_process``): the panels and their first ticks cost about as much as
+    drawing the data, and ``run_figure(..., figure=blank_run_figure())`` then only adds the data
+    (the same pixels as a figure built from nothing).
+
+    Returns:
+        figure: a ``Figure`` of 3 x 2 panels sharing their time axis, for one ``run_figure``.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=(11, 9), dpi=100)
+    fig.subplots(3, 2, sharex=True)
+    FigureCanvasAgg(fig).draw()  # creates the ticks and their labels, reused by the data's
+    return fig
 
 
 def run_figure(
@@ -132,6 +157,8 @@ def run_figure(
     scenario: Scenario | None = None,
     summary: dict | None = None,
     phases: list[Phase] | None = None,
+    *,
+    figure: Figure | None = None,
 ) -> Figure:
     """Payload pose against its command, payload errors, robot control errors and tensions.
 
@@ -149,6 +176,7 @@ def run_figure(
             scenario its summary names).
         summary: the run's summary mapping (None: the folder's summary.json, if any).
         phases: the run's phases (``aerotow.report.timeline.phases``; None: from the scenario).
+        figure: an unused ``blank_run_figure()`` to draw on (None: a new figure).
 
     Returns:
         figure: the matplotlib ``Figure`` (no pyplot state).
@@ -177,8 +205,11 @@ def run_figure(
     quat = cols(*logcols.PAYLOAD_QUATERNION)
     quat_ref = cols(*logcols.PAYLOAD_REF_QUATERNION)
     ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
-    fig = Figure(figsize=(11, 9), dpi=100)
-    axes = fig.subplots(3, 2, sharex=True)
+    if figure is None:
+        fig = Figure(figsize=(11, 9), dpi=100)
+        axes = fig.subplots(3, 2, sharex=True)
+    else:
+        fig, axes = figure, np.array(figure.axes).reshape(3, 2)
     for k, name in enumerate("xyz"):
         (line,) = axes[0, 0].plot(time, pos[:, k], lw=1.2, label=name)
         axes[0, 0].plot(time, ref[:, k], "--", lw=1.0, color=line.get_color())

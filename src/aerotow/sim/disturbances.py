@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow.sim.mjcf import apply_quadratic_drag
+from aerotow.sim._drag_kernel import add_quadratic_drag
 from aerotow.sim.sensors import Normals
 
 
@@ -102,19 +102,36 @@ class ExternalForces:
         self.dist, self.period, self.ix = dist, period, index
         self.noise = Normals(np.random.default_rng(stream), (n, 3))
         self.gust = np.zeros((n, 3))
+        # read once: this is called at the motion-capture rate inside a ~100x real-time loop
+        self._pushes, self._blows = dist.pushes, dist.wind.blows
+        self._drag = None
+        if index is not None and index.has_quadratic_drag:
+            # the arguments of ``mjcf.apply_quadratic_drag``'s kernel call, bound once
+            self._drag = (
+                index.payload_qpos,
+                index.payload_qvel,
+                index.payload_body,
+                index.robot_body if not index.fixed else index.robot_body[:0],
+                index.robot_qvel if not index.fixed else np.zeros((0, 3), dtype=np.int64),
+                index.robot_drag,
+                index.payload_drag,
+                index.payload_rot_drag,
+            )
 
     def apply(self, d, payload_body: int, robot_body: np.ndarray | None, t: float, advance: bool):
         """Set the forces at time t (held until the next call); the gust advances by one period
         when ``advance``. robot_body: the robots' bodies, or None when they are held."""
-        d.xfrc_applied[:] = 0.0
-        for p in self.dist.pushes:
+        xfrc = d.xfrc_applied
+        xfrc.fill(0.0)
+        for p in self._pushes:
             if p.time <= t < p.time + p.duration:
-                d.xfrc_applied[payload_body, :3] += p.force
-        w = self.dist.wind
-        if robot_body is not None and w.blows:
+                xfrc[payload_body, :3] += p.force
+        if robot_body is not None and self._blows:
+            w = self.dist.wind
             if advance:
                 a = np.exp(-self.period / w.gust_tau)
                 self.gust = a * self.gust + w.gust_std * np.sqrt(1 - a * a) * self.noise.next()
-            d.xfrc_applied[robot_body, :3] += np.asarray(w.force) + self.gust
-        if self.ix is not None and self.ix.has_quadratic_drag:
-            apply_quadratic_drag(d, self.ix)
+            xfrc[robot_body, :3] += np.asarray(w.force) + self.gust
+        if self._drag is not None:
+            # ``mjcf.apply_quadratic_drag``, its arguments bound at construction
+            add_quadratic_drag(xfrc, d.qpos, d.qvel, *self._drag)

@@ -65,6 +65,7 @@ class Recorder:
         # contacts per kind (robot-floor, payload-floor, robot-payload, robot-robot): samples in
         # contact, onsets, first onset time
         self._in_contact = np.zeros(4, dtype=bool)
+        self._touching = False  # any of _in_contact
         self.contact_samples = np.zeros(4, dtype=int)
         self.contact_onsets = np.zeros(4, dtype=int)
         self.contact_first = [None] * 4
@@ -72,20 +73,30 @@ class Recorder:
     def record(self, t: float, d: mujoco.MjData) -> None:
         """Capture a sample at simulated time t (s; the step count times the timestep, exact
         where ``d.time`` carries the rounding of many additions)."""
-        row = self.raw[self.j]
+        j = self.j
+        row = self.raw[j]
         mujoco.mj_getState(self.m, d, row, self._spec)
         row[0] = t
-        self.sens[self.j] = d.sensordata
-        now = contact_kinds(self.m, d, self.ix) if d.ncon else np.zeros(4, dtype=bool)
+        self.sens[j] = d.sensordata
+        # (in the air no contact is active: nothing to count, and nothing to do, a third of
+        # this call's time at 100 Hz inside a 100x real-time loop)
+        if d.ncon:
+            self._contacts(t, contact_kinds(self.m, d, self.ix))
+        elif self._touching:
+            self._contacts(t, np.zeros(4, dtype=bool))
+        self.j = j + 1
+        if self.j == self.chunk:
+            self.flush()
+
+    def _contacts(self, t: float, now: np.ndarray) -> None:
+        """Count the sample's contacts (``now``: (4,) bool per kind) and their onsets."""
         for k in np.flatnonzero(now & ~self._in_contact):
             self.contact_onsets[k] += 1
             if self.contact_first[k] is None:
                 self.contact_first[k] = t
         self.contact_samples += now
         self._in_contact = now
-        self.j += 1
-        if self.j == self.chunk:
-            self.flush()
+        self._touching = bool(now.any())
 
     def _columns(self, raw: np.ndarray, sens: np.ndarray):
         """Raw samples -> (t, payload qpos (k, 7), payload qvel (k, 6), robot positions (k, n, 3),
