@@ -180,5 +180,21 @@ def _serve() -> int:
     os._exit(0)
 
 
+def _main() -> None:
+    """Serve, then end without the interpreter's shutdown, also when SIGTERM stopped the figure
+    (``_terminated``; the half-written file is removed by then): collecting matplotlib's objects
+    took up to a second on a loaded machine, past the caller's two seconds before SIGKILL."""
+    try:
+        code = _serve()
+    except SystemExit as err:
+        code = err.code if isinstance(err.code, int) else 1
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # the caller closed the pipes
+        pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(_serve())
+    _main()
