@@ -1,8 +1,15 @@
 """Command-line interface (typer); wiring only, no physics here.
 
 Until ``main`` runs (while the command's modules load), Ctrl-C and SIGTERM end the process at
-once with status 130 / 143 and one line, not a traceback: nothing has been started yet."""
+once with status 130 / 143 and one line, not a traceback: nothing has been started yet.
 
+While the program starts, automatic garbage collection is off: the hundreds of thousands of
+objects the modules create (numba's and pydantic's registries, typer's parameters) live as long
+as the process, and the collections that walk them again and again as they accumulate took a
+seventh of ``aerotow simulate``'s CPU time (``bench/startup.py``). When they are loaded they are
+frozen out of later collections (``gc.freeze``) and collection resumes (``loaded``)."""
+
+import gc
 import os
 import signal
 import sys
@@ -24,6 +31,31 @@ _program = (sys.argv and os.path.basename(sys.argv[0]) == "aerotow") or (
 if _program and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, _early)
     signal.signal(signal.SIGTERM, _early)
+if _program:
+    gc.disable()  # until ``loaded`` (the module's docstring)
+
+
+def loaded() -> None:
+    """The modules are loaded: what they made is frozen out of later collections and automatic
+    garbage collection resumes. In the program only (a library user's or a test's process is
+    left as it is)."""
+    if _program:
+        gc.freeze()
+        gc.enable()
+
+
+@contextmanager
+def loading():
+    """Automatic garbage collection off while a command loads its own modules (the program's
+    start-up, again: the objects they make live as long as the process), then ``loaded``."""
+    if not _program:
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        loaded()
 
 
 @contextmanager

@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
-    from aerotow.cli import exit_on_interrupt
+    from aerotow.cli import exit_on_interrupt, loaded
 
     with exit_on_interrupt():  # an interrupt while these load: one line, not a traceback
         from typer._click.exceptions import NoArgsIsHelpError
@@ -60,6 +60,7 @@ def _main(argv: list[str] | None) -> int:
         # click's own context and invoke, not typer's ``main``: that turns a KeyboardInterrupt
         # (Terminated too) into Exit(130) before it reaches the handler below
         with cmd.make_context("aerotow", args) as ctx:
+            loaded()  # the parser's modules: garbage collection resumes for the command
             code = cmd.invoke(ctx)
     except AerotowError as err:
         sys.stderr.write(f"error: {' '.join(str(err).split())}\n")

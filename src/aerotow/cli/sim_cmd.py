@@ -112,9 +112,11 @@ def _simulate(
     as_json: bool,
     figure: FigureProcess | None,
 ) -> None:
-    from aerotow.cli import exit_on_interrupt
+    from aerotow.cli import exit_on_interrupt, loading
 
-    with exit_on_interrupt():  # nothing is written yet: an interrupt while loading ends at once
+    # nothing is written yet: an interrupt while loading ends at once; no garbage collection
+    # walks the run's modules as they load (``aerotow.cli``)
+    with exit_on_interrupt(), loading():
         from aerotow.sim.interrupts import Terminated
         from aerotow.sim.outdir import claim
         from aerotow.sim.runner import run as run_scenario

@@ -18,6 +18,7 @@ gained; where no process can be started the figure is drawn in the caller's proc
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -148,6 +149,8 @@ def _serve() -> int:
     """The child: import, wait for one request, draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
     signal.signal(signal.SIGTERM, _terminated)
+    # no garbage collection walks the modules while they load (they live as long as this process)
+    gc.disable()
     # while the run goes on: what the figure reads with (the folder's reader, its summary and
     # scenario schemas), writes with (PIL's PNG encoder), and the empty panels with their ticks
     import PIL.PngImagePlugin  # noqa: F401
@@ -160,6 +163,8 @@ def _serve() -> int:
     from aerotow.report.timeline import Phase
 
     blank = blank_run_figure()
+    gc.freeze()  # what is loaded and built stays out of the collections while it draws
+    gc.enable()
     line = sys.stdin.readline()
     if not line:
         return 0
