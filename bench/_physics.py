@@ -33,7 +33,7 @@ def hover_state(sc) -> tuple[mujoco.MjModel, mujoco.MjData]:
     return s.model, d
 
 
-def physics_ceiling(sc, bursts: int = 5, steps: int = 1000) -> float:
+def physics_ceiling(sc, bursts: int = 5, steps: int = 1000, clock=time.perf_counter) -> float:
     """Real-time factor of ``mj_step`` alone: the fastest of ``bursts`` bursts of ``steps`` steps,
     each from the hover state with the hover inputs held (open loop drifts; over 1 s the cables
     stay taut) and ground contact off, as the full stack has it while everything is in the air.
@@ -42,6 +42,8 @@ def physics_ceiling(sc, bursts: int = 5, steps: int = 1000) -> float:
         sc: the scenario (its model and timestep).
         bursts: bursts timed; the fastest counts.
         steps: steps per burst.
+        clock: the clock (s): wall time (``time.perf_counter``), or this thread's CPU time
+            (``time.thread_time``), which a loaded machine inflates far less.
 
     Returns:
         factor: simulated seconds per wall-clock second of the fastest burst.
@@ -55,9 +57,9 @@ def physics_ceiling(sc, bursts: int = 5, steps: int = 1000) -> float:
     for _ in range(bursts):
         mujoco.mj_setState(m, d, state, spec)
         mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
+        t0 = clock()
         mujoco.mj_step(m, d, nstep=steps)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return steps * m.opt.timestep / best
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -83,6 +84,7 @@ def main() -> None:
         for _ in range(3)
     )
     physics = max(physics_ceiling(sc) for _ in range(3))
+    cpu, cpu_physics = _cpu_share(sc, args.duration)
     base = baseline(sc, min(args.duration, 5.0))
     fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
     run(fast, None, progress=False, duration=1.0)
@@ -102,6 +104,9 @@ def main() -> None:
         "single_ratio": best / base,
         "physics_only_real_time_factor": physics,
         "single_share_of_physics_only": best / physics,
+        "single_cpu_real_time_factor": cpu,
+        "physics_only_cpu_real_time_factor": cpu_physics,
+        "single_cpu_share_of_physics_only": cpu / cpu_physics,
         "single_real_time_factor_2ms": best_2ms,
         "batch_envs": args.envs,
         "batch_robot_steps_per_s": batch["robot_steps_per_s"],
@@ -116,6 +121,10 @@ def main() -> None:
         f"  mj_step alone (ceiling)        : {physics:7.1f}x real time  "
         f"(full stack reaches {100 * best / physics:.0f}%)"
     )
+    print(
+        f"  in CPU time (this thread's)    : {cpu:7.1f}x, mj_step alone {cpu_physics:.1f}x "
+        f"(full stack reaches {100 * cpu / cpu_physics:.0f}%)"
+    )
     print(f"  full stack, 2 ms steps         : {best_2ms:7.1f}x real time")
     rsps = batch["robot_steps_per_s"]
     print(
@@ -124,6 +133,25 @@ def main() -> None:
         f"{batch_physics * n:.3g})"
     )
     print(json.dumps(result))
+
+
+def _cpu_share(sc, duration: float, tries: int = 3) -> tuple[float, float]:
+    """The full stack and ``mj_step`` alone in this thread's CPU time, which a loaded machine
+    inflates far less than wall time: simulated seconds per CPU second of a run of ``duration``
+    less those of a run of one log period (the same set-up, kernels loaded, log written: the
+    difference is the stepping), the best of ``tries``; and the ceiling on the same clock."""
+    short = 1.0 / sc.rates.log_hz
+    best = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(tries):
+            c0 = time.thread_time()
+            run(sc, Path(tmp) / f"s{k}", progress=False, duration=short)
+            c1 = time.thread_time()
+            run(sc, Path(tmp) / f"l{k}", progress=False, duration=duration)
+            c2 = time.thread_time()
+            best = max(best, (duration - short) / ((c2 - c1) - (c1 - c0)))
+    ceiling = max(physics_ceiling(sc, clock=time.thread_time) for _ in range(3))
+    return best, ceiling
 
 
 if __name__ == "__main__":
