@@ -9,7 +9,10 @@
    it goes, the figure's process importing beside it) against ``mj_step`` alone on the same model
    from the hover state (ground contact off, as in the air; ``bench/_physics.py``: the fastest of
    five 1 s bursts), measured before and after every run; the bar: at least 60%
-   (``user_run_share_of_mj_step``). Also the whole command's 60 s over its wall time.
+   (``user_run_share_of_mj_step``). Also the whole command's 60 s over its wall time, and the
+   run in CPU time (``user_run_no_plot_cpu_share_of_mj_step``: the 60 s command's CPU time less
+   that of a run of one log period, against the ceiling in CPU time), which a loaded machine
+   distorts far less than wall time.
 
 Each command is a fresh process (warm caches: one untimed start first, which also writes Python's
 bytecode cache, as a user's Python does: ``PYTHONDONTWRITEBYTECODE`` is removed from the commands'
@@ -109,6 +112,28 @@ def main() -> None:
                     if not (out / "run.png").is_file():
                         raise SystemExit(f"{out}: no run.png written")
                 physics.append(physics_ceiling(sc))
+        # the same in CPU time, which load inflates far less: the 60 s run's process less a run
+        # of one log period's (the same start-up, kernels and log), without the figure (its
+        # process draws on the other core), against the ceiling on this thread's CPU clock
+        cpu_long, cpu_short = float("inf"), float("inf")
+        short = 1.0 / sc.rates.log_hz
+        for k in range(3):
+            for dur in (60.0, short):
+                c0 = _children_cpu()
+                subprocess.run(
+                    [*AEROTOW, "simulate", "hover", "--out", str(tmp / f"c{dur}{k}")]
+                    + ["--duration", str(dur), "--no-plot", "--json"],
+                    check=True,
+                    capture_output=True,
+                    env=ENV,
+                )
+                c = _children_cpu() - c0
+                if dur == 60.0:
+                    cpu_long = min(cpu_long, c)
+                else:
+                    cpu_short = min(cpu_short, c)
+        cpu_rtf = (60.0 - short) / (cpu_long - cpu_short)
+        cpu_ceiling = max(physics_ceiling(sc, clock=time.thread_time) for _ in range(3))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     ceiling = max(physics)
@@ -134,6 +159,9 @@ def main() -> None:
         "mj_step_real_time_factor_each": physics,
         "user_run_share_of_mj_step": user_rtf / ceiling,
         "user_run_no_plot_share_of_mj_step": user_noplot / ceiling,
+        "user_run_no_plot_cpu_real_time_factor": cpu_rtf,
+        "mj_step_cpu_real_time_factor": cpu_ceiling,
+        "user_run_no_plot_cpu_share_of_mj_step": cpu_rtf / cpu_ceiling,
     }
     print(f"end to end, fresh processes (best of {args.repeat})")
     for label, key in (
@@ -150,6 +178,10 @@ def main() -> None:
         f"{100 * user_rtf / ceiling:.0f}% of mj_step alone ({ceiling:.1f}x, the best of "
         f"{5 * len(physics)} 1 s bursts); --no-plot {user_noplot:.1f}x "
         f"({100 * user_noplot / ceiling:.0f}%); whole command {max(end_to_end):.1f}x"
+    )
+    print(
+        f"  the same in CPU time, --no-plot        : {cpu_rtf:6.1f}x, "
+        f"{100 * cpu_rtf / cpu_ceiling:.0f}% of mj_step alone ({cpu_ceiling:.1f}x)"
     )
     print(json.dumps(result))
 
