@@ -5,9 +5,10 @@ once with status 130 / 143 and one line, not a traceback: nothing has been start
 
 While the program starts, automatic garbage collection is off: the hundreds of thousands of
 objects the modules create (numba's and pydantic's registries, typer's parameters) live as long
-as the process, and the collections that walk them again and again as they accumulate took a
-seventh of ``aerotow simulate``'s CPU time (``bench/startup.py``). When they are loaded they are
-frozen out of later collections (``gc.freeze``) and collection resumes (``loaded``)."""
+as the process, and the collections that walk them again and again as they accumulate took
+about an eighth of ``aerotow simulate``'s CPU time (measured against collection on). Once they
+are loaded they are frozen out of later collections (``gc.freeze``) and collection resumes
+(``loaded``)."""
 
 import gc
 import os
