@@ -138,20 +138,22 @@ def main() -> None:
 def _cpu_share(sc, duration: float, tries: int = 3) -> tuple[float, float]:
     """The full stack and ``mj_step`` alone in this thread's CPU time, which a loaded machine
     inflates far less than wall time: simulated seconds per CPU second of a run of ``duration``
-    less those of a run of one log period (the same set-up, kernels loaded, log written: the
-    difference is the stepping), the best of ``tries``; and the ceiling on the same clock."""
+    less a run of one log period (the same set-up, kernels loaded, log written: the difference
+    is the stepping and the log's writing), each the fastest of ``tries``; and the ceiling on the
+    same clock."""
     short = 1.0 / sc.rates.log_hz
-    best = 0.0
+    cpu = {short: float("inf"), duration: float("inf")}
     with tempfile.TemporaryDirectory() as tmp:
+        run(sc, Path(tmp) / "warm", progress=False, duration=short)  # the log's first use
         for k in range(tries):
-            c0 = time.thread_time()
-            run(sc, Path(tmp) / f"s{k}", progress=False, duration=short)
-            c1 = time.thread_time()
-            run(sc, Path(tmp) / f"l{k}", progress=False, duration=duration)
-            c2 = time.thread_time()
-            best = max(best, (duration - short) / ((c2 - c1) - (c1 - c0)))
+            for dur in (short, duration):
+                c0 = time.thread_time()
+                run(sc, Path(tmp) / f"{k}-{dur}", progress=False, duration=dur)
+                cpu[dur] = min(cpu[dur], time.thread_time() - c0)
+    # the fastest of each, then the difference (the difference of one try's pair is noisier)
+    rtf = (duration - short) / (cpu[duration] - cpu[short])
     ceiling = max(physics_ceiling(sc, clock=time.thread_time) for _ in range(3))
-    return best, ceiling
+    return rtf, ceiling
 
 
 if __name__ == "__main__":
