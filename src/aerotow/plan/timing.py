@@ -15,23 +15,28 @@ Two models (``timing.model``):
 
 Steps, per leg between the mission's waypoints (the robots stop at each):
 
-1. Geometry: the polyline, resampled uniformly in u (a step of u moves no coordinate more than
-   its checking resolution), is convolved along u with a quintic B-spline kernel (C4) of
-   half-width H state-resolution steps (odd reflection at the ends keeps them exact), and
-   interpolated by a quintic spline; every sample is checked by the compiled validator, and H is
-   halved until it is valid. Where no H > 0 is valid, the leg falls back to its polyline, flown
-   edge by edge with a stop at every corner: straight edges the planner checked, so the path never
-   leaves Q_M.
-2. Time law: toppra parameterises the quasi-static robot coordinates (and u) under per-axis
-   bounds v / sqrt(3), a / sqrt(3) (``margin`` of the limits); its u(t) (constant acceleration
-   pieces) is then convolved in time with a quintic B-spline kernel of width ``smooth_s``, which
-   gives a C4 rest-to-rest u(t) whose speeds and accelerations are averages of toppra's.
-3. Check and scale: the trajectory is evaluated at 5x the plan rate; the robots (from the
-   forces of the model) must keep every sample in Q_M (the validator with the sample's wrench:
-   tensions, the plane side, separation, room, obstacles with the planned margin, stability),
-   their speeds (finite differences) <= v_max, accelerations <= a_max and thrust
-   |m_r (q_dd + g e3) + f_i| <= f_max. The largest time scale lambda in (0, 1] (u(lambda t),
-   found by bisection) that passes is kept.
+1. Geometry (``aerotow.plan.smoothing``): the polyline, resampled uniformly in u (a step of u
+   moves no coordinate more than its checking resolution), is convolved along u with quintic
+   B-spline kernels (C4) of half-widths 2-128 checking steps; each sample takes the widest level
+   valid around it (at the planned clearance), the levels are blended with a C4 step and
+   every sample is checked; where no smoothing is valid the leg falls back to its polyline,
+   flown edge by edge with a stop at every corner (straight edges the planner checked: the
+   path never leaves Q_M).
+2. Time law (``aerotow.plan.timelaw``): a time-optimal path speed bounds every quasi-static
+   robot's speed and acceleration as vectors (``margin`` of the limits), and its u(t) is
+   convolved in time with a quintic B-spline of ``smooth_s``: a C4 rest-to-rest law.
+3. Check (``aerotow.plan.evaluation``): the trajectory is evaluated at 5x the plan rate; the
+   robots (from the forces of the model) must keep every sample in Q_M (the validator with the
+   sample's wrench: tensions, the plane side, separation, room, obstacles, stability), their
+   speeds (finite differences) <= v_max, accelerations <= a_max and thrust
+   |m_r (q_dd + g e3) + f_i| <= f_max.
+4. Repair. dynamic: the robots that swing with their cables accelerate more than the
+   quasi-static ones the law bounds, most where the payload's acceleration changes fast (at the
+   corners where the formation reconfigures), so the acceleration bound of step 2 is a function
+   of u, lowered only around the samples that fail and raised back where a passing law has
+   slack (``_repair``; one bound for the whole mission made one corner slow all of it). Where
+   that finds no law (and always for quasi-static), one bound is lowered by bisection and then
+   the time scale lambda (u(lambda t)).
 """
 
 from __future__ import annotations
@@ -42,8 +47,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.errors import AerotowError
+from aerotow.plan.evaluation import (
+    FIXED_POINT,
+    MIN_SCALE,
+    _dynamic_robots,
+    _Eval,
+    _evaluate,
+    _fastest,
+    _passes,
+)
 from aerotow.plan.forces import ForceChecker, frequencies, geometry
-from aerotow.statics.nullspace import dynamic_wrench, static_wrench
+from aerotow.plan.smoothing import _polyline_legs, _smooth_leg
+from aerotow.plan.timelaw import LAW_GRID, _time_law
 
 OVERSAMPLE = 5
 
@@ -54,7 +69,7 @@ class TimedPlan:
     tensions: (k, n) N; forces: (k, n, 3) world N; attachments: (k, n, 3) m; rotation:
     (k, 3, 3); wrenches: (k, 6) body N, N m; payload_acceleration: (k, 3) m/s^2; thrust: (k, n)
     N; fmin_hz: (k,) smallest natural frequency of the all-taut rest (nan: rigid); a_bound: the
-    robots' acceleration bound given to toppra, m/s^2; blend: the smallest smoothing half-width
+    smallest robots' acceleration bound given to the time-optimal pass, m/s^2; blend: the smallest smoothing half-width
     kept (state-resolution steps; 0: a polyline leg); scale: the time scale lambda kept."""
 
     t: np.ndarray
@@ -74,388 +89,6 @@ class TimedPlan:
     blend: float
     scale: float
     model: str
-
-
-def _kernel(width: int) -> np.ndarray:
-    """Quintic B-spline weights over ``width`` samples (odd), summing to 1."""
-    from scipy.interpolate import BSpline
-
-    b = BSpline.basis_element(np.linspace(-3.0, 3.0, 7), extrapolate=False)
-    x = np.linspace(-3.0, 3.0, width + 2)[1:-1]
-    k = np.nan_to_num(b(x))
-    return k / k.sum()
-
-
-def _uniform(W: np.ndarray, res: np.ndarray, h: float = 0.5) -> np.ndarray:
-    """The polyline W (k, d) resampled at uniform steps of h in u (u = sum of the largest
-    coordinate step / resolution)."""
-    seg = np.max(np.abs(np.diff(W, axis=0)) / res, axis=1)
-    u = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(2, int(np.ceil(u[-1] / h)) + 1)
-    grid = np.linspace(0.0, u[-1], n)
-    return np.stack([np.interp(grid, u, W[:, j]) for j in range(W.shape[1])], axis=1)
-
-
-def _smoothed(P: np.ndarray, half: int) -> np.ndarray:
-    """P (m, d) uniform samples convolved with a quintic B-spline of half-width ``half``
-    samples; odd reflection about both ends keeps them (and straight runs) exact."""
-    if half < 1:
-        return P
-    pad = min(half, len(P) - 1)
-    left = 2 * P[0] - P[1 : pad + 1][::-1]
-    right = 2 * P[-1] - P[-pad - 1 : -1][::-1]
-    X = np.concatenate([left, P, right])
-    k = _kernel(2 * pad + 1)
-    out = np.stack([np.convolve(X[:, j], k, mode="valid") for j in range(P.shape[1])], axis=1)
-    out[0], out[-1] = P[0], P[-1]
-    return out
-
-
-@dataclass(frozen=True)
-class _Leg:
-    spline: object  # u -> state (quintic), u in [0, U]
-    U: float
-    half: float
-
-
-LEVELS = (256, 128, 64, 32, 16, 8, 4)  # smoothing half-widths, samples of 0.5 resolution steps
-
-
-def _smoothstep(f: np.ndarray) -> np.ndarray:
-    """C4 step from 0 to 1 on [0, 1] (degree 9)."""
-    f = np.clip(f, 0.0, 1.0)
-    return f**5 * (126 - 420 * f + 540 * f**2 - 315 * f**3 + 70 * f**4)
-
-
-def _blend(Xs: list[np.ndarray], w: np.ndarray) -> np.ndarray:
-    """Samples blended between smoothing levels: w (m,) in [0, len(Xs) - 1], C4 in w."""
-    j0 = np.clip(np.floor(w).astype(int), 0, len(Xs) - 2)
-    f = _smoothstep(w - j0)[:, None]
-    X = np.stack(Xs)  # (J, m, d)
-    idx = np.arange(len(w))
-    return (1 - f) * X[j0, idx] + f * X[j0 + 1, idx]
-
-
-def _smooth_leg(checker: ForceChecker, W: np.ndarray, h: float = 0.5) -> list[_Leg]:
-    """One smooth leg through W (k, d), or a leg per edge (straight, rest to rest).
-
-    The polyline is smoothed at every half-width of ``LEVELS``; each sample takes the widest
-    level valid within twice its half-width around it, that choice is smoothed from above
-    (never wider than allowed) and the levels are blended with a C4 step, so corners in open
-    space are rounded widely and those in narrow passages tightly."""
-    from scipy.interpolate import make_interp_spline
-    from scipy.ndimage import maximum_filter1d
-
-    if len(W) <= 2:
-        return _polyline_legs(checker, W)
-    P = _uniform(W, checker.resolution, h)
-    Xs = [_smoothed(P, half) for half in LEVELS]
-    allowed = np.full(len(P), len(LEVELS) - 1, dtype=float)
-    for j in range(len(LEVELS) - 1, -1, -1):
-        bad = checker.codes(Xs[j]) != 0
-        ok = ~maximum_filter1d(bad, 4 * LEVELS[j] + 1)
-        allowed[ok] = j
-        if j == len(LEVELS) - 1 and bad.any():
-            allowed[bad] = np.inf
-    if not np.isfinite(allowed).all():
-        return _polyline_legs(checker, W)
-    u = h * np.arange(len(P))
-    for _ in range(4):
-        w = -_below(-allowed, 2 * LEVELS[0])
-        w = np.clip(w, 0.0, len(LEVELS) - 1)
-        X = _blend(Xs, w)
-        X[0], X[-1] = P[0], P[-1]
-        sp = make_interp_spline(u, X, k=5)
-        fine = sp(np.linspace(0.0, u[-1], 2 * len(X)))
-        bad = checker.codes(fine) != 0
-        if not bad.any():
-            return [_Leg(sp, float(u[-1]), LEVELS[int(np.ceil(w.max()))] * h)]
-        k = np.unique(np.clip(np.flatnonzero(bad) // 2, 0, len(P) - 1))
-        grow = np.zeros(len(P), bool)
-        grow[k] = True
-        grow = maximum_filter1d(grow, 2 * LEVELS[0] + 1)
-        allowed[grow] = np.minimum(allowed[grow] + 1, len(LEVELS) - 1)
-    return _polyline_legs(checker, W)
-
-
-def _polyline_legs(checker: ForceChecker, W: np.ndarray) -> list[_Leg]:
-    """A straight leg per edge of W (the planner checked each), rest to rest."""
-    from scipy.interpolate import make_interp_spline
-
-    res = checker.resolution
-    legs = []
-    for a, b in itertools.pairwise(W):
-        U = float(np.max(np.abs(b - a) / res))
-        if U <= 0:
-            continue
-        sp = make_interp_spline([0.0, U], np.stack([a, b]), k=1)
-        legs.append(_Leg(sp, U, 0.0))
-    return legs
-
-
-def _accel_range(d1, d2, y, a):
-    """(lowest, highest) path acceleration x = u_dd at path speed squared y = u_d^2 keeping
-    every robot's |q' x + q'' y| <= a; d1, d2: (n, 3) dq/du, d2q/du2. (nan, nan) if none."""
-    A = np.einsum("ij,ij->i", d1, d1)
-    B = np.einsum("ij,ij->i", d1, d2) * y
-    C = np.einsum("ij,ij->i", d2, d2) * y * y - a * a
-    D = B * B - A * C
-    if np.any(D < 0):
-        return np.nan, np.nan
-    r = np.sqrt(D)
-    moving = A > 1e-24
-    lo = np.where(moving, (-B - r) / np.where(moving, A, 1.0), -np.inf)
-    hi = np.where(moving, (-B + r) / np.where(moving, A, 1.0), np.inf)
-    return float(lo.max()), float(hi.min())
-
-
-LAW_GRID = 600
-
-
-def _mvc(Q: np.ndarray, u: np.ndarray, v: float, a: float) -> np.ndarray:
-    """(m,) the maximum-velocity curve u_d^2 of robots Q (m, n, 3) along the grid u."""
-    d1 = np.gradient(Q, u, axis=0)
-    d2 = np.gradient(d1, u, axis=0)
-    s1 = np.einsum("kij,kij->ki", d1, d1)
-    perp = np.linalg.norm(np.cross(d1, d2), axis=2) / np.sqrt(np.maximum(s1, 1e-30))
-    with np.errstate(divide="ignore"):
-        y_v = np.where(s1 > 1e-24, v * v / s1, np.inf).min(axis=1)
-        y_a = np.where(perp > 1e-12, a / perp, np.inf).min(axis=1)
-    return np.minimum(np.minimum(y_v, y_a), 1e12)
-
-
-def topp(
-    Q: np.ndarray, u: np.ndarray, v: float, a: float, envelope: int = 0, cap=None
-) -> np.ndarray:
-    """Time-optimal path speed squared y = u_d^2 (m,) at the grid u (m,) for robots Q (m, n, 3)
-    along the path, rest to rest, with every robot's speed |q' u_d| <= v and acceleration
-    |q' u_dd + q'' u_d^2| <= a as vectors (numerical integration: the maximum-velocity curve,
-    a backward pass at the largest deceleration, a forward pass at the largest acceleration).
-    envelope > 0: the maximum-velocity curve is first replaced by a smooth profile below it
-    (``_below`` over 2 envelope + 1 samples), so the speed does not follow every wiggle of it."""
-    d1 = np.gradient(Q, u, axis=0)
-    d2 = np.gradient(d1, u, axis=0)
-    s1 = np.einsum("kij,kij->ki", d1, d1)
-    cross = np.linalg.norm(np.cross(d1, d2), axis=2)
-    perp = cross / np.sqrt(np.maximum(s1, 1e-30))  # |q''| across the path direction
-    with np.errstate(divide="ignore"):
-        y_v = np.where(s1 > 1e-24, v * v / s1, np.inf).min(axis=1)
-        y_a = np.where(perp > 1e-12, a / perp, np.inf).min(axis=1)
-    ymax = np.minimum(y_v, y_a)
-    ymax = np.minimum(ymax, 1e12)
-    if cap is not None:
-        ymax = np.minimum(ymax, cap)
-    if envelope > 0:
-        ymax = _below(np.sqrt(ymax), envelope) ** 2
-    m = len(u)
-    du = np.diff(u)
-    y = ymax.copy()
-    y[-1] = 0.0
-    for k in range(m - 2, -1, -1):
-        lo, _ = _accel_range(d1[k + 1], d2[k + 1], y[k + 1], a)
-        lo = -a / np.sqrt(max(s1[k + 1].max(), 1e-30)) if np.isnan(lo) else lo
-        y[k] = min(y[k], max(0.0, y[k + 1] - 2.0 * lo * du[k]))
-    y[0] = 0.0
-    for k in range(m - 1):
-        _, hi = _accel_range(d1[k], d2[k], y[k], a)
-        hi = 0.0 if np.isnan(hi) else max(hi, 0.0)
-        y[k + 1] = min(y[k + 1], y[k] + 2.0 * hi * du[k])
-    return np.maximum(y, 0.0)
-
-
-def _below(x: np.ndarray, half: int) -> np.ndarray:
-    """A smooth profile below x (m,): the minimum over a window of 2 half + 1 samples, then a
-    quintic B-spline average over the same window (each output is an average of values that are
-    each at most x there, so the result never exceeds x). The ends stay at x's values."""
-    from scipy.ndimage import minimum_filter1d
-
-    lo = minimum_filter1d(x, 2 * half + 1, mode="nearest")
-    pad = np.concatenate([np.full(half, lo[0]), lo, np.full(half, lo[-1])])
-    out = np.convolve(pad, _kernel(2 * half + 1), mode="valid")
-    return np.minimum(out, x)
-
-
-def _time_law(
-    checker,
-    leg: _Leg,
-    v: float,
-    a: float,
-    smooth_s: float,
-    dt: float,
-    envelope: float = 30.0,
-    swing: float = 0.0,
-    robots: np.ndarray | None = None,
-):
-    """u(t) (C4 rest to rest) for one leg: the time-optimal profile of ``topp`` on the
-    quasi-static robots, sampled at dt and convolved in time with a quintic B-spline of width
-    smooth_s. ``robots``: (LAW_GRID, n, 3) the robots along the leg's grid to bound (default:
-    the quasi-static ones). Returns (quintic spline of u(t), its duration s)."""
-    from scipy.interpolate import make_interp_spline
-
-    m = LAW_GRID
-    us = np.linspace(0.0, leg.U, m)
-    Q = geometry(checker, leg.spline(us)).robots if robots is None else robots
-    cap = None
-    if swing > 0:
-        # the robots lead the payload by about l a_p / g; its second derivative, l / g times
-        # the payload path's fourth derivative times u_d^4, is kept to ``swing`` of a
-        x4 = np.linalg.norm(leg.spline(us, 4)[:, :3], axis=1)
-        lmax = float(checker.team.cable_lengths.max())
-        with np.errstate(divide="ignore"):
-            cap = np.where(x4 > 1e-12, (swing * a * checker.team.gravity / (lmax * x4)), np.inf)
-        cap = np.sqrt(np.minimum(cap, 1e24))  # u_d^4 <= cap^2 -> u_d^2 <= cap
-    y = topp(Q, us, v, a, max(2, round(envelope / max(us[1] - us[0], 1e-12))), cap)
-    sd = np.sqrt(y)
-    # constant path acceleration between grid points: dt_k = 2 du / (sd_k + sd_k+1)
-    dts = 2.0 * np.diff(us) / np.maximum(sd[:-1] + sd[1:], 1e-12)
-    tk = np.concatenate([[0.0], np.cumsum(dts)])
-    T = float(tk[-1])
-    t = np.arange(0.0, T + dt, dt)
-    k = np.clip(np.searchsorted(tk, t, side="right") - 1, 0, m - 2)
-    acc = (y[1:] - y[:-1]) / (2.0 * np.diff(us))
-    tau = np.minimum(t - tk[k], dts[k])
-    u = np.clip(us[k] + sd[k] * tau + 0.5 * acc[k] * tau * tau, 0.0, leg.U)
-    u[-1] = leg.U
-    half = max(2, round(smooth_s / (2 * dt)))
-    X = np.concatenate([np.zeros(2 * half), u, np.full(2 * half, leg.U)])
-    us_ = np.convolve(X, _kernel(2 * half + 1), mode="valid")
-    us_ = np.clip(us_, 0.0, leg.U)
-    us_[0], us_[-1] = 0.0, leg.U
-    tt = dt * np.arange(len(us_))
-    return make_interp_spline(tt, us_, k=5), float(tt[-1])
-
-
-def _euler_rates_to_body(ang: np.ndarray, dang: np.ndarray) -> np.ndarray:
-    """Body angular velocity (k, 3) of R = Rz(yaw) Ry(pitch) Rx(roll) from the angles and their
-    rates (k, 3)."""
-    r, p = ang[:, 0], ang[:, 1]
-    dr, dp, dy = dang[:, 0], dang[:, 1], dang[:, 2]
-    return np.stack(
-        [
-            dr - np.sin(p) * dy,
-            np.cos(r) * dp + np.sin(r) * np.cos(p) * dy,
-            -np.sin(r) * dp + np.cos(r) * np.cos(p) * dy,
-        ],
-        axis=1,
-    )
-
-
-@dataclass(frozen=True)
-class _Eval:
-    t: np.ndarray
-    states: np.ndarray
-    wrench: np.ndarray
-    acc: np.ndarray
-    g: object
-    vel: np.ndarray
-    racc: np.ndarray
-    thrust: np.ndarray
-    leg: np.ndarray  # (K,) leg index of each sample
-    u: np.ndarray  # (K,) path parameter of each sample
-
-
-def _evaluate(checker, legs, laws, lam: float, dt: float, model: str) -> _Eval:
-    """The whole trajectory at time scale lam on a grid of step dt (legs back to back)."""
-    from aerotow.model.pose import rotation_from_euler
-
-    team = checker.team
-    S, Sd, Sdd, LU = [], [], [], []
-    for j, (leg, (law, T0)) in enumerate(zip(legs, laws, strict=True)):
-        # u_lam(t) = u(lam t)
-        t = np.linspace(0.0, T0 / lam, max(2, round(T0 / lam / dt) + 1))
-        x = np.minimum(lam * t, T0)
-        ul = np.clip(law(x), 0.0, leg.U)
-        du, ddu = lam * law(x, 1), lam * lam * law(x, 2)
-        ul[0], ul[-1] = 0.0, leg.U
-        du[0] = du[-1] = ddu[0] = ddu[-1] = 0.0
-        X, X1, X2 = leg.spline(ul), leg.spline(ul, 1), leg.spline(ul, 2)
-        S.append(X)
-        Sd.append(X1 * du[:, None])
-        Sdd.append(X2 * du[:, None] ** 2 + X1 * ddu[:, None])
-        LU.append(np.stack([np.full(len(ul), float(j)), ul], axis=1))
-        if len(S) > 1:  # drop the repeated junction sample
-            S[-1], Sd[-1], Sdd[-1], LU[-1] = S[-1][1:], Sd[-1][1:], Sdd[-1][1:], LU[-1][1:]
-    states, vel_s, acc_s = np.concatenate(S), np.concatenate(Sd), np.concatenate(Sdd)
-    t = dt * np.arange(len(states))
-    R = rotation_from_euler(states[:, 3], states[:, 4], states[:, 5])
-    if model == "dynamic":
-        om = _euler_rates_to_body(states[:, 3:6], vel_s[:, 3:6])
-        dom = np.gradient(om, dt, axis=0)
-        w = dynamic_wrench(team, R, acc_s[:, :3], om, dom)
-    else:
-        w = static_wrench(checker.fm, R)
-    g = geometry(checker, states, w)
-    v = np.gradient(g.robots, dt, axis=0)
-    a = np.gradient(v, dt, axis=0)
-    v[0] = v[-1] = a[0] = a[-1] = 0.0
-    mr = np.array([r.mass for r in team.robots])
-    thrust = np.linalg.norm(mr[None, :, None] * (a + [0.0, 0.0, team.gravity]) + g.forces, axis=2)
-    lu = np.concatenate(LU)
-    return _Eval(t, states, w, acc_s[:, :3], g, v, a, thrust, lu[:, 0].astype(int), lu[:, 1])
-
-
-def _violations(checker, ev: _Eval, v_max: float, a_max: float) -> np.ndarray:
-    """(K,) samples where a robot is too fast, accelerates too hard, needs too much thrust, or
-    the state with its wrench leaves Q_M."""
-    bad = np.linalg.norm(ev.vel, axis=2).max(axis=1) > v_max
-    bad |= np.linalg.norm(ev.racc, axis=2).max(axis=1) > a_max
-    bad |= ev.thrust.max(axis=1) > checker.f_max
-    bad |= checker.codes(ev.states, ev.wrench) != 0
-    return bad
-
-
-def _passes(checker, ev: _Eval, v_max: float, a_max: float) -> bool:
-    """Every sample within the limits (the cheap tests first; Q_M only if they pass)."""
-    if np.linalg.norm(ev.vel, axis=2).max() > v_max:
-        return False
-    if np.linalg.norm(ev.racc, axis=2).max() > a_max or ev.thrust.max() > checker.f_max:
-        return False
-    return bool((checker.codes(ev.states, ev.wrench) == 0).all())
-
-
-MIN_SCALE = 1.0 / 64
-
-
-def _fastest(checker, legs, laws, dt, model, v_max, a_max):
-    """(evaluation, lambda) at the largest time scale in [MIN_SCALE, 1] that passes (bisection
-    to 2%), or (None, 0) when even MIN_SCALE fails."""
-    lo, hi, best = MIN_SCALE, 1.0, None
-    ev = _evaluate(checker, legs, laws, lo, dt, model)
-    if not _passes(checker, ev, v_max, a_max):
-        return None, 0.0
-    best = ev
-    while hi - lo > 0.02 * hi:
-        mid = np.sqrt(lo * hi) if hi / lo > 4 else 0.5 * (lo + hi)
-        e = _evaluate(checker, legs, laws, mid, dt, model)
-        if _passes(checker, e, v_max, a_max):
-            lo, best = mid, e
-        else:
-            hi = mid
-    return best, lo
-
-
-FIXED_POINT = 1
-TAPER = 40.0  # resolution steps at each end of a leg where the dynamic offset is tapered
-
-
-def _dynamic_robots(checker, ev: _Eval, legs: list[_Leg]) -> list[np.ndarray]:
-    """The robots of evaluation ev resampled on each leg's LAW_GRID of u, (LAW_GRID, n, 3)."""
-    out = []
-    for j, leg in enumerate(legs):
-        sel = ev.leg == j
-        u, q = ev.u[sel], ev.g.robots[sel]
-        u, idx = np.unique(u, return_index=True)
-        q = q[idx]
-        grid = np.linspace(0.0, leg.U, LAW_GRID)
-        flat = q.reshape(len(u), -1)
-        res = np.stack([np.interp(grid, u, flat[:, c]) for c in range(flat.shape[1])], axis=1)
-        res = res.reshape(LAW_GRID, *q.shape[1:])
-        # near a leg's ends the swing offset grows while u hardly moves (dq/du would blow up):
-        # taper the offset from the quasi-static robots to zero there
-        static = geometry(checker, leg.spline(grid)).robots
-        w = _smoothstep(np.minimum(grid, leg.U - grid) / max(min(TAPER, 0.5 * leg.U), 1e-9))
-        out.append(static + w[:, None, None] * (res - static))
-    return out
 
 
 def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
@@ -503,6 +136,69 @@ def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
     return ev, lam, beta
 
 
+REPAIR_ITERS = 30
+
+REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
+
+REPAIR_STEP = 0.85  # the least it lowers one that fails in Q_M only
+
+REPAIR_RAISE = 1.1  # the most one step raises a local bound where every sample has slack
+
+DYNAMIC_SMOOTH_S = 1.3  # time-smoothing width of the dynamic law, s
+
+QUASI_STATIC_SMOOTH_S = 1.0
+
+
+def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) each sample's largest ratio of a robot's speed, acceleration or thrust to its
+    limit, and (K,) whether the sample with its wrench leaves Q_M."""
+    r = np.linalg.norm(ev.vel, axis=2).max(axis=1) / v_max
+    r = np.maximum(r, np.linalg.norm(ev.racc, axis=2).max(axis=1) / a_max)
+    r = np.maximum(r, ev.thrust.max(axis=1) / checker.f_max)
+    return r, checker.codes(ev.states, ev.wrench) != 0
+
+
+def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
+    """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
+    repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
+    bound s(u) a (s = 1 at first); the law is evaluated with the dynamic robots, and where a
+    sample fails (speed, acceleration or thrust over its limit, or outside Q_M) s is lowered by
+    the sample's ratio to its limit (between REPAIR_FLOOR and REPAIR_STEP) over the u the
+    time smoothing mixes into it (half its width each side), and where a passing law has slack
+    everywhere within that window s is raised by up to REPAIR_RAISE (never above 1). Each law
+    is C4 (the time smoothing), so only the corners that bind are slowed, not the mission."""
+    from scipy.ndimage import minimum_filter1d
+
+    m = LAW_GRID
+    scales = [np.ones(m) for _ in legs]
+    win = 2 * max(1, round(0.5 * smooth_s / dt)) + 1
+    best, best_scale = None, 0.0
+    for _ in range(REPAIR_ITERS):
+        laws = [
+            _time_law(checker, leg, margin * v_max, margin * a_max * scales[j], smooth_s, dt, 0.0)
+            for j, leg in enumerate(legs)
+        ]
+        ev = _evaluate(checker, legs, laws, 1.0, dt, "dynamic")
+        r, outside = _ratios(checker, ev, v_max, a_max)
+        bad = (r > 1.0) | outside
+        if not bad.any():
+            if best is None or ev.t[-1] < best.t[-1]:
+                best, best_scale = ev, float(min(s.min() for s in scales))
+            f = np.clip(1.0 / np.maximum(r, 1e-9), 1.0, REPAIR_RAISE)
+        else:
+            f = np.where(bad, np.clip(1.0 / np.maximum(r, 1e-9), REPAIR_FLOOR, REPAIR_STEP), 1.0)
+        f = minimum_filter1d(f, win)
+        for j, leg in enumerate(legs):
+            sel = ev.leg == j
+            idx = np.clip(np.round(ev.u[sel] / leg.U * (m - 1)).astype(int), 0, m - 1)
+            fac = np.full(m, np.inf)
+            np.minimum.at(fac, idx, f[sel])
+            fac = minimum_filter1d(fac, 5)  # grid points between two samples
+            fac[~np.isfinite(fac)] = 1.0
+            scales[j] = np.minimum(scales[j] * fac, 1.0)
+    return best, best_scale
+
+
 def time_path(
     checker: ForceChecker,
     W: np.ndarray,
@@ -513,14 +209,21 @@ def time_path(
     margin: float = 0.9,
     rate_hz: float = 100.0,
     fixed: tuple[int, ...] = (),
-    smooth_s: float = 1.0,
+    smooth_s: float | None = None,
     deviation_m: float = 0.01,
 ) -> TimedPlan:
     """Time the planned polyline W (k, 3n) (see the module docstring); ``fixed``: indices of
-    waypoints the path must pass (the robots stop there)."""
+    waypoints the path must pass (the robots stop there); smooth_s: the time-smoothing width
+    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S)."""
     if model not in ("dynamic", "quasi-static"):
         raise AerotowError(f"timing.model = {model!r}: must be dynamic or quasi-static")
     team = checker.team
+    if smooth_s is None:
+        smooth_s = DYNAMIC_SMOOTH_S if model == "dynamic" else QUASI_STATIC_SMOOTH_S
+    # the timed samples may give up deviation_m of the planned clearance (the dynamic robots
+    # swing); the smoothed geometry may not (checked at the planned clearance: a geometry at
+    # the reduced one flew square-plate at 0.093 m against clearance_m 0.1)
+    flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
     legs = []
     for i0, i1 in itertools.pairwise(cuts):
@@ -534,9 +237,12 @@ def time_path(
         if np.isfinite(f).any():
             a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
     dt = 1.0 / (rate_hz * OVERSAMPLE)
-    # the timed samples may give up deviation_m of the planned clearance (dynamic robots)
-    flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
-    ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
+    ev = None
+    if model == "dynamic":
+        ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
+        scale = 1.0
+    if ev is None:
+        ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
     if ev is None and any(leg.half > 0 for leg in legs):
         # the smoothed legs cannot be timed in Q_M: fly the polyline, edge by edge
         legs = [p for i0, i1 in itertools.pairwise(cuts)
