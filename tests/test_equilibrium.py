@@ -13,9 +13,9 @@ from aerotow.errors import AerotowError
 from aerotow.model.pose import rotation_from_rotvec
 from aerotow.sim import load_run, load_scenario, run
 from aerotow.sim.mjcf import PhysicsConfig, build_model, cable_tensions, set_robot_state
-from aerotow.sim.runner import _away
 from aerotow.sim.scenario import scenario_from_dict
 from aerotow.sim.setup import setup
+from aerotow.sim.watch import payload_lost as _away
 from aerotow.statics import tensions_from_positions
 from aerotow.statics.elastic import _balance, elastic_rest
 
