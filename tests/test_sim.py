@@ -351,10 +351,11 @@ def test_two_millisecond_steps_give_the_same_hover():
 
 
 def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):
-    import aerotow.sim.runner as runner
+    # the command link steps the physics (aerotow.sim.link): MuJoCo's own function is replaced
+    import mujoco
 
     calls = {"n": 0}
-    real = runner.mujoco.mj_step
+    real = mujoco.mj_step
 
     def stop_after_a_while(m, d, nstep=1):
         calls["n"] += 1
@@ -362,7 +363,7 @@ def test_interrupted_run_keeps_the_log(tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return real(m, d, nstep=nstep)
 
-    monkeypatch.setattr(runner.mujoco, "mj_step", stop_after_a_while)
+    monkeypatch.setattr(mujoco, "mj_step", stop_after_a_while)
     with pytest.raises(KeyboardInterrupt):
         run(load_scenario("hover"), tmp_path, progress=False, duration=5.0)
     log = pq.read_table(tmp_path / "log.parquet").to_pandas()
