@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow.sim.mjcf import apply_quadratic_drag
+from aerotow.sim.index import apply_quadratic_drag
 from aerotow.sim.sensors import Normals
 
 

@@ -21,7 +21,7 @@ from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.sensors import MotionCapture
 
 if TYPE_CHECKING:
-    from aerotow.sim.mjcf import ModelIndex
+    from aerotow.sim.index import ModelIndex
     from aerotow.sim.setup import Setup
 
 

@@ -12,8 +12,8 @@ import numpy as np
 
 from aerotow.model.pose import quaternion_from_euler
 from aerotow.sim.columns import columns
+from aerotow.sim.index import ModelIndex, contact_kinds
 from aerotow.sim.log import RunLog
-from aerotow.sim.mjcf import ModelIndex, contact_kinds
 from aerotow.sim.schedule import Schedule
 
 __all__ = ["Recorder", "columns"]

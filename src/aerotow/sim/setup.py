@@ -19,7 +19,8 @@ from aerotow.model import Pose, Team
 from aerotow.model.payload import Payload
 from aerotow.model.pose import rotation_from_euler
 from aerotow.sim.disturbances import Disturbances
-from aerotow.sim.mjcf import ModelIndex, PhysicsConfig, build_model, set_robot_state
+from aerotow.sim.index import ModelIndex, set_robot_state
+from aerotow.sim.mjcf import PhysicsConfig, build_model
 from aerotow.sim.scenario import (
     Avoidance,
     Noise,
