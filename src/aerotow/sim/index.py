@@ -7,6 +7,7 @@ cable tensions, contact kinds, the quadratic drag, robot states.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import mujoco
 import numpy as np
@@ -14,31 +15,63 @@ import numpy as np
 from aerotow.sim._drag_kernel import add_quadratic_drag
 
 
-@dataclass(frozen=True)
+class ContactKind(IntEnum):
+    """What a geom is when contacts are counted (``contact_kinds``); ``ModelIndex.contact_kind``
+    holds these values per geom, as the part of the MJCF that wrote the geom declares it."""
+
+    #: an obstacle or a wall box: counted apart (``obstacle_contact_samples``)
+    OBSTACLE = -1
+    #: the ground, and geoms that are not counted (the robots' obstacle spheres)
+    OTHER = 0
+    #: a robot's frame: robot-floor contact with the ground
+    ROBOT_FRAME = 1
+    #: a payload's foot (at an attachment point): payload-floor contact with the ground
+    PAYLOAD_FOOT = 2
+    #: the payload's contact body (rods, slab, obstacle plate): robot-payload contact
+    PAYLOAD = 3
+    #: a robot's rotor disk: robot-robot contact with another disk, robot-payload with the payload
+    ROTOR_DISK = 4
+
+
+@dataclass(frozen=True, kw_only=True)
 class ModelIndex:
-    """Addresses into MjModel/MjData for the team."""
+    """Addresses into MjModel/MjData for the team (built with keywords by ``mjcf.build_model``).
+
+    Attributes:
+        payload_qpos, payload_qvel: the payload's free joint's first address in qpos (position,
+            then quaternion w x y z) and in qvel (world velocity, then body angular velocity).
+        payload_body: the payload's body id.
+        robot_qpos, robot_qvel: (n, 6) each robot's joints x y z yaw pitch roll in qpos and qvel
+            ((0, 6) for robots held still).
+        robot_body: (n,) the robots' body ids.
+        robot_mocap: (n,) the robots' mocap ids when held still (else empty).
+        tendon: (n,) the cables' tendon ids.
+        fixed: whether the robots are held still (mocap bodies, no actuators).
+        tension_sensor: (n,) addresses in sensordata of the cable tensions.
+        robot_drag: (3,) quadratic drag of the robots per world axis, N s^2/m^2 (zeros: none).
+        payload_drag, payload_rot_drag: (3,) the payload's quadratic drag per body axis,
+            translation (N s^2/m^2) and rotation (N m s^2).
+        contact_kind: (ngeom,) each geom's ``ContactKind`` (its int value).
+    """
 
     payload_qpos: int
     payload_qvel: int
     payload_body: int
-    robot_qpos: np.ndarray  # (n, 6) x y z yaw pitch roll, or empty for fixed robots
+    robot_qpos: np.ndarray
     robot_qvel: np.ndarray
     robot_body: np.ndarray
     robot_mocap: np.ndarray
     tendon: np.ndarray
     fixed: bool
-    tension_sensor: np.ndarray  # (n,) addresses in sensordata of the cable tensions
-    # quadratic drag (zeros: none): robots (3,) world axes; payload (3,) body axes, translation
-    # and rotation
+    tension_sensor: np.ndarray
     robot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
     payload_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
     payload_rot_drag: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    # geom id -> contact kind (-1 obstacle or wall, 0 none, 1 robot-floor, 2 payload-floor, 3 robot-payload,
-    # 4 robot-robot), for counting contacts
     contact_kind: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     @property
     def has_quadratic_drag(self) -> bool:
+        """Whether any quadratic drag acts (robots or payload)."""
         return bool(self.robot_drag.any() or self.payload_drag.any() or self.payload_rot_drag.any())
 
 
@@ -89,20 +122,26 @@ def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
 
 
 def contact_kinds(model: mujoco.MjModel, d: mujoco.MjData, index: ModelIndex) -> np.ndarray:
-    """(4,) bool: robot-floor, payload-floor, robot-payload, robot-robot contact at this step."""
+    """(4,) bool: robot-floor, payload-floor, robot-payload, robot-robot contact at this step
+    (boxes left out: they are counted apart)."""
     out = np.zeros(4, dtype=bool)
     for c in range(d.ncon):
         k1 = index.contact_kind[d.contact.geom1[c]]
         k2 = index.contact_kind[d.contact.geom2[c]]
-        if d.contact.dist[c] > 0 or k1 < 0 or k2 < 0:
+        if d.contact.dist[c] > 0 or k1 == _OBSTACLE or k2 == _OBSTACLE:
             continue
-        if k1 == 4 and k2 == 4:
+        if k1 == _DISK and k2 == _DISK:
             out[3] = True
-        elif k1 == 4 or k2 == 4:
+        elif k1 == _DISK or k2 == _DISK:
             out[2] = True
-        elif max(k1, k2) in (1, 2):  # with the ground (kind 0)
+        elif max(k1, k2) in _ON_GROUND:  # a frame or a foot with the ground (OTHER)
             out[max(k1, k2) - 1] = True
     return out
+
+
+_OBSTACLE, _DISK = int(ContactKind.OBSTACLE), int(ContactKind.ROTOR_DISK)
+# robot-floor is column 0 and payload-floor column 1: the kind's value minus 1
+_ON_GROUND = (int(ContactKind.ROBOT_FRAME), int(ContactKind.PAYLOAD_FOOT))
 
 
 def cable_tensions(data: mujoco.MjData, index: ModelIndex) -> np.ndarray:

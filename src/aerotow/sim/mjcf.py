@@ -52,6 +52,7 @@ from aerotow.model.payload import hull_indices
 from aerotow.model.pose import Pose, quaternion_from_rotation
 from aerotow.model.team import Team
 from aerotow.sim.index import (
+    ContactKind,
     ModelIndex,
     apply_quadratic_drag,
     cable_tensions,
@@ -65,6 +66,8 @@ from aerotow.vehicle.params import QuadrotorParams
 # the index and its readers live in aerotow.sim.index; their names stay importable from here
 __all__ = [
     "CONTACTS",
+    "ContactKind",
+    "ContactMaterial",
     "ModelIndex",
     "PhysicsConfig",
     "apply_quadratic_drag",
@@ -96,8 +99,10 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
-class ContactKind:
-    """friction: sliding coefficient; restitution: coefficient of restitution e (normal impact);
+class ContactMaterial:
+    """What a kind of contact pair is made of.
+
+    friction: sliding coefficient; restitution: coefficient of restitution e (normal impact);
     timeconst: s, of MuJoCo's contact spring (>= 2 timesteps)."""
 
     friction: float
@@ -118,9 +123,9 @@ class ContactKind:
 #: restitution of light frames on hard surfaces at 1-4 m/s 0.1-0.4), not measurements of the
 #: paper's hardware.
 CONTACTS = {
-    "floor": ContactKind(0.5, 0.2),
-    "robot_payload": ContactKind(0.4, 0.3),
-    "robot_robot": ContactKind(0.3, 0.3),
+    "floor": ContactMaterial(0.5, 0.2),
+    "robot_payload": ContactMaterial(0.4, 0.3),
+    "robot_robot": ContactMaterial(0.3, 0.3),
 }
 #: Payload contact geometry: frame rod diameter and plate thickness, m.
 ROD_RADIUS, SLAB_HALF_THICKNESS = 0.01, 0.005
@@ -169,6 +174,262 @@ def _f(v) -> str:
     return " ".join(f"{x:.12g}" for x in np.atleast_1d(v))
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What every part of the MJCF reads: the team, the vehicle, the options, and what follows from
+    them. contact: robot-robot and robot-payload geoms and pairs; frame: the payload's contact body
+    is rods along its outline (else a slab over it); ring: the outline's attachment indices;
+    arms: (n, 3) attachments about the centre of mass, payload frame, m."""
+
+    team: Team
+    vehicle: QuadrotorParams
+    physics: PhysicsConfig
+    robots_fixed: bool
+    contact: bool
+    frame: bool
+    ring: list[int]
+    arms: np.ndarray
+
+    @classmethod
+    def of(cls, team, vehicle, physics, robots_fixed) -> _Layout:
+        p = team.payload
+        contact = physics.contact and not robots_fixed and p.n >= 3
+        ring = [int(k) for k in hull_indices(p.attachments)] if contact else []
+        frame = p.inertia_model == "frame"
+        return cls(
+            team, vehicle, physics, robots_fixed, contact, frame, ring, p.attachments - p.com
+        )
+
+
+class _Geoms:
+    """Geom lines as the parts write them, each with the contact kind it counts as
+    (``aerotow.sim.index.ContactKind``; unnamed here: ``OTHER``)."""
+
+    def __init__(self):
+        self.kinds: dict[str, ContactKind] = {}
+
+    def __call__(self, indent: str, name: str, kind: ContactKind, attributes: str) -> str:
+        self.kinds[name] = kind
+        return f'{indent}<geom name="{name}" {attributes}/>'
+
+
+def _options(L: _Layout) -> list[str]:
+    # A handful of constraints: a dense Jacobian and the PGS solver are exact enough (the static
+    # tensions still match the statics to 1e-4) and about 1.6 times as fast as the defaults.
+    ph = L.physics
+    return [
+        f'<mujoco model="aerotow-{L.team.payload.name}">',
+        f'  <option timestep="{ph.timestep}" integrator="{ph.integrator}" '
+        f'gravity="0 0 {-L.team.gravity}" jacobian="dense" solver="PGS" iterations="50">',
+        '    <flag island="disable"/>',
+        "  </option>",
+    ]
+
+
+def _assets(L: _Layout, ob) -> list[str]:
+    assets = list(ob.asset)
+    if L.contact and not L.frame:
+        # the plate: a slab over the outline, as a convex mesh (body frame, about the com)
+        p = L.team.payload
+        ring = p.attachments[L.ring] - p.com
+        nrm = p.normal * SLAB_HALF_THICKNESS
+        verts = np.concatenate([ring + nrm, ring - nrm])
+        assets.append(f'    <mesh name="payload_slab" vertex="{_f(verts.ravel())}"/>')
+    return ["  <asset>", *assets, "  </asset>"] if assets else []
+
+
+def _payload(L: _Layout, pose: Pose, ob, geom: _Geoms) -> list[str]:
+    """The payload's free body: inertia, attachment sites, feet, and its contact rods or slab."""
+    p, a = L.team.payload, L.arms
+    # A flat plate sits exactly on MuJoCo's triangle inequality (I_zz = I_xx + I_yy) and rounding
+    # can break it; 1e-6 of the trace added to each moment restores it at no physical cost.
+    inertia = p.inertia + 1e-6 * np.trace(p.inertia) * np.eye(3)
+    full = [
+        inertia[0, 0],
+        inertia[1, 1],
+        inertia[2, 2],
+        inertia[0, 1],
+        inertia[0, 2],
+        inertia[1, 2],
+    ]
+    quat = quaternion_from_rotation(pose.rotation)
+    out = [
+        f'    <body name="payload" pos="{_f(pose.position)}" quat="{_f(quat)}">',
+        '      <freejoint name="payload"/>',
+        f'      <inertial pos="0 0 0" mass="{p.mass:.12g}" fullinertia="{_f(full)}"/>',
+    ]
+    for i in range(L.team.n):
+        out.append(f'      <site name="att{i}" pos="{_f(a[i])}" size="0.01"/>')
+        out.append(
+            geom(
+                "      ", f"payload_foot{i}", ContactKind.PAYLOAD_FOOT,
+                f'type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" contype="0" conaffinity="0"',
+            )
+        )  # fmt: skip
+    out += ob.payload
+    if L.contact and L.frame:
+        for k, (i0, i1) in enumerate(zip(L.ring, np.roll(L.ring, -1), strict=True)):
+            out.append(
+                geom(
+                    "      ", f"payload_rod{k}", ContactKind.PAYLOAD,
+                    f'type="capsule" size="{ROD_RADIUS:g}" fromto="{_f(a[i0])} {_f(a[i1])}" '
+                    'mass="0" contype="0" conaffinity="0"',
+                )
+            )  # fmt: skip
+    elif L.contact:
+        out.append(
+            geom(
+                "      ", "payload_slab", ContactKind.PAYLOAD,
+                'type="mesh" mesh="payload_slab" mass="0" contype="0" conaffinity="0"',
+            )
+        )  # fmt: skip
+    out.append("    </body>")
+    return out
+
+
+def _robot(L: _Layout, i: int, position: np.ndarray, ob, geom: _Geoms) -> list[str]:
+    """Robot i's body: held still (a mocap body at ``position``), or slide joints x y z and hinges
+    yaw pitch roll with the linear drag as joint damping, its inertia, frame and rotor disk."""
+    if L.robots_fixed:
+        out = [f'    <body name="robot{i}" mocap="true" pos="{_f(position)}">']
+    else:
+        v, ph = L.vehicle, L.physics
+        dl = np.array(v.drag_linear) if ph.drag else np.zeros(3)
+        dr = np.array(v.drag_rotational) if ph.drag else np.zeros(3)
+        # slide joints measured from the world origin: qpos holds the robot's position
+        # linear drag as joint damping: world axes for the slides, hinge axes for rotation
+        out = [f'    <body name="robot{i}" pos="0 0 0">']
+        for k, (ax, name) in enumerate((("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z"))):
+            out.append(
+                f'      <joint name="r{i}_{name}" type="slide" axis="{ax}" damping="{dl[k]:.12g}"/>'
+            )
+        out += [
+            f'      <joint name="r{i}_yaw" type="hinge" axis="0 0 1" '
+            f'damping="{v.kv_att[2] + dr[2]:.12g}"/>',
+            f'      <joint name="r{i}_pitch" type="hinge" axis="0 1 0" damping="{dr[1]:.12g}"/>',
+            f'      <joint name="r{i}_roll" type="hinge" axis="1 0 0" damping="{dr[0]:.12g}"/>',
+            f'      <inertial pos="0 0 0" mass="{v.mass:.12g}" diaginertia="{_f(v.inertia)}"/>',
+            geom(
+                "      ", f"robot{i}_frame", ContactKind.ROBOT_FRAME,
+                'type="box" size="0.17 0.17 0.03" mass="0" contype="0" conaffinity="0"',
+            ),
+        ]  # fmt: skip
+        if L.contact:
+            out.append(
+                geom(
+                    "      ", f"robot{i}_disk", ContactKind.ROTOR_DISK,
+                    f'type="cylinder" size="{v.radius:.12g} {ROTOR_DISK_HALF_THICKNESS:g}" '
+                    'mass="0" contype="0" conaffinity="0"',
+                )
+            )  # fmt: skip
+        out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
+    out += ob.robot[i]
+    out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
+    out.append("    </body>")
+    return out
+
+
+def _contacts(L: _Layout, ob) -> list[str]:
+    """The explicit contact pairs: the ground with the payload's feet and the robots' frames,
+    rotor disks with each other and with the payload's rods or slab, and the boxes'."""
+    n, pairs = L.team.n, []
+    if L.physics.ground:
+        for i in range(n):
+            pairs.append(_pair("ground", f"payload_foot{i}", "floor"))
+            if not L.robots_fixed:
+                pairs.append(_pair("ground", f"robot{i}_frame", "floor"))
+    if L.contact:
+        body = [f"payload_rod{k}" for k in range(len(L.ring))] if L.frame else ["payload_slab"]
+        for i in range(n):
+            for j in range(i + 1, n):
+                pairs.append(_pair(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
+            for g in body:
+                pairs.append(_pair(f"robot{i}_disk", g, "robot_payload"))
+    pairs += ob.contact
+    return ["  <contact>", *pairs, "  </contact>"] if pairs else []
+
+
+def _cables(L: _Layout, robots: np.ndarray, pose: Pose) -> list[str]:
+    """The cables as limited spatial tendons (robot site to attachment site) and their tension
+    sensors."""
+    team, ph = L.team, L.physics
+    if ph.cable_solref is None:
+        refs = cable_solref(team, L.vehicle, robots, pose, L.robots_fixed)
+    else:
+        refs = np.tile(ph.cable_solref, (team.n, 1))
+    si = _f(ph.cable_solimp)
+    out = ["  <tendon>"]
+    for i in range(team.n):
+        out += [
+            f'    <spatial name="cable{i}" limited="true" range="0 {team.cable_lengths[i]:.12g}" '
+            f'solreflimit="{_f(refs[i])}" solimplimit="{si}" width="0.003">',
+            f'      <site site="cab{i}"/><site site="att{i}"/>',
+            "    </spatial>",
+        ]
+    out += ["  </tendon>", "  <sensor>"]
+    out += [f'    <tendonlimitfrc name="tension{i}" tendon="cable{i}"/>' for i in range(team.n)]
+    out.append("  </sensor>")
+    return out
+
+
+def _actuators(L: _Layout) -> list[str]:
+    """The paper's attitude model as four actuators per robot (none for robots held still)."""
+    if L.robots_fixed:
+        return []
+    v = L.vehicle
+    out = ["  <actuator>"]
+    for i in range(L.team.n):
+        # thrust; with motor_tau > 0 MuJoCo's filter dynamics lag it behind nu4 (first order)
+        lag = f'dyntype="filter" dynprm="{v.motor_tau:.12g}" ' if v.motor_tau > 0 else ""
+        out += [
+            f'    <general name="r{i}_nu1" joint="r{i}_roll" ctrllimited="true" ctrlrange="-1 1" '
+            f'gainprm="{v.kp_att[0] * v.alpha_max:.12g}" biastype="affine" '
+            f'biasprm="0 {-v.kp_att[0]:.12g} {-v.kv_att[0]:.12g}"/>',
+            f'    <general name="r{i}_nu2" joint="r{i}_pitch" ctrllimited="true" ctrlrange="-1 1" '
+            f'gainprm="{v.kp_att[1] * v.beta_max:.12g}" biastype="affine" '
+            f'biasprm="0 {-v.kp_att[1]:.12g} {-v.kv_att[1]:.12g}"/>',
+            f'    <general name="r{i}_nu3" joint="r{i}_yaw" ctrllimited="true" ctrlrange="-1 1" '
+            f'gainprm="{-v.kp_att[2] * v.gamma_inc:.12g}"/>',
+            f'    <general name="r{i}_nu4" site="thrust{i}" ctrllimited="true" ctrlrange="0 1" '
+            f'{lag}gear="0 0 {v.f_max:.12g} 0 0 0"/>',
+        ]
+    out.append("  </actuator>")
+    return out
+
+
+def _document(
+    team: Team,
+    vehicle: QuadrotorParams,
+    robots: np.ndarray,
+    pose: Pose,
+    physics: PhysicsConfig,
+    robots_fixed: bool,
+    boxes,
+) -> tuple[str, dict[str, ContactKind]]:
+    """The MJCF text part by part, and the contact kind of every geom it names."""
+    from aerotow.sim.obstacles import Boxes, obstacle_mjcf
+
+    ob = obstacle_mjcf(team, boxes or Boxes(np.zeros((0, 3)), np.zeros((0, 3)), ()), robots_fixed)
+    L = _Layout.of(team, vehicle, physics, robots_fixed)
+    geom = _Geoms()
+    world = ['    <geom name="ground" type="plane" size="50 50 0.1" contype="0" conaffinity="0"/>']
+    out = [
+        *_options(L),
+        *_assets(L, ob),
+        "  <worldbody>",
+        *ob.world,
+        *(world if physics.ground else []),
+        *_payload(L, pose, ob, geom),
+        *(line for i in range(team.n) for line in _robot(L, i, robots[i], ob, geom)),
+        "  </worldbody>",
+        *_contacts(L, ob),
+        *_cables(L, robots, pose),
+        *_actuators(L),
+        "</mujoco>",
+    ]
+    return "\n".join(out), geom.kinds | ob.kinds
+
+
 def build_mjcf(
     team: Team,
     vehicle: QuadrotorParams,
@@ -178,177 +439,23 @@ def build_mjcf(
     robots_fixed: bool = False,
     boxes=None,
 ) -> str:
-    """MJCF text. robots: (n, 3) initial robot positions, m; pose: initial payload pose; boxes:
-    obstacles and walls (``aerotow.sim.obstacles.Boxes``) or None."""
-    from aerotow.sim.obstacles import Boxes, obstacle_mjcf
+    """The MJCF text of a team: options, assets, the payload, the robots, contact pairs, cables
+    and their sensors, actuators (each part written by its own function).
 
-    ob = obstacle_mjcf(team, boxes or Boxes(np.zeros((0, 3)), np.zeros((0, 3)), ()), robots_fixed)
-    p = team.payload
-    a = p.attachments - p.com
-    quat = quaternion_from_rotation(pose.rotation)
-    # A flat plate sits exactly on MuJoCo's triangle inequality (I_zz = I_xx + I_yy) and rounding
-    # can break it; 1e-6 of the trace added to each moment restores it at no physical cost.
-    inertia = p.inertia + 1e-6 * np.trace(p.inertia) * np.eye(3)
-    # A handful of constraints: a dense Jacobian and the PGS solver are exact enough (the static
-    # tensions still match the statics to 1e-4) and about 1.6 times as fast as the defaults.
-    out = [
-        f'<mujoco model="aerotow-{p.name}">',
-        f'  <option timestep="{physics.timestep}" integrator="{physics.integrator}" '
-        f'gravity="0 0 {-team.gravity}" jacobian="dense" solver="PGS" iterations="50">',
-        '    <flag island="disable"/>',
-        "  </option>",
-    ]
-    frame = p.inertia_model == "frame"
-    contact = physics.contact and not robots_fixed and p.n >= 3
-    ring_idx = [int(k) for k in hull_indices(p.attachments)] if contact else []
-    assets = list(ob.asset)
-    if contact and not frame:
-        # the plate: a slab over the outline, as a convex mesh (body frame, about the com)
-        ring = p.attachments[ring_idx] - p.com
-        nrm = p.normal * SLAB_HALF_THICKNESS
-        verts = np.concatenate([ring + nrm, ring - nrm])
-        assets.append(f'    <mesh name="payload_slab" vertex="{_f(verts.ravel())}"/>')
-    if assets:
-        out += ["  <asset>", *assets, "  </asset>"]
-    out.append("  <worldbody>")
-    out += ob.world
-    if physics.ground:
-        out.append(
-            '    <geom name="ground" type="plane" size="50 50 0.1" contype="0" conaffinity="0"/>'
-        )
-    out.append(f'    <body name="payload" pos="{_f(pose.position)}" quat="{_f(quat)}">')
-    out.append('      <freejoint name="payload"/>')
-    full = [
-        inertia[0, 0],
-        inertia[1, 1],
-        inertia[2, 2],
-        inertia[0, 1],
-        inertia[0, 2],
-        inertia[1, 2],
-    ]
-    out.append(f'      <inertial pos="0 0 0" mass="{p.mass:.12g}" fullinertia="{_f(full)}"/>')
-    for i in range(team.n):
-        out.append(f'      <site name="att{i}" pos="{_f(a[i])}" size="0.01"/>')
-        out.append(
-            f'      <geom name="payload_foot{i}" type="sphere" size="0.015" pos="{_f(a[i])}" mass="0" '
-            'contype="0" conaffinity="0"/>'
-        )
-    out += ob.payload
-    if contact and frame:
-        for k, (i0, i1) in enumerate(zip(ring_idx, np.roll(ring_idx, -1), strict=True)):
-            out.append(
-                f'      <geom name="payload_rod{k}" type="capsule" size="{ROD_RADIUS:g}" '
-                f'fromto="{_f(a[i0])} {_f(a[i1])}" mass="0" contype="0" conaffinity="0"/>'
-            )
-    elif contact:
-        out.append(
-            '      <geom name="payload_slab" type="mesh" mesh="payload_slab" mass="0" '
-            'contype="0" conaffinity="0"/>'
-        )
-    out.append("    </body>")
-    dl = np.array(vehicle.drag_linear) if physics.drag else np.zeros(3)
-    dr = np.array(vehicle.drag_rotational) if physics.drag else np.zeros(3)
-    for i in range(team.n):
-        if robots_fixed:
-            out.append(f'    <body name="robot{i}" mocap="true" pos="{_f(robots[i])}">')
-        else:
-            out.append(f'    <body name="robot{i}" pos="0 0 0">')
-            # slide joints measured from the world origin: qpos holds the robot's position
-            # linear drag as joint damping: world axes for the slides, hinge axes for rotation
-            for k, (ax, name) in enumerate((("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z"))):
-                out.append(
-                    f'      <joint name="r{i}_{name}" type="slide" axis="{ax}" '
-                    f'damping="{dl[k]:.12g}"/>'
-                )
-            out.append(
-                f'      <joint name="r{i}_yaw" type="hinge" axis="0 0 1" '
-                f'damping="{vehicle.kv_att[2] + dr[2]:.12g}"/>'
-            )
-            out.append(
-                f'      <joint name="r{i}_pitch" type="hinge" axis="0 1 0" damping="{dr[1]:.12g}"/>'
-            )
-            out.append(
-                f'      <joint name="r{i}_roll" type="hinge" axis="1 0 0" damping="{dr[0]:.12g}"/>'
-            )
-            out.append(
-                f'      <inertial pos="0 0 0" mass="{vehicle.mass:.12g}" diaginertia="{_f(vehicle.inertia)}"/>'
-            )
-            out.append(
-                f'      <geom name="robot{i}_frame" type="box" size="0.17 0.17 0.03" mass="0" '
-                'contype="0" conaffinity="0"/>'
-            )
-            if contact:
-                out.append(
-                    f'      <geom name="robot{i}_disk" type="cylinder" '
-                    f'size="{vehicle.radius:.12g} {ROTOR_DISK_HALF_THICKNESS:g}" mass="0" '
-                    'contype="0" conaffinity="0"/>'
-                )
-            out.append(f'      <site name="thrust{i}" pos="0 0 0" size="0.01"/>')
-        out += ob.robot[i]
-        out.append(f'      <site name="cab{i}" pos="0 0 0" size="0.01"/>')
-        out.append("    </body>")
-    out.append("  </worldbody>")
-    pairs = []
-    if physics.ground:
-        for i in range(team.n):
-            pairs.append(_pair("ground", f"payload_foot{i}", "floor"))
-            if not robots_fixed:
-                pairs.append(_pair("ground", f"robot{i}_frame", "floor"))
-    if contact:
-        body = [f"payload_rod{k}" for k in range(len(ring_idx))] if frame else ["payload_slab"]
-        for i in range(team.n):
-            for j in range(i + 1, team.n):
-                pairs.append(_pair(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
-            for g in body:
-                pairs.append(_pair(f"robot{i}_disk", g, "robot_payload"))
-    pairs += ob.contact
-    if pairs:
-        out += ["  <contact>", *pairs, "  </contact>"]
-    out.append("  <tendon>")
-    if physics.cable_solref is None:
-        refs = cable_solref(team, vehicle, robots, pose, robots_fixed)
-    else:
-        refs = np.tile(physics.cable_solref, (team.n, 1))
-    si = _f(physics.cable_solimp)
-    for i in range(team.n):
-        out.append(
-            f'    <spatial name="cable{i}" limited="true" range="0 {team.cable_lengths[i]:.12g}" '
-            f'solreflimit="{_f(refs[i])}" solimplimit="{si}" width="0.003">'
-        )
-        out.append(f'      <site site="cab{i}"/><site site="att{i}"/>')
-        out.append("    </spatial>")
-    out.append("  </tendon>")
-    out.append("  <sensor>")
-    for i in range(team.n):
-        out.append(f'    <tendonlimitfrc name="tension{i}" tendon="cable{i}"/>')
-    out.append("  </sensor>")
-    if not robots_fixed:
-        v = vehicle
-        out.append("  <actuator>")
-        for i in range(team.n):
-            out.append(
-                f'    <general name="r{i}_nu1" joint="r{i}_roll" ctrllimited="true" ctrlrange="-1 1" '
-                f'gainprm="{v.kp_att[0] * v.alpha_max:.12g}" biastype="affine" '
-                f'biasprm="0 {-v.kp_att[0]:.12g} {-v.kv_att[0]:.12g}"/>'
-            )
-            out.append(
-                f'    <general name="r{i}_nu2" joint="r{i}_pitch" ctrllimited="true" ctrlrange="-1 1" '
-                f'gainprm="{v.kp_att[1] * v.beta_max:.12g}" biastype="affine" '
-                f'biasprm="0 {-v.kp_att[1]:.12g} {-v.kv_att[1]:.12g}"/>'
-            )
-            out.append(
-                f'    <general name="r{i}_nu3" joint="r{i}_yaw" ctrllimited="true" ctrlrange="-1 1" '
-                f'gainprm="{-v.kp_att[2] * v.gamma_inc:.12g}"/>'
-            )
-            # thrust; with motor_tau > 0 MuJoCo's filter dynamics lag it behind nu4 (first order)
-            lag = f'dyntype="filter" dynprm="{v.motor_tau:.12g}" ' if v.motor_tau > 0 else ""
-            out.append(
-                f'    <general name="r{i}_nu4" site="thrust{i}" ctrllimited="true" ctrlrange="0 1" '
-                f'{lag}gear="0 0 {v.f_max:.12g} 0 0 0"/>'
-            )
-        out.append("  </actuator>")
-    out.append("</mujoco>")
-    return "\n".join(out)
+    Args:
+        team: the team (payload, cables, robots, gravity).
+        vehicle: the quadrotors' parameters.
+        robots: (n, 3) initial robot positions, m (the place of robots held still; the cables'
+            effective masses).
+        pose: the payload's initial pose.
+        physics: the model's options.
+        robots_fixed: robots held still in space (mocap bodies, no actuators).
+        boxes: obstacles and walls (``aerotow.sim.obstacles.Boxes``) or None.
+
+    Returns:
+        The MJCF document.
+    """
+    return _document(team, vehicle, robots, pose, physics, robots_fixed, boxes)[0]
 
 
 def build_model(
@@ -360,10 +467,14 @@ def build_model(
     robots_fixed: bool = False,
     boxes=None,
 ) -> tuple[mujoco.MjModel, ModelIndex]:
-    """Compile the MJCF and return the model with its address table."""
-    model = mujoco.MjModel.from_xml_string(
-        build_mjcf(team, vehicle, robots, pose, physics, robots_fixed, boxes)
-    )
+    """Compile the MJCF (``build_mjcf``) and return the model with its address table.
+
+    Returns:
+        The model, with the cables' limit softness set from the physical stiffness (see the
+        module's docstring), and its ``ModelIndex``.
+    """
+    xml, kinds = _document(team, vehicle, robots, pose, physics, robots_fixed, boxes)
+    model = mujoco.MjModel.from_xml_string(xml)
     jp = model.joint("payload")
     n = team.n
     if robots_fixed:
@@ -391,33 +502,27 @@ def build_model(
         v0 = int(jp.dofadr[0])
         model.dof_damping[v0 : v0 + 3] = drag.linear
         model.dof_damping[v0 + 3 : v0 + 6] = drag.rotational
+    # each geom's contact kind, as the part that wrote it declared it (the ground and the rest:
+    # OTHER)
     kind = np.zeros(model.ngeom, dtype=int)
-    for g in range(model.ngeom):
-        name = model.geom(g).name
-        if model.geom_bodyid[g] == 0 and model.geom_type[g] == int(mujoco.mjtGeom.mjGEOM_BOX):
-            kind[g] = -1  # an obstacle or a wall: counted apart (obstacle_contact_samples)
-        elif name.startswith("robot") and name.endswith("_frame"):
-            kind[g] = 1
-        elif name.startswith("payload_foot"):
-            kind[g] = 2
-        elif name.startswith("payload_"):
-            kind[g] = 3
-        elif name.endswith("_disk"):
-            kind[g] = 4
+    for name, k in kinds.items():
+        kind[model.geom(name).id] = k
     zero = np.zeros(3)
     return model, ModelIndex(
-        int(jp.qposadr[0]),
-        int(jp.dofadr[0]),
-        int(model.body("payload").id),
-        rq,
-        rv,
-        np.array([model.body(f"robot{i}").id for i in range(n)]),
-        mocap,
-        np.array([model.tendon(f"cable{i}").id for i in range(n)]),
-        robots_fixed,
-        np.array([model.sensor(f"tension{i}").adr[0] for i in range(n)]),
-        np.array(vehicle.drag_quadratic) if physics.drag and not robots_fixed else zero,
-        np.array(drag.quadratic) if drag is not None else zero,
-        np.array(drag.rotational_quadratic) if drag is not None else zero,
-        kind,
+        payload_qpos=int(jp.qposadr[0]),
+        payload_qvel=int(jp.dofadr[0]),
+        payload_body=int(model.body("payload").id),
+        robot_qpos=rq,
+        robot_qvel=rv,
+        robot_body=np.array([model.body(f"robot{i}").id for i in range(n)]),
+        robot_mocap=mocap,
+        tendon=np.array([model.tendon(f"cable{i}").id for i in range(n)]),
+        fixed=robots_fixed,
+        tension_sensor=np.array([model.sensor(f"tension{i}").adr[0] for i in range(n)]),
+        robot_drag=(
+            np.array(vehicle.drag_quadratic) if physics.drag and not robots_fixed else zero
+        ),
+        payload_drag=np.array(drag.quadratic) if drag is not None else zero,
+        payload_rot_drag=np.array(drag.rotational_quadratic) if drag is not None else zero,
+        contact_kind=kind,
     )

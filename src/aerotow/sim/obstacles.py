@@ -17,11 +17,12 @@ over the feature pairs where the closest points can lie.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from aerotow.model.team import Team
+from aerotow.sim.index import ContactKind
 
 WALL = 0.2
 
@@ -72,13 +73,15 @@ def _f(v) -> str:
 
 @dataclass(frozen=True)
 class ObstacleMjcf:
-    """MJCF lines: asset, inside the payload body, inside robot i's body, worldbody, contact."""
+    """MJCF lines: asset, inside the payload body, inside robot i's body, worldbody, contact; and
+    the contact kind of the geoms named (``aerotow.sim.index.ContactKind``)."""
 
     asset: list[str]
     payload: list[str]
     robot: list[list[str]]
     world: list[str]
     contact: list[str]
+    kinds: dict[str, ContactKind] = field(default_factory=dict)
 
 
 def obstacle_mjcf(team: Team, boxes: Boxes, robots_fixed: bool) -> ObstacleMjcf:
@@ -86,6 +89,10 @@ def obstacle_mjcf(team: Team, boxes: Boxes, robots_fixed: bool) -> ObstacleMjcf:
     n = team.n
     if len(boxes.lo) == 0:
         return ObstacleMjcf([], [], [[] for _ in range(n)], [], [])
+    # boxes are counted apart; the plate is the payload's; the robots' spheres are not counted
+    kinds = {"payload_plate": ContactKind.PAYLOAD} | dict.fromkeys(
+        boxes.names, ContactKind.OBSTACLE
+    )
     p = team.payload
     a = p.attachments - p.com
     normal = p.normal / np.linalg.norm(p.normal)
@@ -116,7 +123,7 @@ def obstacle_mjcf(team: Team, boxes: Boxes, robots_fixed: bool) -> ObstacleMjcf:
             contact.append(f'    <pair geom1="{name}" geom2="payload_foot{i}"/>')
             if not robots_fixed:
                 contact.append(f'    <pair geom1="{name}" geom2="robot{i}_hull"/>')
-    return ObstacleMjcf(asset, payload, robot, world, contact)
+    return ObstacleMjcf(asset, payload, robot, world, contact, kinds)
 
 
 class ObstacleGate:
