@@ -28,13 +28,8 @@ configuration: a spring of K = EA / l with damping ratio zeta. Tests measure the
 T l / EA and the axial vibration's frequency and decay. Each cable has a
 ``tendonlimitfrc`` sensor: its tension is one read of ``sensordata``.
 
-Contact, as explicit contact pairs (no broad phase): robot frames and payload feet with the ground,
-robots with each other (rotor disks: cylinders of the vehicle radius, 3 cm thick) and robots with
-the payload (a frame's rods: capsules of 2 cm diameter along the outline's edges; a plate: a 1 cm
-slab over the outline). Friction and restitution per kind of pair are in ``CONTACTS``: MuJoCo's
-soft contact is a spring-damper (solref timeconst, dampratio) whose damping ratio zeta gives the
-coefficient of restitution e = exp(-pi zeta / sqrt(1 - zeta^2)); a test drops bodies and measures
-e and the sliding friction. Constraint island discovery is disabled: a team is one island.
+Contact, as explicit contact pairs (no broad phase): see ``aerotow.sim.contacts``.
+Constraint island discovery is disabled: a team is one island.
 
 Drag (``aerotow.model.drag``): linear parts as joint damping (robot slide and hinge joints, the
 payload's free joint per dof), integrated implicitly; quadratic parts by ``apply_quadratic_drag``
@@ -51,6 +46,14 @@ import numpy as np
 from aerotow.model.payload import hull_indices
 from aerotow.model.pose import Pose, quaternion_from_rotation
 from aerotow.model.team import Team
+from aerotow.sim.contacts import (
+    CONTACTS,
+    ROD_RADIUS,
+    ROTOR_DISK_HALF_THICKNESS,
+    SLAB_HALF_THICKNESS,
+    ContactMaterial,
+    pair_line,
+)
 from aerotow.sim.index import (
     ContactKind,
     ModelIndex,
@@ -63,7 +66,8 @@ from aerotow.sim.index import (
 )
 from aerotow.vehicle.params import QuadrotorParams
 
-# the index and its readers live in aerotow.sim.index; their names stay importable from here
+# the index and its readers live in aerotow.sim.index, the contact materials in
+# aerotow.sim.contacts; their names stay importable from here
 __all__ = [
     "CONTACTS",
     "ContactKind",
@@ -96,50 +100,6 @@ class PhysicsConfig:
     ground: bool = True
     drag: bool = True
     contact: bool = True
-
-
-@dataclass(frozen=True)
-class ContactMaterial:
-    """What a kind of contact pair is made of.
-
-    friction: sliding coefficient; restitution: coefficient of restitution e (normal impact);
-    timeconst: s, of MuJoCo's contact spring (>= 2 timesteps)."""
-
-    friction: float
-    restitution: float
-    timeconst: float = 0.005
-
-    @property
-    def dampratio(self) -> float:
-        """zeta with exp(-pi zeta / sqrt(1 - zeta^2)) = e."""
-        lg = np.log(max(self.restitution, 1e-9))
-        return float(-lg / np.sqrt(np.pi**2 + lg * lg))
-
-
-#: Friction and restitution per kind of contact pair. Floor: a hard floor (concrete, wood) under
-#: plastic landing gear or an aluminium/carbon payload: sliding friction 0.5, little bounce
-#: (e = 0.2). Robot on payload: plastic on aluminium/carbon, 0.4, e = 0.3. Robot on robot: rotor
-#: guards and frames, 0.3, e = 0.3. These are typical handbook ranges (dry plastic-metal 0.3-0.5;
-#: restitution of light frames on hard surfaces at 1-4 m/s 0.1-0.4), not measurements of the
-#: paper's hardware.
-CONTACTS = {
-    "floor": ContactMaterial(0.5, 0.2),
-    "robot_payload": ContactMaterial(0.4, 0.3),
-    "robot_robot": ContactMaterial(0.3, 0.3),
-}
-#: Payload contact geometry: frame rod diameter and plate thickness, m.
-ROD_RADIUS, SLAB_HALF_THICKNESS = 0.01, 0.005
-#: Robot contact geometry for robots and payload: the rotor disk, a cylinder of the vehicle's
-#: radius and this half-thickness, m.
-ROTOR_DISK_HALF_THICKNESS = 0.015
-
-
-def _pair(g1: str, g2: str, kind: str) -> str:
-    c = CONTACTS[kind]
-    return (
-        f'    <pair geom1="{g1}" geom2="{g2}" condim="3" friction="{c.friction:g} {c.friction:g} '
-        f'0.005 0.0001 0.0001" solref="{c.timeconst:g} {c.dampratio:.6g}"/>'
-    )
 
 
 def cable_effective_masses(
@@ -335,16 +295,16 @@ def _contacts(L: _Layout, ob) -> list[str]:
     n, pairs = L.team.n, []
     if L.physics.ground:
         for i in range(n):
-            pairs.append(_pair("ground", f"payload_foot{i}", "floor"))
+            pairs.append(pair_line("ground", f"payload_foot{i}", "floor"))
             if not L.robots_fixed:
-                pairs.append(_pair("ground", f"robot{i}_frame", "floor"))
+                pairs.append(pair_line("ground", f"robot{i}_frame", "floor"))
     if L.contact:
         body = [f"payload_rod{k}" for k in range(len(L.ring))] if L.frame else ["payload_slab"]
         for i in range(n):
             for j in range(i + 1, n):
-                pairs.append(_pair(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
+                pairs.append(pair_line(f"robot{i}_disk", f"robot{j}_disk", "robot_robot"))
             for g in body:
-                pairs.append(_pair(f"robot{i}_disk", g, "robot_payload"))
+                pairs.append(pair_line(f"robot{i}_disk", g, "robot_payload"))
     pairs += ob.contact
     return ["  <contact>", *pairs, "  </contact>"] if pairs else []
 
