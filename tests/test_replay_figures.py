@@ -96,19 +96,38 @@ def test_held_robots_show_the_swing_spectrum(tmp_path):
 
 
 def test_scenario_of_a_run_folder(tmp_path):
-    """scenario.yaml first; else the built-in scenario the summary names, in the control mode that
-    aerotow.sim.experiments.with_mode put in the name (as the demo's runs are named)."""
+    """scenario.yaml first; else the built-in scenario the summary names, in the control mode the
+    summary records (the mode is a field: a name such as with_mode writes is not parsed)."""
     from aerotow.report.timeline import scenario_of_run
+    from aerotow.sim.experiments import with_mode
 
     assert scenario_of_run(tmp_path, {"scenario": "hover"}).name == "hover"
-    aware = scenario_of_run(tmp_path, {"scenario": "pose-sequence (payload aware)"})
+    aware = scenario_of_run(
+        tmp_path, {"scenario": "pose-sequence", "control_mode": "payload_aware"}
+    )
     assert aware.control.payload_aware.enabled and aware.plan == load_scenario("pose-sequence").plan
-    only = scenario_of_run(tmp_path, {"scenario": "lift-failure (configuration only)"})
+    assert aware.control_mode == "payload_aware" and aware.name == "pose-sequence"
+    only = scenario_of_run(
+        tmp_path, {"scenario": "lift-failure", "control_mode": "configuration_only"}
+    )
     assert not only.control.payload_aware.enabled and len(only.faults) == 1
-    assert scenario_of_run(tmp_path, {"scenario": "no-such (payload aware)"}) is None
+    # a name is a built-in's or nothing: with_mode's display names are not taken apart
+    assert scenario_of_run(tmp_path, {"scenario": "pose-sequence (payload aware)"}) is None
+    assert (
+        scenario_of_run(tmp_path, {"scenario": "no-such", "control_mode": "payload_aware"}) is None
+    )
+    assert scenario_of_run(tmp_path, {"scenario": "hover", "control_mode": "no-such"}) is None
     sc = load_scenario("hover").model_copy(update={"seed": 7})
     (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(sc.model_dump()))
     assert scenario_of_run(tmp_path, {"scenario": "pose-sequence"}).seed == 7
+    # a run in a mode records it in its summary; its folder's scenario.yaml carries the field
+    res = run_scenario(
+        with_mode(load_scenario("hover"), "payload_aware"), tmp_path / "aware", progress=False,
+        duration=0.05,
+    )  # fmt: skip
+    assert res.summary.control_mode == "payload_aware"
+    assert res.summary.scenario == "hover (payload aware)"  # the name people read, unchanged
+    assert scenario_of_run(tmp_path / "aware").control_mode == "payload_aware"
 
 
 def test_workspace_figure_states_pose_labels_dots_and_clears_corners(team):

@@ -35,8 +35,8 @@ class Event:
 
 def scenario_of_run(run_dir: str | Path, summary: dict | None = None) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
-    built-in scenario named in summary['scenario'], in the control mode the name gives if it came
-    from ``with_mode`` (None when neither is available). Read by the one reader of run folders,
+    built-in scenario named in summary['scenario'], in the control mode summary['control_mode']
+    records (None when neither is available). Read by the one reader of run folders,
     ``aerotow.sim.folders``."""
     from aerotow.sim.folders import scenario_of_run as read_scenario_of_run
 

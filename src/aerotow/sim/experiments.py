@@ -6,19 +6,41 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from aerotow.errors import AerotowError
 from aerotow.sim.runner import run
-from aerotow.sim.scenario import Scenario
+from aerotow.sim.scenario import ControlMode, Scenario
 
-MODES = ("configuration_only", "payload_aware")
+#: The control modes an experiment compares, the paper's first.
+MODES = tuple(ControlMode)
 
 
-def with_mode(sc: Scenario, mode: str) -> Scenario:
-    """The scenario with the payload-aware outer loop switched on or off."""
-    aware = sc.control.payload_aware.model_copy(update={"enabled": mode == "payload_aware"})
-    control = sc.control.model_copy(update={"payload_aware": aware})
-    return sc.model_copy(
-        update={"control": control, "name": f"{sc.name} ({mode.replace('_', ' ')})"}
+def with_mode(sc: Scenario, mode: ControlMode | str) -> Scenario:
+    """The scenario in a control mode: the payload-aware outer loop switched on or off.
+
+    Args:
+        sc: the scenario.
+        mode: a ``ControlMode`` (or its value, "configuration_only" or "payload_aware").
+
+    Returns:
+        The scenario with ``control.payload_aware.enabled`` set (its ``control_mode`` is
+        ``mode``; the runs record it in their summaries), named "NAME (payload aware)" or
+        "NAME (configuration only)" for the people who read the summaries and tables (the code
+        reads the mode from the field, never from the name).
+
+    Raises:
+        AerotowError: an unknown mode.
+    """
+    try:
+        mode = ControlMode(mode)
+    except ValueError:
+        raise AerotowError(
+            f"mode = {mode!r}: one of {', '.join(m.value for m in ControlMode)}"
+        ) from None
+    aware = sc.control.payload_aware.model_copy(
+        update={"enabled": mode is ControlMode.PAYLOAD_AWARE}
     )
+    control = sc.control.model_copy(update={"payload_aware": aware})
+    return sc.model_copy(update={"control": control, "name": f"{sc.name} ({mode.label})"})
 
 
 @dataclass(frozen=True)
@@ -43,9 +65,9 @@ class ModeResult:
         return asdict(self)
 
 
-def compare_modes(sc: Scenario, out: Path | None = None) -> dict[str, ModeResult]:
+def compare_modes(sc: Scenario, out: Path | None = None) -> dict[ControlMode, ModeResult]:
     """Run ``sc`` in both modes (``MODES``, same seed; with ``out``, into ``out/<mode>``); returns
-    mode -> :class:`ModeResult`."""
+    mode -> :class:`ModeResult` (a ``ControlMode`` is its value as a key too)."""
     result = {}
     for mode in MODES:
         res = run(with_mode(sc, mode), None if out is None else out / mode, progress=False)

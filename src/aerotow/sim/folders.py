@@ -281,8 +281,9 @@ def scenario_of_run(
     folder: str | Path, summary: RunSummary | dict | None = None
 ) -> Scenario | None:
     """The scenario of a run folder: its scenario.yaml (the resolved scenario) if present, else the
-    built-in scenario named in the summary, in the control mode the name gives if it came from
-    ``with_mode`` (None when neither is available)."""
+    built-in scenario named in the summary, in the control mode the summary records
+    (``control_mode``; None when neither is available: a summary's name is read only as a
+    built-in scenario's, never parsed)."""
     from aerotow.sim.scenario import builtin_names, load_scenario
 
     folder = Path(folder)
@@ -290,21 +291,23 @@ def scenario_of_run(
         return read_scenario(folder / SCENARIO)
     if summary is None and (folder / SUMMARY).is_file():
         summary = read_summary(folder / SUMMARY)
-    name = (
-        summary.get("scenario") if isinstance(summary, dict) else getattr(summary, "scenario", None)
-    )
-    if isinstance(name, str) and name in builtin_names():
-        return load_scenario(name)
-    if isinstance(name, str) and name.endswith(")") and " (" in name:
-        # aerotow.sim.experiments.with_mode names a built-in scenario run in one control mode
-        # "NAME (configuration only)" or "NAME (payload aware)"
-        from aerotow.sim.experiments import MODES, with_mode
+    if isinstance(summary, dict):
+        name, mode = summary.get("scenario"), summary.get("control_mode")
+    else:
+        name = getattr(summary, "scenario", None)
+        mode = getattr(summary, "control_mode", None)
+    if not (isinstance(name, str) and name in builtin_names()):
+        return None
+    sc = load_scenario(name)
+    if mode is None:
+        return sc
+    from aerotow.sim.experiments import with_mode
+    from aerotow.sim.scenario import ControlMode
 
-        base, mode = name[:-1].split(" (", 1)
-        mode = mode.replace(" ", "_")
-        if base in builtin_names() and mode in MODES:
-            return with_mode(load_scenario(base), mode)
-    return None
+    if mode not in set(ControlMode):
+        return None
+    # the mode as the summary records it; the name as the summary has it
+    return with_mode(sc, mode).model_copy(update={"name": name})
 
 
 # ---- plan folders ------------------------------------------------------------------------------

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 from pydantic import BaseModel, ConfigDict
 
+from aerotow.sim.scenario_sections import ControlMode
+
 if TYPE_CHECKING:
     pass
 
@@ -114,6 +116,7 @@ class RunSummary(_Record):
     Attributes:
         scenario: the scenario's name.
         seed: the seed the run used.
+        control_mode: the control mode it flew (None: a summary of an older version).
         interrupted: the run was stopped by Ctrl-C or SIGTERM.
         diverged: why the run was stopped (a non-finite or unstable state, or a payload the team
             could not hold), else None.
@@ -148,6 +151,7 @@ class RunSummary(_Record):
 
     scenario: str
     seed: int | None = None
+    control_mode: ControlMode | None = None
     interrupted: bool
     diverged: str | None = None
     sim_time_s: float

@@ -177,6 +177,7 @@ def _summary(s: Setup, loop: LoopResult, seed: int, out: Path | None = None) -> 
     data = {
         "scenario": s.name,
         "seed": seed,
+        "control_mode": s.payload_aware.mode,
         "interrupted": loop.end is RunEnd.INTERRUPTED,
         "diverged": loop.reason if loop.end.failed else None,
         "sim_time_s": sim_t,

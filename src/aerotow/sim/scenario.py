@@ -29,6 +29,7 @@ from aerotow.sim.scenario_sections import (
     MAX_ITEMS,
     Avoidance,
     Configuration,
+    ControlMode,
     Disturbance,
     Estimation,
     Fault,
@@ -60,6 +61,7 @@ __all__ = [
     "MAX_SEED",
     "Avoidance",
     "Configuration",
+    "ControlMode",
     "Disturbance",
     "Estimation",
     "Fault",
@@ -169,6 +171,12 @@ class Scenario(Strict):
     # the run stops, reported like a divergence, once the payload is this far from its commanded
     # position (a team that cannot hold against a wind), m
     away_m: float = Field(2.0, gt=0, le=1e4)
+
+    @property
+    def control_mode(self) -> ControlMode:
+        """The control mode: payload-aware when ``control.payload_aware.enabled``, else the
+        paper's configuration-only control."""
+        return self.control.payload_aware.mode
 
     @field_validator("vehicle")
     @classmethod

@@ -9,6 +9,7 @@ names are importable from there.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
@@ -129,6 +130,20 @@ class Estimation(Strict):
     velocity_tau_s: float = Field(0.08, gt=0, allow_inf_nan=False)
 
 
+class ControlMode(StrEnum):
+    """How the team is controlled: the paper's configuration-only control, or with the
+    payload-aware outer loop (``PayloadAware``). A scenario's mode is ``Scenario.control_mode``
+    (its ``control.payload_aware.enabled``); a run's summary records it."""
+
+    CONFIGURATION_ONLY = "configuration_only"
+    PAYLOAD_AWARE = "payload_aware"
+
+    @property
+    def label(self) -> str:
+        """The mode in words ("configuration only", "payload aware")."""
+        return self.value.replace("_", " ")
+
+
 class PayloadAware(Strict):
     """Outer loop on the measured payload.
 
@@ -146,6 +161,11 @@ class PayloadAware(Strict):
     kp: float = Field(0.0, ge=0, le=100)
     kd: float = Field(0.2, ge=0, le=100)
     limit_m: float = Field(0.3, gt=0, le=10)
+
+    @property
+    def mode(self) -> ControlMode:
+        """The control mode these settings give."""
+        return ControlMode.PAYLOAD_AWARE if self.enabled else ControlMode.CONFIGURATION_ONLY
 
 
 class Gains(Strict):
