@@ -15,10 +15,12 @@ _MODULES = {
     "aerotow.sim.results": ["RunSummary"],
     "aerotow.sim.folders": ["LoadedRun", "load_run", "read_plan", "read_run"],
     "aerotow.sim.interrupts": ["Terminated"],
+    "aerotow.sim.loop": ["RunEnd"],
     "aerotow.sim.runner": ["DivergenceError", "RunResult", "run"],
     "aerotow.sim.scenario": [
         "Avoidance",
         "Configuration",
+        "ControlMode",
         "Disturbance",
         "Estimation",
         "Fault",
