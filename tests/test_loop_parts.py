@@ -42,13 +42,13 @@ def test_a_command_lands_after_its_latency_at_its_own_step(hover):
     s = hover
     d, nu = _fresh(s)
     link = CommandLink(s.model, d, Disturbances(), 7, nu)
-    k = link.advance(0, 10)
+    k = link.advance(10)
     cmd = _commands(nu, 0)
     link.send(k, k * 1e-3, cmd)
     assert len(link.pending) == 1 and np.array_equal(d.ctrl, nu.ravel())
-    k = link.advance(k, 16)
+    k = link.advance(16)
     assert k == 16 and np.array_equal(d.ctrl, nu.ravel())  # not yet
-    k = link.advance(k, 30)
+    k = link.advance(30)
     assert k == 30 and not link.pending and np.array_equal(d.ctrl, cmd.ravel())
 
     ref, _ = _fresh(s)
@@ -66,15 +66,15 @@ def test_commands_in_flight_land_in_the_order_they_were_sent(hover):
     link = CommandLink(s.model, d, Disturbances(), 12, nu)
     sent, k = [], 0
     for j in range(3):
-        k = link.advance(k, 5 * (j + 1))
+        k = link.advance(5 * (j + 1))
         sent.append(_commands(nu, j))
         link.send(k, k * 1e-3, sent[-1])
     assert [due for due, _ in link.pending] == [17, 22, 27]
     for j, due in enumerate([17, 22, 27]):
-        k = link.advance(k, due)
+        k = link.advance(due)
         assert np.array_equal(d.ctrl, sent[j].ravel())
         assert [x for x, _ in link.pending] == [17, 22, 27][j + 1 :]
-    k = link.advance(k, 60)
+    k = link.advance(60)
     assert np.array_equal(d.ctrl, sent[-1].ravel()) and np.array_equal(link.nu, sent[-1])
 
 
@@ -94,14 +94,15 @@ def test_faults_act_at_the_motors_and_their_edges_reapply_the_held_command(hover
     d, nu = _fresh(s)
     faults = Disturbances(faults=(Fault(robot=1, start=0.02, end=0.04, thrust_scale=0.5),))
     link = CommandLink(s.model, d, faults, 0, nu)
-    k = link.advance(0, 20)
+    k = link.advance(20)
     link.fault_edge(k * 1e-3)  # the fault starts
     ctrl = d.ctrl.reshape(3, 4)
     assert ctrl[1, 3] == 0.5 * nu[1, 3] and np.array_equal(ctrl[[0, 2]], nu[[0, 2]])
     cmd = _commands(nu, 1)
-    link.send(25, 0.025, cmd)
+    k = link.advance(25)
+    link.send(k, k * 1e-3, cmd)
     assert d.ctrl.reshape(3, 4)[1, 3] == 0.5 * cmd[1, 3] and np.array_equal(link.nu, cmd)
-    k = link.advance(25, 40)
+    link.advance(40)
     link.fault_edge(0.04)  # it ends: the held command whole again
     assert np.array_equal(d.ctrl, cmd.ravel())
 
@@ -113,7 +114,7 @@ def test_motors_off_drop_the_commands_in_flight(hover):
     link.send(0, 0.0, _commands(nu, 0))
     link.cut()
     assert not link.pending and not d.ctrl.any() and not link.nu.any()
-    link.advance(0, 20)
+    link.advance(20)
     assert not d.ctrl.any()
 
 
@@ -123,7 +124,7 @@ def test_robots_held_still_get_nothing_from_the_link():
     d = mujoco.MjData(s.model)
     link = CommandLink(s.model, d, Disturbances(), 0, np.zeros((3, 4)), flying=False)
     link.send(0, 0.0, np.ones((3, 4)))  # nothing to write to: no error, nothing applied
-    assert link.advance(0, 5) == 5 and d.time == pytest.approx(0.005)
+    assert link.advance(5) == 5 and d.time == pytest.approx(0.005)
 
 
 def test_event_steps_flag_every_period_and_the_edges():

@@ -27,6 +27,7 @@ class CommandLink:
         nu: (n, 4) the inputs held at the motors (before faults), dimensionless.
         pending: (step it applies at, nu) of the commands in flight, oldest first.
         flying: whether the robots have motors (False: robots held still, nothing applied).
+        step: the physics steps done (the link steps the physics: commands land between steps).
     """
 
     def __init__(
@@ -51,24 +52,26 @@ class CommandLink:
         self.nu = nu
         self.flying = flying
         self.pending: deque[tuple[int, np.ndarray]] = deque()
+        self.step = 0
         self._faults = bool(disturbances.faults)
         self._dt = model.opt.timestep
 
-    def advance(self, k: int, to: int) -> int:
-        """Step the physics from step ``k`` to step ``to`` (>= k), applying every command whose
-        latency elapses on the way at its own step; returns ``to``."""
+    def advance(self, to: int) -> int:
+        """Step the physics from the current step (``step``) to step ``to`` (not before it),
+        applying every command whose latency elapses on the way at its own step; returns ``to``.
+        """
         pending, m, d = self.pending, self.m, self.d
         while pending and pending[0][0] <= to:
             due, cmd = pending.popleft()
-            if due > k:
-                mujoco.mj_step(m, d, nstep=due - k)
-                k = due
+            if due > self.step:
+                mujoco.mj_step(m, d, nstep=due - self.step)
+                self.step = due
             self.nu = cmd
-            self._apply(k * self._dt)
-        if to > k:
-            mujoco.mj_step(m, d, nstep=to - k)
-            k = to
-        return k
+            self._apply(self.step * self._dt)
+        if to > self.step:
+            mujoco.mj_step(m, d, nstep=to - self.step)
+            self.step = to
+        return self.step
 
     def send(self, k: int, t: float, nu: np.ndarray) -> None:
         """A command (n, 4) computed at step ``k`` (time ``t``, s): applied now without latency,

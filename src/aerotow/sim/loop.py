@@ -132,11 +132,11 @@ def event_loop(
     at, what = event_steps(steps, s.steps, s.disturbances.edges(), dt)
     bar = ProgressBar(f"simulating {s.name}", steps, progress and duration > 1.0)
     signals = signals or Interrupts()
-    end, k, t_wall = RunEnd.COMPLETED, 0, time.perf_counter()
+    end, t_wall = RunEnd.COMPLETED, time.perf_counter()
     try:
         with _flushed(recorder, log), bar, gate, watch:
             for ev, flag in zip(at, what, strict=True):
-                k = link.advance(k, ev)
+                k = link.advance(ev)
                 t = k * dt
                 if flag & EDGE:
                     link.fault_edge(t)
@@ -167,7 +167,7 @@ def event_loop(
     except KeyboardInterrupt:
         end, wall = RunEnd.INTERRUPTED, time.perf_counter() - t_wall
     reason = watch.reason if end.failed else None
-    return LoopResult(k, dt, wall, recorder, end, reason, gate.obstacle_contacts)
+    return LoopResult(link.step, dt, wall, recorder, end, reason, gate.obstacle_contacts)
 
 
 @contextmanager
