@@ -1,7 +1,7 @@
 """From a scenario to the plain values a run needs: the team (and the one the controller believes
 in), vehicle, MuJoCo model, start state, schedule, gains, rates in steps, noise, disturbances.
 
-This is the one place where a ``Scenario`` is read; the event loop (``runner.event_loop``) receives
+This is the one place where a ``Scenario`` is read; the event loop (``loop.event_loop``) receives
 a ``Setup``. The schedule's take-off, moves, holds and landing come from
 ``aerotow.sim.phases`` (the scenario names a schedule; phases.py builds it).
 """
