@@ -17,11 +17,13 @@ if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test
     from aerotow.sim.batch import BatchResult, run_batch  # noqa: F401
     from aerotow.sim.folders import LoadedRun, load_run, read_plan, read_run  # noqa: F401
     from aerotow.sim.interrupts import Terminated  # noqa: F401
+    from aerotow.sim.loop import RunEnd  # noqa: F401
     from aerotow.sim.results import RunSummary  # noqa: F401
     from aerotow.sim.runner import DivergenceError, RunResult, run  # noqa: F401
     from aerotow.sim.scenario import (  # noqa: F401
         Avoidance,
         Configuration,
+        ControlMode,
         Disturbance,
         Estimation,
         Fault,
