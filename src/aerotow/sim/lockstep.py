@@ -3,7 +3,7 @@
 ``runner.event_loop`` is an event loop that runs a whole scenario; an environment must hand control
 back every command period (50 ms at the 20 Hz link) and take an action. ``Lockstep`` is that loop
 cut at the command ticks, for E copies of one ``Setup`` at once: the physics runs on
-``mujoco.rollout``'s threads between events (as in ``batch``), and at each event the runner's parts act
+``mujoco.rollout`` between events (as in ``batch``), and at each event the runner's parts act
 on all E teams at once, in the runner's order: commands whose latency has elapsed (the command
 link's zero-order hold, ``Disturbances.faulted`` scaling a faulty robot's thrust), pushes, wind
 gusts and quadratic drag (as ``ExternalForces`` applies them, with its seeded gust stream, the drag
@@ -12,9 +12,21 @@ compiled kernel ``MotionCapture`` calls, with ``MotionCapture``'s noise streams,
 velocity filter: the same numbers as a run with that seed), and at a command tick the paper's
 controller (``ClosedLoop.command`` over all E teams at once) on the schedule's reference, plus a
 residual on every robot's position command, or inputs nu given directly. (Per-team objects
-called once per team and event cost more than the physics of a 3-robot team: measured.) Each
-environment has its own clock, seed and disturbances, and is reset on its own (the others go
-on), so a vector environment can autoreset.
+called once per team and event cost more than the physics of a 3-robot team: measured; so the
+noise streams, pushes, references and events are arrays over the teams.) Each environment has its
+own clock, seed and disturbances, and is reset on its own (the others go on), so a vector
+environment can autoreset.
+
+Where the time goes: the physics stops at every motion-capture sample (the drag and the gusts are
+held over a sample period and set from the state there, as the runner does), so one command
+period is ``command / mocap`` (5) rollout calls of ``mocap`` (10) steps for every team; a push
+edge or a command whose latency elapses inside a sample period splits only that team's call. The
+teams are split into ``nthread`` lanes (contiguous blocks of teams), each with its own
+``mujoco.rollout.Rollout`` and ``MjData`` on its own thread: the rollout releases the GIL, so
+while one lane's physics runs the other lane's Python work between its samples (forces, motion
+capture) runs, and both cores stay busy. (A single rollout call on two threads leaves the second
+core idle during all the Python work between calls.) A team's numbers do not depend on its lane
+or on the other teams' events.
 
 Differences from ``runner.event_loop``, on purpose: the controller also acts at t = 0 (the runner
 keeps the hover inputs until its first tick at one command period; an action must act from the
@@ -28,7 +40,9 @@ the payload-aware loop.
 from __future__ import annotations
 
 from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from itertools import pairwise
 from types import SimpleNamespace
 
 import mujoco
@@ -41,12 +55,13 @@ from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.disturbances import Disturbances
 from aerotow.sim.mjcf import quadratic_drag_wrench
-from aerotow.sim.sensors import Normals, velocity_filter
+from aerotow.sim.sensors import velocity_filter
 from aerotow.sim.setup import Setup, start_state
 
 __all__ = ["Lockstep", "StepInfo", "lockstep_unsupported"]
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_SPEC = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 
 
 def lockstep_unsupported(s: Setup) -> list[str]:
@@ -73,13 +88,61 @@ class StepInfo:
     time: np.ndarray
 
 
+class NormalStreams:
+    """E independent seeded streams of zero-mean normals of one shape, as E ``sensors.Normals``
+    (each stream drawn a chunk at a time from its own generator and scaled: the same numbers per
+    stream, whatever the chunk), read for many streams at once with one indexed copy.
+
+    shape: the shape of one draw; chunk: draws per refill."""
+
+    def __init__(self, n_streams: int, shape: tuple[int, ...], chunk: int = 100):
+        self.shape, self.chunk = tuple(shape), int(chunk)
+        self.buf = np.zeros((n_streams, self.chunk, *self.shape))
+        self.scale = np.ones((n_streams, *self.shape))
+        self.i = np.full(n_streams, self.chunk)
+        self.rng: list[np.random.Generator | None] = [None] * n_streams
+
+    def reset(self, e: int, rng: np.random.Generator, scale=1.0) -> None:
+        """Stream e starts again from ``rng`` with standard deviation ``scale`` (broadcast)."""
+        self.rng[e] = rng
+        self.scale[e] = np.broadcast_to(np.asarray(scale, dtype=float), self.shape)
+        self.i[e] = self.chunk
+
+    def next(self, rows: np.ndarray) -> np.ndarray:
+        """The next draw of each stream of ``rows`` (int array): (len(rows), *shape)."""
+        i = self.i[rows]
+        empty = rows[i == self.chunk]
+        if len(empty):
+            for e in empty.tolist():
+                draw = self.rng[e].standard_normal((self.chunk, *self.shape))
+                self.buf[e] = draw * self.scale[e]
+                self.i[e] = 0
+            i = self.i[rows]
+        self.i[rows] = i + 1
+        return self.buf[rows, i]
+
+
+class _Lane:
+    """A contiguous block of teams [a, b) with its own rollout (on the calling thread) and data."""
+
+    def __init__(self, m: mujoco.MjModel, a: int, b: int, k_mocap: int, ncontrol: int):
+        self.a, self.b = a, b
+        self.rows = np.arange(a, b)
+        self.roller = rollout.Rollout(nthread=0)
+        self.data = [mujoco.MjData(m)]
+        self.models = [m] * (b - a)
+        self.ctrl = np.zeros((b - a, k_mocap, ncontrol))
+        self.sens = np.empty((b - a, k_mocap, m.nsensordata))
+
+
 class Lockstep:
     """E copies of the team of ``s``, stepped one command period per ``step``.
 
-    s: the set-up (``aerotow.sim.setup.setup``); n_env: E; nthread: rollout threads;
-    command_at_start: False keeps the hover inputs over the first period, as ``runner.event_loop``
-    does (then a zero residual reproduces the runner's run; an action at t = 0 is ignored).
-    Every environment must be ``reset`` (with its seed and disturbances) before it is stepped.
+    s: the set-up (``aerotow.sim.setup.setup``); n_env: E; nthread: lanes of teams stepped on
+    their own threads (at most E; 1: all on the calling thread); command_at_start: False keeps
+    the hover inputs over the first period, as ``runner.event_loop`` does (then a zero residual
+    reproduces the runner's run; an action at t = 0 is ignored). Every environment must be
+    ``reset`` (with its seed and disturbances) before it is stepped.
 
     State after each call: ``qpos(e)``, ``qvel(e)`` (views into ``states``, (E, nstate) full
     physics); the motion capture's estimate ``pos``, ``vel`` (E, n, 3) m, m/s, ``yaw`` (E, n) rad,
@@ -95,6 +158,8 @@ class Lockstep:
             raise AerotowError(f"{', '.join(bad)}: not steppable from outside (lock-step loop)")
         if n_env < 1:
             raise AerotowError(f"n_env = {n_env}: must be at least 1")
+        if nthread < 1:
+            raise AerotowError(f"nthread = {nthread}: must be at least 1")
         self.s, self.E, self.n = s, int(n_env), s.team.n
         self.command_at_start = bool(command_at_start)
         m, ix = s.model, s.index
@@ -104,6 +169,7 @@ class Lockstep:
         self.dt = float(m.opt.timestep)
         ks = s.steps
         self.K, self.k_mocap, self.k_lat = ks.command, ks.mocap, ks.latency
+        self.n_blocks = self.K // self.k_mocap
         self.block = self.k_mocap * self.dt
         self.loop = ClosedLoop(
             s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, self.K * self.dt
@@ -123,8 +189,13 @@ class Lockstep:
             off = sizes[flag][1]
         self._q = slice(*sizes[mujoco.mjtState.mjSTATE_QPOS])
         self._v = slice(*sizes[mujoco.mjtState.mjSTATE_QVEL])
+        nstate = len(self.state0)
         self.states = np.tile(self.state0, (E, 1))
-        self.trace = self.states[:, None, :].copy()
+        # the states after each physics step of the period, block by block: [j, a:b] is one
+        # lane's rollout output (contiguous), ``trace`` the (E, K, nstate) view of it
+        self._blocks = np.empty((self.n_blocks, E, self.k_mocap, nstate))
+        self._trace: np.ndarray | None = self.states[:, None, :].copy()
+        self._sens_last = np.zeros((E, m.nsensordata))
         self.nu = np.tile(self.nu0, (E, 1, 1))  # (E, n, 4) inputs applied now
         self.held = self.nu.copy()  # the command in effect, before a fault scales it
         self.xfrc = np.zeros((E, m.nbody, 6))
@@ -138,26 +209,45 @@ class Lockstep:
         self.payload_pos = np.tile(q0[ix.payload_qpos : ix.payload_qpos + 3], (E, 1))
         self.payload_vel = np.zeros((E, 3))
         self.payload_quat_measured = np.tile(q0[ix.payload_qpos + 3 : ix.payload_qpos + 7], (E, 1))
-        self._robot_noise: list[Normals | None] = [None] * E
-        self._payload_noise: list[Normals | None] = [None] * E
-        self._att_noise: list[Normals | None] = [None] * E
-        self._gust_noise: list[Normals | None] = [None] * E
+        # the run's noise streams per environment (robots, payload, gusts) and the payload's
+        # attitude
+        self._robot_noise = NormalStreams(E, (n, 4))
+        self._payload_noise = NormalStreams(E, (1, 3))
+        self._gust_noise = NormalStreams(E, (n, 3))
+        self._att_noise = NormalStreams(E, (3,))
         self.gust = np.zeros((E, n, 3))
         self.wind_force = np.zeros((E, 3))
         self.gust_std = np.zeros(E)
         self.gust_a = np.zeros(E)
         self.blows = np.zeros(E, dtype=bool)
         self.dist: list[Disturbances] = [s.disturbances] * E
+        self.faults = np.zeros(E, dtype=bool)
+        # pushes (start, end, force) and event steps (push and fault edges) per environment,
+        # padded (start inf: no push; step -1: no edge)
+        self._push_t0 = np.full((E, 0), np.inf)
+        self._push_t1 = np.full((E, 0), np.inf)
+        self._push_f = np.zeros((E, 0, 3))
+        self._edge_k = np.full((E, 0), -1, dtype=np.int64)
         self.edges: list[np.ndarray] = [np.zeros(0, dtype=np.int64)] * E
         self.external = np.zeros(E, dtype=bool)
         self.pending: list[deque] = [deque() for _ in range(E)]
         self.tensions = np.tile(s.tensions, (E, 1)).astype(float)
         self.diverged = np.zeros(E, dtype=bool)
-        self.datas = [mujoco.MjData(m) for _ in range(max(1, int(nthread)))]
         self._robot_cols = ix.robot_qpos[:, :4]  # x y z yaw columns of qpos, (n, 4)
         self._pq = ix.payload_qpos
         self._drag = ix.has_quadratic_drag
         self._bodies = np.concatenate([[ix.payload_body], ix.robot_body])
+        self._nctrl = m.nu
+        ncontrol = mujoco.mj_stateSize(m, _SPEC)
+        cuts = np.linspace(0, E, min(int(nthread), E) + 1).round().astype(int)
+        self._lanes = [_Lane(m, a, b, self.k_mocap, ncontrol) for a, b in pairwise(cuts)]
+        self._pool = (
+            ThreadPoolExecutor(len(self._lanes) - 1, thread_name_prefix="lockstep")
+            if len(self._lanes) > 1
+            else None
+        )
+        self._refs: dict[int, tuple] = {}  # the schedule's reference and motors-off per step
+        self._everyone = np.arange(E)
 
     # ---- views ----------------------------------------------------------------------------------
     def qpos(self, e: int | slice = slice(None)) -> np.ndarray:
@@ -179,6 +269,14 @@ class Lockstep:
     def yaw(self) -> np.ndarray:
         return self._yaw.reshape(self.E, self.n)
 
+    @property
+    def trace(self) -> np.ndarray:
+        """(E, K, nstate) the state after each physics step of the last period."""
+        if self._trace is None:
+            E, nb, km, ns = self.E, self.n_blocks, self.k_mocap, self.states.shape[1]
+            self._trace = self._blocks.transpose(1, 0, 2, 3).reshape(E, nb * km, ns)
+        return self._trace
+
     # ---- reset --------------------------------------------------------------------------------
     def reset(self, e: int, seed: int, disturbances: Disturbances | None = None) -> None:
         """Environment e back to the start state with its own noise streams (``seed``, as a run
@@ -199,10 +297,10 @@ class Lockstep:
         # attitude (spawned after them: the first three are unchanged)
         streams = np.random.SeedSequence(seed).spawn(4)  # [:3] equal noise_streams(seed)
         sp, sa = s.noise.position_m, s.noise.attitude_rad
-        self._robot_noise[e] = Normals(np.random.default_rng(streams[0]), (n, 4), [sp] * 3 + [sa])
-        self._payload_noise[e] = Normals(np.random.default_rng(streams[1]), (1, 3), sp)
-        self._gust_noise[e] = Normals(np.random.default_rng(streams[2]), (n, 3))
-        self._att_noise[e] = Normals(np.random.default_rng(streams[3]), (3,), sa)
+        self._robot_noise.reset(e, np.random.default_rng(streams[0]), [sp] * 3 + [sa])
+        self._payload_noise.reset(e, np.random.default_rng(streams[1]), sp)
+        self._gust_noise.reset(e, np.random.default_rng(streams[2]))
+        self._att_noise.reset(e, np.random.default_rng(streams[3]), sa)
         self._pos[rows] = s.initial_robots
         self._vel[rows] = 0.0
         self._yaw[rows] = 0.0
@@ -216,14 +314,35 @@ class Lockstep:
         self.gust_a[e] = np.exp(-self.block / w.gust_tau)
         self.blows[e] = w.blows
         self.dist[e] = dist
+        self.faults[e] = bool(dist.faults)
+        self._set_pushes(e, dist)
         self.edges[e] = np.array(sorted({round(t / self.dt) for t in dist.edges()}), dtype=np.int64)
+        q_e = len(self.edges[e])
+        if q_e > self._edge_k.shape[1]:
+            self._edge_k = np.pad(self._edge_k, ((0, 0), (0, q_e - self._edge_k.shape[1])),
+                                  constant_values=-1)  # fmt: skip
+        self._edge_k[e] = -1
+        self._edge_k[e, :q_e] = self.edges[e]
         self.external[e] = dist.external(True) or self._drag
         idx = np.array([e])
         if 0 in self.edges[e] and dist.faults:
             self._apply(e, self.held[e].copy(), 0.0)
         self._forces(idx, np.zeros(1), advance=True)
-        self._sample(idx)
+        self._sample(e, e + 1)
         self._sample_attitude(idx)
+
+    def _set_pushes(self, e: int, dist: Disturbances) -> None:
+        """Environment e's pushes into the padded arrays (start, end: s; force: N)."""
+        grow = len(dist.pushes) - self._push_t0.shape[1]
+        if grow > 0:
+            self._push_t0 = np.pad(self._push_t0, ((0, 0), (0, grow)), constant_values=np.inf)
+            self._push_t1 = np.pad(self._push_t1, ((0, 0), (0, grow)), constant_values=np.inf)
+            self._push_f = np.pad(self._push_f, ((0, 0), (0, grow), (0, 0)))
+        self._push_t0[e], self._push_t1[e], self._push_f[e] = np.inf, np.inf, 0.0
+        for j, p in enumerate(dist.pushes):
+            self._push_t0[e, j] = p.time
+            self._push_t1[e, j] = p.time + p.duration
+            self._push_f[e, j] = p.force
 
     # ---- one command period ---------------------------------------------------------------
     def step(self, residual: np.ndarray | None = None, nu: np.ndarray | None = None) -> StepInfo:
@@ -238,93 +357,181 @@ class Lockstep:
             nu = np.asarray(nu, dtype=float).reshape(E, n, 4)
             direct = ~np.isnan(nu).any(axis=(1, 2))
             cmd[direct] = nu[direct]
-        times = self.k * self.dt
-        off_cache: dict[float, bool] = {}
-        for e in range(E):
-            if self.k[e] == 0 and not self.command_at_start:
-                continue
-            t = float(times[e])
-            if t not in off_cache:
-                off_cache[t] = self.s.schedule.motors_off(t)
-            if off_cache[t]:
-                self.pending[e].clear()
-                self.nu[e] = self.held[e] = 0.0
-            elif self.k_lat == 0:
-                self._apply(e, cmd[e])
-            else:
-                self.pending[e].append((int(self.k[e]) + self.k_lat, cmd[e].copy()))
-        # the events inside the period, at offsets from its start: motion capture (every team),
-        # the edges of pushes and faults, and commands whose latency elapses (per team)
-        per_team: dict[int, list[int]] = {}
-        for e in range(E):
-            k0 = int(self.k[e])
-            ed = self.edges[e]
-            for off in (ed[(ed > k0) & (ed <= k0 + self.K)] - k0).tolist():
-                per_team.setdefault(off, []).append(e)
-            for due, _ in self.pending[e]:
-                if due <= k0 + self.K:
-                    per_team.setdefault(due - k0, []).append(e)
-        offs = sorted(set(range(self.k_mocap, self.K + 1, self.k_mocap)) | set(per_team))
-        done = 0
-        sens = None
-        trace = []
-        everyone = np.arange(E)
-        for off in offs:
-            out, sens = self._physics(off - done)
-            trace.append(out)
-            done = off
-            teams = sorted(set(per_team.get(off, [])))
-            edge_teams = []
-            for e in teams:
-                k = int(self.k[e]) + off
-                while self.pending[e] and self.pending[e][0][0] <= k:
-                    _, c = self.pending[e].popleft()
-                    self._apply(e, c, k * self.dt)
-                if np.any(self.edges[e] == k):
-                    edge_teams.append(e)
-                    if self.dist[e].faults:
-                        self._apply(e, self.held[e].copy(), k * self.dt)
-            mocap = off % self.k_mocap == 0
-            t = (self.k + off) * self.dt
-            if mocap:
-                self._forces(everyone, t, advance=True)
-                st = self.states
-                self.diverged |= ~np.isfinite(st).all(axis=1) | (st[:, 0] < t - 0.5 * self.block)
-                self._sample(everyone)
-            elif edge_teams:
-                idx = np.array(edge_teams)
-                self._forces(idx, t[idx], advance=False)
+        self._issue(cmd)
+        events = self._events()
+        if self._pool is None:
+            self._run_lane(self._lanes[0], events)
+        else:
+            # the other lanes on the pool's threads, the first on this one; each lane's physics
+            # releases the GIL, so one lane's Python work runs while another's physics does
+            futures = [self._pool.submit(self._run_lane, ln, events) for ln in self._lanes[1:]]
+            try:
+                self._run_lane(self._lanes[0], events)
+            finally:
+                for f in futures:
+                    f.result()
         self.k += self.K
-        self.trace = np.concatenate(trace, axis=1)
-        self.tensions[:] = sens[:, self.ix.tension_sensor]
-        self._sample_attitude(everyone)
+        self._trace = None
+        self.tensions[:] = self._sens_last[:, self.ix.tension_sensor]
+        self._sample_attitude(self._everyone)
         return StepInfo(self.diverged.copy(), self.tensions.copy(), self.k * self.dt)
+
+    def _reference(self, k: int) -> tuple:
+        """The schedule at step k (memoised: the schedule is fixed): motors off, and the
+        reference's target, velocity, acceleration, feedforward (each (n, 3)), integrate."""
+        out = self._refs.get(k)
+        if out is None:
+            t = float(np.int64(k) * self.dt)
+            sch = self.s.schedule
+            ref = sch.reference(t)
+            parts = [np.broadcast_to(np.asarray(x, dtype=float), (self.n, 3)) for x in ref]
+            out = self._refs[k] = (sch.motors_off(t), *parts, not ref.velocity.any())
+        return out
+
+    def _issue(self, cmd: np.ndarray) -> None:
+        """The command of this tick into the link: applied now (no latency), or queued; motors
+        off where the schedule says so."""
+        k = self.k
+        act = self._everyone if self.command_at_start else np.flatnonzero(k != 0)
+        if len(act) == 0:
+            return
+        off = np.array([self._reference(x)[0] for x in k[act].tolist()], dtype=bool)
+        if off.any():
+            stop = act[off]
+            for e in stop.tolist():
+                self.pending[e].clear()
+            self.nu[stop] = self.held[stop] = 0.0
+            act = act[~off]
+        if self.k_lat == 0:
+            self.held[act] = cmd[act]
+            self.nu[act] = cmd[act]
+            for e in act[self.faults[act]].tolist():
+                self._apply(e, cmd[e])
+        else:
+            for e in act.tolist():
+                self.pending[e].append((int(k[e]) + self.k_lat, cmd[e].copy()))
+
+    def _events(self) -> dict[int, list[int]]:
+        """Per environment with an event inside this period other than the motion capture (a
+        push or fault edge, a command whose latency elapses): its offsets from the period's
+        start, 1..K, sorted."""
+        k0, K = self.k, self.K
+        out: dict[int, set[int]] = {}
+        if self._edge_k.shape[1]:
+            ed = self._edge_k
+            inside = (ed > k0[:, None]) & (ed <= (k0 + K)[:, None])
+            for e in np.flatnonzero(inside.any(axis=1)).tolist():
+                out[e] = set((ed[e][inside[e]] - k0[e]).tolist())
+        if self.k_lat:
+            for e in range(self.E):
+                end = int(k0[e]) + K
+                for due, _ in self.pending[e]:
+                    if due <= end:
+                        out.setdefault(e, set()).add(due - int(k0[e]))
+        return {e: sorted(v) for e, v in out.items()}
+
+    def _run_lane(self, lane: _Lane, events: dict[int, list[int]]) -> None:
+        """One command period of the lane's teams: per motion-capture period one rollout of all
+        of them (a team with an event inside it: again, cut at its events), then the events at
+        its end, the forces and the motion-capture sample."""
+        a, b, km, dt = lane.a, lane.b, self.k_mocap, self.dt
+        mine = {e: offs for e, offs in events.items() if a <= e < b}
+        for j in range(self.n_blocks):
+            b0, b1 = j * km, (j + 1) * km
+            inner = {e: [o for o in offs if b0 < o < b1] for e, offs in mine.items()}
+            starts = {e: self.states[e].copy() for e, offs in inner.items() if offs}
+            self._roll(lane, j)
+            for e, st in starts.items():
+                self._roll_cut(lane, e, j, st, inner[e])
+            for e, offs in mine.items():
+                if b1 in offs:
+                    self._event(e, b1)
+            t = (self.k[a:b] + b1) * dt
+            self._forces(lane.rows, t, advance=True)
+            st = self.states[a:b]
+            self.diverged[a:b] |= ~np.isfinite(st).all(axis=1) | (st[:, 0] < t - 0.5 * self.block)
+            self._sample(a, b)
+
+    def _roll(self, lane: _Lane, j: int) -> None:
+        """Motion-capture period j of the lane's teams with their inputs and forces held."""
+        a, b = lane.a, lane.b
+        c = lane.ctrl
+        c[:, :, : self._nctrl] = self.nu[a:b].reshape(b - a, 1, -1)
+        c[:, :, self._nctrl :] = self.xfrc[a:b].reshape(b - a, 1, -1)
+        out = self._blocks[j, a:b]
+        lane.roller.rollout(
+            lane.models, lane.data, self.states[a:b], c, control_spec=_SPEC, skip_checks=True,
+            nstep=self.k_mocap, state=out, sensordata=lane.sens,
+        )  # fmt: skip
+        self.states[a:b] = out[:, -1]
+        self._sens_last[a:b] = lane.sens[:, -1]
+
+    def _roll_cut(self, lane: _Lane, e: int, j: int, start: np.ndarray, cuts: list[int]) -> None:
+        """Motion-capture period j of team e again from its start, cut at its events inside it
+        (offsets ``cuts`` from the period's start, each followed by that event)."""
+        km = self.k_mocap
+        b0, b1 = j * km, (j + 1) * km
+        done, st = b0, start[None]
+        models = lane.models[:1]
+        for o in [*cuts, b1]:
+            nstep = o - done
+            c = np.empty((1, nstep, lane.ctrl.shape[2]))
+            c[:, :, : self._nctrl] = self.nu[e].reshape(1, 1, -1)
+            c[:, :, self._nctrl :] = self.xfrc[e].reshape(1, 1, -1)
+            out = np.empty((1, nstep, len(start)))
+            sens = np.empty((1, nstep, self.m.nsensordata))
+            lane.roller.rollout(
+                models, lane.data, st, c, control_spec=_SPEC, skip_checks=True, nstep=nstep,
+                state=out, sensordata=sens,
+            )  # fmt: skip
+            self._blocks[j, e, done - b0 : o - b0] = out[0]
+            st = np.ascontiguousarray(out[:, -1])
+            self.states[e] = st[0]
+            done = o
+            if o < b1 and self._event(e, o):
+                t = (self.k[e] + o) * self.dt
+                self._forces(np.array([e]), np.array([t]), advance=False)
+        self._sens_last[e] = sens[0, -1]
+
+    def _event(self, e: int, off: int) -> bool:
+        """Team e's events at offset ``off`` of the period: commands whose latency elapsed take
+        effect, a fault edge rescales the thrust. True at a push or fault edge."""
+        k = int(self.k[e]) + off
+        while self.pending[e] and self.pending[e][0][0] <= k:
+            _, c = self.pending[e].popleft()
+            self._apply(e, c, k * self.dt)
+        edge = bool(np.any(self.edges[e] == k))
+        if edge and self.faults[e]:
+            self._apply(e, self.held[e].copy(), k * self.dt)
+        return edge
 
     def _apply(self, e: int, nu_e: np.ndarray, t: float | None = None) -> None:
         """Inputs nu (n, 4) on environment e from now (a fault scales its thrust)."""
         t = self.k[e] * self.dt if t is None else t
         self.held[e] = nu_e
-        self.nu[e] = self.dist[e].faulted(nu_e, t) if self.dist[e].faults else nu_e
+        self.nu[e] = self.dist[e].faulted(nu_e, t) if self.faults[e] else nu_e
 
     def _forces(self, idx: np.ndarray, t: np.ndarray, advance: bool) -> None:
         """Pushes, wind and drag on teams ``idx`` at their times t (s), held until the next call
         (``ExternalForces.apply``, over teams); the gusts advance one period when ``advance``."""
         keep = self.external[idx]
-        idx, t = idx[keep], np.asarray(t, dtype=float)[keep]
+        if not keep.all():
+            idx, t = idx[keep], np.asarray(t, dtype=float)[keep]
         if len(idx) == 0:
             return
         x = np.zeros((len(idx), self.m.nbody, 6))
         pb = self.ix.payload_body
-        for j, e in enumerate(idx.tolist()):
-            for p in self.dist[e].pushes:
-                if p.time <= t[j] < p.time + p.duration:
-                    x[j, pb, :3] += p.force
+        t0, t1, f = self._push_t0[idx], self._push_t1[idx], self._push_f[idx]
+        for j in range(t0.shape[1]):  # in the order of the pushes, as the runner adds them
+            on = (t0[:, j] <= t) & (t < t1[:, j])
+            if on.any():
+                x[on, pb, :3] += f[on, j]
         blow = self.blows[idx]
         if blow.any():
             b = idx[blow]
             if advance:
                 a = self.gust_a[b][:, None, None]
-                noise = np.stack([self._gust_noise[e].next() for e in b.tolist()])
+                noise = self._gust_noise.next(b)
                 self.gust[b] = (
                     a * self.gust[b] + self.gust_std[b][:, None, None] * np.sqrt(1 - a * a) * noise
                 )
@@ -332,33 +539,23 @@ class Lockstep:
                 self.wind_force[b][:, None, :] + self.gust[b]
             )
         if self._drag:
-            x[:, self._bodies] += quadratic_drag_wrench(
-                self.states[idx, self._q], self.states[idx, self._v], self.ix
-            )
+            st = self.states[idx]
+            x[:, self._bodies] += quadratic_drag_wrench(st[:, self._q], st[:, self._v], self.ix)
         self.xfrc[idx] = x
 
-    def _sample(self, idx: np.ndarray) -> None:
-        """A motion-capture sample of teams ``idx`` (robots and payloads), as ``MotionCapture``."""
+    def _sample(self, a: int, b: int) -> None:
+        """A motion-capture sample of teams a..b-1 (robots and payloads), as ``MotionCapture``
+        (in place on views of the estimate)."""
         n = self.n
-        q = self.states[idx, self._q]
+        rows = np.arange(a, b)
+        q = self.states[a:b, self._q]
         truth = q[:, self._robot_cols].reshape(-1, 4)
-        noise = np.concatenate([self._robot_noise[e].next() for e in idx.tolist()])
-        rows = (idx[:, None] * n + np.arange(n)).ravel()
-        if len(idx) == self.E:
-            mocap_update(truth, noise, self._pos, self._vel, self._yaw, self.filter_a,
-                         self.filter_c)  # fmt: skip
-            pn = np.concatenate([self._payload_noise[e].next() for e in idx.tolist()])
-            mocap_update(q[:, self._pq : self._pq + 3], pn, self.payload_pos, self.payload_vel,
-                         np.zeros(0), self.filter_a, self.filter_c)  # fmt: skip
-            return
-        pos, vel, yaw = self._pos[rows], self._vel[rows], self._yaw[rows]
-        mocap_update(truth, noise, pos, vel, yaw, self.filter_a, self.filter_c)
-        self._pos[rows], self._vel[rows], self._yaw[rows] = pos, vel, yaw
-        pp, pv = self.payload_pos[idx], self.payload_vel[idx]
-        pn = np.concatenate([self._payload_noise[e].next() for e in idx.tolist()])
-        mocap_update(q[:, self._pq : self._pq + 3], pn, pp, pv, np.zeros(0), self.filter_a,
-                     self.filter_c)  # fmt: skip
-        self.payload_pos[idx], self.payload_vel[idx] = pp, pv
+        noise = self._robot_noise.next(rows).reshape(-1, 4)
+        mocap_update(truth, noise, self._pos[a * n : b * n], self._vel[a * n : b * n],
+                     self._yaw[a * n : b * n], self.filter_a, self.filter_c)  # fmt: skip
+        pn = self._payload_noise.next(rows).reshape(-1, 3)
+        mocap_update(q[:, self._pq : self._pq + 3], pn, self.payload_pos[a:b],
+                     self.payload_vel[a:b], np.zeros(0), self.filter_a, self.filter_c)  # fmt: skip
 
     def _sample_attitude(self, idx: np.ndarray) -> None:
         """The payload's orientation as measured at the command tick: the true quaternion turned
@@ -366,30 +563,26 @@ class Lockstep:
         from aerotow.model.pose import quaternion_from_rotvec, quaternion_multiply
 
         q = self.states[idx, self._q][:, self._pq + 3 : self._pq + 7]
-        noise = np.stack([self._att_noise[e].next() for e in idx.tolist()])
+        noise = self._att_noise.next(idx)
         self.payload_quat_measured[idx] = quaternion_multiply(quaternion_from_rotvec(noise), q)
 
     def _command(self, residual: np.ndarray | None) -> np.ndarray:
         """The paper's controller for every environment at its clock: nu (E, n, 4)."""
         s, E, n = self.s, self.E, self.n
-        target = np.empty((E, n, 3))
-        tv, ta, ff = np.empty((E, n, 3)), np.empty((E, n, 3)), np.empty((E, n, 3))
-        integrate = np.empty(E, dtype=bool)
-        cache: dict[float, Reference] = {}
-        for e in range(E):
-            t = float(self.k[e] * self.dt)
-            ref = cache.get(t)
-            if ref is None:
-                ref = cache[t] = s.schedule.reference(t)
-            if s.payload_aware.enabled:
-                from aerotow.sim.runner import _payload_aware
+        ks, inv = np.unique(self.k, return_inverse=True)
+        refs = [self._reference(x) for x in ks.tolist()]
+        target, tv, ta, ff = (np.stack([r[i] for r in refs])[inv] for i in range(1, 5))
+        integrate = np.array([r[5] for r in refs], dtype=bool)[inv]
+        if s.payload_aware.enabled:
+            from aerotow.sim.runner import _payload_aware
 
+            for e in range(E):
+                t = float(self.k[e] * self.dt)
                 est = SimpleNamespace(
                     payload_pos=self.payload_pos[e : e + 1], payload_vel=self.payload_vel[e : e + 1]
                 )
-                ref = _payload_aware(s, ref, t, est)
-            target[e], tv[e], ta[e], ff[e] = ref
-            integrate[e] = not ref.velocity.any()
+                ref = Reference(target[e], tv[e], ta[e], ff[e])
+                target[e], tv[e], ta[e], ff[e] = _payload_aware(s, ref, t, est)
         if residual is not None:
             target = target + np.asarray(residual, dtype=float).reshape(E, n, 3)
         nu = np.empty((E, n, 4))
@@ -409,22 +602,3 @@ class Lockstep:
             nu[sel] = out.reshape(len(sel), n, 4)
             self.integral[rows] = cs.integral
         return nu
-
-    def _physics(self, nstep: int) -> tuple[np.ndarray, np.ndarray]:
-        """nstep physics steps of every environment with its inputs and forces held; returns the
-        states after each step (E, nstep, nstate) and the sensor data of the last (E, nsensor)."""
-        E = self.E
-        ctrl = self.nu.reshape(E, 1, -1)
-        spec = mujoco.mjtState.mjSTATE_CTRL
-        if self.external.any():
-            spec |= mujoco.mjtState.mjSTATE_XFRC_APPLIED
-            ctrl = np.concatenate([ctrl, self.xfrc.reshape(E, 1, -1)], axis=2)
-        # held over the steps: rollout tiles the singleton step axis itself
-        out = np.empty((E, nstep, self.states.shape[1]))
-        sens = np.empty((E, nstep, self.m.nsensordata))
-        rollout.rollout(
-            self.m, self.datas, self.states, ctrl, control_spec=spec, nstep=nstep,
-            state=out, sensordata=sens, persistent_pool=True,
-        )  # fmt: skip
-        self.states[:] = out[:, -1, :]
-        return out, sens[:, -1, :]
