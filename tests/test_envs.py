@@ -281,3 +281,59 @@ def test_lockstep_is_the_runner_with_faults_latency_gusts_and_payload_aware(tmp_
     assert swing > 0.02  # something happened
     assert np.abs(ours - theirs).max() < 2e-4  # measured 9e-6 m and 3.6e-5 m (swings 0.37, 0.25 m)
     assert np.abs(ls.qpos(1)[pq : pq + 3] - ours[-1]).max() > 1e-6
+
+
+def test_lockstep_lanes_and_cut_calls_keep_every_team_its_own_numbers():
+    """Five teams in two lanes (threads), each with its own events inside the capture periods
+    (pushes starting and ending off the 10 ms grid, a thrust fault, a 33 ms command latency,
+    gusts on some), a reset in the middle: every team's states after every physics step equal
+    that team stepped alone, bit for bit (a team's rollout is cut only at its own events), and one
+    lane gives the same numbers as two."""
+    from dataclasses import replace
+
+    from aerotow.sim.disturbances import Fault, Push, Wind
+    from aerotow.sim.lockstep import Lockstep
+    from aerotow.sim.scenario import scenario_from_dict
+    from aerotow.sim.setup import setup
+
+    base = short(0.6).model_dump(mode="python")
+    base["rates"] = base["rates"] | {"latency_s": 0.033}
+    s = setup(scenario_from_dict(base))
+    E, T = 5, 12
+    dists = [
+        replace(
+            s.disturbances,
+            pushes=(Push(0.013 + 0.071 * e, 0.0237, (1.5, -0.5 * e, 0.0)),) * (e % 3),
+            faults=(Fault(1, 0.104, 0.3, 0.5),) if e == 3 else (),
+            wind=Wind((0.0, 0.1, 0.0), 0.1, 0.7) if e % 2 else s.disturbances.wind,
+        )
+        for e in range(E)
+    ]
+    rng = np.random.default_rng(3)
+    res = rng.uniform(-0.05, 0.05, (T, E, 3, 3))
+    runs = {}
+    for nthread in (1, 2):
+        ls = Lockstep(setup(scenario_from_dict(base)), E, nthread=nthread)
+        assert len(ls._lanes) == nthread
+        for e in range(E):
+            ls.reset(e, 40 + e, dists[e])
+        trace = []
+        for t in range(T):
+            if t == 5:
+                ls.reset(2, 99, dists[2])
+            ls.step(res[t])
+            trace.append(ls.trace.copy())
+        runs[nthread] = np.array(trace)  # (T, E, K, nstate)
+    assert np.array_equal(runs[1], runs[2])
+    for e in range(E):
+        one = Lockstep(setup(scenario_from_dict(base)), 1, nthread=1)
+        one.reset(0, 40 + e, dists[e])
+        for t in range(T):
+            if t == 5 and e == 2:
+                one.reset(0, 99, dists[2])
+            one.step(res[t, e : e + 1])
+            assert np.array_equal(one.trace[0], runs[2][t, e]), (e, t)
+    # the events acted: the pushed teams' payloads left the others' paths
+    pq = s.index.payload_qpos
+    end = runs[2][-1, :, -1, pq : pq + 2]
+    assert np.abs(end[1] - end[0]).max() > 1e-4
