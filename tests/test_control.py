@@ -122,6 +122,23 @@ def test_repulsion_matches_the_numpy_field(with_velocity):
     assert pushed > 5  # the draws put pairs inside the field
 
 
+@pytest.mark.parametrize("with_velocity", [True, False])
+def test_repulsion_of_many_teams_is_each_team_alone(with_velocity):
+    """The batched field (one compiled call for E teams, as the lock-step loop uses it) equals one
+    call per team bit for bit; robots of different teams do not push each other."""
+    from aerotow.control.avoidance import repulsion_teams
+
+    rng = np.random.default_rng(6)
+    q = rng.uniform(-0.7, 0.7, size=(40, 3, 3))
+    v = rng.normal(size=(40, 3, 3)) if with_velocity else None
+    radii = np.array([0.3, 0.25, 0.3])
+    got = repulsion_teams(q, radii, 0.4, 0.3, v)
+    want = np.stack(
+        [repulsion(q[e], radii, 0.4, 0.3, None if v is None else v[e]) for e in range(40)]
+    )
+    assert np.array_equal(got, want) and np.count_nonzero(got) > 100
+
+
 def test_repulsion_of_coincident_robots_is_zero_not_nan():
     acc = repulsion(np.zeros((2, 3)), np.array([0.3, 0.3]))
     assert np.all(acc == 0.0)

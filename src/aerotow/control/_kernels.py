@@ -153,3 +153,13 @@ def repulsion_field(q, radii, influence, gain, v, use_v, damping, max_accel):
             for k in range(3):
                 acc[i, k] *= max_accel / norm
     return acc
+
+
+@njit(cache=True)
+def repulsion_fields(q, radii, influence, gain, v, use_v, damping, max_accel):
+    """q, v: (E, n, 3), E teams; radii: (n,). Returns (E, n, 3): ``repulsion_field`` of each team
+    (the same compiled loop, so the same numbers as one call per team)."""
+    out = np.empty(q.shape)
+    for e in range(q.shape[0]):
+        out[e] = repulsion_field(q[e], radii, influence, gain, v[e], use_v, damping, max_accel)
+    return out

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aerotow.control._kernels import repulsion_field
+from aerotow.control._kernels import repulsion_field, repulsion_fields
 
 
 def repulsion(
@@ -70,4 +70,41 @@ def repulsion(
     brake = repulsion_field(q, r, float(brake_influence), 0.0, v, True, float(damping), np.inf)
     acc = barrier + brake
     norm = np.linalg.norm(acc, axis=1, keepdims=True)
+    return acc * np.minimum(1.0, max_accel / np.maximum(norm, 1e-300))
+
+
+def repulsion_teams(
+    positions: np.ndarray,
+    radii: np.ndarray,
+    influence: float = 0.4,
+    gain: float = 0.3,
+    velocities: np.ndarray | None = None,
+    damping: float = 3.0,
+    max_accel: float = 30.0,
+    brake_influence: float = 1.2,
+) -> np.ndarray:
+    """``repulsion`` of E teams at once (robots push only the robots of their own team): one
+    compiled call instead of one per team, the same numbers.
+
+    Args:
+        positions: (E, n, 3) robot positions, world frame, m.
+        radii: (n,) robot radii, m (a scalar broadcasts).
+        influence, gain, damping, max_accel, brake_influence: as ``repulsion``.
+        velocities: (E, n, 3) robot velocities, m/s (None: no braking).
+
+    Returns:
+        acc: (E, n, 3) repulsive accelerations, world frame, m/s^2.
+    """
+    q = np.ascontiguousarray(positions, dtype=float)
+    v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
+    r = np.ascontiguousarray(np.broadcast_to(radii, (q.shape[1],)), dtype=float)
+    use_v = velocities is not None
+    if brake_influence <= influence or not use_v:
+        return repulsion_fields(
+            q, r, float(influence), float(gain), v, use_v, float(damping), float(max_accel)
+        )
+    barrier = repulsion_fields(q, r, float(influence), float(gain), v, False, 0.0, np.inf)
+    brake = repulsion_fields(q, r, float(brake_influence), 0.0, v, True, float(damping), np.inf)
+    acc = barrier + brake
+    norm = np.linalg.norm(acc, axis=-1, keepdims=True)
     return acc * np.minimum(1.0, max_accel / np.maximum(norm, 1e-300))

@@ -242,6 +242,7 @@ class TaskCore:
         self.step_count = np.zeros(self.E, dtype=np.int64)
         self.episode_seed = np.zeros(self.E, dtype=np.int64)
         self.pushes: list[tuple[Push, ...]] = [()] * self.E
+        self._commanded: dict[int, tuple] = {}  # the schedule per step: ``reference``
         self.obs_dim = 18 + 10 * n
         self.act_dim = 3 if config.action_mode == "residual" else 4
         # observation bounds: positions within the room (or bounds_m) plus 1 m, speeds up to
@@ -342,10 +343,17 @@ class TaskCore:
     # ---- observation -------------------------------------------------------------------------
     def reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The commanded payload position (E, 3) m and quaternion (E, 4) w x y z, and robot
-        position commands (E, n, 3) m, at each environment's clock."""
-        t = self.ls.k * self.ls.dt
-        pos, quat, robots, _ = self.s.schedule.commanded(t.astype(float))
-        return pos, quat, robots
+        position commands (E, n, 3) m, at each environment's clock (the schedule at each step
+        is computed once and kept: the schedule is fixed)."""
+        ks, inv = np.unique(self.ls.k, return_inverse=True)
+        missing = [k for k in ks.tolist() if k not in self._commanded]
+        if missing:
+            t = np.array(missing, dtype=np.int64) * self.ls.dt
+            pos, quat, robots, _ = self.s.schedule.commanded(t.astype(float))
+            for j, k in enumerate(missing):
+                self._commanded[k] = (pos[j], quat[j], robots[j])
+        rows = [self._commanded[k] for k in ks.tolist()]
+        return tuple(np.stack([r[i] for r in rows])[inv] for i in range(3))
 
     def observe(self) -> np.ndarray:
         """(E, obs_dim) float32; layout in ``aerotow.envs`` (motion capture, then reference)."""
@@ -409,18 +417,23 @@ class TaskCore:
         reference' is added by ``step``)."""
         why = np.full(self.E, "", dtype=object)
         ls = self.ls
-        states = getattr(ls, "trace", ls.states[:, None, :])  # (E, K, nstate)
+        # (E, K, nstate): the states after every physics step of the period
+        states = getattr(ls, "trace", ls.states[:, None, :])
         if states.shape[0] != self.E:
             states = ls.states[:, None, :]
-        q, v = states[..., ls._q], states[..., ls._v]
         ix = self.s.index
         pq = ix.payload_qpos
-        bad = diverged | ~np.isfinite(states).all(axis=(1, 2))
-        bad |= np.abs(np.nan_to_num(v, nan=np.inf)).max(axis=(1, 2)) > self.cfg.max_speed
-        q = np.where(np.isfinite(q), q, 0.0)
+        finite = np.isfinite(states).all(axis=2)  # (E, K)
+        bad = diverged | ~finite.all(axis=1)
+        # a non-finite speed compares False: such a team is already bad
+        bad |= ~(np.abs(states[..., ls._v]).max(axis=(1, 2)) <= self.cfg.max_speed)
+        q = states[..., ls._q]
+        if bad.any():
+            q = np.where(finite[..., None], q, 0.0)
         p = q[..., pq : pq + 3]
         quat = q[..., pq + 3 : pq + 7]
-        quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
+        if bad.any():
+            quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
         robots = q[..., ix.robot_qpos[:, :3]]  # (E, K, n, 3)
         lo, hi = self.box
         # the payload's feet lie within r_att of its centre of mass: only teams whose payload

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow.control.avoidance import repulsion
+from aerotow.control.avoidance import repulsion, repulsion_teams
 from aerotow.control.position import ControllerState, PIDGains, Reference, position_control
 from aerotow.sim.scenario import Avoidance
 from aerotow.vehicle.params import QuadrotorParams
@@ -46,14 +46,11 @@ class ClosedLoop:
             if len(position) == n:
                 extra = repulsion(position, self.radii, a.influence_m, a.gain, velocity)
             else:
-                extra = np.concatenate(
-                    [
-                        repulsion(p, self.radii, a.influence_m, a.gain, v)
-                        for p, v in zip(
-                            position.reshape(-1, n, 3), velocity.reshape(-1, n, 3), strict=True
-                        )
-                    ]
-                )
+                # every team at once (one compiled call; the same numbers as one per team)
+                extra = repulsion_teams(
+                    position.reshape(-1, n, 3), self.radii, a.influence_m, a.gain,
+                    velocity.reshape(-1, n, 3),
+                ).reshape(-1, 3)  # fmt: skip
         nu, state, _ = position_control(
             self.vehicle,
             self.gains,
