@@ -423,36 +423,47 @@ class TaskCore:
             states = ls.states[:, None, :]
         ix = self.s.index
         pq = ix.payload_qpos
-        finite = np.isfinite(states).all(axis=2)  # (E, K)
-        bad = diverged | ~finite.all(axis=1)
-        # a non-finite speed compares False: such a team is already bad
-        bad |= ~(np.abs(states[..., ls._v]).max(axis=(1, 2)) <= self.cfg.max_speed)
+        E = self.E
+        bad = diverged.copy()
         q = states[..., ls._q]
-        if bad.any():
+        if not np.isfinite(states).all():  # one pass; the rows only when something is wrong
+            finite = np.isfinite(states).all(axis=2)  # (E, K)
+            bad |= ~finite.all(axis=1)
             q = np.where(finite[..., None], q, 0.0)
-        p = q[..., pq : pq + 3]
-        quat = q[..., pq + 3 : pq + 7]
+        # a non-finite speed compares False: such a team is already bad
+        bad |= ~(np.abs(states[..., ls._v]).reshape(E, -1).max(axis=1) <= self.cfg.max_speed)
+        n = self.n
+        # one compact copy of what is checked: payload position, quaternion, robot positions
+        cols = np.concatenate([np.arange(pq, pq + 7), ix.robot_qpos[:, :3].ravel()])
+        qc = q[..., cols]  # (E, K, 7 + 3 n)
+        p = qc[..., :3]
+        quat = qc[..., 3:7]
         if bad.any():
             quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
-        robots = q[..., ix.robot_qpos[:, :3]]  # (E, K, n, 3)
+        robots = qc[..., 7:].reshape(*qc.shape[:2], n, 3)  # (E, K, n, 3)
         lo, hi = self.box
         # the payload's feet lie within r_att of its centre of mass: only teams whose payload
         # comes that close to the floor, a wall or an obstacle need them placed (most need not)
         r_att = float(np.linalg.norm(self._att_body, axis=1).max()) + 0.016
-        near = (p[..., 2] < r_att) | (p - r_att < lo).any(-1) | (p + r_att > hi).any(-1)
+        # box and floor checks on each team's extremes over the period (the same answers as
+        # step by step: subtracting a constant keeps the order)
+        c_lo, c_hi = qc.min(axis=1), qc.max(axis=1)
+        p_lo, p_hi = c_lo[:, :3], c_hi[:, :3]  # (E, 3)
+        r_lo, r_hi = c_lo[:, 7:].reshape(E, n, 3), c_hi[:, 7:].reshape(E, n, 3)  # (E, n, 3)
+        near = (p_lo[:, 2] < r_att) | (p_lo - r_att < lo).any(-1) | (p_hi + r_att > hi).any(-1)
         olo = ohi = None
         if self.obstacles is not None:
             from aerotow.sim.obstacles import point_box_distance
 
             olo, ohi = self.obstacles
-            near |= point_box_distance(p, olo, ohi).min(axis=-1) < r_att
-        close = np.flatnonzero(near.any(axis=1))
-        out = ((robots < lo) | (robots > hi)).any(axis=(1, 2, 3))
-        out |= ((p < lo) | (p > hi)).any(axis=(1, 2))
-        floor = np.zeros(self.E, dtype=bool)
+            near |= (point_box_distance(p, olo, ohi).min(axis=-1) < r_att).any(axis=1)
+        close = np.flatnonzero(near)
+        out = (r_lo < lo).any(axis=(1, 2)) | (r_hi > hi).any(axis=(1, 2))
+        out |= (p_lo < lo).any(axis=1) | (p_hi > hi).any(axis=1)
+        floor = np.zeros(E, dtype=bool)
         if self.floor_check:
-            floor = (robots[..., 2] < 0.035).any(axis=(1, 2))  # the frame's half height 0.03 m
-        hit = np.zeros(self.E, dtype=bool)
+            floor = (r_lo[..., 2] < 0.035).any(axis=1)  # the frame's half height 0.03 m
+        hit = np.zeros(E, dtype=bool)
         if olo is not None:
             dr = point_box_distance(robots, olo, ohi).min(axis=-1) - self.s.team.radii
             hit = (dr < 0).any(axis=(1, 2))
