@@ -1,7 +1,7 @@
 """Benchmark: the learning environments' throughput, physics steps x robots per second.
 
 ``gymnasium.make_vec("aerotow/Hover-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-steps N teams in lock-step on ``mujoco.rollout``'s threads (the simulator's motion capture,
+steps N teams in lock-step (``mujoco.rollout`` in lanes of teams on their own threads; the motion capture,
 controller, command link, pushes, gusts and drag in between, observations, rewards, endings and
 autoreset), zero residual actions. Baseline, on the same model in the same run: one ``mj_step``
 loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs held, nothing else: the
@@ -13,7 +13,7 @@ get less than two cores, which the wall-clock ratio then hides. Also the single 
 environment, no cables, 10 ms steps) and crazyflow's ``Sim`` (JAX, no cables, 500 Hz), where
 they install, compared in simulated robot-seconds per second.
 
-    python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
+    python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2] [--nthread 2]
 """
 
 from __future__ import annotations
@@ -51,12 +51,13 @@ def mj_step_loop(seconds: float) -> tuple[float, float]:
     return steps * s.team.n / wall, steps * s.team.n / cpu
 
 
-def vector_env(n_env: int, seconds: float) -> tuple[float, float]:
+def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, float]:
     """Robot-steps (physics steps x robots) per wall-clock second and per CPU second (all the
-    process's threads) of the vector environment, N teams."""
+    process's threads) of the vector environment, N teams in ``nthread`` lanes."""
     envs = gym.make_vec(
-        aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point"
-    )
+        aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point",
+        nthread=nthread,
+    )  # fmt: skip
     core = envs.unwrapped.core
     envs.reset(seed=0)
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
@@ -151,6 +152,7 @@ def main() -> None:
     ap.add_argument("--envs", type=int, nargs="+", default=[4, 16, 64])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
+    ap.add_argument("--nthread", type=int, default=2, help="lanes (threads) of the vector env")
     args = ap.parse_args()
     vector_env(2, 0.2)  # warm up (numba caches, imports)
     base, vec, single = [], {n: [] for n in args.envs}, []
@@ -158,7 +160,7 @@ def main() -> None:
     for _ in range(args.rounds):
         base.append(mj_step_loop(args.seconds))
         for n in args.envs:
-            vec[n].append(vector_env(n, args.seconds))
+            vec[n].append(vector_env(n, args.seconds, args.nthread))
             base.append(mj_step_loop(args.seconds))
         single.append(single_env(args.seconds))
         load.append(os.getloadavg()[0])
@@ -170,6 +172,9 @@ def main() -> None:
         "cpus": os.cpu_count(),
         "mj_step_loop_robot_steps_per_s": b,
         "mj_step_loop_robot_steps_per_cpu_s": b_cpu,
+        # CPU seconds per wall second of the loop: the share of a core the machine gave it
+        "mj_step_loop_cores_used": b / b_cpu,
+        "vector_env_nthread": args.nthread,
         "single_env_robot_steps_per_s": float(np.median(single)),
         "single_env_ratio": float(np.median(single)) / b,
         "vector_env_robot_steps_per_s": {n: float(v[0]) for n, v in med.items()},
@@ -188,7 +193,8 @@ def main() -> None:
     if cf[4096] is not None:
         out["crazyflow_robot_sim_s_per_s"] = cf
     print(f"load average (1 min) over the run: {out['load_average_1min']}, {out['cpus']} CPUs")
-    print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)})")
+    print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)}; "
+          f"on {b / b_cpu:.2f} cores)")  # fmt: skip
     print(f"  single environment (gym.make)     : {out['single_env_robot_steps_per_s']:.3g}"
           f"  ({out['single_env_ratio']:.2f}x)")  # fmt: skip
     for n in args.envs:

@@ -106,7 +106,9 @@ class TaskConfig:
         bounds_m: (min, max) corners of the box the team must stay in when the scenario has no
             room, each (3,), m.
         max_speed: a speed above it counts as divergence, m/s.
-        nthread: threads of the rollout, at least 1.
+        nthread: lanes of teams, each stepped on its own thread (its rollouts release the GIL, so
+            one lane's physics runs while another's Python does), at least 1; at most the
+            number of teams are used.
     """
 
     task: str = "hover"
