@@ -1,11 +1,11 @@
 """Benchmark: the learning environments' throughput, physics steps x robots per second.
 
 ``gymnasium.make_vec("aerotow/Hover-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-steps N teams in lock-step (``mujoco.rollout`` in lanes of teams on their own threads; the motion capture,
-controller, command link, pushes, gusts and drag in between, observations, rewards, endings and
-autoreset), zero residual actions. Baseline, on the same model in the same run: one ``mj_step``
-loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs held, nothing else: the
-cheapest single-environment loop there is). The two are measured interleaved, several rounds,
+steps N teams in lock-step (``mujoco.rollout`` in lanes of teams on their own threads; the
+motion capture, controller, command link, pushes, gusts and drag in between, observations,
+rewards, endings and autoreset), zero residual actions. Baseline, on the same model in the
+same run: one ``mj_step`` loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs
+held, nothing else: the cheapest single-environment loop there is). The two are measured interleaved, several rounds,
 and the machine's load average is printed (a shared machine: compare ratios, not rates).
 Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
 get less than two cores, which the wall-clock ratio then hides. Also the single environment
