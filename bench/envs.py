@@ -5,8 +5,9 @@ steps N teams in lock-step (``mujoco.rollout`` in lanes of teams on their own th
 motion capture, controller, command link, pushes, gusts and drag in between, observations,
 rewards, endings and autoreset), zero residual actions. Baseline, on the same model in the
 same run: one ``mj_step`` loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs
-held, nothing else: the cheapest single-environment loop there is). The two are measured interleaved, several rounds,
-and the machine's load average is printed (a shared machine: compare ratios, not rates).
+held, nothing else: the cheapest single-environment loop there is). The two are measured
+interleaved, several rounds, and the machine's load average is printed (a shared machine:
+compare ratios, not rates).
 Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
 get less than two cores, which the wall-clock ratio then hides. Also the single environment
 (``gym.make``), and rotorpy's batched ``QuadrotorEnv`` where it installs (one vehicle per
