@@ -52,9 +52,12 @@ def mj_step_loop(seconds: float) -> tuple[float, float]:
     return steps * s.team.n / wall, steps * s.team.n / cpu
 
 
-def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, float]:
+def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, float, float]:
     """Robot-steps (physics steps x robots) per wall-clock second and per CPU second (all the
-    process's threads) of the vector environment, N teams in ``nthread`` lanes."""
+    process's threads) of the vector environment, N teams in ``nthread`` lanes; and per second
+    of the critical path on free cores (a projection from the measured CPU times: the work
+    outside the lanes, then the slowest lane plus the other lanes' Python work, which the GIL
+    may serialise with it; the physics of the lanes overlaps)."""
     envs = gym.make_vec(
         aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point",
         nthread=nthread,
@@ -64,12 +67,17 @@ def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, flo
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
     envs.step(a)  # warm: kernels, thread pool
     steps = max(2, round(seconds / core.dt_cmd))
+    lanes0 = core.ls.lane_cpu()
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         envs.step(a)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    lanes = core.ls.lane_cpu() - lanes0  # (lanes, 2): CPU s, of which physics
+    python = lanes[:, 0] - lanes[:, 1]
+    serial = max(cpu - lanes[:, 0].sum(), 0.0)
+    critical = serial + max(lanes[i, 0] + python.sum() - python[i] for i in range(len(lanes)))
     work = n_env * steps * core.physics_steps_per_action * core.n
-    return work / wall, work / cpu
+    return work / wall, work / cpu, work / critical
 
 
 def single_env(seconds: float) -> float:
@@ -155,7 +163,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
     ap.add_argument("--nthread", type=int, default=2, help="lanes (threads) of the vector env")
     args = ap.parse_args()
-    vector_env(2, 0.2)  # warm up (numba caches, imports)
+    vector_env(2, 0.2, args.nthread)  # warm up (numba caches, imports)
     base, vec, single = [], {n: [] for n in args.envs}, []
     load = [os.getloadavg()[0]]
     for _ in range(args.rounds):
@@ -182,6 +190,10 @@ def main() -> None:
         "vector_env_ratio": {n: float(v[0]) / b for n, v in med.items()},
         "vector_env_robot_steps_per_cpu_s": {n: float(v[1]) for n, v in med.items()},
         "vector_env_ratio_per_cpu_s": {n: float(v[1]) / b_cpu for n, v in med.items()},
+        # a projection, not a measurement: the vector environment on free cores (its critical
+        # path from the lanes' CPU times) against the loop on a free core (its per CPU rate)
+        "vector_env_cores_projected": {n: float(v[2] / v[1]) for n, v in med.items()},
+        "vector_env_ratio_projected_free_cores": {n: float(v[2]) / b_cpu for n, v in med.items()},
         # CPU seconds per wall second: how many cores the rollout threads got
         "vector_env_cores_used": {n: float(v[0] / v[1]) for n, v in med.items()},
     }
@@ -202,7 +214,8 @@ def main() -> None:
         r = out["vector_env_robot_steps_per_s"][n]
         print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x; per CPU second "
               f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
-              " cores)")  # fmt: skip
+              f" cores; on {args.nthread} free cores, projected "
+              f"{out['vector_env_ratio_projected_free_cores'][n]:.2f}x)")  # fmt: skip
     if rp is not None:
         print(
             f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "

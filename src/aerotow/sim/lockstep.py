@@ -39,6 +39,7 @@ the payload-aware loop.
 
 from __future__ import annotations
 
+import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -133,6 +134,8 @@ class _Lane:
         self.models = [m] * (b - a)
         self.ctrl = np.zeros((b - a, k_mocap, ncontrol))
         self.sens = np.empty((b - a, k_mocap, m.nsensordata))
+        self.cpu_s = 0.0  # CPU time of the lane's thread in ``_run_lane``, s
+        self.physics_cpu_s = 0.0  # of which in its rollouts (the GIL released), s
 
 
 class Lockstep:
@@ -276,6 +279,12 @@ class Lockstep:
             E, nb, km, ns = self.E, self.n_blocks, self.k_mocap, self.states.shape[1]
             self._trace = self._blocks.transpose(1, 0, 2, 3).reshape(E, nb * km, ns)
         return self._trace
+
+    def lane_cpu(self) -> np.ndarray:
+        """(lanes, 2): CPU seconds each lane's thread has spent stepping its teams so far, and of
+        those in its rollouts (where the GIL is released). For the benchmark: what two free
+        cores would make of the work (``bench/envs.py``)."""
+        return np.array([[ln.cpu_s, ln.physics_cpu_s] for ln in self._lanes])
 
     # ---- reset --------------------------------------------------------------------------------
     def reset(self, e: int, seed: int, disturbances: Disturbances | None = None) -> None:
@@ -434,6 +443,7 @@ class Lockstep:
         """One command period of the lane's teams: per motion-capture period one rollout of all
         of them (a team with an event inside it: again, cut at its events), then the events at
         its end, the forces and the motion-capture sample."""
+        c0 = time.thread_time()
         a, b, km, dt = lane.a, lane.b, self.k_mocap, self.dt
         mine = {e: offs for e, offs in events.items() if a <= e < b}
         for j in range(self.n_blocks):
@@ -451,6 +461,7 @@ class Lockstep:
             st = self.states[a:b]
             self.diverged[a:b] |= ~np.isfinite(st).all(axis=1) | (st[:, 0] < t - 0.5 * self.block)
             self._sample(a, b)
+        lane.cpu_s += time.thread_time() - c0
 
     def _roll(self, lane: _Lane, j: int) -> None:
         """Motion-capture period j of the lane's teams with their inputs and forces held."""
@@ -459,10 +470,12 @@ class Lockstep:
         c[:, :, : self._nctrl] = self.nu[a:b].reshape(b - a, 1, -1)
         c[:, :, self._nctrl :] = self.xfrc[a:b].reshape(b - a, 1, -1)
         out = self._blocks[j, a:b]
+        c0 = time.thread_time()
         lane.roller.rollout(
             lane.models, lane.data, self.states[a:b], c, control_spec=_SPEC, skip_checks=True,
             nstep=self.k_mocap, state=out, sensordata=lane.sens,
         )  # fmt: skip
+        lane.physics_cpu_s += time.thread_time() - c0
         self.states[a:b] = out[:, -1]
         self._sens_last[a:b] = lane.sens[:, -1]
 
@@ -480,10 +493,12 @@ class Lockstep:
             c[:, :, self._nctrl :] = self.xfrc[e].reshape(1, 1, -1)
             out = np.empty((1, nstep, len(start)))
             sens = np.empty((1, nstep, self.m.nsensordata))
+            c0 = time.thread_time()
             lane.roller.rollout(
                 models, lane.data, st, c, control_spec=_SPEC, skip_checks=True, nstep=nstep,
                 state=out, sensordata=sens,
             )  # fmt: skip
+            lane.physics_cpu_s += time.thread_time() - c0
             self._blocks[j, e, done - b0 : o - b0] = out[0]
             st = np.ascontiguousarray(out[:, -1])
             self.states[e] = st[0]
