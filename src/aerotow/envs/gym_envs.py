@@ -107,7 +107,8 @@ class ScenarioEnv(gym.Env):
 
 
 class TeamVectorEnv(VectorEnv):
-    """N teams of a scenario stepped in lock-step on ``mujoco.rollout``'s threads.
+    """N teams of a scenario stepped in lock-step on ``mujoco.rollout``, in lanes of teams on
+    their own threads (``nthread``, default 2).
 
     Next-step autoreset: the step after an episode ends resets that team (its action ignored,
     reward 0). Environment i seeded with ``seed`` starts as ``ScenarioEnv`` seeded with
