@@ -67,6 +67,7 @@ def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, flo
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
     envs.step(a)  # warm: kernels, thread pool
     steps = max(2, round(seconds / core.dt_cmd))
+    core.ls.timing = True  # the lanes' thread clocks (a few microseconds per rollout call)
     lanes0 = core.ls.lane_cpu()
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):

@@ -65,6 +65,10 @@ _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _SPEC = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 
 
+def _no_clock() -> float:
+    return 0.0
+
+
 def lockstep_unsupported(s: Setup) -> list[str]:
     """What of a ``Setup`` the lock-step loop cannot step (robots held by the motion capture: there
     is nothing to command; a command period that is not a whole number of capture periods)."""
@@ -250,6 +254,9 @@ class Lockstep:
             else None
         )
         self._refs: dict[int, tuple] = {}  # the schedule's reference and motors-off per step
+        # count each lane's CPU time (``lane_cpu``; a thread's clock costs a few microseconds a
+        # read here, so only when asked, as the benchmark does)
+        self.timing = False
         self._everyone = np.arange(E)
 
     # ---- views ----------------------------------------------------------------------------------
@@ -281,9 +288,9 @@ class Lockstep:
         return self._trace
 
     def lane_cpu(self) -> np.ndarray:
-        """(lanes, 2): CPU seconds each lane's thread has spent stepping its teams so far, and of
-        those in its rollouts (where the GIL is released). For the benchmark: what two free
-        cores would make of the work (``bench/envs.py``)."""
+        """(lanes, 2): CPU seconds each lane's thread has spent stepping its teams while
+        ``timing`` was on, and of those in its rollouts (where the GIL is released). For the
+        benchmark: what two free cores would make of the work (``bench/envs.py``)."""
         return np.array([[ln.cpu_s, ln.physics_cpu_s] for ln in self._lanes])
 
     # ---- reset --------------------------------------------------------------------------------
@@ -443,7 +450,8 @@ class Lockstep:
         """One command period of the lane's teams: per motion-capture period one rollout of all
         of them (a team with an event inside it: again, cut at its events), then the events at
         its end, the forces and the motion-capture sample."""
-        c0 = time.thread_time()
+        clock = time.thread_time if self.timing else _no_clock
+        c0 = clock()
         a, b, km, dt = lane.a, lane.b, self.k_mocap, self.dt
         mine = {e: offs for e, offs in events.items() if a <= e < b}
         for j in range(self.n_blocks):
@@ -461,7 +469,7 @@ class Lockstep:
             st = self.states[a:b]
             self.diverged[a:b] |= ~np.isfinite(st).all(axis=1) | (st[:, 0] < t - 0.5 * self.block)
             self._sample(a, b)
-        lane.cpu_s += time.thread_time() - c0
+        lane.cpu_s += clock() - c0
 
     def _roll(self, lane: _Lane, j: int) -> None:
         """Motion-capture period j of the lane's teams with their inputs and forces held."""
@@ -470,12 +478,13 @@ class Lockstep:
         c[:, :, : self._nctrl] = self.nu[a:b].reshape(b - a, 1, -1)
         c[:, :, self._nctrl :] = self.xfrc[a:b].reshape(b - a, 1, -1)
         out = self._blocks[j, a:b]
-        c0 = time.thread_time()
+        clock = time.thread_time if self.timing else _no_clock
+        c0 = clock()
         lane.roller.rollout(
             lane.models, lane.data, self.states[a:b], c, control_spec=_SPEC, skip_checks=True,
             nstep=self.k_mocap, state=out, sensordata=lane.sens,
         )  # fmt: skip
-        lane.physics_cpu_s += time.thread_time() - c0
+        lane.physics_cpu_s += clock() - c0
         self.states[a:b] = out[:, -1]
         self._sens_last[a:b] = lane.sens[:, -1]
 
@@ -484,6 +493,7 @@ class Lockstep:
         (offsets ``cuts`` from the period's start, each followed by that event)."""
         km = self.k_mocap
         b0, b1 = j * km, (j + 1) * km
+        clock = time.thread_time if self.timing else _no_clock
         done, st = b0, start[None]
         models = lane.models[:1]
         for o in [*cuts, b1]:
@@ -493,12 +503,12 @@ class Lockstep:
             c[:, :, self._nctrl :] = self.xfrc[e].reshape(1, 1, -1)
             out = np.empty((1, nstep, len(start)))
             sens = np.empty((1, nstep, self.m.nsensordata))
-            c0 = time.thread_time()
+            c0 = clock()
             lane.roller.rollout(
                 models, lane.data, st, c, control_spec=_SPEC, skip_checks=True, nstep=nstep,
                 state=out, sensordata=sens,
             )  # fmt: skip
-            lane.physics_cpu_s += time.thread_time() - c0
+            lane.physics_cpu_s += clock() - c0
             self._blocks[j, e, done - b0 : o - b0] = out[0]
             st = np.ascontiguousarray(out[:, -1])
             self.states[e] = st[0]
