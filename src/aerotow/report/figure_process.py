@@ -2,10 +2,12 @@
 
 Importing the plotting stack (matplotlib and the figure code) takes about as long as simulating a
 10 s hover. ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once: it
-imports while the caller sets up and runs the simulation on another core, then waits for one
-request on its standard input, draws ``run.png`` (written to a temporary file, then renamed) and
-answers with one JSON line on its standard output. Closing it without a request (the run failed
-or was interrupted) ends it and writes nothing.
+imports, and builds the figure's empty panels (``run_figures.blank_run_figure``), while the
+caller sets up and runs the simulation on another core, then waits for one request on its
+standard input, draws ``run.png`` (written to a temporary file, then renamed) and answers with
+one JSON line on its standard output. What is left after the run is reading the log and drawing
+the data: what the user waits for beyond the run itself (``bench/startup.py``). Closing it
+without a request (the run failed or was interrupted) ends it and writes nothing.
 
 The caller owns the process: Ctrl-C reaches both (the terminal signals the whole process group),
 and this process ignores it, so that the caller alone decides; the caller ends it with SIGTERM,
@@ -16,6 +18,7 @@ gained; where no process can be started the figure is drawn in the caller's proc
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import signal
@@ -146,9 +149,22 @@ def _serve() -> int:
     """The child: import, wait for one request, draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
     signal.signal(signal.SIGTERM, _terminated)
-    from aerotow.report.run_figures import plot_run
+    # no garbage collection walks the modules while they load (they live as long as this process)
+    gc.disable()
+    # while the run goes on: what the figure reads with (the folder's reader, its summary and
+    # scenario schemas), writes with (PIL's PNG encoder), and the empty panels with their ticks
+    import PIL.PngImagePlugin  # noqa: F401
+    import pyarrow.parquet  # noqa: F401
+
+    import aerotow.sim.folders
+    import aerotow.sim.results
+    import aerotow.sim.scenario  # noqa: F401
+    from aerotow.report.run_figures import blank_run_figure, plot_run
     from aerotow.report.timeline import Phase
 
+    blank = blank_run_figure()
+    gc.freeze()  # what is loaded and built stays out of the collections while it draws
+    gc.enable()
     line = sys.stdin.readline()
     if not line:
         return 0
@@ -156,7 +172,8 @@ def _serve() -> int:
     try:
         req = json.loads(line)
         phases = None if req["phases"] is None else [Phase(**p) for p in req["phases"]]
-        reply = {"ok": str(plot_run(req["log"], req["png"], req["title"], phases=phases))}
+        png = plot_run(req["log"], req["png"], req["title"], phases=phases, figure=blank)
+        reply = {"ok": str(png)}
     except AerotowError as err:
         reply = {"error": str(err)}
     except Exception as err:  # one line back to the caller, not a traceback in this process
@@ -168,5 +185,21 @@ def _serve() -> int:
     os._exit(0)
 
 
+def _main() -> None:
+    """Serve, then end without the interpreter's shutdown, also when SIGTERM stopped the figure
+    (``_terminated``; the half-written file is removed by then): collecting matplotlib's objects
+    took up to a second on a loaded machine, past the caller's two seconds before SIGKILL."""
+    try:
+        code = _serve()
+    except SystemExit as err:
+        code = err.code if isinstance(err.code, int) else 1
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # the caller closed the pipes
+        pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(_serve())
+    _main()
