@@ -1,19 +1,20 @@
 """Benchmark: the learning environments' throughput, physics steps x robots per second.
 
 ``gymnasium.make_vec("aerotow/Hover-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-steps N teams in lock-step on ``mujoco.rollout``'s threads (the simulator's motion capture,
-controller, command link, pushes, gusts and drag in between, observations, rewards, endings and
-autoreset), zero residual actions. Baseline, on the same model in the same run: one ``mj_step``
-loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs held, nothing else: the
-cheapest single-environment loop there is). The two are measured interleaved, several rounds,
-and the machine's load average is printed (a shared machine: compare ratios, not rates).
+steps N teams in lock-step (``mujoco.rollout`` in lanes of teams on their own threads; the
+motion capture, controller, command link, pushes, gusts and drag in between, observations,
+rewards, endings and autoreset), zero residual actions. Baseline, on the same model in the
+same run: one ``mj_step`` loop from Python (``mj_step(m, d)`` once per 1 ms step, hover inputs
+held, nothing else: the cheapest single-environment loop there is). The two are measured
+interleaved, several rounds, and the machine's load average is printed (a shared machine:
+compare ratios, not rates).
 Per CPU second too (``time.process_time``, all threads): the two threads of a shared machine may
 get less than two cores, which the wall-clock ratio then hides. Also the single environment
 (``gym.make``), and rotorpy's batched ``QuadrotorEnv`` where it installs (one vehicle per
 environment, no cables, 10 ms steps) and crazyflow's ``Sim`` (JAX, no cables, 500 Hz), where
 they install, compared in simulated robot-seconds per second.
 
-    python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2]
+    python bench/envs.py [--envs 4 16 64] [--rounds 3] [--seconds 2] [--nthread 2]
 """
 
 from __future__ import annotations
@@ -51,23 +52,33 @@ def mj_step_loop(seconds: float) -> tuple[float, float]:
     return steps * s.team.n / wall, steps * s.team.n / cpu
 
 
-def vector_env(n_env: int, seconds: float) -> tuple[float, float]:
+def vector_env(n_env: int, seconds: float, nthread: int = 2) -> tuple[float, float, float]:
     """Robot-steps (physics steps x robots) per wall-clock second and per CPU second (all the
-    process's threads) of the vector environment, N teams."""
+    process's threads) of the vector environment, N teams in ``nthread`` lanes; and per second
+    of the critical path on free cores (a projection from the measured CPU times: the work
+    outside the lanes, then the slowest lane plus the other lanes' Python work, which the GIL
+    may serialise with it; the physics of the lanes overlaps)."""
     envs = gym.make_vec(
-        aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point"
-    )
+        aerotow.envs.HOVER_ID, num_envs=n_env, vectorization_mode="vector_entry_point",
+        nthread=nthread,
+    )  # fmt: skip
     core = envs.unwrapped.core
     envs.reset(seed=0)
     a = np.zeros(envs.action_space.shape, dtype=np.float32)
     envs.step(a)  # warm: kernels, thread pool
     steps = max(2, round(seconds / core.dt_cmd))
+    core.ls.timing = True  # the lanes' thread clocks (a few microseconds per rollout call)
+    lanes0 = core.ls.lane_cpu()
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(steps):
         envs.step(a)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    lanes = core.ls.lane_cpu() - lanes0  # (lanes, 2): CPU s, of which physics
+    python = lanes[:, 0] - lanes[:, 1]
+    serial = max(cpu - lanes[:, 0].sum(), 0.0)
+    critical = serial + max(lanes[i, 0] + python.sum() - python[i] for i in range(len(lanes)))
     work = n_env * steps * core.physics_steps_per_action * core.n
-    return work / wall, work / cpu
+    return work / wall, work / cpu, work / critical
 
 
 def single_env(seconds: float) -> float:
@@ -151,14 +162,15 @@ def main() -> None:
     ap.add_argument("--envs", type=int, nargs="+", default=[4, 16, 64])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per timing")
+    ap.add_argument("--nthread", type=int, default=2, help="lanes (threads) of the vector env")
     args = ap.parse_args()
-    vector_env(2, 0.2)  # warm up (numba caches, imports)
+    vector_env(2, 0.2, args.nthread)  # warm up (numba caches, imports)
     base, vec, single = [], {n: [] for n in args.envs}, []
     load = [os.getloadavg()[0]]
     for _ in range(args.rounds):
         base.append(mj_step_loop(args.seconds))
         for n in args.envs:
-            vec[n].append(vector_env(n, args.seconds))
+            vec[n].append(vector_env(n, args.seconds, args.nthread))
             base.append(mj_step_loop(args.seconds))
         single.append(single_env(args.seconds))
         load.append(os.getloadavg()[0])
@@ -170,12 +182,19 @@ def main() -> None:
         "cpus": os.cpu_count(),
         "mj_step_loop_robot_steps_per_s": b,
         "mj_step_loop_robot_steps_per_cpu_s": b_cpu,
+        # CPU seconds per wall second of the loop: the share of a core the machine gave it
+        "mj_step_loop_cores_used": b / b_cpu,
+        "vector_env_nthread": args.nthread,
         "single_env_robot_steps_per_s": float(np.median(single)),
         "single_env_ratio": float(np.median(single)) / b,
         "vector_env_robot_steps_per_s": {n: float(v[0]) for n, v in med.items()},
         "vector_env_ratio": {n: float(v[0]) / b for n, v in med.items()},
         "vector_env_robot_steps_per_cpu_s": {n: float(v[1]) for n, v in med.items()},
         "vector_env_ratio_per_cpu_s": {n: float(v[1]) / b_cpu for n, v in med.items()},
+        # a projection, not a measurement: the vector environment on free cores (its critical
+        # path from the lanes' CPU times) against the loop on a free core (its per CPU rate)
+        "vector_env_cores_projected": {n: float(v[2] / v[1]) for n, v in med.items()},
+        "vector_env_ratio_projected_free_cores": {n: float(v[2]) / b_cpu for n, v in med.items()},
         # CPU seconds per wall second: how many cores the rollout threads got
         "vector_env_cores_used": {n: float(v[0] / v[1]) for n, v in med.items()},
     }
@@ -188,14 +207,16 @@ def main() -> None:
     if cf[4096] is not None:
         out["crazyflow_robot_sim_s_per_s"] = cf
     print(f"load average (1 min) over the run: {out['load_average_1min']}, {out['cpus']} CPUs")
-    print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)})")
+    print(f"  one mj_step loop, same model      : {b:.3g} robot-steps/s (median of {len(base)}; "
+          f"on {b / b_cpu:.2f} cores)")  # fmt: skip
     print(f"  single environment (gym.make)     : {out['single_env_robot_steps_per_s']:.3g}"
           f"  ({out['single_env_ratio']:.2f}x)")  # fmt: skip
     for n in args.envs:
         r = out["vector_env_robot_steps_per_s"][n]
         print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x; per CPU second "
               f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
-              " cores)")  # fmt: skip
+              f" cores; on {args.nthread} free cores, projected "
+              f"{out['vector_env_ratio_projected_free_cores'][n]:.2f}x)")  # fmt: skip
     if rp is not None:
         print(
             f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "

@@ -106,7 +106,9 @@ class TaskConfig:
         bounds_m: (min, max) corners of the box the team must stay in when the scenario has no
             room, each (3,), m.
         max_speed: a speed above it counts as divergence, m/s.
-        nthread: threads of the rollout, at least 1.
+        nthread: lanes of teams, each stepped on its own thread (its rollouts release the GIL, so
+            one lane's physics runs while another's Python does), at least 1; at most the
+            number of teams are used.
     """
 
     task: str = "hover"
@@ -242,6 +244,7 @@ class TaskCore:
         self.step_count = np.zeros(self.E, dtype=np.int64)
         self.episode_seed = np.zeros(self.E, dtype=np.int64)
         self.pushes: list[tuple[Push, ...]] = [()] * self.E
+        self._commanded: dict[int, tuple] = {}  # the schedule per step: ``reference``
         self.obs_dim = 18 + 10 * n
         self.act_dim = 3 if config.action_mode == "residual" else 4
         # observation bounds: positions within the room (or bounds_m) plus 1 m, speeds up to
@@ -342,10 +345,17 @@ class TaskCore:
     # ---- observation -------------------------------------------------------------------------
     def reference(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The commanded payload position (E, 3) m and quaternion (E, 4) w x y z, and robot
-        position commands (E, n, 3) m, at each environment's clock."""
-        t = self.ls.k * self.ls.dt
-        pos, quat, robots, _ = self.s.schedule.commanded(t.astype(float))
-        return pos, quat, robots
+        position commands (E, n, 3) m, at each environment's clock (the schedule at each step
+        is computed once and kept: the schedule is fixed)."""
+        ks, inv = np.unique(self.ls.k, return_inverse=True)
+        missing = [k for k in ks.tolist() if k not in self._commanded]
+        if missing:
+            t = np.array(missing, dtype=np.int64) * self.ls.dt
+            pos, quat, robots, _ = self.s.schedule.commanded(t.astype(float))
+            for j, k in enumerate(missing):
+                self._commanded[k] = (pos[j], quat[j], robots[j])
+        rows = [self._commanded[k] for k in ks.tolist()]
+        return tuple(np.stack([r[i] for r in rows])[inv] for i in range(3))
 
     def observe(self) -> np.ndarray:
         """(E, obs_dim) float32; layout in ``aerotow.envs`` (motion capture, then reference)."""
@@ -409,37 +419,53 @@ class TaskCore:
         reference' is added by ``step``)."""
         why = np.full(self.E, "", dtype=object)
         ls = self.ls
-        states = getattr(ls, "trace", ls.states[:, None, :])  # (E, K, nstate)
+        # (E, K, nstate): the states after every physics step of the period
+        states = getattr(ls, "trace", ls.states[:, None, :])
         if states.shape[0] != self.E:
             states = ls.states[:, None, :]
-        q, v = states[..., ls._q], states[..., ls._v]
         ix = self.s.index
         pq = ix.payload_qpos
-        bad = diverged | ~np.isfinite(states).all(axis=(1, 2))
-        bad |= np.abs(np.nan_to_num(v, nan=np.inf)).max(axis=(1, 2)) > self.cfg.max_speed
-        q = np.where(np.isfinite(q), q, 0.0)
-        p = q[..., pq : pq + 3]
-        quat = q[..., pq + 3 : pq + 7]
-        quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
-        robots = q[..., ix.robot_qpos[:, :3]]  # (E, K, n, 3)
+        E = self.E
+        bad = diverged.copy()
+        q = states[..., ls._q]
+        if not np.isfinite(states).all():  # one pass; the rows only when something is wrong
+            finite = np.isfinite(states).all(axis=2)  # (E, K)
+            bad |= ~finite.all(axis=1)
+            q = np.where(finite[..., None], q, 0.0)
+        # a non-finite speed compares False: such a team is already bad
+        bad |= ~(np.abs(states[..., ls._v]).reshape(E, -1).max(axis=1) <= self.cfg.max_speed)
+        n = self.n
+        # one compact copy of what is checked: payload position, quaternion, robot positions
+        cols = np.concatenate([np.arange(pq, pq + 7), ix.robot_qpos[:, :3].ravel()])
+        qc = q[..., cols]  # (E, K, 7 + 3 n)
+        p = qc[..., :3]
+        quat = qc[..., 3:7]
+        if bad.any():
+            quat = np.where((np.abs(quat).sum(-1) > 0)[..., None], quat, [1.0, 0.0, 0.0, 0.0])
+        robots = qc[..., 7:].reshape(*qc.shape[:2], n, 3)  # (E, K, n, 3)
         lo, hi = self.box
         # the payload's feet lie within r_att of its centre of mass: only teams whose payload
         # comes that close to the floor, a wall or an obstacle need them placed (most need not)
         r_att = float(np.linalg.norm(self._att_body, axis=1).max()) + 0.016
-        near = (p[..., 2] < r_att) | (p - r_att < lo).any(-1) | (p + r_att > hi).any(-1)
+        # box and floor checks on each team's extremes over the period (the same answers as
+        # step by step: subtracting a constant keeps the order)
+        c_lo, c_hi = qc.min(axis=1), qc.max(axis=1)
+        p_lo, p_hi = c_lo[:, :3], c_hi[:, :3]  # (E, 3)
+        r_lo, r_hi = c_lo[:, 7:].reshape(E, n, 3), c_hi[:, 7:].reshape(E, n, 3)  # (E, n, 3)
+        near = (p_lo[:, 2] < r_att) | (p_lo - r_att < lo).any(-1) | (p_hi + r_att > hi).any(-1)
         olo = ohi = None
         if self.obstacles is not None:
             from aerotow.sim.obstacles import point_box_distance
 
             olo, ohi = self.obstacles
-            near |= point_box_distance(p, olo, ohi).min(axis=-1) < r_att
-        close = np.flatnonzero(near.any(axis=1))
-        out = ((robots < lo) | (robots > hi)).any(axis=(1, 2, 3))
-        out |= ((p < lo) | (p > hi)).any(axis=(1, 2))
-        floor = np.zeros(self.E, dtype=bool)
+            near |= (point_box_distance(p, olo, ohi).min(axis=-1) < r_att).any(axis=1)
+        close = np.flatnonzero(near)
+        out = (r_lo < lo).any(axis=(1, 2)) | (r_hi > hi).any(axis=(1, 2))
+        out |= (p_lo < lo).any(axis=1) | (p_hi > hi).any(axis=1)
+        floor = np.zeros(E, dtype=bool)
         if self.floor_check:
-            floor = (robots[..., 2] < 0.035).any(axis=(1, 2))  # the frame's half height 0.03 m
-        hit = np.zeros(self.E, dtype=bool)
+            floor = (r_lo[..., 2] < 0.035).any(axis=1)  # the frame's half height 0.03 m
+        hit = np.zeros(E, dtype=bool)
         if olo is not None:
             dr = point_box_distance(robots, olo, ohi).min(axis=-1) - self.s.team.radii
             hit = (dr < 0).any(axis=(1, 2))
