@@ -16,6 +16,7 @@ Local by default: a ``LocalCluster`` of worker processes with one thread each; o
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import shutil
 import sys
@@ -223,6 +224,12 @@ def _compute(
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
             if status:
                 status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
+            # the scheduler runs in this process: its log handlers stay at CRITICAL until the
+            # cluster has closed (LocalCluster restores them inside its own close, and an
+            # interrupt's closed comms are then logged as multi-line tracebacks)
+            from distributed.utils import silence_logging_cmgr
+
+            stack.enter_context(silence_logging_cmgr(logging.CRITICAL))
             held = stack.enter_context(contextlib.ExitStack())
             held.enter_context(signals_deferred())
             cluster = stack.enter_context(
