@@ -49,7 +49,7 @@ def plan(
     from aerotow.limits import MAX_SEED
     from aerotow.plan.mission import load_mission
     from aerotow.plan.planner import PlanningFailedError
-    from aerotow.plan.run import plan_mission, write_plan
+    from aerotow.plan.run import plan_mission
 
     if seed is not None:
         check_int("--seed", seed, 0, MAX_SEED)
@@ -87,17 +87,31 @@ def plan(
         ms = ms.model_copy(update={"planner": PlannerSpec.model_validate(spec)})
     if export is not None and export[0] != "crazyswarm":
         raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
-    from aerotow.report.plan_figures import PlanFigureProcess
+    from aerotow._children import Helper
+    from aerotow.plan.run import (
+        UNIQUE_SAMPLES,
+        finishing,
+        flight_scenario,
+        preload_finishing,
+        unique_samples_of,
+        write_documents,
+        write_table,
+    )
+    from aerotow.report import plan_figures
 
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    figure = PlanFigureProcess()  # imports matplotlib while this process plans
+    # two helper processes, forked now, import while this one plans (matplotlib for plan.png;
+    # the direct problem and the simulator's set-up for plan.json and scenario.yaml), then
+    # finish beside this one's writing: the user waits for the planning and the slower of them
+    figure = Helper(plan_figures.plan_figure, plan_figures.preload)
+    finish = Helper(finishing, preload_finishing)
     try:
         with Progress(
             *cols, console=console, transient=True, disable=not console.is_terminal
         ) as prog:
             task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
             try:
-                p = plan_mission(ms)
+                p = plan_mission(ms, unique_samples=0)  # the uniqueness: in the helper
             except PlanningFailedError as err:
                 prog.stop()
                 sys.stderr.write(f"error: {err}\n")
@@ -110,9 +124,20 @@ def plan(
             # earlier plan
             with claim(out, kind="plan"):
                 clear_outputs(out, PLAN_OUTPUTS)
-                summary = write_plan(p, out)
+                Path(out).mkdir(parents=True, exist_ok=True)
+                parquet = write_table(p, out)
+                samples = unique_samples_of(p.timed, UNIQUE_SAMPLES)
+                finish.submit(p.team, samples, flight_scenario(p), parquet)
+                figure.submit(p, Path(out) / "plan.png")
+                extra, duration = finish.result()
+                summary = write_documents(p, out, duration, extra)
                 prog.update(task, description="drawing plan.png")
-                figure.draw(p, Path(out) / "plan.png")
+                try:
+                    figure.result()
+                except AerotowError:
+                    raise
+                except Exception as err:
+                    raise AerotowError(f"plan.png: {type(err).__name__}: {err}") from None
             if export is not None:
                 from aerotow.plan.export import export_crazyswarm
 
@@ -120,6 +145,7 @@ def plan(
                 export_crazyswarm(p, export[1])
     finally:
         figure.close()
+        finish.close()
     if as_json:
         emit_json(summary)
     else:

@@ -4,6 +4,12 @@
 writes ``plan.parquet``, ``plan.json`` and ``scenario.yaml`` (a scenario that takes off, flies the
 plan with its feedforward, sets down and lands), each through a temporary file; the figure
 ``plan.png`` is drawn by the caller (``aerotow.report.plan_figures.plan_figure``).
+
+``write_plan`` is three steps that ``aerotow plan`` runs apart, so that the slow ones run in a
+helper process beside it (their imports done while it plans): ``write_table`` (plan.parquet),
+``finishing`` (the uniqueness of the planned rest, the direct problem, and the flight's duration,
+the simulator's set-up of scenario.yaml: each imports a stack the planning does not need) and
+``write_documents`` (scenario.yaml, plan.json).
 """
 
 from __future__ import annotations
@@ -13,10 +19,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow.errors import AerotowError
 from aerotow.model import load_team, paper_team
+from aerotow.model.pose import quaternion_from_rotation
 from aerotow.model.team import Team
 from aerotow.plan.forces import ForceChecker, geometry, load_kernels, min_clearance
 from aerotow.plan.mission import Mission
@@ -144,25 +150,36 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         "team": mission.team,
     }
     if unique_samples:
-        summary.update(_uniqueness(team, timed, unique_samples))
+        summary.update(uniqueness_summary(team, *unique_samples_of(timed, unique_samples)))
     return Plan(mission, team, checker, path, timed, summary, clear)
 
 
-def _uniqueness(team: Team, timed: TimedPlan, k: int) -> dict:
-    """Share of k evenly spaced plan samples where the planned rest is the only stable rest
-    (the direct problem, ``aerotow.statics.stability.uniqueness``)."""
+def unique_samples_of(
+    timed: TimedPlan, k: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The k evenly spaced samples (fewer for a short plan) whose rest ``uniqueness_summary``
+    checks: times (m,) s, payload positions (m, 3) m, rotations (m, 3, 3), robots (m, n, 3) m."""
+    idx = np.unique(np.linspace(0, len(timed.t) - 1, k).round().astype(int))
+    return timed.t[idx], timed.states[idx, :3], timed.rotation[idx], timed.robots[idx]
+
+
+def uniqueness_summary(
+    team: Team, t: np.ndarray, positions: np.ndarray, rotations: np.ndarray, robots: np.ndarray
+) -> dict:
+    """Share of the samples (``unique_samples_of``) where the planned rest is the only stable
+    rest (the direct problem, ``aerotow.statics.stability.uniqueness``): plan.json's
+    ``unique_stable_fraction``, ``unique_checked_samples``, ``unique_checked_times_s``."""
     from aerotow.model.pose import Pose
     from aerotow.statics.stability import uniqueness
 
-    idx = np.unique(np.linspace(0, len(timed.t) - 1, k).round().astype(int))
-    flags = []
-    for j in idx:
-        pose = Pose(timed.states[j, :3], timed.rotation[j])
-        flags.append(uniqueness(team, timed.robots[j], pose, include_slack=False).unique)
+    flags = [
+        uniqueness(team, q, Pose(x, R), include_slack=False).unique
+        for x, R, q in zip(positions, rotations, robots, strict=True)
+    ]
     return {
         "unique_stable_fraction": float(np.mean(flags)),
-        "unique_checked_samples": len(idx),
-        "unique_checked_times_s": timed.t[idx].tolist(),
+        "unique_checked_samples": len(t),
+        "unique_checked_times_s": np.asarray(t).tolist(),
     }
 
 
@@ -170,7 +187,7 @@ def plan_table(plan: Plan) -> dict[str, np.ndarray]:
     """The columns of ``plan.parquet``."""
     tp = plan.timed
     n = plan.team.n
-    quat = Rotation.from_matrix(tp.rotation).as_quat()[:, [3, 0, 1, 2]]
+    quat = quaternion_from_rotation(tp.rotation)  # w x y z
     cols = {"t": tp.t}
     for j, k in enumerate("xyz"):
         cols[f"payload_{k}"] = tp.states[:, j]
@@ -232,31 +249,90 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
     }
 
 
-def write_plan(plan: Plan, out: Path) -> dict:
-    """Write the plan's data files into ``out`` (plan.parquet, plan.json, scenario.yaml); returns
-    the summary. The figure (plan.png) is the report layer's: ``report.plan_figures.plan_figure``."""
+def write_table(plan: Plan, out: Path) -> Path:
+    """Write ``out/plan.parquet`` (the columns of ``plan_table``, float64) through a temporary
+    file; returns its path. The table is built from the arrays' buffers: ``pa.table`` of a dict
+    would first import pandas to ask whether it is a DataFrame (a quarter of a second)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-    import yaml
 
     from aerotow.io import atomic_write
-    from aerotow.sim.runner import setup
-    from aerotow.sim.scenario import scenario_from_dict
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    table = pa.table(plan_table(plan))
-    atomic_write(out / "plan.parquet", lambda f: pq.write_table(table, f))
-    sc = flight_scenario(plan)
-    probe = dict(sc, trajectory=str((out / "plan.parquet").resolve()))
+    cols = plan_table(plan)
+    arrays = []
+    for c in cols.values():
+        c = np.ascontiguousarray(c, dtype=np.float64)
+        arrays.append(pa.Array.from_buffers(pa.float64(), len(c), [None, pa.py_buffer(c)]))
+    table = pa.Table.from_arrays(arrays, names=list(cols))
+    path = Path(out) / "plan.parquet"
+    atomic_write(path, lambda f: pq.write_table(table, f))
+    return path
+
+
+def flight_duration(scenario: dict, parquet: Path) -> float:
+    """s: how long the flight scenario (``flight_scenario``) of the plan in ``parquet`` runs: its
+    schedule's end (take-off, the plan, hold, set-down, landing, as the simulator's set-up builds
+    it) and half a second, rounded up to a whole second."""
+    from aerotow.sim.scenario import scenario_from_dict
+    from aerotow.sim.setup import setup
+
+    probe = dict(scenario, trajectory=str(Path(parquet).resolve()))
     if probe["team"] is not None:
         probe["team"] = str(Path(probe["team"]).resolve())
     end = setup(scenario_from_dict(probe, "scenario.yaml")).schedule.end
-    sc["duration"] = float(np.ceil(end + 0.5))
+    return float(np.ceil(end + 0.5))
+
+
+def finishing(
+    team: Team,
+    samples: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None,
+    scenario: dict,
+    parquet: Path,
+) -> tuple[dict, float]:
+    """The two slow parts of a plan's files, for a helper process: the uniqueness summary of
+    ``samples`` (``unique_samples_of``; None: none) and the flight's duration. Returns
+    (the summary's extra fields, duration in s)."""
+    extra = {} if samples is None else uniqueness_summary(team, *samples)
+    return extra, flight_duration(scenario, parquet)
+
+
+def preload_finishing() -> None:
+    """Import what ``finishing`` needs (the direct problem, the simulator's set-up and its
+    reading of the plan), for a helper process that waits for its request."""
+    import pyarrow.compute  # noqa: F401  (pyarrow.parquet comes with aerotow.sim.log)
+
+    import aerotow.sim.phases
+    import aerotow.sim.scenario
+    import aerotow.sim.setup
+    import aerotow.sim.trajectory
+    import aerotow.statics.direct
+    import aerotow.statics.stability  # noqa: F401
+
+
+def write_documents(plan: Plan, out: Path, duration: float, extra: dict | None = None) -> dict:
+    """Write ``out/scenario.yaml`` (the flight, ``duration`` s long) and ``out/plan.json`` (the
+    summary, ``extra`` fields and ``flight_duration_s``), each through a temporary file; returns
+    the summary written."""
+    import yaml
+
+    from aerotow.io import atomic_write
+
+    out = Path(out)
+    sc = flight_scenario(plan)
+    sc["duration"] = float(duration)
     if sc["team"] is not None:
         sc["team"] = str(Path(sc["team"]).resolve())
     text = yaml.safe_dump(sc, sort_keys=False, default_flow_style=None)
     atomic_write(out / "scenario.yaml", lambda f: f.write(text), "w")
-    summary = dict(plan.summary, flight_duration_s=sc["duration"])
+    summary = dict(plan.summary, **(extra or {}), flight_duration_s=sc["duration"])
     atomic_write(out / "plan.json", lambda f: f.write(json.dumps(summary, indent=2)), "w")
     return summary
+
+
+def write_plan(plan: Plan, out: Path) -> dict:
+    """Write the plan's data files into ``out`` (plan.parquet, plan.json, scenario.yaml); returns
+    the summary. The figure (plan.png) is the report layer's: ``report.plan_figures.plan_figure``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    parquet = write_table(plan, out)
+    return write_documents(plan, out, flight_duration(flight_scenario(plan), parquet))

@@ -3,7 +3,6 @@ tensions and clearance along time."""
 
 from __future__ import annotations
 
-import contextlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,10 +24,15 @@ def _boxes(ax, plan, i: int, j: int) -> None:
 
 
 def plan_figure(plan: Plan, path: Path) -> Path:
+    """plan.png: top and side views (payload, robots, the plate and cables at a dozen times, the
+    obstacles and the room), tensions and clearance along time. Drawn for the user's wait: the
+    cables as one line collection per view, the margins fixed (no tight_layout: it lays the
+    ticks out once more, half the figure's time)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     from aerotow.io import atomic_write
 
@@ -48,17 +52,12 @@ def plan_figure(plan: Plan, path: Path) -> Path:
                 label=f"robot {r}",
                 color=f"C{r + 1}",
             )
-        step = max(1, len(tp.t) // 12)
-        for k in range(0, len(tp.t), step):
-            tri = np.vstack([tp.attachments[k], tp.attachments[k][:1]])
-            ax.plot(tri[:, i], tri[:, j], color="0.15", lw=0.7)
-            for r in range(plan.team.n):
-                ax.plot(
-                    [tp.attachments[k, r, i], tp.robots[k, r, i]],
-                    [tp.attachments[k, r, j], tp.robots[k, r, j]],
-                    color="0.55",
-                    lw=0.4,
-                )
+        ks = np.arange(0, len(tp.t), max(1, len(tp.t) // 12))
+        att = tp.attachments[ks][:, :, [i, j]]  # (m, n, 2)
+        plates = np.concatenate([att, att[:, :1]], axis=1)  # closed polygons
+        cables = np.stack([att, tp.robots[ks][:, :, [i, j]]], axis=2).reshape(-1, 2, 2)
+        ax.add_collection(LineCollection(list(plates), colors="0.15", linewidths=0.7))
+        ax.add_collection(LineCollection(cables, colors="0.55", linewidths=0.4))
         ax.set_aspect("equal")
         ax.set_title(name)
         ax.set_xlabel("xyz"[i] + " (m)")
@@ -86,7 +85,7 @@ def plan_figure(plan: Plan, path: Path) -> Path:
         f"{plan.mission.name}: {s['planner']} {s['planning_time_s'] * 1e3:.0f} ms, "
         f"{s['duration_s']:.1f} s, min clearance {s['min_clearance_m']:.3f} m"
     )
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.06, right=0.985, bottom=0.07, top=0.92, wspace=0.15, hspace=0.22)
     atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=90))
     plt.close(fig)
     return path
@@ -144,73 +143,10 @@ def connectivity_figure(
     return path
 
 
-class PlanFigureProcess:
-    """plan.png drawn by a forked process that imports matplotlib while the caller plans (the
-    import takes about as long as the planning): ``draw`` sends it the plan and waits for the
-    file; ``close`` ends it (nothing drawn). Where no process can be forked the figure is drawn
-    in the caller's process. Ctrl-C is the caller's: the child ignores it and dies with it."""
+def preload() -> None:
+    """Import what ``plan_figure`` needs (matplotlib with the Agg backend, pyplot): a helper
+    process started before the planning runs it while the caller plans (``aerotow plan``)."""
+    import matplotlib
 
-    def __init__(self) -> None:
-        import multiprocessing as mp
-
-        try:
-            ctx = mp.get_context("fork")
-            self._conn, child = ctx.Pipe()
-            self._proc = ctx.Process(target=_figure_child, args=(child,), daemon=True)
-            self._proc.start()
-            child.close()
-        except (OSError, ValueError):
-            self._proc = None
-
-    def draw(self, plan: Plan, path: Path) -> Path:
-        from aerotow.errors import AerotowError
-
-        if self._proc is None or not self._proc.is_alive():
-            return plan_figure(plan, path)
-        self._conn.send((plan, str(path)))
-        try:
-            msg = self._conn.recv()
-        except EOFError:
-            msg = ("error", f"the figure process died (exit code {self._proc.exitcode})")
-        self._proc.join(5)
-        if msg[0] != "ok":
-            raise AerotowError(f"plan.png: {msg[1]}")
-        return Path(path)
-
-    def close(self) -> None:
-        if self._proc is None:
-            return
-        if self._proc.is_alive():
-            with contextlib.suppress(OSError, ValueError):
-                self._conn.send(None)
-            self._proc.join(2)
-            if self._proc.is_alive():
-                self._proc.kill()
-                self._proc.join()
-        self._conn.close()
-        self._proc = None
-
-
-def _figure_child(conn) -> None:
-    import os
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # the import is the point: done while the caller plans
-
-        msg = conn.recv()
-        if msg is not None:
-            plan, path = msg
-            try:
-                plan_figure(plan, Path(path))
-                conn.send(("ok",))
-            except BaseException as err:  # report anything to the caller
-                conn.send(("error", f"{type(err).__name__}: {err}"))
-    except (EOFError, OSError):
-        pass
-    finally:
-        os._exit(0)  # skip the inherited interpreter's teardown
+    matplotlib.use("Agg")
+    import matplotlib.pyplot

@@ -89,13 +89,14 @@ def load_track(path: Path, n: int, attachments_of) -> PlannedTrack:
 
     attachments_of: callable (positions (k, 3), quats (k, 4)) -> (k, n, 3) world attachment points,
     used for the directions of the feedforward."""
-    import pyarrow.parquet as pq
+    from aerotow.sim.log import column, read_parquet
 
     path = Path(path)
     if path.is_dir():
         path = path / "plan.parquet"
     try:
-        tab = pq.read_table(path)
+        # read_parquet and column: neither pyarrow.dataset nor pandas is loaded for the plan
+        tab = read_parquet(path)
     except (OSError, ValueError) as err:
         raise AerotowError(f"trajectory = {str(path)!r}: cannot read the plan: {err}") from None
     cols = set(tab.column_names)
@@ -108,7 +109,13 @@ def load_track(path: Path, n: int, attachments_of) -> PlannedTrack:
         raise AerotowError(
             f"trajectory = {str(path)!r}: not a plan for {n} robots (missing column {missing[0]})"
         )
-    d = {c: tab.column(c).to_numpy() for c in need}
+    import pyarrow as pa
+
+    try:
+        tab = tab.select(need).cast(pa.schema([(c, pa.float64()) for c in need]))
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as err:
+        raise AerotowError(f"trajectory = {str(path)!r}: a column is not numeric: {err}") from None
+    d = {c: np.array(column(tab, c), dtype=float) for c in need}
     t = d["t"] - d["t"][0]
     if len(t) < 2 or np.any(np.diff(t) <= 0):
         raise AerotowError(f"trajectory = {str(path)!r}: times must increase")
