@@ -247,20 +247,13 @@ def topp(
         ymax = np.minimum(ymax, cap)
     if envelope > 0:
         ymax = _below(np.sqrt(ymax), envelope) ** 2
+    from aerotow.plan._topp_kernel import passes  # the passes below, compiled (same bits)
+
     m = len(u)
-    du = np.diff(u)
-    y = ymax.copy()
-    y[-1] = 0.0
-    for k in range(m - 2, -1, -1):
-        lo, _ = _accel_range(d1[k + 1], d2[k + 1], y[k + 1], a)
-        lo = -a / np.sqrt(max(s1[k + 1].max(), 1e-30)) if np.isnan(lo) else lo
-        y[k] = min(y[k], max(0.0, y[k + 1] - 2.0 * lo * du[k]))
-    y[0] = 0.0
-    for k in range(m - 1):
-        _, hi = _accel_range(d1[k], d2[k], y[k], a)
-        hi = 0.0 if np.isnan(hi) else max(hi, 0.0)
-        y[k + 1] = min(y[k + 1], y[k] + 2.0 * hi * du[k])
-    return np.maximum(y, 0.0)
+    return passes(
+        np.ascontiguousarray(d1), np.ascontiguousarray(d2), np.ascontiguousarray(s1.max(axis=1)),
+        np.ascontiguousarray(ymax, dtype=float), np.full(m, float(a)), np.diff(u),
+    )  # fmt: skip
 
 
 def _below(x: np.ndarray, half: int) -> np.ndarray:
