@@ -28,7 +28,11 @@ def plan(
         ),
     ] = None,
     time_limit: Annotated[
-        float | None, typer.Option(help="Planning time limit per leg, s (overrides the mission).")
+        float | None,
+        typer.Option(
+            help="Planning time limit per leg, s of the planner's CPU time (so a loaded machine "
+            "finds the same path, later; overrides the mission)."
+        ),
     ] = None,
     export: Annotated[
         tuple[str, Path] | None,

@@ -99,7 +99,16 @@ def _solve_leg(
         pl.setRange(step)  # a short range keeps edges inside narrow passages
     ss.setPlanner(pl)
     t0 = time.perf_counter()
-    ss.solve(time_limit)
+    # the limit is on this process's CPU time, not the wall clock: on a loaded machine (a
+    # campaign, a test suite, other users) the search gets the same work done, so a seed that
+    # solves on a quiet machine solves there too and gives the same path. OMPL evaluates the
+    # condition in a thread of its own every 10 ms (the planners' threads, PRM's roadmap
+    # thread among them, only read its flag); the condition is kept until the child ends with
+    # os._exit: destroying it joins that thread, which may be waiting for the GIL
+    c0 = time.process_time()
+    ptc = ob.PlannerTerminationCondition(lambda: time.process_time() - c0 > time_limit, 0.01)
+    _KEEP.append(ptc)
+    ss.solve(ptc)
     if not ss.haveExactSolutionPath():
         return None, time.perf_counter() - t0, count[0]
     if simplify:
@@ -110,6 +119,9 @@ def _solve_leg(
     # the ends are the exact start and goal (OMPL copies them; guard against rounding anyway)
     W[0], W[-1] = s0, s1
     return W, dt, count[0]
+
+
+_KEEP: list = []  # the children's termination conditions, never destroyed (see _solve_leg)
 
 
 def _child(

@@ -1,0 +1,252 @@
+"""The user's wait for ``aerotow plan`` (issue 21): what the command imports, the helper processes
+that finish its files beside it, and the compiled time-optimal passes against the Python route."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aerotow._children import Helper
+from aerotow.errors import AerotowError
+from aerotow.plan import _topp_kernel as tk
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+
+def _accel_range_numpy(d1, d2, y, a):
+    """The Python route of the bound (einsum, as timing.topp had it)."""
+    A = np.einsum("ij,ij->i", d1, d1)
+    B = np.einsum("ij,ij->i", d1, d2) * y
+    C = np.einsum("ij,ij->i", d2, d2) * y * y - a * a
+    D = B * B - A * C
+    if np.any(D < 0):
+        return np.nan, np.nan
+    r = np.sqrt(D)
+    moving = A > 1e-24
+    lo = np.where(moving, (-B - r) / np.where(moving, A, 1.0), -np.inf)
+    hi = np.where(moving, (-B + r) / np.where(moving, A, 1.0), np.inf)
+    return float(lo.max()), float(hi.min())
+
+
+def _passes_python(d1, d2, s1max, ymax, a, du, accel_range):
+    """The Python loop the kernel replaces, with a given bound routine."""
+    m = len(ymax)
+    y = ymax.copy()
+    y[-1] = 0.0
+    for k in range(m - 2, -1, -1):
+        lo, _ = accel_range(d1[k + 1], d2[k + 1], y[k + 1], a[k + 1])
+        lo = -a[k + 1] / np.sqrt(max(s1max[k + 1], 1e-30)) if np.isnan(lo) else lo
+        y[k] = min(y[k], max(0.0, y[k + 1] - 2.0 * lo * du[k]))
+    y[0] = 0.0
+    for k in range(m - 1):
+        _, hi = accel_range(d1[k], d2[k], y[k], a[k])
+        hi = 0.0 if np.isnan(hi) else max(hi, 0.0)
+        y[k + 1] = min(y[k + 1], y[k] + 2.0 * hi * du[k])
+    return np.maximum(y, 0.0)
+
+
+def _grid(rng, m, n):
+    u = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 0.1, m - 1))])
+    t = np.linspace(0, 1, m)[:, None, None]
+    Q = rng.normal(size=(1, n, 3)) + rng.uniform(0.1, 2) * np.sin(
+        t * rng.uniform(1, 9, (1, n, 3)) + rng.uniform(0, 6, (1, n, 3))
+    )
+    Q[:, 0] = Q[:1, 0]  # one robot that does not move (A = 0)
+    d1 = np.gradient(Q, u, axis=0)
+    d2 = np.gradient(d1, u, axis=0)
+    s1 = np.einsum("kij,kij->ki", d1, d1)
+    v, a = rng.uniform(0.3, 2.0), rng.uniform(0.1, 3.0)
+    ymax = np.minimum(np.where(s1 > 1e-24, v * v / np.maximum(s1, 1e-300), np.inf).min(1), 1e12)
+    return d1, d2, s1.max(axis=1), ymax, np.full(m, a) * rng.uniform(0.5, 1.0, m), np.diff(u)
+
+
+def test_compiled_bound_matches_numpy():
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        n = int(rng.integers(3, 9))
+        d1, d2 = rng.normal(size=(n, 3)), rng.normal(size=(n, 3))
+        d1[0] *= 1e-13  # a robot at rest
+        y, a = rng.uniform(0, 3), rng.uniform(0.1, 5)
+        got, ref = tk.accel_range(d1, d2, y, a), _accel_range_numpy(d1, d2, y, a)
+        assert np.isnan(got[0]) == np.isnan(ref[0])
+        if not np.isnan(ref[0]):
+            np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_passes_are_the_python_loop():
+    """The kernel's passes are the Python loop step for step (the loop run here with the kernel's
+    own bound: equal to the last bit), and stay below the maximum-velocity curve, rest to rest,
+    within the bound at every step (checked on the speeds found, by the numpy bound)."""
+    rng = np.random.default_rng(1)
+    for _ in range(12):
+        d1, d2, s1max, ymax, a, du = _grid(rng, int(rng.integers(30, 400)), int(rng.integers(3, 7)))
+        y = tk.passes(d1, d2, s1max, ymax, a, du)
+        ref = _passes_python(d1, d2, s1max, ymax, a, du, tk.accel_range)
+        np.testing.assert_array_equal(y, ref)
+        assert y[0] == 0.0 and y[-1] == 0.0 and np.all(y <= ymax) and np.all(y >= 0)
+        # the path acceleration between samples, x = (y[k+1] - y[k]) / (2 du), keeps every robot
+        # within a where the bound admits it (the forward pass's side)
+        x = np.diff(y) / (2 * du)
+        for k in range(len(du)):
+            lo, hi = _accel_range_numpy(d1[k], d2[k], y[k], a[k])
+            if not np.isnan(hi) and x[k] > 0:
+                assert x[k] <= max(hi, 0.0) * (1 + 1e-9) + 1e-12
+
+
+def _plan_imports(tmp_path: Path, mission: str) -> dict:
+    code = (
+        "import json, sys\n"
+        "from aerotow.cli.main import main\n"
+        f"rc = main(['plan', {mission!r}, '--out', {str(tmp_path / 'p')!r}])\n"
+        "mods = ['matplotlib', 'mujoco', 'pandas', 'aerotow.statics.direct', 'aerotow.sim.setup']\n"
+        "print(json.dumps({'rc': rc, 'loaded': [m for m in mods if m in sys.modules]}))\n"
+    )
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([SRC, os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_plan_command_imports_only_what_it_needs(tmp_path):
+    """``aerotow plan`` plans in its own process with numpy, numba, OMPL (in the planner's child)
+    and the timing; the figure's matplotlib, the direct problem of the uniqueness check and the
+    simulator's set-up of the flight's duration live in its two helper processes; every file is
+    written all the same."""
+    res = _plan_imports(tmp_path, "reorient")
+    assert res["rc"] == 0
+    assert res["loaded"] == []
+    d = tmp_path / "p"
+    for f in ("plan.parquet", "plan.json", "plan.png", "scenario.yaml"):
+        assert (d / f).is_file(), f
+    s = json.loads((d / "plan.json").read_text())
+    assert s["unique_checked_samples"] == 5 and 0.0 <= s["unique_stable_fraction"] <= 1.0
+    assert s["flight_duration_s"] > s["duration_s"]
+    assert (d / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_command_files_equal_write_plan(tmp_path):
+    """The command's files, written in pieces beside its helpers, are write_plan's (one call in
+    one process): the same table, the same plan.json, the same scenario."""
+    import pyarrow.parquet as pq
+
+    from aerotow.cli.main import main
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.run import plan_mission, write_plan
+
+    assert main(["plan", "reorient", "--out", str(tmp_path / "cli")]) == 0
+    write_plan(plan_mission(load_mission("reorient")), tmp_path / "api")
+    a, b = tmp_path / "cli", tmp_path / "api"
+    assert pq.read_table(a / "plan.parquet").equals(pq.read_table(b / "plan.parquet"))
+    assert (a / "scenario.yaml").read_text() == (b / "scenario.yaml").read_text()
+    ja, jb = json.loads((a / "plan.json").read_text()), json.loads((b / "plan.json").read_text())
+    skip = {"planning_time_s"}  # wall clock
+    assert {k: v for k, v in ja.items() if k not in skip} == {
+        k: v for k, v in jb.items() if k not in skip
+    }
+
+
+def _square(x):
+    return x * x, os.getpid()
+
+
+def _refuse(x):
+    raise AerotowError(f"x = {x}: refused")
+
+
+class _Unpicklable(Exception):
+    def __reduce__(self):
+        raise TypeError("no")
+
+
+def _unpicklable(x):
+    raise _Unpicklable("a message")
+
+
+def test_helper_runs_in_another_process_and_returns_errors():
+    h = Helper(_square)
+    h.submit(7)
+    value, pid = h.result()
+    assert value == 49 and pid != os.getpid()
+    h = Helper(_refuse)
+    h.submit(3)
+    with pytest.raises(AerotowError, match="x = 3: refused"):
+        h.result()
+    h = Helper(_unpicklable)
+    h.submit(1)
+    with pytest.raises(RuntimeError, match="_Unpicklable: a message"):
+        h.result()
+    import multiprocessing
+
+    assert not multiprocessing.active_children()
+
+
+def test_helper_closed_unused_or_dead_child_falls_back():
+    h = Helper(_square, preload=lambda: None)
+    h.close()  # nothing submitted: the child ends, nothing runs
+    h = Helper(_square)
+    h._proc.kill()  # a child that died before its request
+    h._proc.join()
+    h.submit(5)
+    assert h.result() == (25, os.getpid())  # run here instead
+    with Helper(_square) as h:
+        h.submit(2)
+        assert h.result()[0] == 4
+    import multiprocessing
+
+    assert not multiprocessing.active_children()
+
+
+def test_time_limit_counts_the_planners_cpu_time():
+    """A search that gets a tenth of a core (stopped 90 ms of every 100 ms: a loaded machine, in
+    effect) still gets its 0.5 s limit of CPU time and finds the path it finds on a quiet machine;
+    with a wall-clock limit it fails."""
+    import multiprocessing
+    import signal
+    import threading
+    import time
+
+    from aerotow.plan.forces import ForceChecker, load_kernels
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.planner import plan_path
+    from aerotow.plan.run import mission_team
+    from aerotow.plan.space import initial_states, space_bounds
+
+    ms = load_mission("transport-arena")
+    chk = ForceChecker.of(mission_team(ms), ms, ms.limits.tracking_margin_m)
+    load_kernels(chk)
+    st = initial_states(chk, ms)
+    sp = space_bounds(chk, ms, np.array([s[:6] for s in st]))
+    quiet = plan_path(chk, sp, st, "RRTConnect", 5.0, True, 0)
+    stopped = [0]
+
+    def throttle() -> None:
+        kids: list = []
+        for _ in range(2000):
+            kids = multiprocessing.active_children()
+            if kids:
+                break
+            time.sleep(0.001)
+        while kids and kids[0].is_alive():
+            time.sleep(0.01)
+            try:
+                os.kill(kids[0].pid, signal.SIGSTOP)
+                time.sleep(0.09)
+                stopped[0] += 1
+                os.kill(kids[0].pid, signal.SIGCONT)
+            except ProcessLookupError:
+                return
+
+    th = threading.Thread(target=throttle)
+    th.start()
+    held = plan_path(chk, sp, st, "RRTConnect", 0.5, True, 0)
+    th.join()
+    assert stopped[0] * 0.09 > 0.5  # held for longer than the limit, in wall time
+    np.testing.assert_array_equal(held.waypoints, quiet.waypoints)
