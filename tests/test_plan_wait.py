@@ -94,7 +94,7 @@ def test_compiled_passes_are_the_python_loop():
         # within a where the bound admits it (the forward pass's side)
         x = np.diff(y) / (2 * du)
         for k in range(len(du)):
-            lo, hi = _accel_range_numpy(d1[k], d2[k], y[k], a[k])
+            _, hi = _accel_range_numpy(d1[k], d2[k], y[k], a[k])
             if not np.isnan(hi) and x[k] > 0:
                 assert x[k] <= max(hi, 0.0) * (1 + 1e-9) + 1e-12
 
@@ -161,13 +161,13 @@ def _refuse(x):
     raise AerotowError(f"x = {x}: refused")
 
 
-class _Unpicklable(Exception):
+class _UnpicklableError(Exception):
     def __reduce__(self):
         raise TypeError("no")
 
 
 def _unpicklable(x):
-    raise _Unpicklable("a message")
+    raise _UnpicklableError("a message")
 
 
 def test_helper_runs_in_another_process_and_returns_errors():
@@ -181,7 +181,7 @@ def test_helper_runs_in_another_process_and_returns_errors():
         h.result()
     h = Helper(_unpicklable)
     h.submit(1)
-    with pytest.raises(RuntimeError, match="_Unpicklable: a message"):
+    with pytest.raises(RuntimeError, match="_UnpicklableError: a message"):
         h.result()
     import multiprocessing
 
