@@ -99,9 +99,13 @@ def timed(name: str, seeds: int, model: str) -> dict:
 def users_wait(reps: int = 3) -> dict:
     """Wall time of the command against the import baseline, same run."""
 
+    # as a user's Python runs: bytecode written (the machine may set PYTHONDONTWRITEBYTECODE);
+    # bench/plan_wait.py measures this wait in more detail (best of N, CPU time, stages)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
     def run(cmd):
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
         return time.perf_counter() - t0
 
     base, cmd = [], []
