@@ -16,342 +16,35 @@ Local by default: a ``LocalCluster`` of worker processes with one thread each; o
 from __future__ import annotations
 
 import contextlib
-import errno
-import json
 import os
 import shutil
-import signal
 import sys
 import time
-import uuid
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import yaml
-from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
+from aerotow.campaign.cluster import check_scheduler, kill_workers, signals_deferred
 from aerotow.campaign.compare import crossover
 from aerotow.campaign.expand import ResolvedRun, expand
+from aerotow.campaign.spawn import main_hidden_from_spawn
 from aerotow.campaign.spec import CampaignSpec, load_campaign, spec_from_dict
+from aerotow.campaign.status import StatusLines, progress_bar
 from aerotow.campaign.table import make_table, metric_column, row, write_table
+from aerotow.campaign.task import (
+    DiskFullError,
+    RunResult,
+    RunStatus,
+    execute_run,
+    one_line,
+    read_done,
+    warm_worker,
+    write_json,
+)
 from aerotow.errors import AerotowError
 from aerotow.io import atomic_write
-
-
-def _json_write(path: Path, obj: Any) -> None:
-    atomic_write(path, lambda f: f.write(json.dumps(obj, indent=2, default=str)), "w")
-
-
-def _one_line(err: BaseException) -> str:
-    text = " ".join(str(err).split()) or type(err).__name__
-    return text if isinstance(err, AerotowError) else f"{type(err).__name__}: {text}"
-
-
-def _read_done(final: Path, scenario: dict, modal: bool) -> dict:
-    """A finished run's result, read by the one reader of run folders (a damaged summary is an
-    ``AerotowError`` naming the file and the field)."""
-    from aerotow.sim.folders import read_summary
-
-    summary = read_summary(final / "summary.json").to_dict()
-    out = {"status": "ok", "error": "", "summary": summary, "executed": False}
-    if modal:
-        out["modal"] = _modal(final, scenario)
-    return out
-
-
-def _modal(folder: Path, scenario: dict) -> dict | None:
-    """The modal fit of a run, read from modal.json or computed from its log and written ({} for a
-    run without a push; {"error": ...} when the fit itself fails)."""
-    f = folder / "modal.json"
-    if f.is_file():
-        from aerotow.sim.folders import read_json_object
-
-        return read_json_object(f, "modal fit")
-    from aerotow.campaign.modal_fit import run_modal_decay
-    from aerotow.sim.scenario import Scenario
-
-    try:
-        log = pd.read_parquet(folder / "log.parquet")
-        fit = run_modal_decay(Scenario.model_validate(scenario), log) or {}
-    except Exception as err:  # the run stands; its modal columns stay empty, with the reason
-        fit = {"error": _one_line(err)}
-    _json_write(f, fit)
-    return fit
-
-
-_FULL = (errno.ENOSPC, errno.EDQUOT)
-
-
-def _disk_full(err: BaseException) -> bool:
-    """Whether a run failed because its folder's file system is full (no run can succeed then)."""
-    if isinstance(err, OSError) and err.errno in _FULL:
-        return True
-    text = str(err)
-    return any(os.strerror(e) in text for e in _FULL)
-
-
-class DiskFullError(AerotowError):
-    """The campaign's folder filled up: the campaign stops (every further run would fail too),
-    keeping the runs finished, without a results table of the part done."""
-
-
-def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> dict:
-    """One run of a campaign, as a Dask task; safe to repeat and to kill.
-
-    Skipped (read back) when ``out/runs/<run_id>/summary.json`` exists; otherwise simulated into
-    a temporary folder beside it (``.<run_id>.<random>.tmp``), with the modal fit if asked, and
-    renamed into place, so a partial run never counts as done and a twin of the task that
-    finished first wins.
-
-    Args:
-        run_id: the run's id (``ResolvedRun.run_id``), its folder name.
-        scenario: the resolved scenario as JSON types (``ResolvedRun.scenario``).
-        out: the campaign's folder (shared by every worker).
-        modal: also fit the payload's modes (``modal.json``).
-
-    Returns:
-        result: a dict with ``status`` ("ok" or "failed"), ``error`` (one line, "" when ok),
-            ``summary`` (summary.json's mapping; absent when failed), ``modal`` (the fit, None
-            without ``modal``), ``executed`` (False when read back), ``worker_pid`` and
-            ``task_s`` (s spent in this call). An exception in the run is returned as
-            ``failed``, not raised.
-    """
-    from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import Scenario
-
-    t0 = time.perf_counter()
-    runs = Path(out) / "runs"
-    final = runs / run_id
-    if (final / "summary.json").is_file():
-        try:
-            return {
-                **_read_done(final, scenario, modal),
-                "worker_pid": os.getpid(),
-                "task_s": time.perf_counter() - t0,
-            }
-        except AerotowError:
-            shutil.rmtree(final, ignore_errors=True)  # a damaged run is not done: run it again
-    tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
-    tmp.mkdir(parents=True)
-    try:
-        res = run_scenario(Scenario.model_validate(scenario), tmp, progress=False)
-        fit = _modal(tmp, scenario) if modal else None
-        try:
-            os.rename(tmp, final)
-        except OSError:
-            if (final / "summary.json").is_file():
-                shutil.rmtree(tmp, ignore_errors=True)  # a twin of this task finished first
-            else:
-                shutil.rmtree(final)  # a folder without a summary is not a run: replace it
-                os.rename(tmp, final)
-        return {
-            "status": "ok",
-            "error": "",
-            "summary": res.summary.to_dict(),
-            "modal": fit,
-            "executed": True,
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
-    except Exception as err:
-        shutil.rmtree(tmp, ignore_errors=True)
-        return {
-            "status": "failed",
-            "error": _one_line(err),
-            "disk_full": _disk_full(err),
-            "executed": True,
-            "worker_pid": os.getpid(),
-            "task_s": time.perf_counter() - t0,
-        }
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def _warm_worker() -> None:
-    """A 50 ms hover run without files: imports the simulator and loads numba's cache."""
-    from aerotow.sim.runner import run as run_scenario
-    from aerotow.sim.scenario import scenario_from_dict
-
-    run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
-
-
-_QUIET_CHILD = "aerotow._quiet_child"  # in the package root: nothing heavy imported first
-
-
-@contextlib.contextmanager
-def _main_hidden_from_spawn() -> Iterator[None]:
-    """Worker processes are spawned, and spawn re-runs the parent's main module in each: a script
-    without an ``if __name__ == "__main__"`` guard would start its campaign again there, and one
-    read from stdin (``python -``, path '<stdin>') cannot be found at all. The tasks live in
-    aerotow, not in the script: while the cluster lives (restarted workers spawn too), each
-    worker runs ``aerotow._quiet_child`` as its main module instead, which makes the
-    worker ignore SIGINT (a Ctrl-C reaches every process of the terminal's group; the client
-    alone ends the campaign, and no worker prints a KeyboardInterrupt traceback)."""
-    main = sys.modules.get("__main__")
-    with _spawned_ignoring_sigint():
-        if main is None:
-            yield
-        else:
-            with _main_replaced(main):
-                yield
-
-
-@contextlib.contextmanager
-def _spawned_ignoring_sigint() -> Iterator[None]:
-    """Spawned processes start through a two-line shell wrapper that ignores SIGINT before it
-    runs Python (an ignored signal stays ignored through exec, and Python then leaves it so), so
-    a worker ignores Ctrl-C from its very first instruction, before ``_quiet_child`` runs."""
-    import multiprocessing.spawn as mp_spawn
-    import shlex
-    import tempfile
-
-    if os.name != "posix" or not os.path.exists("/bin/sh"):
-        yield
-        return
-    folder = tempfile.mkdtemp(prefix="aerotow-spawn-")
-    wrapper = Path(folder) / "python"
-    wrapper.write_text(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(sys.executable)} \"$@\"\n")
-    wrapper.chmod(0o755)
-    before = mp_spawn.get_executable()
-    mp_spawn.set_executable(str(wrapper))
-    try:
-        yield
-    finally:
-        mp_spawn.set_executable(before)
-        shutil.rmtree(folder, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def _main_replaced(main) -> Iterator[None]:
-    """``main`` seen by spawn as the module ``_QUIET_CHILD`` (its path hidden)."""
-    from importlib.machinery import ModuleSpec
-
-    missing = object()
-    path = main.__dict__.get("__file__", missing)
-    spec = main.__dict__.get("__spec__", missing)
-    if path is not missing:
-        del main.__file__
-    main.__spec__ = ModuleSpec(_QUIET_CHILD, None)
-    try:
-        yield
-    finally:
-        if path is not missing:
-            main.__file__ = path
-        if spec is missing:
-            del main.__spec__
-        else:
-            main.__spec__ = spec
-
-
-#: Schemes of a Dask scheduler's address this engine connects to.
-SCHEMES = ("tcp", "tls")
-#: Seconds to reach a scheduler before its address is refused.
-CONNECT_TIMEOUT_S = 5.0
-
-
-def check_scheduler(address: str) -> str:
-    """A Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``; ``HOST:PORT`` means tcp),
-    checked in form (scheme, host, port) and then reached within ``CONNECT_TIMEOUT_S``; one
-    ``AerotowError`` line otherwise, before anything is created. Returns the address in full."""
-    import socket
-    from urllib.parse import urlsplit
-
-    shown = repr(address)
-    if not isinstance(address, str) or not address.strip():
-        raise AerotowError(f"scheduler = {shown}: needs an address, tcp://HOST:PORT")
-    text = address.strip()
-    if "://" not in text:
-        text = f"tcp://{text}"
-    try:
-        parts = urlsplit(text)
-        port = parts.port
-    except ValueError as err:
-        raise AerotowError(
-            f"scheduler = {shown}: not an address ({err}); give tcp://HOST:PORT"
-        ) from None
-    if parts.scheme not in SCHEMES:
-        raise AerotowError(
-            f"scheduler = {shown}: scheme {parts.scheme!r} is not a Dask scheduler's "
-            f"({', '.join(s + '://' for s in SCHEMES)}); give tcp://HOST:PORT"
-        )
-    host = parts.hostname
-    if not host or parts.path not in ("", "/") or parts.query or parts.fragment:
-        raise AerotowError(f"scheduler = {shown}: not an address; give tcp://HOST:PORT")
-    if port is None or not 1 <= port <= 65535:
-        raise AerotowError(
-            f"scheduler = {shown}: needs a port in [1, 65535] (a scheduler listens on 8786)"
-        )
-    try:
-        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S):
-            pass
-    except socket.gaierror as err:
-        raise AerotowError(f"scheduler = {shown}: unknown host {host!r} ({err.strerror})") from None
-    except TimeoutError:
-        raise AerotowError(
-            f"scheduler = {shown}: no answer within {CONNECT_TIMEOUT_S:g} s; is a dask "
-            "scheduler running there?"
-        ) from None
-    except OSError as err:
-        raise AerotowError(
-            f"scheduler = {shown}: cannot connect ({err.strerror or err}); is a dask scheduler "
-            "running there?"
-        ) from None
-    return f"{parts.scheme}://{parts.netloc}"
-
-
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Ctrl-C or SIGTERM while a cluster starts or a client connects is held until that is done,
-    then delivered (to the handlers in place before): Dask cannot close a cluster that is half
-    started (it prints tracebacks at exit), a started one it closes cleanly. Main thread only."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got: list[int] = []
-
-    def hold(signum, frame) -> None:
-        got.append(signum)
-
-    saved = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
-        if got:
-            signal.raise_signal(got[0])
-
-
-def _worker_pids(cluster) -> list[int]:
-    """PIDs of a LocalCluster's worker processes (started by its nannies in this process)."""
-    pids = []
-    for nanny in list(cluster.workers.values()):
-        proc = getattr(nanny, "process", None)
-        pid = getattr(proc, "pid", None)
-        if pid is not None:
-            pids.append(pid)
-    return pids
-
-
-def _kill_workers(cluster) -> None:
-    """The runs in progress are dropped whole: end our workers now rather than wait for the
-    nanny's graceful close (it waits 4 s for a task that will not finish)."""
-    for pid in _worker_pids(cluster):
-        with contextlib.suppress(OSError):
-            os.kill(pid, signal.SIGKILL)
 
 
 def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
@@ -369,92 +62,6 @@ def _unique(runs: list[ResolvedRun]) -> list[ResolvedRun]:
             seen.add(r.run_id)
             out.append(r)
     return out
-
-
-#: Seconds between two status lines when stderr is not a terminal (a log file, a pipe).
-STATUS_EVERY_S = 5.0
-
-
-def _clock(seconds: float) -> str:
-    h, rest = divmod(round(seconds), 3600)
-    m, sec = divmod(rest, 60)
-    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}"
-
-
-class StatusLines:
-    """What a campaign does, for a stderr that is not a terminal (the rich bar draws only on
-    one): a line as each stage starts (cluster, warm-up, runs), then one at least every
-    ``STATUS_EVERY_S`` seconds from a daemon thread, whatever the main thread waits on: runs
-    done / total, ok and failed, elapsed, estimated remaining."""
-
-    def __init__(self, total: int, stream=None, every: float = STATUS_EVERY_S) -> None:
-        import threading
-
-        self.total = total
-        self.stream = stream if stream is not None else sys.stderr
-        self.every = every
-        self.t0 = time.perf_counter()
-        self.stage = "starting"
-        self.ok = self.failed = 0
-        self.running = False
-        self._stop = threading.Event()
-        self._lock = threading.Lock()
-        self._thread = threading.Thread(target=self._tick, daemon=True, name="aerotow-status")
-
-    def say(self, text: str) -> None:
-        with self._lock:
-            self.stream.write(f"campaign: {text}\n")
-            self.stream.flush()
-
-    def line(self) -> str:
-        elapsed = time.perf_counter() - self.t0
-        if not self.running:
-            return f"{self.stage}, {_clock(elapsed)} elapsed"
-        done = self.ok + self.failed
-        left = _clock(elapsed / done * (self.total - done)) if done else "unknown"
-        return (
-            f"{done} of {self.total} runs done ({self.ok} ok, {self.failed} failed), "
-            f"{_clock(elapsed)} elapsed, about {left} remaining"
-        )
-
-    def _tick(self) -> None:
-        while not self._stop.wait(self.every):
-            with contextlib.suppress(Exception):  # a closed stream: stay silent
-                self.say(self.line())
-
-    def start(self, stage: str) -> None:
-        self.stage = stage
-        self.say(stage)
-        self._thread.start()
-
-    def runs_started(self) -> None:
-        self.t0 = time.perf_counter()
-        self.running = True
-        self.say(self.line())
-
-    def update(self, ok: int, failed: int) -> None:
-        self.ok, self.failed = ok, failed
-
-    def stop(self, final: bool = False) -> None:
-        self._stop.set()
-        if final and self.running:
-            self.say(self.line())
-
-
-def _progress(enabled: bool) -> Progress | None:
-    if not enabled or not sys.stderr.isatty():
-        return None
-    return Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[detail]}"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-        console=Console(stderr=True),
-        transient=True,
-    )
 
 
 def run(
@@ -525,7 +132,7 @@ def _run(
 ) -> pd.DataFrame:
     runs = expand(spec)
     unique = _unique(runs)
-    results: dict[str, dict] = {}
+    results: dict[str, RunResult] = {}
     for r in unique:
         final = out / "runs" / r.run_id
         if (final / "summary.json").is_file() and (
@@ -533,7 +140,7 @@ def _run(
         ):
             # a run whose files are damaged is not done: its task runs it again
             with contextlib.suppress(AerotowError):
-                results[r.run_id] = _read_done(final, r.scenario, spec.modal_fit)
+                results[r.run_id] = read_done(final, r.scenario, spec.modal_fit)
     todo = [r for r in unique if r.run_id not in results]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(
@@ -553,22 +160,20 @@ def _run(
         spec.varied,
     )
     write_table(df, out / "results.parquet")
-    executed = sum(1 for r in unique if results.get(r.run_id, {}).get("executed"))
+    executed = sum(1 for r in unique if r.run_id in results and results[r.run_id].executed)
     report: dict[str, Any] = {
         "name": spec.name,
         "spec": spec.model_dump(),
         "runs": len(runs),
         "unique_runs": len(unique),
-        "ok": int((df["status"] == "ok").sum()),
-        "failed": int((df["status"] == "failed").sum()),
+        "ok": int((df["status"] == RunStatus.OK.value).sum()),
+        "failed": int((df["status"] == RunStatus.FAILED.value).sum()),
         "missing": len(runs) - len(df),
         "executed": executed,
         "already_done": sum(1 for r in unique if r.run_id in results) - executed,
         "interrupted": interrupted,
         # time inside the tasks, summed (compute_s minus this, per worker, is the scheduler's)
-        "task_time_s": sum(
-            results[r.run_id].get("task_s", 0.0) for r in todo if r.run_id in results
-        ),
+        "task_time_s": sum(results[r.run_id].task_s for r in todo if r.run_id in results),
         **info,
     }
     missing_metrics = [m for m in spec.metrics if metric_column(m) not in df]
@@ -589,7 +194,7 @@ def _run(
     wall = time.perf_counter() - t0
     report["wall_time_s"] = wall
     report["runs_per_s"] = executed / wall if wall > 0 else None
-    _json_write(out / "campaign.json", report)
+    write_json(out / "campaign.json", report)
     if interrupted:
         raise KeyboardInterrupt
     return df
@@ -602,7 +207,7 @@ def _compute(
     scheduler: str | None,
     workers: int | None,
     progress: bool,
-    results: dict[str, dict],
+    results: dict[str, RunResult],
     info: dict,
 ) -> None:
     from distributed import Client, LocalCluster, wait
@@ -613,13 +218,13 @@ def _compute(
     with contextlib.ExitStack() as stack:
         if status:
             stack.callback(status.stop)
-        stack.enter_context(_main_hidden_from_spawn())
+        stack.enter_context(main_hidden_from_spawn())
         if scheduler is None:
             n = max(1, min(workers or os.cpu_count() or 1, len(todo)))
             if status:
                 status.start(f"{len(todo)} runs to do; starting {n} local worker processes")
             held = stack.enter_context(contextlib.ExitStack())
-            held.enter_context(_signals_deferred())
+            held.enter_context(signals_deferred())
             cluster = stack.enter_context(
                 LocalCluster(
                     n_workers=n,
@@ -640,22 +245,22 @@ def _compute(
             if status:
                 status.start(f"{len(todo)} runs to do; connecting to {scheduler}")
             try:
-                with _signals_deferred():
+                with signals_deferred():
                     client = stack.enter_context(Client(scheduler, timeout="10s"))
             except (OSError, TimeoutError) as err:
                 raise AerotowError(
-                    f"scheduler = {scheduler!r}: cannot connect ({_one_line(err)})"
+                    f"scheduler = {scheduler!r}: cannot connect ({one_line(err)})"
                 ) from None
         # every worker imports the simulator and loads its compiled kernels once, up front
         if status:
             status.stage = "workers up; loading the simulator in each"
             status.say(status.stage)
         try:
-            client.run(_warm_worker)
+            client.run(warm_worker)
         except KeyboardInterrupt:
             if scheduler is None:
-                _kill_workers(cluster)
-                with _signals_deferred():
+                kill_workers(cluster)
+                with signals_deferred():
                     stack.close()
             raise
         info["cluster_start_s"] = time.perf_counter() - t_cluster
@@ -675,7 +280,7 @@ def _compute(
             ): r.run_id
             for r in todo
         }
-        prog = _progress(progress)
+        prog = progress_bar(progress)
         task = prog.add_task("runs", total=len(futures), detail="") if prog else None
         t_start = time.perf_counter()
         if status:
@@ -697,18 +302,18 @@ def _compute(
                     except FutureCancelledError:
                         continue
                     except Exception as err:  # KilledWorker after the allowed failures
-                        res = {"status": "failed", "error": _one_line(err), "executed": True}
-                    if res.get("disk_full"):
+                        res = RunResult(RunStatus.FAILED, one_line(err))
+                    if res.disk_full:
                         client.cancel(list(pending))
-                        done_runs = sum(1 for r in results.values() if r["status"] == "ok")
+                        done_runs = sum(1 for r in results.values() if r.ok)
                         raise DiskFullError(
                             f"--out {out}: no space left on the device ({done_runs} of "
                             f"{len(todo)} runs finished, kept in {out / 'runs'}); free space and "
                             "run the same command again to finish"
                         )
                     results[rid] = res
-                    ok += res["status"] == "ok"
-                    failed += res["status"] == "failed"
+                    ok += res.status is RunStatus.OK
+                    failed += res.status is RunStatus.FAILED
                 if status:
                     status.update(ok, failed)
                 if prog:
@@ -723,7 +328,7 @@ def _compute(
         except (KeyboardInterrupt, DiskFullError):
             client.cancel(list(pending))
             if scheduler is None:
-                _kill_workers(cluster)
+                kill_workers(cluster)
             raise
         finally:
             if prog:
@@ -733,7 +338,7 @@ def _compute(
             if scheduler is None:
                 # our workers are gone with the cluster: their unfinished temporary folders too
                 t_close = time.perf_counter()
-                with _signals_deferred():  # a cluster interrupted while it closes hangs at exit
+                with signals_deferred():  # a cluster interrupted while it closes hangs at exit
                     stack.close()
                 info["cluster_close_s"] = time.perf_counter() - t_close
                 for r in todo:
