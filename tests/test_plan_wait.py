@@ -157,6 +157,10 @@ def _square(x):
     return x * x, os.getpid()
 
 
+def _nothing():
+    return None
+
+
 def _refuse(x):
     raise AerotowError(f"x = {x}: refused")
 
@@ -188,8 +192,33 @@ def test_helper_runs_in_another_process_and_returns_errors():
     assert not multiprocessing.active_children()
 
 
+def test_helper_spawns_beside_openmp_threads():
+    """After a parallel kernel has started numba's OpenMP threads, a forked child that used
+    OpenMP would be terminated by libgomp: the helper is spawned then, and the direct problem
+    (a parallel kernel) runs in it."""
+    from aerotow import _children
+    from aerotow.plan.forces import ForceChecker
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.run import mission_team, plan_mission, unique_samples_of, uniqueness_summary
+
+    ms = load_mission("reorient")
+    chk = ForceChecker.of(mission_team(ms), ms)
+    s = np.zeros(((1 << 18) + 1, chk.dim))
+    s[:, 2] = 1.5
+    chk.codes(s)  # the parallel route: numba's threads start
+    import numba
+
+    layer = numba.threading_layer()
+    assert _children._start_method() == ("fork" if layer == "workqueue" else "spawn")
+    p = plan_mission(ms, unique_samples=0)
+    samples = unique_samples_of(p.timed, 3)
+    h = Helper(uniqueness_summary)
+    h.submit(p.team, *samples)
+    assert h.result() == uniqueness_summary(p.team, *samples)
+
+
 def test_helper_closed_unused_or_dead_child_falls_back():
-    h = Helper(_square, preload=lambda: None)
+    h = Helper(_square, preload=_nothing)
     h.close()  # nothing submitted: the child ends, nothing runs
     h = Helper(_square)
     h._proc.kill()  # a child that died before its request

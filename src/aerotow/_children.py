@@ -47,7 +47,7 @@ class Helper:
 
         self._fn, self._args, self._done = fn, None, False
         try:
-            ctx = mp.get_context("fork")
+            ctx = mp.get_context(_start_method())
             self._conn, child = ctx.Pipe()
             self._proc = ctx.Process(
                 target=_helper_child, args=(child, fn, preload, os.getpid()), daemon=True
@@ -116,6 +116,22 @@ class Helper:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _start_method() -> str:
+    """``fork`` (the child starts with the caller's imports), unless this process already runs
+    OpenMP or TBB threads (numba's threading layer, started by a parallel kernel, e.g. in a test
+    session or a notebook): libgomp terminates a forked child that uses OpenMP in turn (the
+    direct problem's kernels do), so then ``spawn`` (``fn`` and ``preload`` must be importable
+    by name)."""
+    numba = sys.modules.get("numba")
+    if numba is None:
+        return "fork"
+    try:
+        layer = numba.threading_layer()
+    except ValueError:  # no parallel kernel has run: no threads yet
+        return "fork"
+    return "fork" if layer == "workqueue" else "spawn"
 
 
 def _helper_child(conn, fn: Callable, preload: Callable | None, parent_pid: int) -> None:
