@@ -12,5 +12,5 @@ start: {pose: [-1.8, 0, 1.0, 0, 0, 0]}
 goal: {pose: [1.8, 0, 1.0, 0, 0, 0.8]}
 limits: {lambda_max_frac: 0.4, min_separation_m: 1.0, clearance_m: 0.1, max_tilt_rad: 0.5}
 robot_limits: {v_max: 0.5, a_max: 0.5}
-# seeds 0-99 need 0.06-4.9 CPU-s (median 0.12; seed 27: 60,601 edges), so the limit leaves twice that
+# seeds 0-99 need 0.06-4.9 CPU-s (median 0.17; seed 27: 60,601 edges), so the limit leaves twice that
 planner: {name: RRTConnect, time_limit_s: 10.0, seed: 0}
