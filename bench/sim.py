@@ -7,8 +7,9 @@
 Baseline for both, in the same run: one ``mj_step`` at a time from Python, with the motion
 capture, the controller and the attitude law computed per robot in Python at every step.
 Ceilings, in the same run: ``mj_step`` alone on the same model from the hover state (no control,
-no Python between steps, ground contact off as in the air), single and in open-loop rollouts on
-the same threads; the full stack can only approach them. Also: the full stack with a 2 ms step
+no Python between steps, ground contact off as in the air; the fastest of several 1 s bursts,
+``bench/_physics.py``), single and in open-loop rollouts on the same threads; the full stack can
+only approach them. Also: the full stack with a 2 ms step
 (``physics.timestep: 0.002``).
 
     python bench/sim.py [--duration 10] [--envs 256]
@@ -18,7 +19,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -28,7 +32,10 @@ from aerotow.sim.batch import run_batch
 from aerotow.sim.mjcf import set_robot_state
 from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario
-from aerotow.sim.setup import hover_inputs, pid_gains, setup
+from aerotow.sim.setup import setup
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _physics import physics_ceiling, rollout_ceiling
 
 
 def baseline(sc, duration: float) -> float:
@@ -76,7 +83,8 @@ def main() -> None:
         run(sc, None, progress=False, duration=args.duration).summary.real_time_factor
         for _ in range(3)
     )
-    physics = max(_physics_ceiling(sc) for _ in range(3))
+    physics = max(physics_ceiling(sc) for _ in range(3))
+    cpu, cpu_physics = _cpu_share(sc, args.duration)
     base = baseline(sc, min(args.duration, 5.0))
     fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
     run(fast, None, progress=False, duration=1.0)
@@ -88,7 +96,7 @@ def main() -> None:
     batch = max(
         (run_batch(sc, args.envs, 2.0) for _ in range(2)), key=lambda r: r.robot_steps_per_s
     )
-    batch_physics = max(_rollout_ceiling(sc, args.envs) for _ in range(2))
+    batch_physics = max(rollout_ceiling(sc, args.envs) for _ in range(2))
     base_rsps = base * n / 1e-3  # robot-steps per second of the plain loop
     result = {
         "single_real_time_factor": best,
@@ -96,6 +104,9 @@ def main() -> None:
         "single_ratio": best / base,
         "physics_only_real_time_factor": physics,
         "single_share_of_physics_only": best / physics,
+        "single_cpu_real_time_factor": cpu,
+        "physics_only_cpu_real_time_factor": cpu_physics,
+        "single_cpu_share_of_physics_only": cpu / cpu_physics,
         "single_real_time_factor_2ms": best_2ms,
         "batch_envs": args.envs,
         "batch_robot_steps_per_s": batch.robot_steps_per_s,
@@ -110,6 +121,10 @@ def main() -> None:
         f"  mj_step alone (ceiling)        : {physics:7.1f}x real time  "
         f"(full stack reaches {100 * best / physics:.0f}%)"
     )
+    print(
+        f"  in CPU time (this thread's)    : {cpu:7.1f}x, mj_step alone {cpu_physics:.1f}x "
+        f"(full stack reaches {100 * cpu / cpu_physics:.0f}%)"
+    )
     print(f"  full stack, 2 ms steps         : {best_2ms:7.1f}x real time")
     rsps = batch.robot_steps_per_s
     print(
@@ -120,52 +135,25 @@ def main() -> None:
     print(json.dumps(result))
 
 
-def _hover_state(sc):
-    s = setup(sc)
-    d = mujoco.MjData(s.model)
-    set_robot_state(d, s.index, s.targets)
-    nu, _ = hover_inputs(s, pid_gains(sc))
-    d.ctrl[:] = nu.ravel()
-    mujoco.mj_forward(s.model, d)
-    return s.model, d
-
-
-def _rollout_ceiling(sc, n_env: int, ticks: int = 200) -> float:
-    """Environment-steps per second of open-loop rollouts from the hover state (hover inputs
-    held), in the batch mode's chunks of one motion-capture period, on its two threads."""
-    from mujoco import rollout
-
-    m, d = _hover_state(sc)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
-    states = np.tile(state, (n_env, 1))
-    ctrl = np.tile(d.ctrl, (n_env, 10, 1))
-    datas = [mujoco.MjData(m) for _ in range(2)]
-    t0 = time.perf_counter()
-    for _ in range(ticks):
-        out, _ = rollout.rollout(m, datas, states, ctrl, nstep=10, persistent_pool=True)
-        states = out[:, -1, :]
-    return n_env * 10 * ticks / (time.perf_counter() - t0)
-
-
-def _physics_ceiling(sc) -> float:
-    """Real-time factor of mj_step alone from the hover state with the hover inputs held, in
-    bursts of 0.5 s (open loop drifts; the cables stay taut), restarted from the same state.
-    Ground contact is off, as the full stack has it while everything is in the air."""
-    m, d = _hover_state(sc)
-    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    spec = mujoco.mjtState.mjSTATE_INTEGRATION
-    state = np.empty(mujoco.mj_stateSize(m, spec))
-    mujoco.mj_getState(m, d, state, spec)
-    wall = 0.0
-    for _ in range(10):
-        mujoco.mj_setState(m, d, state, spec)
-        mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d, nstep=500)
-        wall += time.perf_counter() - t0
-    return 5.0 / wall
+def _cpu_share(sc, duration: float, tries: int = 3) -> tuple[float, float]:
+    """The full stack and ``mj_step`` alone in this thread's CPU time, which a loaded machine
+    inflates far less than wall time: simulated seconds per CPU second of a run of ``duration``
+    less a run of one log period (the same set-up, kernels loaded, log written: the difference
+    is the stepping and the log's writing), each the fastest of ``tries``; and the ceiling on the
+    same clock."""
+    short = 1.0 / sc.rates.log_hz
+    cpu = {short: float("inf"), duration: float("inf")}
+    with tempfile.TemporaryDirectory() as tmp:
+        run(sc, Path(tmp) / "warm", progress=False, duration=short)  # the log's first use
+        for k in range(tries):
+            for dur in (short, duration):
+                c0 = time.thread_time()
+                run(sc, Path(tmp) / f"{k}-{dur}", progress=False, duration=dur)
+                cpu[dur] = min(cpu[dur], time.thread_time() - c0)
+    # the fastest of each, then the difference (the difference of one try's pair is noisier)
+    rtf = (duration - short) / (cpu[duration] - cpu[short])
+    ceiling = max(physics_ceiling(sc, clock=time.thread_time) for _ in range(3))
+    return rtf, ceiling
 
 
 if __name__ == "__main__":
