@@ -166,12 +166,14 @@ def main() -> None:
     args = ap.parse_args()
     vector_env(2, 0.2, args.nthread)  # warm up (numba caches, imports)
     base, vec, single = [], {n: [] for n in args.envs}, []
+    paired: dict[int, list[float]] = {n: [] for n in args.envs}  # each try / the loop right after
     load = [os.getloadavg()[0]]
     for _ in range(args.rounds):
         base.append(mj_step_loop(args.seconds))
         for n in args.envs:
             vec[n].append(vector_env(n, args.seconds, args.nthread))
             base.append(mj_step_loop(args.seconds))
+            paired[n].append(vec[n][-1][0] / base[-1][0])
         single.append(single_env(args.seconds))
         load.append(os.getloadavg()[0])
     base = np.array(base)
@@ -197,6 +199,15 @@ def main() -> None:
         "vector_env_ratio_projected_free_cores": {n: float(v[2]) / b_cpu for n, v in med.items()},
         # CPU seconds per wall second: how many cores the rollout threads got
         "vector_env_cores_used": {n: float(v[0] / v[1]) for n, v in med.items()},
+        # the fastest try of each against the fastest loop: a shared VM's noise (the same loop
+        # reads 0.3-0.5 M robot-steps/s from one second to the next here) slows tries, never
+        # speeds them up, so the best of each is the fairest pair, and the hardest for the env
+        "mj_step_loop_best_robot_steps_per_s": float(base[:, 0].max()),
+        # each try against the loop timed right after it (the machine's slow drifts cancel)
+        "vector_env_ratio_paired_median": {n: float(np.median(v)) for n, v in paired.items()},
+        "vector_env_ratio_best": {
+            n: float(np.max(np.array(v)[:, 0]) / base[:, 0].max()) for n, v in vec.items()
+        },
     }
     rp = rotorpy_env(max(args.envs), args.seconds)
     ours = out["vector_env_robot_steps_per_s"][max(args.envs)] * 1e-3  # 1 ms steps
@@ -216,7 +227,9 @@ def main() -> None:
         print(f"  vector environment, {n:3d} teams    : {r:.3g}  ({r / b:.2f}x; per CPU second "
               f"{out['vector_env_ratio_per_cpu_s'][n]:.2f}x, on {out['vector_env_cores_used'][n]:.2f}"
               f" cores; on {args.nthread} free cores, projected "
-              f"{out['vector_env_ratio_projected_free_cores'][n]:.2f}x)")  # fmt: skip
+              f"{out['vector_env_ratio_projected_free_cores'][n]:.2f}x; best against best "
+              f"{out['vector_env_ratio_best'][n]:.2f}x; paired, median "
+              f"{out['vector_env_ratio_paired_median'][n]:.2f}x)")  # fmt: skip
     if rp is not None:
         print(
             f"  simulated robot-seconds per second, {max(args.envs)} environments: aerotow "
