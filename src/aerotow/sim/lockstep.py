@@ -39,7 +39,6 @@ the payload-aware loop.
 
 from __future__ import annotations
 
-import time
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -48,25 +47,20 @@ from types import SimpleNamespace
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
 from aerotow.control.position import ControllerState, Reference
 from aerotow.errors import AerotowError
 from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.closed_loop import ClosedLoop
 from aerotow.sim.disturbances import Disturbances
+from aerotow.sim.lanes import _SPEC, Lane, LaneStepping
 from aerotow.sim.mjcf import quadratic_drag_wrench
-from aerotow.sim.sensors import velocity_filter
+from aerotow.sim.sensors import NormalStreams, velocity_filter
 from aerotow.sim.setup import Setup, start_state
 
 __all__ = ["Lockstep", "StepInfo", "lockstep_unsupported"]
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
-_SPEC = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
-
-
-def _no_clock() -> float:
-    return 0.0
 
 
 def lockstep_unsupported(s: Setup) -> list[str]:
@@ -93,56 +87,7 @@ class StepInfo:
     time: np.ndarray
 
 
-class NormalStreams:
-    """E independent seeded streams of zero-mean normals of one shape, as E ``sensors.Normals``
-    (each stream drawn a chunk at a time from its own generator and scaled: the same numbers per
-    stream, whatever the chunk), read for many streams at once with one indexed copy.
-
-    shape: the shape of one draw; chunk: draws per refill."""
-
-    def __init__(self, n_streams: int, shape: tuple[int, ...], chunk: int = 100):
-        self.shape, self.chunk = tuple(shape), int(chunk)
-        self.buf = np.zeros((n_streams, self.chunk, *self.shape))
-        self.scale = np.ones((n_streams, *self.shape))
-        self.i = np.full(n_streams, self.chunk)
-        self.rng: list[np.random.Generator | None] = [None] * n_streams
-
-    def reset(self, e: int, rng: np.random.Generator, scale=1.0) -> None:
-        """Stream e starts again from ``rng`` with standard deviation ``scale`` (broadcast)."""
-        self.rng[e] = rng
-        self.scale[e] = np.broadcast_to(np.asarray(scale, dtype=float), self.shape)
-        self.i[e] = self.chunk
-
-    def next(self, rows: np.ndarray) -> np.ndarray:
-        """The next draw of each stream of ``rows`` (int array): (len(rows), *shape)."""
-        i = self.i[rows]
-        empty = rows[i == self.chunk]
-        if len(empty):
-            for e in empty.tolist():
-                draw = self.rng[e].standard_normal((self.chunk, *self.shape))
-                self.buf[e] = draw * self.scale[e]
-                self.i[e] = 0
-            i = self.i[rows]
-        self.i[rows] = i + 1
-        return self.buf[rows, i]
-
-
-class _Lane:
-    """A contiguous block of teams [a, b) with its own rollout (on the calling thread) and data."""
-
-    def __init__(self, m: mujoco.MjModel, a: int, b: int, k_mocap: int, ncontrol: int):
-        self.a, self.b = a, b
-        self.rows = np.arange(a, b)
-        self.roller = rollout.Rollout(nthread=0)
-        self.data = [mujoco.MjData(m)]
-        self.models = [m] * (b - a)
-        self.ctrl = np.zeros((b - a, k_mocap, ncontrol))
-        self.sens = np.empty((b - a, k_mocap, m.nsensordata))
-        self.cpu_s = 0.0  # CPU time of the lane's thread in ``_run_lane``, s
-        self.physics_cpu_s = 0.0  # of which in its rollouts (the GIL released), s
-
-
-class Lockstep:
+class Lockstep(LaneStepping):
     """E copies of the team of ``s``, stepped one command period per ``step``.
 
     s: the set-up (``aerotow.sim.setup.setup``); n_env: E; nthread: lanes of teams stepped on
@@ -247,7 +192,7 @@ class Lockstep:
         self._nctrl = m.nu
         ncontrol = mujoco.mj_stateSize(m, _SPEC)
         cuts = np.linspace(0, E, min(int(nthread), E) + 1).round().astype(int)
-        self._lanes = [_Lane(m, a, b, self.k_mocap, ncontrol) for a, b in pairwise(cuts)]
+        self._lanes = [Lane(m, a, b, self.k_mocap, ncontrol) for a, b in pairwise(cuts)]
         self._pool = (
             ThreadPoolExecutor(len(self._lanes) - 1, thread_name_prefix="lockstep")
             if len(self._lanes) > 1
@@ -426,97 +371,6 @@ class Lockstep:
         else:
             for e in act.tolist():
                 self.pending[e].append((int(k[e]) + self.k_lat, cmd[e].copy()))
-
-    def _events(self) -> dict[int, list[int]]:
-        """Per environment with an event inside this period other than the motion capture (a
-        push or fault edge, a command whose latency elapses): its offsets from the period's
-        start, 1..K, sorted."""
-        k0, K = self.k, self.K
-        out: dict[int, set[int]] = {}
-        if self._edge_k.shape[1]:
-            ed = self._edge_k
-            inside = (ed > k0[:, None]) & (ed <= (k0 + K)[:, None])
-            for e in np.flatnonzero(inside.any(axis=1)).tolist():
-                out[e] = set((ed[e][inside[e]] - k0[e]).tolist())
-        if self.k_lat:
-            for e in range(self.E):
-                end = int(k0[e]) + K
-                for due, _ in self.pending[e]:
-                    if due <= end:
-                        out.setdefault(e, set()).add(due - int(k0[e]))
-        return {e: sorted(v) for e, v in out.items()}
-
-    def _run_lane(self, lane: _Lane, events: dict[int, list[int]]) -> None:
-        """One command period of the lane's teams: per motion-capture period one rollout of all
-        of them (a team with an event inside it: again, cut at its events), then the events at
-        its end, the forces and the motion-capture sample."""
-        clock = time.thread_time if self.timing else _no_clock
-        c0 = clock()
-        a, b, km, dt = lane.a, lane.b, self.k_mocap, self.dt
-        mine = {e: offs for e, offs in events.items() if a <= e < b}
-        for j in range(self.n_blocks):
-            b0, b1 = j * km, (j + 1) * km
-            inner = {e: [o for o in offs if b0 < o < b1] for e, offs in mine.items()}
-            starts = {e: self.states[e].copy() for e, offs in inner.items() if offs}
-            self._roll(lane, j)
-            for e, st in starts.items():
-                self._roll_cut(lane, e, j, st, inner[e])
-            for e, offs in mine.items():
-                if b1 in offs:
-                    self._event(e, b1)
-            t = (self.k[a:b] + b1) * dt
-            self._forces(lane.rows, t, advance=True)
-            st = self.states[a:b]
-            self.diverged[a:b] |= ~np.isfinite(st).all(axis=1) | (st[:, 0] < t - 0.5 * self.block)
-            self._sample(a, b)
-        lane.cpu_s += clock() - c0
-
-    def _roll(self, lane: _Lane, j: int) -> None:
-        """Motion-capture period j of the lane's teams with their inputs and forces held."""
-        a, b = lane.a, lane.b
-        c = lane.ctrl
-        c[:, :, : self._nctrl] = self.nu[a:b].reshape(b - a, 1, -1)
-        c[:, :, self._nctrl :] = self.xfrc[a:b].reshape(b - a, 1, -1)
-        out = self._blocks[j, a:b]
-        clock = time.thread_time if self.timing else _no_clock
-        c0 = clock()
-        lane.roller.rollout(
-            lane.models, lane.data, self.states[a:b], c, control_spec=_SPEC, skip_checks=True,
-            nstep=self.k_mocap, state=out, sensordata=lane.sens,
-        )  # fmt: skip
-        lane.physics_cpu_s += clock() - c0
-        self.states[a:b] = out[:, -1]
-        self._sens_last[a:b] = lane.sens[:, -1]
-
-    def _roll_cut(self, lane: _Lane, e: int, j: int, start: np.ndarray, cuts: list[int]) -> None:
-        """Motion-capture period j of team e again from its start, cut at its events inside it
-        (offsets ``cuts`` from the period's start, each followed by that event)."""
-        km = self.k_mocap
-        b0, b1 = j * km, (j + 1) * km
-        clock = time.thread_time if self.timing else _no_clock
-        done, st = b0, start[None]
-        models = lane.models[:1]
-        for o in [*cuts, b1]:
-            nstep = o - done
-            c = np.empty((1, nstep, lane.ctrl.shape[2]))
-            c[:, :, : self._nctrl] = self.nu[e].reshape(1, 1, -1)
-            c[:, :, self._nctrl :] = self.xfrc[e].reshape(1, 1, -1)
-            out = np.empty((1, nstep, len(start)))
-            sens = np.empty((1, nstep, self.m.nsensordata))
-            c0 = clock()
-            lane.roller.rollout(
-                models, lane.data, st, c, control_spec=_SPEC, skip_checks=True, nstep=nstep,
-                state=out, sensordata=sens,
-            )  # fmt: skip
-            lane.physics_cpu_s += clock() - c0
-            self._blocks[j, e, done - b0 : o - b0] = out[0]
-            st = np.ascontiguousarray(out[:, -1])
-            self.states[e] = st[0]
-            done = o
-            if o < b1 and self._event(e, o):
-                t = (self.k[e] + o) * self.dt
-                self._forces(np.array([e]), np.array([t]), advance=False)
-        self._sens_last[e] = sens[0, -1]
 
     def _event(self, e: int, off: int) -> bool:
         """Team e's events at offset ``off`` of the period: commands whose latency elapsed take

@@ -89,3 +89,37 @@ class MotionCapture:
             truth, self.payload_noise.next(), self.payload_pos, self.payload_vel, self._no_yaw,
             self.a, self.c,
         )  # fmt: skip
+
+
+class NormalStreams:
+    """E independent seeded streams of zero-mean normals of one shape, as E ``sensors.Normals``
+    (each stream drawn a chunk at a time from its own generator and scaled: the same numbers per
+    stream, whatever the chunk), read for many streams at once with one indexed copy.
+
+    shape: the shape of one draw; chunk: draws per refill."""
+
+    def __init__(self, n_streams: int, shape: tuple[int, ...], chunk: int = 100):
+        self.shape, self.chunk = tuple(shape), int(chunk)
+        self.buf = np.zeros((n_streams, self.chunk, *self.shape))
+        self.scale = np.ones((n_streams, *self.shape))
+        self.i = np.full(n_streams, self.chunk)
+        self.rng: list[np.random.Generator | None] = [None] * n_streams
+
+    def reset(self, e: int, rng: np.random.Generator, scale=1.0) -> None:
+        """Stream e starts again from ``rng`` with standard deviation ``scale`` (broadcast)."""
+        self.rng[e] = rng
+        self.scale[e] = np.broadcast_to(np.asarray(scale, dtype=float), self.shape)
+        self.i[e] = self.chunk
+
+    def next(self, rows: np.ndarray) -> np.ndarray:
+        """The next draw of each stream of ``rows`` (int array): (len(rows), *shape)."""
+        i = self.i[rows]
+        empty = rows[i == self.chunk]
+        if len(empty):
+            for e in empty.tolist():
+                draw = self.rng[e].standard_normal((self.chunk, *self.shape))
+                self.buf[e] = draw * self.scale[e]
+                self.i[e] = 0
+            i = self.i[rows]
+        self.i[rows] = i + 1
+        return self.buf[rows, i]
