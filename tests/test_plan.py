@@ -392,3 +392,27 @@ def test_a_flight_kept_in_its_plan_folder_moves_with_it(tmp_path):
     assert (
         main(["simulate", str(moved / "flight" / "scenario.yaml"), "--out", str(again), *fly]) == 0
     )
+
+
+@pytest.mark.parametrize("model", ["dynamic", "quasi-static"])
+def test_a_path_through_a_sliver_is_searched_again(model):
+    """transport-arena, seed 86: the simplified path's edge crossed a sliver of states with the
+    robots closer than the minimum separation, thinner than one checking step, so every timing
+    of it left Q_M ("no time scale ... keeps the trajectory in Q_M"). The solved path's edges
+    are checked again four times finer and the leg searched again: a valid timed plan, every
+    sample re-verified without the planner's kernel, and the path's edges valid at that
+    resolution."""
+    from aerotow.plan.planner import REFINE
+
+    ms = load_mission("transport-arena")
+    ms = ms.model_copy(
+        update={
+            "planner": ms.planner.model_copy(update={"seed": 86}),
+            "timing": ms.timing.model_copy(update={"model": model}),
+        }
+    )
+    plan = plan_mission(ms)
+    _verify(plan)
+    checker = ForceChecker.of(plan.team, ms, ms.limits.tracking_margin_m)
+    W = plan.path.waypoints
+    assert all(checker.edge(a, b, REFINE)[0] == 0 for a, b in itertools.pairwise(W))

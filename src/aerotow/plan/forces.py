@@ -191,11 +191,12 @@ class ForceChecker:
         """Number of check intervals along s1 -> s2 at the resolution."""
         return edge_steps(s1, s2, self.resolution)
 
-    def edge(self, s1: np.ndarray, s2: np.ndarray) -> tuple[int, int]:
-        """(code, index of the first invalid state or -1) along the straight edge s1 -> s2."""
+    def edge(self, s1: np.ndarray, s2: np.ndarray, refine: int = 1) -> tuple[int, int]:
+        """(code, index of the first invalid state or -1) along the straight edge s1 -> s2,
+        checked at the resolution divided by ``refine``."""
         a = np.ascontiguousarray(s1, dtype=float)
         b = np.ascontiguousarray(s2, dtype=float)
-        return fk.edge_code(a, b, self.steps(a, b), *self.consts)
+        return fk.edge_code(a, b, self.steps(a, b) * int(refine), *self.consts)
 
     def with_clearance(self, clearance: float) -> ForceChecker:
         """The same checker with another clearance, m."""

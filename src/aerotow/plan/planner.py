@@ -17,6 +17,7 @@ parent (which never touches OMPL's generator). Ctrl-C in the parent ends the chi
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing as mp
 import os
 import signal
@@ -75,6 +76,7 @@ def _solve_leg(
     codes = checker.codes
     edge = checker.edge
     count = [0]
+    refine = [1]
 
     def state_valid(s) -> bool:
         return bool(codes(np.array(s[0:d]) / k)[0] == 0)
@@ -82,7 +84,7 @@ def _solve_leg(
     class EdgeValidator(ob.MotionValidator):
         def checkMotion(self, a, c, *rest) -> bool:  # noqa: N802 - OMPL's name
             count[0] += 1
-            return edge(np.array(a[0:d]) / k, np.array(c[0:d]) / k)[0] == 0
+            return edge(np.array(a[0:d]) / k, np.array(c[0:d]) / k, refine[0])[0] == 0
 
     si.setStateValidityChecker(state_valid)
     mv = EdgeValidator(si)
@@ -99,6 +101,31 @@ def _solve_leg(
         pl.setRange(step)  # a short range keeps edges inside narrow passages
     ss.setPlanner(pl)
     t0 = time.perf_counter()
+    for refine[0] in (1, REFINE):
+        W = _search(ss, d, k, s0, s1, time_limit, simplify)
+        # an edge checked at the resolution can cross a sliver of invalid states thinner than
+        # one step (transport-arena, seed 86: robots closer than the minimum separation over
+        # 0.4 of a step, which no timing of the path could then avoid); the path's edges are
+        # checked again REFINE times finer, and where one fails the leg is searched again
+        # with its edges checked that finely
+        if W is None or all(edge(a, b, REFINE)[0] == 0 for a, b in itertools.pairwise(W)):
+            break
+        ss.clear()
+    else:
+        W = None
+    return W, time.perf_counter() - t0, count[0]
+
+
+REFINE = 4  # how much finer than the resolution a solved path's edges are checked again
+
+
+def _search(
+    ss, d: int, k: np.ndarray, s0, s1, time_limit: float, simplify: bool
+) -> np.ndarray | None:
+    """One OMPL solve (and simplification) of the set-up leg: the waypoints (m, 3n) in the
+    state's own coordinates, or None."""
+    from ompl import base as ob
+
     # the limit is on this process's CPU time, not the wall clock: on a loaded machine (a
     # campaign, a test suite, other users) the search gets the same work done, so a seed that
     # solves on a quiet machine solves there too and gives the same path. OMPL evaluates the
@@ -110,15 +137,14 @@ def _solve_leg(
     _KEEP.append(ptc)
     ss.solve(ptc)
     if not ss.haveExactSolutionPath():
-        return None, time.perf_counter() - t0, count[0]
+        return None
     if simplify:
         ss.simplifySolution()
     path = ss.getSolutionPath()
-    dt = time.perf_counter() - t0
     W = np.array([path.getState(i)[0:d] for i in range(path.getStateCount())]) / k
     # the ends are the exact start and goal (OMPL copies them; guard against rounding anyway)
     W[0], W[-1] = s0, s1
-    return W, dt, count[0]
+    return W
 
 
 _KEEP: list = []  # the children's termination conditions, never destroyed (see _solve_leg)
