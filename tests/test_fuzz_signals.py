@@ -189,3 +189,34 @@ def test_a_new_run_replaces_the_old_one_whole(run_folder, tmp_path):
     )
     assert code == 0, err
     assert not (folder / "replay.html").exists()
+
+
+def test_an_interrupt_while_the_temporary_file_is_made_leaves_nothing(tmp_path, monkeypatch):
+    """Ctrl-C landing inside ``mkstemp`` after it created the file (where the figure process's
+    SIGTERM once left ``.run.png.*.tmp`` behind): the interrupt is raised where the file is
+    removed, so it still ends the write, and nothing is left in the folder. SIGTERM too."""
+    import signal as _signal
+    import tempfile as _tempfile
+
+    from aerotow.io import atomic_write
+
+    real = _tempfile.mkstemp
+    for sig, exc in ((_signal.SIGINT, KeyboardInterrupt), (_signal.SIGTERM, SystemExit)):
+
+        def mkstemp_then_signal(*a, sig=sig, **k):
+            fd, name = real(*a, **k)
+            _signal.raise_signal(sig)  # the file exists; mkstemp has not returned yet
+            return fd, name
+
+        def terminated(signum, frame):
+            raise SystemExit(128 + signum)
+
+        old = _signal.signal(_signal.SIGTERM, terminated)
+        monkeypatch.setattr(_tempfile, "mkstemp", mkstemp_then_signal)
+        try:
+            with pytest.raises(exc):
+                atomic_write(tmp_path / "x.bin", lambda f: f.write(b"data"))
+        finally:
+            monkeypatch.setattr(_tempfile, "mkstemp", real)
+            _signal.signal(_signal.SIGTERM, old)
+        assert list(tmp_path.iterdir()) == []

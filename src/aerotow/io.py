@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import errno
 import os
+import signal
 import tempfile
+import threading
 import typing
 from collections.abc import Callable
 from pathlib import Path
@@ -422,6 +424,28 @@ def os_error_message(err: OSError, path: str | Path | None = None) -> str:
     return f"{shown_path(name)}: {reason}" if name != "" else reason
 
 
+def _hold_signals(got: list[int]) -> dict:
+    """Note Ctrl-C and SIGTERM in ``got`` instead of raising them, until ``_restore_signals``:
+    raised inside ``mkstemp`` after it created the file (its last step is a Python call, where
+    a handler runs), an interrupt would leave the file behind with no name to remove it by.
+    Main thread only (Python runs its signal handlers there and nowhere else); returns the
+    handlers replaced."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {
+        sig: signal.signal(sig, lambda signum, frame: got.append(signum))
+        for sig in (signal.SIGINT, signal.SIGTERM)
+    }
+
+
+def _restore_signals(saved: dict, got: list[int]) -> None:
+    """Put the handlers back and deliver what was noted meanwhile, to them."""
+    for sig, handler in saved.items():
+        signal.signal(sig, handler)
+    if got:
+        signal.raise_signal(got[0])
+
+
 def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
     """Run ``writer(file)`` on a temporary file beside ``path``, then rename it into place.
 
@@ -429,12 +453,20 @@ def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:
     become one ``AerotowError`` line naming the path.
     """
     path = Path(path)
+    got: list[int] = []
+    saved = _hold_signals(got)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:200]}.", suffix=".tmp")
     except OSError as err:
+        _restore_signals(saved, got)
         raise AerotowError(f"cannot write {os_error_message(err, path)}") from None
+    except BaseException:
+        _restore_signals(saved, got)
+        raise
     try:
+        # back inside the clean-up: an interrupt noted while the file was made is raised here
+        _restore_signals(saved, got)
         with os.fdopen(fd, mode) as f:
             writer(f)
         umask = os.umask(0)
