@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.sim._drag_kernel import add_quadratic_drag
+from aerotow.sim.index import drag_kernel_args
 from aerotow.sim.sensors import Normals
 
 
@@ -106,17 +107,8 @@ class ExternalForces:
         self._pushes, self._blows = dist.pushes, dist.wind.blows
         self._drag = None
         if index is not None and index.has_quadratic_drag:
-            # the arguments of ``mjcf.apply_quadratic_drag``'s kernel call, bound once
-            self._drag = (
-                index.payload_qpos,
-                index.payload_qvel,
-                index.payload_body,
-                index.robot_body if not index.fixed else index.robot_body[:0],
-                index.robot_qvel if not index.fixed else np.zeros((0, 3), dtype=np.int64),
-                index.robot_drag,
-                index.payload_drag,
-                index.payload_rot_drag,
-            )
+            # the arguments of ``index.apply_quadratic_drag``'s kernel call, bound once
+            self._drag = drag_kernel_args(index)
 
     def apply(self, d, payload_body: int, robot_body: np.ndarray | None, t: float, advance: bool):
         """Set the forces at time t (held until the next call); the gust advances by one period

@@ -106,10 +106,14 @@ def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
     """Add the quadratic drag at the current velocities (``quadratic_drag_wrench``, compiled:
     ``_drag_kernel``) to ``d.xfrc_applied`` (world force and torque at each body's centre of
     mass)."""
-    add_quadratic_drag(
-        d.xfrc_applied,
-        d.qpos,
-        d.qvel,
+    add_quadratic_drag(d.xfrc_applied, d.qpos, d.qvel, *drag_kernel_args(index))
+
+
+def drag_kernel_args(index: ModelIndex) -> tuple:
+    """The model's arguments of ``_drag_kernel.add_quadratic_drag`` after the state's (bodies,
+    their velocity addresses, drag coefficients; held robots carry none): what a caller that
+    adds the drag at every sample binds once."""
+    return (
         index.payload_qpos,
         index.payload_qvel,
         index.payload_body,
