@@ -13,23 +13,6 @@ import numpy as np
 from aerotow.plan.forces import geometry
 from aerotow.plan.smoothing import _below, _kernel, _Leg
 
-
-def _accel_range(d1, d2, y, a):
-    """(lowest, highest) path acceleration x = u_dd at path speed squared y = u_d^2 keeping
-    every robot's |q' x + q'' y| <= a; d1, d2: (n, 3) dq/du, d2q/du2. (nan, nan) if none."""
-    A = np.einsum("ij,ij->i", d1, d1)
-    B = np.einsum("ij,ij->i", d1, d2) * y
-    C = np.einsum("ij,ij->i", d2, d2) * y * y - a * a
-    D = B * B - A * C
-    if np.any(D < 0):
-        return np.nan, np.nan
-    r = np.sqrt(D)
-    moving = A > 1e-24
-    lo = np.where(moving, (-B - r) / np.where(moving, A, 1.0), -np.inf)
-    hi = np.where(moving, (-B + r) / np.where(moving, A, 1.0), np.inf)
-    return float(lo.max()), float(hi.min())
-
-
 LAW_GRID = 600
 
 
@@ -59,7 +42,7 @@ def topp(
         ymax = np.minimum(ymax, cap)
     if envelope > 0:
         ymax = _below(np.sqrt(ymax), envelope) ** 2
-    from aerotow.plan._topp_kernel import passes  # _accel_range's two passes, compiled (same bits)
+    from aerotow.plan._topp_kernel import passes  # the two passes, compiled
 
     return passes(
         np.ascontiguousarray(d1), np.ascontiguousarray(d2), np.ascontiguousarray(s1.max(axis=1)),
