@@ -6,13 +6,14 @@ an interrupted write never leaves a half-written file)."""
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import signal
 import tempfile
 import threading
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -444,6 +445,19 @@ def _restore_signals(saved: dict, got: list[int]) -> None:
         signal.signal(sig, handler)
     if got:
         signal.raise_signal(got[0])
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Ctrl-C and SIGTERM inside the block are held until it ends, then delivered to the
+    handlers in place before (work that an interrupt must not cut in half: a cluster starting,
+    a temporary file being made). Main thread only; elsewhere nothing changes."""
+    got: list[int] = []
+    saved = _hold_signals(got)
+    try:
+        yield
+    finally:
+        _restore_signals(saved, got)
 
 
 def atomic_write(path: Path, writer: Callable, mode: str = "wb") -> Path:

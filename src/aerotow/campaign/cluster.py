@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-from collections.abc import Iterator
 
 from aerotow.errors import AerotowError
 
@@ -64,31 +63,6 @@ def check_scheduler(address: str) -> str:
             "running there?"
         ) from None
     return f"{parts.scheme}://{parts.netloc}"
-
-
-@contextlib.contextmanager
-def signals_deferred() -> Iterator[None]:
-    """Ctrl-C or SIGTERM while a cluster starts or a client connects is held until that is done,
-    then delivered (to the handlers in place before): Dask cannot close a cluster that is half
-    started (it prints tracebacks at exit), a started one it closes cleanly. Main thread only."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got: list[int] = []
-
-    def hold(signum, frame) -> None:
-        got.append(signum)
-
-    saved = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
-        if got:
-            signal.raise_signal(got[0])
 
 
 def _worker_pids(cluster) -> list[int]:

@@ -27,7 +27,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
-from aerotow.campaign.cluster import check_scheduler, kill_workers, signals_deferred
+from aerotow.campaign.cluster import check_scheduler, kill_workers
 from aerotow.campaign.compare import crossover
 from aerotow.campaign.expand import ResolvedRun, expand
 from aerotow.campaign.spawn import main_hidden_from_spawn
@@ -45,7 +45,7 @@ from aerotow.campaign.task import (
     write_json,
 )
 from aerotow.errors import AerotowError
-from aerotow.io import atomic_write
+from aerotow.io import atomic_write, signals_deferred
 
 
 def _as_spec(spec: CampaignSpec | dict | str | Path) -> CampaignSpec:
@@ -231,6 +231,8 @@ def _compute(
 
             stack.enter_context(silence_logging_cmgr(logging.CRITICAL))
             held = stack.enter_context(contextlib.ExitStack())
+            # Dask cannot close a cluster that is half started (it prints tracebacks at exit);
+            # a started one it closes cleanly: an interrupt meanwhile is held until it is up
             held.enter_context(signals_deferred())
             cluster = stack.enter_context(
                 LocalCluster(
