@@ -1,6 +1,6 @@
 """Teams stepped from outside, one command period at a time: the simulator's loop for learning.
 
-``runner.event_loop`` is an event loop that runs a whole scenario; an environment must hand control
+``loop.event_loop`` is an event loop that runs a whole scenario; an environment must hand control
 back every command period (50 ms at the 20 Hz link) and take an action. ``Lockstep`` is that loop
 cut at the command ticks, for E copies of one ``Setup`` at once: the physics runs on
 ``mujoco.rollout`` between events (as in ``batch``), and at each event the runner's parts act
@@ -28,7 +28,7 @@ capture) runs, and both cores stay busy. (A single rollout call on two threads l
 core idle during all the Python work between calls.) A team's numbers do not depend on its lane
 or on the other teams' events.
 
-Differences from ``runner.event_loop``, on purpose: the controller also acts at t = 0 (the runner
+Differences from ``loop.event_loop``, on purpose: the controller also acts at t = 0 (the runner
 keeps the hover inputs until its first tick at one command period; an action must act from the
 first step), and MuJoCo's contact work is never skipped (the runner's gate skips it only where
 it cannot change the result). Rollouts do not carry MuJoCo's solver warm start from one call to
@@ -92,7 +92,7 @@ class Lockstep(LaneStepping):
 
     s: the set-up (``aerotow.sim.setup.setup``); n_env: E; nthread: lanes of teams stepped on
     their own threads (at most E; 1: all on the calling thread); command_at_start: False keeps
-    the hover inputs over the first period, as ``runner.event_loop`` does (then a zero residual
+    the hover inputs over the first period, as ``loop.event_loop`` does (then a zero residual
     reproduces the runner's run; an action at t = 0 is ignored). Every environment must be
     ``reset`` (with its seed and disturbances) before it is stepped.
 
@@ -453,7 +453,7 @@ class Lockstep(LaneStepping):
         target, tv, ta, ff = (np.stack([r[i] for r in refs])[inv] for i in range(1, 5))
         integrate = np.array([r[5] for r in refs], dtype=bool)[inv]
         if s.payload_aware.enabled:
-            from aerotow.sim.runner import _payload_aware
+            from aerotow.sim.pilot import payload_aware_reference
 
             for e in range(E):
                 t = float(self.k[e] * self.dt)
@@ -461,7 +461,7 @@ class Lockstep(LaneStepping):
                     payload_pos=self.payload_pos[e : e + 1], payload_vel=self.payload_vel[e : e + 1]
                 )
                 ref = Reference(target[e], tv[e], ta[e], ff[e])
-                target[e], tv[e], ta[e], ff[e] = _payload_aware(s, ref, t, est)
+                target[e], tv[e], ta[e], ff[e] = payload_aware_reference(s, ref, t, est)
         if residual is not None:
             target = target + np.asarray(residual, dtype=float).reshape(E, n, 3)
         nu = np.empty((E, n, 4))

@@ -17,7 +17,6 @@ from aerotow.errors import AerotowError
 from aerotow.sim.columns import columns
 from aerotow.sim.interrupts import Interrupts, Terminated
 from aerotow.sim.loop import LoopResult, RunEnd, event_loop
-from aerotow.sim.pilot import payload_aware_reference
 from aerotow.sim.results import SCENARIO, RunSummary
 from aerotow.sim.scenario import Scenario, as_scenario, resolved, scenario_team, scenario_vehicle
 from aerotow.sim.schedule import Schedule
@@ -37,10 +36,6 @@ __all__ = [
     "setup",
     "velocity_filter",
 ]
-
-#: the payload-aware shift under the name it had here (``aerotow.sim.lockstep`` imports it so)
-_payload_aware = payload_aware_reference
-
 
 class DivergenceError(AerotowError):
     """The run was stopped: the physics diverged or the team could not hold the payload.
