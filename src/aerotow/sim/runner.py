@@ -37,6 +37,7 @@ __all__ = [
     "velocity_filter",
 ]
 
+
 class DivergenceError(AerotowError):
     """The run was stopped: the physics diverged or the team could not hold the payload.
 
