@@ -430,6 +430,20 @@ def preload_finishing() -> None:
     import aerotow.statics.direct
     import aerotow.statics.stability  # noqa: F401
 
+    warm_uniqueness()
+
+
+def warm_uniqueness() -> None:
+    """Load the direct problem's compiled kernels (numba's start-up and its cache: about 1 CPU-s
+    in a fresh process, more than the five checks themselves) by one check of the paper's team
+    hanging on vertical cables, so a helper that runs it while the caller plans starts
+    ``uniqueness_summary`` with only the checks left to do. The kernels take arrays, so the
+    ones loaded serve every team."""
+    team = paper_team()
+    att = team.payload.attachments - team.payload.com + np.array([0.0, 0.0, 1.0])
+    robots = att + team.cable_lengths[:, None] * np.array([0.0, 0.0, 1.0])
+    uniqueness_summary(team, np.zeros(1), np.array([[0.0, 0.0, 1.0]]), np.eye(3)[None], robots[None])
+
 
 def write_documents(
     plan: Plan, out: Path, duration: float, extra: dict | None = None
