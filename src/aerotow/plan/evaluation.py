@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow.plan.forces import geometry
+from aerotow.plan.forces import Geometry, geometry
 from aerotow.plan.smoothing import _Leg, _smoothstep
 from aerotow.plan.timelaw import LAW_GRID
 from aerotow.statics.nullspace import dynamic_wrench, static_wrench
@@ -48,8 +48,13 @@ class _Eval:
     u: np.ndarray  # (K,) path parameter of each sample
 
 
-def _evaluate(checker, legs, laws, lam: float, dt: float, model: str) -> _Eval:
-    """The whole trajectory at time scale lam on a grid of step dt (legs back to back)."""
+def _evaluate(
+    checker, legs, laws, lam: float, dt: float, model: str, compiled: bool = True
+) -> _Eval:
+    """The whole trajectory at time scale lam on a grid of step dt (legs back to back).
+    compiled: the wrench, the robots and their finite differences by the compiled kernels
+    (``aerotow.plan._evaluate_kernel``, the numpy route's arithmetic in its order: the same
+    bits); False: by numpy (``aerotow.statics.nullspace``), the tests' reference."""
     from aerotow.model.pose import rotation_from_euler
 
     team = checker.team
@@ -72,18 +77,39 @@ def _evaluate(checker, legs, laws, lam: float, dt: float, model: str) -> _Eval:
     states, vel_s, acc_s = np.concatenate(S), np.concatenate(Sd), np.concatenate(Sdd)
     t = dt * np.arange(len(states))
     R = rotation_from_euler(states[:, 3], states[:, 4], states[:, 5])
-    if model == "dynamic":
-        om = _euler_rates_to_body(states[:, 3:6], vel_s[:, 3:6])
-        dom = np.gradient(om, dt, axis=0)
-        w = dynamic_wrench(team, R, acc_s[:, :3], om, dom)
-    else:
-        w = static_wrench(checker.fm, R)
-    g = geometry(checker, states, w)
-    v = np.gradient(g.robots, dt, axis=0)
-    a = np.gradient(v, dt, axis=0)
-    v[0] = v[-1] = a[0] = a[-1] = 0.0
     mr = np.array([r.mass for r in team.robots])
-    thrust = np.linalg.norm(mr[None, :, None] * (a + [0.0, 0.0, team.gravity]) + g.forces, axis=2)
+    if compiled:
+        from aerotow.plan import _evaluate_kernel as ek
+
+        if model == "dynamic":
+            om = _euler_rates_to_body(states[:, 3:6], vel_s[:, 3:6])
+            pl = team.payload
+            w = ek.dynamic_wrench(
+                R, np.ascontiguousarray(acc_s[:, :3]), np.ascontiguousarray(om), dt,
+                float(pl.mass), float(team.gravity), np.ascontiguousarray(pl.inertia, dtype=float),
+            )  # fmt: skip
+        else:
+            w = np.ascontiguousarray(static_wrench(checker.fm, R))
+        c = checker.consts
+        robots, att, tens, fw, v, a, thrust = ek.robots_and_rates(
+            states, R, w, dt, c[0], c[1], c[2], c[4], float(checker.fm.weight), mr,
+            float(team.gravity),
+        )  # fmt: skip
+        g = Geometry(robots, att, tens, fw, states[:, :3], R)
+    else:
+        if model == "dynamic":
+            om = _euler_rates_to_body(states[:, 3:6], vel_s[:, 3:6])
+            dom = np.gradient(om, dt, axis=0)
+            w = dynamic_wrench(team, R, acc_s[:, :3], om, dom)
+        else:
+            w = static_wrench(checker.fm, R)
+        g = geometry(checker, states, w)
+        v = np.gradient(g.robots, dt, axis=0)
+        a = np.gradient(v, dt, axis=0)
+        v[0] = v[-1] = a[0] = a[-1] = 0.0
+        thrust = np.linalg.norm(
+            mr[None, :, None] * (a + [0.0, 0.0, team.gravity]) + g.forces, axis=2
+        )
     lu = np.concatenate(LU)
     return _Eval(t, states, w, acc_s[:, :3], g, v, a, thrust, lu[:, 0].astype(int), lu[:, 1])
 

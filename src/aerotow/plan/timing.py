@@ -58,7 +58,7 @@ from aerotow.plan.evaluation import (
 )
 from aerotow.plan.forces import ForceChecker, frequencies, geometry
 from aerotow.plan.smoothing import _polyline_legs, _smooth_leg
-from aerotow.plan.timelaw import LAW_GRID, _time_law
+from aerotow.plan.timelaw import LAW_GRID, _time_law, leg_grid
 
 OVERSAMPLE = 5
 
@@ -149,9 +149,21 @@ DYNAMIC_SMOOTH_S = 1.3  # time-smoothing width of the dynamic law, s
 QUASI_STATIC_SMOOTH_S = 1.0
 
 
-def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
+def _ratios(
+    checker, ev: _Eval, v_max: float, a_max: float, compiled: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """(K,) each sample's largest ratio of a robot's speed, acceleration or thrust to its
-    limit, and (K,) whether the sample with its wrench leaves Q_M."""
+    limit, and (K,) whether the sample with its wrench leaves Q_M. The ratios are compiled
+    (``aerotow.plan._evaluate_kernel.largest_ratio``: numpy's norms, maxima and divisions in
+    its order, the same bits) where ``compiled``."""
+    if compiled:
+        from aerotow.plan._evaluate_kernel import largest_ratio
+
+        r = largest_ratio(
+            np.ascontiguousarray(ev.vel), np.ascontiguousarray(ev.racc),
+            np.ascontiguousarray(ev.thrust), float(v_max), float(a_max), float(checker.f_max),
+        )  # fmt: skip
+        return r, checker.codes(ev.states, ev.wrench) != 0
     r = np.linalg.norm(ev.vel, axis=2).max(axis=1) / v_max
     r = np.maximum(r, np.linalg.norm(ev.racc, axis=2).max(axis=1) / a_max)
     r = np.maximum(r, ev.thrust.max(axis=1) / checker.f_max)
@@ -166,18 +178,35 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
     the sample's ratio to its limit (between REPAIR_FLOOR and REPAIR_STEP) over the u the
     time smoothing mixes into it (half its width each side), and where a passing law has slack
     everywhere within that window s is raised by up to REPAIR_RAISE (never above 1). Each law
-    is C4 (the time smoothing), so only the corners that bind are slowed, not the mission."""
+    is C4 (the time smoothing), so only the corners that bind are slowed, not the mission.
+
+    An iteration is a function of the bounds alone, so the repair stops as soon as the bounds
+    are ones it met before (a fixed point, or a cycle: from there it would only repeat
+    evaluations it has seen, none of them faster than the best), a leg whose bound did not
+    change keeps its law, and each leg's robots and their path derivatives are computed once
+    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations, bit for bit."""
     from scipy.ndimage import minimum_filter1d
 
     m = LAW_GRID
     scales = [np.ones(m) for _ in legs]
     win = 2 * max(1, round(0.5 * smooth_s / dt)) + 1
     best, best_scale = None, 0.0
+    grids = [leg_grid(checker, leg) for leg in legs]
+    laws: list = [None] * len(legs)
+    used: list = [None] * len(legs)  # the bound each law was made with
+    seen: set[bytes] = set()
     for _ in range(REPAIR_ITERS):
-        laws = [
-            _time_law(checker, leg, margin * v_max, margin * a_max * scales[j], smooth_s, dt, 0.0)
-            for j, leg in enumerate(legs)
-        ]
+        key = b"".join(sc.tobytes() for sc in scales)
+        if key in seen:
+            break
+        seen.add(key)
+        for j, leg in enumerate(legs):
+            if used[j] is None or not np.array_equal(used[j], scales[j]):
+                a = margin * a_max * scales[j]
+                laws[j] = _time_law(
+                    checker, leg, margin * v_max, a, smooth_s, dt, 0.0, grid=grids[j]
+                )
+                used[j] = scales[j].copy()
         ev = _evaluate(checker, legs, laws, 1.0, dt, "dynamic")
         r, outside = _ratios(checker, ev, v_max, a_max)
         bad = (r > 1.0) | outside
