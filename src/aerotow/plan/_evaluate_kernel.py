@@ -36,17 +36,17 @@ def _ein(a, b, n):
     l1 = 0.0
     i = 0
     while n - i >= 8:
-        l0 = a[i] * b[i] + (a[i + 2] * b[i + 2] + (a[i + 4] * b[i + 4] + (a[i + 6] * b[i + 6] + l0)))
+        l0 = a[i] * b[i] + (
+            a[i + 2] * b[i + 2] + (a[i + 4] * b[i + 4] + (a[i + 6] * b[i + 6] + l0))
+        )
         l1 = a[i + 1] * b[i + 1] + (
             a[i + 3] * b[i + 3] + (a[i + 5] * b[i + 5] + (a[i + 7] * b[i + 7] + l1))
         )
         i += 8
     while i < n:
         l0 = a[i] * b[i] + l0
-        if i + 1 < n:
-            l1 = a[i + 1] * b[i + 1] + l1
-        else:
-            l1 = 0.0 + l1  # the vector's tail is loaded with zeros
+        # past the end, the vector's tail is loaded with zeros
+        l1 = a[i + 1] * b[i + 1] + l1 if i + 1 < n else 0.0 + l1
         i += 2
     return 0.0 + (l0 + l1)
 

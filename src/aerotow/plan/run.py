@@ -442,7 +442,9 @@ def warm_uniqueness() -> None:
     team = paper_team()
     att = team.payload.attachments - team.payload.com + np.array([0.0, 0.0, 1.0])
     robots = att + team.cable_lengths[:, None] * np.array([0.0, 0.0, 1.0])
-    uniqueness_summary(team, np.zeros(1), np.array([[0.0, 0.0, 1.0]]), np.eye(3)[None], robots[None])
+    uniqueness_summary(
+        team, np.zeros(1), np.array([[0.0, 0.0, 1.0]]), np.eye(3)[None], robots[None]
+    )
 
 
 def write_documents(

@@ -117,10 +117,9 @@ def _time_law(
 
     m = LAW_GRID
     us = np.linspace(0.0, leg.U, m) if grid is None else grid.u
-    if grid is not None:
-        Q = None
-    else:
-        Q = geometry(checker, leg.spline(us)).robots if robots is None else robots
+    Q = robots
+    if grid is None and robots is None:
+        Q = geometry(checker, leg.spline(us)).robots
     cap = None
     if swing > 0:
         # the robots lead the payload by about l a_p / g; its second derivative, l / g times
