@@ -94,28 +94,47 @@ def plan(
     from aerotow._children import Helper
     from aerotow.plan.run import (
         UNIQUE_SAMPLES,
-        finishing,
+        flight_duration,
         flight_scenario,
-        preload_finishing,
+        preload_flight,
+        preload_uniqueness,
         unique_samples_of,
+        uniqueness_summary,
         write_documents,
         write_table,
     )
     from aerotow.report import plan_figures
 
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    # two helper processes, forked now, import while this one plans (matplotlib for plan.png;
-    # the direct problem and the simulator's set-up for plan.json and scenario.yaml), then
-    # finish beside this one's writing: the user waits for the planning and the slower of them
-    figure = Helper(plan_figures.plan_figure, plan_figures.preload)
-    finish = Helper(finishing, preload_finishing)
+    # helper processes that import while this one plans and finish its files beside it: the
+    # figure's (matplotlib for plan.png) is forked now; the uniqueness check's (the direct
+    # problem) and the flight's (the simulator's set-up, for scenario.yaml's duration) once the
+    # kernels are loaded, so they start with numba started; the uniqueness checks begin as soon
+    # as the plan is timed, the figure and the flight once the plan's files may be written: the
+    # user waits for the planning and the slowest of them
+    helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
     try:
         with Progress(
             *cols, console=console, transient=True, disable=not console.is_terminal
         ) as prog:
             task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+            team = []
+
+            def on_stage(name: str, value: object) -> None:
+                if name == "kernels":
+                    team.append(value.team)
+                    helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
+                    helpers["flight"] = Helper(flight_duration, preload_flight)
+                    prog.update(task, description=f"searching ({ms.planner.name})")
+                elif name == "path":
+                    prog.update(task, description="timing the path")
+                elif name == "timed":
+                    helpers["unique"].submit(team[0], *unique_samples_of(value, UNIQUE_SAMPLES))
+                    prog.update(task, description="checking the clearance")
+
             try:
-                p = plan_mission(ms, unique_samples=0)  # the uniqueness: in the helper
+                # the uniqueness: in its helper
+                p = plan_mission(ms, unique_samples=0, on_stage=on_stage)
             except PlanningFailedError as err:
                 prog.stop()
                 sys.stderr.write(f"error: {err}\n")
@@ -129,15 +148,15 @@ def plan(
             with claim(out, kind="plan"):
                 clear_outputs(out, PLAN_OUTPUTS)
                 Path(out).mkdir(parents=True, exist_ok=True)
+                helpers["figure"].submit(p, Path(out) / "plan.png")
                 parquet = write_table(p, out)
-                samples = unique_samples_of(p.timed, UNIQUE_SAMPLES)
-                finish.submit(p.team, samples, flight_scenario(p), parquet)
-                figure.submit(p, Path(out) / "plan.png")
-                extra, duration = finish.result()
+                helpers["flight"].submit(flight_scenario(p), parquet)
+                extra = helpers["unique"].result()
+                duration = helpers["flight"].result()
                 summary = write_documents(p, out, duration, extra)
                 prog.update(task, description="drawing plan.png")
                 try:
-                    figure.result()
+                    helpers["figure"].result()
                 except AerotowError:
                     raise
                 except Exception as err:
@@ -148,8 +167,8 @@ def plan(
                 prog.update(task, description="exporting for crazyswarm")
                 export_crazyswarm(p, export[1])
     finally:
-        figure.close()
-        finish.close()
+        for h in helpers.values():
+            h.close()
     if as_json:
         emit_json(summary.to_dict())
     else:

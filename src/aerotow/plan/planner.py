@@ -22,6 +22,7 @@ import multiprocessing as mp
 import os
 import signal
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -191,10 +192,13 @@ def plan_path(
     simplify: bool = True,
     seed: int = 0,
     step: float = 0.25,
+    while_searching: Callable[[], object] | None = None,
 ) -> GeometricPath:
     """A path through ``states`` (start, then each goal; (3n,) each), leg by leg, each leg within
-    ``time_limit`` s; ``step``: the planner's range (state units; 0: OMPL's default).
-    Raises PlanningFailedError when a leg has no exact solution in time."""
+    ``time_limit`` s; ``step``: the planner's range (state units; 0: OMPL's default);
+    ``while_searching``: called in this process once the search runs in its child (work for the
+    idle caller, e.g. the timing's imports). Raises PlanningFailedError when a leg has no exact
+    solution in time."""
     ctx = mp.get_context("fork")
     parent, child = ctx.Pipe(duplex=False)
     proc = ctx.Process(
@@ -216,6 +220,8 @@ def plan_path(
     proc.start()
     child.close()
     try:
+        if while_searching is not None:
+            while_searching()
         msg = parent.recv()
     except KeyboardInterrupt:
         proc.kill()

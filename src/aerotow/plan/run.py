@@ -5,17 +5,20 @@ writes ``plan.parquet``, ``plan.json`` and ``scenario.yaml`` (a scenario that ta
 plan with its feedforward, sets down and lands), each through a temporary file; the figure
 ``plan.png`` is drawn by the caller (``aerotow.report.plan_figures.plan_figure``).
 
-``write_plan`` is three steps that ``aerotow plan`` runs apart, so that the slow ones run in a
-helper process beside it (their imports done while it plans): ``write_table`` (plan.parquet),
-``finishing`` (the uniqueness of the planned rest, the direct problem, and the flight's duration,
-the simulator's set-up of scenario.yaml: each imports a stack the planning does not need) and
-``write_documents`` (scenario.yaml, plan.json).
+``write_plan`` is steps that ``aerotow plan`` runs apart, so that the slow ones run in helper
+processes beside it (their imports done while it plans): ``uniqueness_summary`` (the uniqueness
+of the planned rest, the direct problem: started as soon as the plan is timed),
+``write_table`` (plan.parquet), ``flight_duration`` (the simulator's set-up of scenario.yaml;
+each of the two imports a stack the planning does not need) and ``write_documents``
+(scenario.yaml, plan.json).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -179,13 +182,30 @@ def mission_team(mission: Mission) -> Team:
     return paper_team() if mission.team is None else load_team(mission.team)
 
 
-def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan:
+def _import_timing() -> None:
+    """Import what the smoothing and the timing need (scipy.interpolate brings scipy.optimize
+    along: a quarter of a second), while the planner's child searches."""
+    with contextlib.suppress(Exception):  # the timing meets the failure and reports it
+        import scipy.interpolate
+        import scipy.ndimage  # noqa: F401
+
+
+def plan_mission(
+    mission: Mission,
+    unique_samples: int = UNIQUE_SAMPLES,
+    on_stage: Callable[[str, Any], object] | None = None,
+) -> Plan:
     """Plan, time and summarise a mission: validity, OMPL, time scaling.
 
     Args:
         mission: the mission (``load_mission``).
         unique_samples: how many evenly spaced samples are checked to be the only stable rest
             (the direct problem; 0: none, no ``unique_stable_fraction`` in the summary).
+        on_stage: called as each stage ends, with its name and result: ``("kernels", checker)``
+            once the compiled kernels are loaded (a process forked from here on starts with
+            them), ``("path", GeometricPath)`` after the search, ``("timed", TimedPlan)`` after
+            the timing (``aerotow plan`` starts its helpers and their work there, and shows the
+            stage).
 
     Returns:
         The plan: path, timed samples, summary (plan.json) and clearance.
@@ -203,11 +223,17 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
     lim = mission.limits
     checker = ForceChecker.of(team, mission, lim.tracking_margin_m)
     load_kernels(checker)
+    stage = on_stage if on_stage is not None else (lambda name, value: None)
+    stage("kernels", checker)
     check_tilt(mission)
     states = initial_states(checker, mission)
     space = space_bounds(checker, mission, np.array([s[:6] for s in states]))
     p = mission.planner
-    path = plan_path(checker, space, states, p.name, p.time_limit_s, p.simplify, p.seed, p.range)
+    path = plan_path(
+        checker, space, states, p.name, p.time_limit_s, p.simplify, p.seed, p.range,
+        while_searching=_import_timing,
+    )  # fmt: skip
+    stage("path", path)
     rl, tm = mission.robot_limits, mission.timing
     timed = time_path(
         checker,
@@ -220,6 +246,7 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         tm.rate_hz,
         path.leg_ends,
     )
+    stage("timed", timed)
     g = geometry(checker, timed.states, timed.wrenches)
     clear = min_clearance(checker, g)
     stops = geometry(checker, np.array(states)).robots
@@ -405,32 +432,24 @@ def flight_duration(scenario: dict, parquet: Path) -> float:
     return float(np.ceil(end + 0.5))
 
 
-def finishing(
-    team: Team,
-    samples: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None,
-    scenario: dict,
-    parquet: Path,
-) -> tuple[dict, float]:
-    """The two slow parts of a plan's files, for a helper process: the uniqueness summary of
-    ``samples`` (``unique_samples_of``; None: none) and the flight's duration. Returns
-    (the summary's extra fields, duration in s)."""
-    extra = {} if samples is None else uniqueness_summary(team, *samples)
-    return extra, flight_duration(scenario, parquet)
+def preload_uniqueness() -> None:
+    """Import the direct problem and load its compiled kernels (``warm_uniqueness``), for a
+    helper process that runs ``uniqueness_summary`` once the plan is timed."""
+    import aerotow.statics.direct
+    import aerotow.statics.stability  # noqa: F401
+
+    warm_uniqueness()
 
 
-def preload_finishing() -> None:
-    """Import what ``finishing`` needs (the direct problem, the simulator's set-up and its
-    reading of the plan), for a helper process that waits for its request."""
+def preload_flight() -> None:
+    """Import what ``flight_duration`` needs (the simulator's set-up and its reading of the
+    plan), for a helper process that runs it once plan.parquet is written."""
     import pyarrow.compute  # noqa: F401  (pyarrow.parquet comes with aerotow.sim.log)
 
     import aerotow.sim.phases
     import aerotow.sim.scenario
     import aerotow.sim.setup
-    import aerotow.sim.trajectory
-    import aerotow.statics.direct
-    import aerotow.statics.stability  # noqa: F401
-
-    warm_uniqueness()
+    import aerotow.sim.trajectory  # noqa: F401
 
 
 def warm_uniqueness() -> None:
