@@ -279,3 +279,142 @@ def test_time_limit_counts_the_planners_cpu_time():
     th.join()
     assert stopped[0] * 0.09 > 0.5  # held for longer than the limit, in wall time
     np.testing.assert_array_equal(held.waypoints, quiet.waypoints)
+
+
+def _random_team(rng, n: int):
+    from aerotow.model.payload import Payload
+    from aerotow.model.team import Robot, Team
+
+    ang = 2 * np.pi * np.arange(n) / n + rng.uniform(-0.2, 0.2, n)
+    r = rng.uniform(0.5, 1.0, n)
+    att = np.stack([r * np.cos(ang), r * np.sin(ang), np.zeros(n)], axis=1)
+    p = Payload.plate(att, float(rng.uniform(0.2, 1.0)))
+    return Team(p, rng.uniform(0.8, 1.4, n), (Robot(0.5, 0.2),))
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 6, 7, 8])
+def test_compiled_evaluation_is_the_numpy_route_bit_for_bit(n):
+    """The compiled wrench, forces, robots, finite differences, thrust and ratios of
+    ``plan/_evaluate_kernel.py`` against the numpy route they replace (statics.nullspace,
+    np.gradient, np.linalg.norm), on smooth random trajectories of random teams: equal to the
+    last bit (einsum's two-lane order for 3-, 6- and 3n - 6-term sums included), so the repair
+    makes the same plans."""
+    from aerotow.model.pose import rotation_from_euler
+    from aerotow.plan import _evaluate_kernel as ek
+    from aerotow.plan.evaluation import _euler_rates_to_body
+    from aerotow.statics.nullspace import configuration, dynamic_wrench, force_map
+
+    rng = np.random.default_rng(n)
+    team = _random_team(rng, n)
+    fm = force_map(team)
+    K, dt = 2001, 0.002
+    t = dt * np.arange(K)[:, None]
+    S = np.concatenate(
+        [
+            rng.normal(size=(1, 3)) + np.sin(t * rng.uniform(0.2, 2, (1, 3))),
+            0.3 * np.sin(t * rng.uniform(0.2, 2, (1, 3)) + rng.uniform(0, 6, (1, 3))),
+            0.05 * np.cos(t * rng.uniform(0.2, 2, (1, 3 * n - 6))),
+        ],
+        axis=1,
+    )
+    vel = np.gradient(S, dt, axis=0)
+    acc = np.gradient(vel, dt, axis=0)
+    R = rotation_from_euler(S[:, 3], S[:, 4], S[:, 5])
+    om = _euler_rates_to_body(S[:, 3:6], vel[:, 3:6])
+    ref_w = dynamic_wrench(team, R, acc[:, :3], om, np.gradient(om, dt, axis=0))
+    pl = team.payload
+    w = ek.dynamic_wrench(
+        R, np.ascontiguousarray(acc[:, :3]), om, dt, float(pl.mass), float(team.gravity),
+        np.ascontiguousarray(pl.inertia, dtype=float),
+    )  # fmt: skip
+    assert np.array_equal(w, ref_w)
+    c = configuration(team, fm, S[:, :3], R, S[:, 6:], w)
+    mr = np.array([r.mass for r in team.robots])
+    got = ek.robots_and_rates(
+        S, R, w, dt, np.ascontiguousarray(fm.pinv), np.ascontiguousarray(fm.null),
+        np.ascontiguousarray(fm.arms), np.ascontiguousarray(team.cable_lengths, dtype=float),
+        float(fm.weight), mr, float(team.gravity),
+    )  # fmt: skip
+    v = np.gradient(c.robots, dt, axis=0)
+    a = np.gradient(v, dt, axis=0)
+    v[0] = v[-1] = a[0] = a[-1] = 0.0
+    thrust = np.linalg.norm(mr[None, :, None] * (a + [0.0, 0.0, team.gravity]) + c.forces, axis=2)
+    for x, y in zip(
+        got, (c.robots, c.attachments, c.tensions, c.forces, v, a, thrust), strict=True
+    ):
+        assert np.array_equal(x, y)
+    vmax, amax, fmax = 0.5, 0.7, 9.0
+    r = np.linalg.norm(v, axis=2).max(axis=1) / vmax
+    r = np.maximum(r, np.linalg.norm(a, axis=2).max(axis=1) / amax)
+    r = np.maximum(r, thrust.max(axis=1) / fmax)
+    assert np.array_equal(ek.largest_ratio(got[4], got[5], got[6], vmax, amax, fmax), r)
+    nan = got[6].copy()
+    nan[7, 1] = np.nan  # numpy's maximum keeps a nan
+    assert np.isnan(ek.largest_ratio(got[4], got[5], nan, vmax, amax, fmax)[7])
+
+
+def _repair_calls(monkeypatch, mission: str) -> tuple[list, list]:
+    """The arguments of the dynamic repair while ``mission`` is planned, and a list that
+    counts the evaluations made from then on."""
+    from aerotow.plan import timing as T  # noqa: N812
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.run import plan_mission
+
+    calls, evals = [], []
+    repair, evaluate = T._repair, T._evaluate
+
+    def record(*args):
+        calls.append(args)
+        return repair(*args)
+
+    def count(*args, **kw):
+        evals.append(1)
+        return evaluate(*args, **kw)
+
+    monkeypatch.setattr(T, "_repair", record)
+    plan_mission(load_mission(mission), unique_samples=0)
+    monkeypatch.setattr(T, "_repair", repair)
+    monkeypatch.setattr(T, "_evaluate", count)
+    return calls, evals
+
+
+@pytest.mark.parametrize("mission", ["pose-sequence", "transport-arena"])
+def test_repair_shortcuts_give_the_same_law(monkeypatch, mission):
+    """The repair's shortcuts (stop when the bounds repeat, a leg whose bound did not change
+    keeps its law, the path derivatives once per leg, the compiled evaluation) against every
+    iteration computed in full by numpy: the same evaluation and bound, bit for bit. For
+    pose-sequence (four legs) the first law passes with slack nowhere to raise: the shortcut
+    stops after one evaluation instead of 30."""
+    from aerotow.plan import timing as T  # noqa: N812
+
+    calls, evals = _repair_calls(monkeypatch, mission)
+    (args,) = calls
+    ev, scale = T._repair(*args)
+    fast = len(evals)
+    evals.clear()
+    ref, ref_scale = T._repair(*args, shortcuts=False)
+    assert len(evals) == T.REPAIR_ITERS
+    if mission == "pose-sequence":
+        assert fast == 1
+    assert ev is not None and scale == ref_scale
+    for f in ("t", "states", "wrench", "acc", "vel", "racc", "thrust", "leg", "u"):
+        assert np.array_equal(getattr(ev, f), getattr(ref, f)), f
+    for f in ("robots", "attachments", "tensions", "forces", "rotation"):
+        assert np.array_equal(getattr(ev.g, f), getattr(ref.g, f)), f
+
+
+def test_path_grid_gives_the_same_speed():
+    """``topp`` with the path derivatives computed once (``path_grid``) is ``topp`` computing
+    them itself, bit for bit, for several bounds on the same robots."""
+    from aerotow.plan.timelaw import path_grid, topp
+
+    rng = np.random.default_rng(3)
+    _, d2, _, _, _, du = _grid(rng, 300, 4)
+    u = np.concatenate([[0.0], np.cumsum(du)])
+    Q = np.cumsum(np.cumsum(d2, axis=0), axis=0) * 1e-3 + rng.normal(size=(1, 4, 3))
+    g = path_grid(Q, u)
+    for scale in (1.0, 0.7, rng.uniform(0.3, 1.0, len(u))):
+        for env in (0, 5):
+            assert np.array_equal(
+                topp(None, u, 0.8, 0.5 * scale, env, grid=g), topp(Q, u, 0.8, 0.5 * scale, env)
+            )

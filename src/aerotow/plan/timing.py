@@ -170,7 +170,7 @@ def _ratios(
     return r, checker.codes(ev.states, ev.wrench) != 0
 
 
-def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
+def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool = True):
     """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
     repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
     bound s(u) a (s = 1 at first); the law is evaluated with the dynamic robots, and where a
@@ -184,7 +184,8 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
     are ones it met before (a fixed point, or a cycle: from there it would only repeat
     evaluations it has seen, none of them faster than the best), a leg whose bound did not
     change keeps its law, and each leg's robots and their path derivatives are computed once
-    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations, bit for bit."""
+    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations, bit for bit.
+    ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference)."""
     from scipy.ndimage import minimum_filter1d
 
     m = LAW_GRID
@@ -197,18 +198,19 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
     seen: set[bytes] = set()
     for _ in range(REPAIR_ITERS):
         key = b"".join(sc.tobytes() for sc in scales)
-        if key in seen:
+        if key in seen and shortcuts:
             break
         seen.add(key)
         for j, leg in enumerate(legs):
-            if used[j] is None or not np.array_equal(used[j], scales[j]):
+            if not shortcuts or used[j] is None or not np.array_equal(used[j], scales[j]):
                 a = margin * a_max * scales[j]
                 laws[j] = _time_law(
-                    checker, leg, margin * v_max, a, smooth_s, dt, 0.0, grid=grids[j]
-                )
+                    checker, leg, margin * v_max, a, smooth_s, dt, 0.0,
+                    grid=grids[j] if shortcuts else None,
+                )  # fmt: skip
                 used[j] = scales[j].copy()
-        ev = _evaluate(checker, legs, laws, 1.0, dt, "dynamic")
-        r, outside = _ratios(checker, ev, v_max, a_max)
+        ev = _evaluate(checker, legs, laws, 1.0, dt, "dynamic", compiled=shortcuts)
+        r, outside = _ratios(checker, ev, v_max, a_max, compiled=shortcuts)
         bad = (r > 1.0) | outside
         if not bad.any():
             if best is None or ev.t[-1] < best.t[-1]:
