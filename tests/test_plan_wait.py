@@ -418,27 +418,3 @@ def test_path_grid_gives_the_same_speed():
             assert np.array_equal(
                 topp(None, u, 0.8, 0.5 * scale, env, grid=g), topp(Q, u, 0.8, 0.5 * scale, env)
             )
-
-
-@pytest.mark.parametrize("k", [1, 3, 5])
-def test_compiled_bspline_is_scipys_bit_for_bit(k):
-    """The compiled B-spline evaluation the timing's evaluation uses (``_evaluate_kernel.
-    bspline`` through ``evaluation._spline``) against scipy's ``BSpline.__call__``: equal to the
-    last bit for values and derivatives (beyond the degree: zero), inside, at the knots, beyond
-    both ends (extrapolated) and at a nan, for one and several columns."""
-    from scipy.interpolate import make_interp_spline
-
-    from aerotow.plan.evaluation import _spline
-
-    rng = np.random.default_rng(k)
-    for d in (None, 1, 9):
-        m = int(rng.integers(k + 2, 400))
-        u = np.concatenate([[0.0], np.cumsum(rng.uniform(0.01, 1.0, m - 1))])
-        y = rng.normal(size=(m,) if d is None else (m, d))
-        sp = make_interp_spline(u, y, k=k)
-        x = np.concatenate([rng.uniform(-0.5, u[-1] + 0.5, 3000), u, [np.nan]])
-        x[:1000] = np.sort(x[:1000])  # in order, as the evaluation asks, and shuffled after
-        for nu in range(k + 2):
-            ref, got = sp(x, nu), _spline(sp, x, nu)
-            assert got.shape == ref.shape
-            assert np.array_equal(got, ref, equal_nan=True), (d, nu)

@@ -15,10 +15,7 @@ bit (a rounding difference would move the repair's bounds, and with them the pla
   order from 0 (``_ein_seq``);
 - ``np.linalg.norm`` over the last axis of three is sqrt((x0^2 + x1^2) + x2^2);
 - ``np.gradient`` with a uniform step: (f[k+1] - f[k-1]) / (2 dt) inside, one-sided at the ends;
-- ``np.cross``: a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0;
-- a B-spline and its derivatives (``bspline``, for scipy's ``BSpline.__call__``): the knot
-  interval by a search from the previous one, the k + 1 basis values by de Boor's recursion (the
-  derivative's last nu steps differentiate the basis), then sum_a c[l + a - k] B_a from 0.
+- ``np.cross``: a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0.
 
 The trigonometric functions stay in numpy (its own implementations may round differently from
 the C library's): the caller passes the rotations and the body rates.
@@ -192,77 +189,3 @@ def _max(a, b):
     if math.isnan(a) or math.isnan(b):
         return math.nan
     return a if a >= b else b
-
-
-@njit(cache=True)
-def _interval(t, k, x, prev):
-    """l with t[l] <= x < t[l + 1], k <= l <= n - 1 (n = len(t) - k - 1; beyond the ends the
-    first or last interval: the spline extrapolated), searched from ``prev``; -1 for nan."""
-    n = t.shape[0] - k - 1
-    if x != x:
-        return -1
-    ell = prev if k < prev < n else k
-    while x < t[ell] and ell != k:
-        ell -= 1
-    ell += 1
-    while x >= t[ell] and ell != n:
-        ell += 1
-    return ell - 1
-
-
-@njit(cache=True)
-def _basis(t, x, k, ell, nu, h, hh):
-    """h[0..k]: the nu-th derivatives of the k + 1 B-splines of degree k that are nonzero on
-    [t[ell], t[ell + 1]), at x (de Boor's recursion: k - nu steps of the values, then nu steps
-    that differentiate)."""
-    h[0] = 1.0
-    for j in range(1, k - nu + 1):
-        for q in range(j):
-            hh[q] = h[q]
-        h[0] = 0.0
-        for i in range(1, j + 1):
-            xb = t[ell + i]
-            xa = t[ell + i - j]
-            if xb == xa:
-                h[i] = 0.0
-                continue
-            w = hh[i - 1] / (xb - xa)
-            h[i - 1] += w * (xb - x)
-            h[i] = w * (x - xa)
-    for j in range(k - nu + 1, k + 1):
-        for q in range(j):
-            hh[q] = h[q]
-        h[0] = 0.0
-        for i in range(1, j + 1):
-            xb = t[ell + i]
-            xa = t[ell + i - j]
-            if xb == xa:
-                h[nu] = 0.0
-                continue
-            w = j * hh[i - 1] / (xb - xa)
-            h[i - 1] -= w
-            h[i] = w
-
-
-@njit(cache=True)
-def bspline(t, c, k, x, nu):
-    """(m, d) the nu-th derivative at x (m,) of the B-spline of degree k with knots t and
-    coefficients c (len(t) - k - 1, d), extrapolated beyond its ends (nan at a nan x)."""
-    out = np.empty((x.shape[0], c.shape[1]))
-    h = np.empty(2 * k + 2)
-    hh = np.empty(2 * k + 2)
-    ell = k
-    for i in range(x.shape[0]):
-        ell = _interval(t, k, x[i], ell)
-        if ell < 0:
-            for j in range(c.shape[1]):
-                out[i, j] = math.nan
-            ell = k
-            continue
-        _basis(t, x[i], k, ell, nu, h, hh)
-        for j in range(c.shape[1]):
-            s = 0.0
-            for a in range(k + 1):
-                s += c[ell + a - k, j] * h[a]
-            out[i, j] = s
-    return out

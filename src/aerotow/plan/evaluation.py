@@ -34,29 +34,6 @@ def _euler_rates_to_body(ang: np.ndarray, dang: np.ndarray) -> np.ndarray:
     )
 
 
-def _spline(sp, x: np.ndarray, nu: int, compiled: bool = True) -> np.ndarray:
-    """``sp(x, nu)`` for a scipy ``BSpline`` (axis 0, extrapolated), by the compiled
-    evaluation of ``aerotow.plan._evaluate_kernel.bspline`` where ``compiled`` (the same
-    arithmetic: the same bits); anything else is called as it is."""
-    c = getattr(sp, "c", None)
-    if (
-        not compiled
-        or c is None
-        or getattr(sp, "axis", None) != 0
-        or getattr(sp, "extrapolate", None) is not True
-        or c.dtype != np.float64
-    ):
-        return sp(x, nu)
-    from aerotow.plan._evaluate_kernel import bspline
-
-    x = np.asarray(x)
-    out = bspline(
-        np.ascontiguousarray(sp.t, dtype=float), np.ascontiguousarray(c.reshape(c.shape[0], -1)),
-        int(sp.k), np.ascontiguousarray(x.ravel(), dtype=float), int(nu),
-    )  # fmt: skip
-    return out.reshape(x.shape + c.shape[1:])
-
-
 @dataclass(frozen=True)
 class _Eval:
     t: np.ndarray
@@ -86,12 +63,11 @@ def _evaluate(
         # u_lam(t) = u(lam t)
         t = np.linspace(0.0, T0 / lam, max(2, round(T0 / lam / dt) + 1))
         x = np.minimum(lam * t, T0)
-        ul = np.clip(_spline(law, x, 0, compiled), 0.0, leg.U)
-        du = lam * _spline(law, x, 1, compiled)
-        ddu = lam * lam * _spline(law, x, 2, compiled)
+        ul = np.clip(law(x), 0.0, leg.U)
+        du, ddu = lam * law(x, 1), lam * lam * law(x, 2)
         ul[0], ul[-1] = 0.0, leg.U
         du[0] = du[-1] = ddu[0] = ddu[-1] = 0.0
-        X, X1, X2 = (_spline(leg.spline, ul, nu, compiled) for nu in (0, 1, 2))
+        X, X1, X2 = leg.spline(ul), leg.spline(ul, 1), leg.spline(ul, 2)
         S.append(X)
         Sd.append(X1 * du[:, None])
         Sdd.append(X2 * du[:, None] ** 2 + X1 * ddu[:, None])
