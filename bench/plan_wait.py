@@ -5,10 +5,11 @@ Fresh processes with warm caches (one untimed run of each first: Python's byteco
 caches written; ``PYTHONDONTWRITEBYTECODE`` is removed from the commands' environment where the
 machine sets it, as a user's Python writes bytecode), the command and the baseline interleaved,
 best of ``--repeat`` each, as wall time and as CPU time (user + system of the command and the
-processes it waited for: the OMPL child and the two helpers that draw plan.png and finish
-plan.json beside it, so on two cores its CPU time exceeds its wall time). Then one run in a
-fresh process with a wall and CPU clock around each stage of the command's own process
-(imports, the kernels, OMPL, timing, clearance, writing, the waits for the helpers).
+processes it waited for: the OMPL child and the three helpers that draw plan.png, check the
+uniqueness of the planned rest and size the flight beside it, so on two cores its CPU time
+exceeds its wall time). Then one run in a fresh process with a wall and CPU clock around each
+stage of the command's own process (imports, the kernels, OMPL with the timing's imports done
+while it searches, timing, clearance, writing, the wait for each helper).
 
     python bench/plan_wait.py [--repeat 5] [--mission transport-arena]
 """
