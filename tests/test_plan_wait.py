@@ -117,9 +117,9 @@ def _plan_imports(tmp_path: Path, mission: str) -> dict:
 
 def test_plan_command_imports_only_what_it_needs(tmp_path):
     """``aerotow plan`` plans in its own process with numpy, numba, OMPL (in the planner's child)
-    and the timing; the figure's matplotlib, the direct problem of the uniqueness check and the
-    simulator's set-up of the flight's duration live in its two helper processes; every file is
-    written all the same."""
+    and the timing; the figure's matplotlib and the direct problem of the uniqueness check live in
+    its two helper processes, and the flight's duration is the simulator's schedule without
+    MuJoCo or the set-up; every file is written all the same."""
     res = _plan_imports(tmp_path, "reorient")
     assert res["rc"] == 0
     assert res["loaded"] == []
@@ -151,6 +151,48 @@ def test_command_files_equal_write_plan(tmp_path):
     assert {k: v for k, v in ja.items() if k not in skip} == {
         k: v for k, v in jb.items() if k not in skip
     }
+
+
+def _same_schedule(a, b) -> None:
+    assert a.end == b.end and len(a.segments) == len(b.segments)
+    for x, y in zip(a.segments, b.segments, strict=True):
+        for k in ("t0", "t1", "hold", "ff_span", "motors_off"):
+            assert getattr(x, k) == getattr(y, k), k
+        for k in ("q_from", "q_to", "ff_from", "ff_to"):
+            np.testing.assert_array_equal(getattr(x, k), getattr(y, k), err_msg=k)
+        for k in ("pose", "pose_from"):
+            p, q = getattr(x, k), getattr(y, k)
+            assert (p is None) == (q is None), k
+            if p is not None:
+                np.testing.assert_array_equal(p.position, q.position)
+                np.testing.assert_array_equal(p.rotation, q.rotation)
+        assert (x.track is None) == (y.track is None)
+        if x.track is not None:
+            np.testing.assert_array_equal(x.track.robots, y.track.robots)
+
+
+def test_schedule_without_mujoco_is_the_setups(tmp_path):
+    """The flight's length comes from ``phases.schedule_of`` (no MuJoCo model): the schedule
+    ``setup`` builds, segment for segment, bit for bit, for a plan's flight (ground start, the
+    planned track, landing) and for built-in scenarios that start in the air (the elastic
+    rest, an offset that re-stretches the cables, a plan of moves); and the command's
+    flight_duration_s is that schedule's end, as the set-up gives it."""
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.run import flight_scenario, plan_mission, write_plan
+    from aerotow.sim.phases import schedule_of
+    from aerotow.sim.scenario import load_scenario, scenario_from_dict
+    from aerotow.sim.setup import setup
+
+    plan = plan_mission(load_mission("reorient"), unique_samples=0)
+    s = write_plan(plan, tmp_path)
+    sc = dict(flight_scenario(plan), trajectory=str(tmp_path / "plan.parquet"))
+    sc = scenario_from_dict(sc, "scenario.yaml")
+    _same_schedule(schedule_of(sc), setup(sc).schedule)
+    assert s.flight_duration_s == float(np.ceil(setup(sc).schedule.end + 0.5))
+    assert s.flight_duration_s > s.duration_s + 10  # take-off and landing around the plan
+    for name in ("hover", "pose-sequence", "free-oscillation", "lift-from-ground"):
+        sc = load_scenario(name)
+        _same_schedule(schedule_of(sc), setup(sc).schedule)
 
 
 def _square(x):

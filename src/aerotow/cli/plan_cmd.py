@@ -96,7 +96,6 @@ def plan(
         UNIQUE_SAMPLES,
         flight_duration,
         flight_scenario,
-        preload_flight,
         preload_uniqueness,
         unique_samples_of,
         uniqueness_summary,
@@ -108,10 +107,10 @@ def plan(
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
     # helper processes that import while this one plans and finish its files beside it: the
     # figure's (matplotlib for plan.png) is forked now; the uniqueness check's (the direct
-    # problem) and the flight's (the simulator's set-up, for scenario.yaml's duration) once the
-    # kernels are loaded, so they start with numba started; the uniqueness checks begin as soon
-    # as the plan is timed, the figure and the flight once the plan's files may be written: the
-    # user waits for the planning and the slowest of them
+    # problem) once the kernels are loaded, so it starts with numba started; the uniqueness
+    # checks begin as soon as the plan is timed, the figure once the plan's files may be
+    # written: the user waits for the planning and the slower of them. The flight's length
+    # (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
     helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
     try:
         with Progress(
@@ -124,7 +123,6 @@ def plan(
                 if name == "kernels":
                     team.append(value.team)
                     helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
-                    helpers["flight"] = Helper(flight_duration, preload_flight)
                     prog.update(task, description=f"searching ({ms.planner.name})")
                 elif name == "path":
                     prog.update(task, description="timing the path")
@@ -150,9 +148,8 @@ def plan(
                 Path(out).mkdir(parents=True, exist_ok=True)
                 helpers["figure"].submit(p, Path(out) / "plan.png")
                 parquet = write_table(p, out)
-                helpers["flight"].submit(flight_scenario(p), parquet)
+                duration = flight_duration(flight_scenario(p), parquet)
                 extra = helpers["unique"].result()
-                duration = helpers["flight"].result()
                 summary = write_documents(p, out, duration, extra)
                 prog.update(task, description="drawing plan.png")
                 try:

@@ -8,9 +8,8 @@ plan with its feedforward, sets down and lands), each through a temporary file; 
 ``write_plan`` is steps that ``aerotow plan`` runs apart, so that the slow ones run in helper
 processes beside it (their imports done while it plans): ``uniqueness_summary`` (the uniqueness
 of the planned rest, the direct problem: started as soon as the plan is timed),
-``write_table`` (plan.parquet), ``flight_duration`` (the simulator's set-up of scenario.yaml;
-each of the two imports a stack the planning does not need) and ``write_documents``
-(scenario.yaml, plan.json).
+``write_table`` (plan.parquet), ``flight_duration`` (the simulator's schedule of scenario.yaml,
+without MuJoCo) and ``write_documents`` (scenario.yaml, plan.json).
 """
 
 from __future__ import annotations
@@ -420,15 +419,18 @@ def write_table(plan: Plan, out: Path) -> Path:
 
 def flight_duration(scenario: dict, parquet: Path) -> float:
     """s: how long the flight scenario (``flight_scenario``) of the plan in ``parquet`` runs: its
-    schedule's end (take-off, the plan, hold, set-down, landing, as the simulator's set-up builds
-    it) and half a second, rounded up to a whole second."""
+    schedule's end (take-off, the plan, hold, set-down, landing) and half a second, rounded up to
+    a whole second. The schedule is the simulator's own (``aerotow.sim.phases.schedule_of``, the
+    one ``aerotow.sim.setup.setup`` builds, the same segments), without the MuJoCo model: a few
+    hundredths of a second in the planning process, where the set-up cost a helper process
+    0.3 CPU-s (MuJoCo's import and the model)."""
+    from aerotow.sim.phases import schedule_of
     from aerotow.sim.scenario import scenario_from_dict
-    from aerotow.sim.setup import setup
 
     probe = dict(scenario, trajectory=str(Path(parquet).resolve()))
     if probe["team"] is not None:
         probe["team"] = str(Path(probe["team"]).resolve())
-    end = setup(scenario_from_dict(probe, "scenario.yaml")).schedule.end
+    end = schedule_of(scenario_from_dict(probe, "scenario.yaml")).end
     return float(np.ceil(end + 0.5))
 
 
@@ -439,17 +441,6 @@ def preload_uniqueness() -> None:
     import aerotow.statics.stability  # noqa: F401
 
     warm_uniqueness()
-
-
-def preload_flight() -> None:
-    """Import what ``flight_duration`` needs (the simulator's set-up and its reading of the
-    plan), for a helper process that runs it once plan.parquet is written."""
-    import pyarrow.compute  # noqa: F401  (pyarrow.parquet comes with aerotow.sim.log)
-
-    import aerotow.sim.phases
-    import aerotow.sim.scenario
-    import aerotow.sim.setup
-    import aerotow.sim.trajectory  # noqa: F401
 
 
 def warm_uniqueness() -> None:

@@ -14,11 +14,13 @@ import numpy as np
 
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team
+from aerotow.model.payload import Payload
 from aerotow.sim.schedule import Schedule, Segment
 from aerotow.statics import solve_normalized, tensions_from_positions
 
 if TYPE_CHECKING:
     from aerotow.sim.scenario import Scenario
+    from aerotow.statics.elastic import ElasticRest
 
 
 def configuration(team: Team, spec, field_name: str) -> tuple[Pose, np.ndarray]:
@@ -60,6 +62,89 @@ def ground_pose(team: Team, pose: Pose) -> Pose:
 def ground_attachments(team: Team, pose: Pose) -> np.ndarray:
     """World attachment points of the payload resting on the ground under ``pose``."""
     return ground_pose(team, pose).to_world(team.payload.attachments, team.payload.com)
+
+
+def believed_team(team: Team, mismatch) -> Team:
+    """The team the controller believes in: payload mass (and inertia) and cable lengths scaled by
+    the scenario's mismatch factors."""
+    p = team.payload
+    payload = Payload(
+        p.attachments,
+        p.mass * mismatch.payload_mass_factor,
+        p.com,
+        p.inertia * mismatch.payload_mass_factor,
+        p.name,
+    )
+    return Team(
+        payload, team.cable_lengths * mismatch.cable_length_factor, team.robots, team.gravity
+    )
+
+
+def start_state(
+    sc: Scenario, team: Team, pose: Pose, targets: np.ndarray
+) -> tuple[Pose, np.ndarray, ElasticRest | None]:
+    """Where a run of ``sc`` starts (``setup``'s start; the schedule's pick-up starts there too):
+    the payload's pose, the robots' positions (n, 3) m, and the elastic rest under the targets
+    (None for a ground start), whose cable forces set the integrators' hold."""
+    from aerotow.model.pose import rotation_from_euler
+    from aerotow.statics.elastic import elastic_rest, restretch
+
+    offset = np.array(sc.payload_offset)
+    start = Pose(
+        pose.position + offset[:3],
+        rotation_from_euler(*offset[3:]) @ pose.rotation,
+    )
+    initial_robots = targets
+    rest = None
+    if sc.start == "ground":
+        # payload resting level on the ground under its design position (its contact spheres of
+        # 15 mm radius touch the floor), robots landed under their targets, cables slack
+        start = ground_pose(team, pose)
+        initial_robots = targets.copy()
+        initial_robots[:, 2] = 0.03
+        if sc.robots_fixed:
+            raise AerotowError("start = 'ground': needs flying robots (robots_fixed: false)")
+    else:
+        # start at rest in equilibrium: the payload where the elastic statics put it under the
+        # robots at their targets, every cable already stretched by T l / EA (a start at the
+        # rigid pose has every cable at its natural length, slack, and the payload drops onto
+        # them: a snap of 1.8 times the hold tension), the integrators at the hold
+        rest = elastic_rest(team, targets, pose)
+        start = Pose(
+            rest.pose.position + offset[:3], rotation_from_euler(*offset[3:]) @ rest.pose.rotation
+        )
+        att_off = start.to_world(team.payload.attachments, team.payload.com)
+        if np.any(
+            np.linalg.norm(targets - att_off, axis=1) > team.cable_lengths + rest.stretch + 1e-12
+        ):
+            # the offset stretches some cable further: move the pose the least distance back onto
+            # the set where every cable carries its rest stretch, so the release starts without a
+            # snap (an offset that only slackens cables, such as a lift, is kept: the payload then
+            # falls onto them)
+            start = restretch(team, targets, start, rest.stretch)
+    att0 = start.to_world(team.payload.attachments, team.payload.com)
+    if sc.start == "ground" and np.any(
+        np.linalg.norm(initial_robots - att0, axis=1) >= team.cable_lengths
+    ):
+        raise AerotowError(
+            "start = 'ground': a landed robot would stretch its cable; the configuration "
+            "needs cables leaning less from the vertical"
+        )
+    return start, initial_robots, rest
+
+
+def schedule_of(sc: Scenario) -> Schedule:
+    """The schedule of a run of ``sc``, exactly as ``aerotow.sim.setup.setup`` builds it, without
+    the MuJoCo model (and without importing MuJoCo): e.g. a plan's flight length for its
+    scenario.yaml (``aerotow plan``), in the planning process itself."""
+    from aerotow.sim.scenario import scenario_team
+
+    team = scenario_team(sc)
+    pose, targets = configuration(team, sc.configuration, "configuration")
+    believed = believed_team(team, sc.mismatch)
+    ff = feedforward(believed, pose, targets, "configuration")
+    start, initial, _ = start_state(sc, team, pose, targets)
+    return build_schedule(sc, team, believed, pose, targets, ff, initial, start)
 
 
 def build_schedule(

@@ -16,11 +16,10 @@ import numpy as np
 from aerotow.control.position import ControllerState, PIDGains, Reference, position_control
 from aerotow.errors import AerotowError
 from aerotow.model import Pose, Team
-from aerotow.model.payload import Payload
-from aerotow.model.pose import rotation_from_euler
 from aerotow.sim.disturbances import Disturbances
 from aerotow.sim.index import ModelIndex, set_robot_state
 from aerotow.sim.mjcf import PhysicsConfig, build_model
+from aerotow.sim.phases import believed_team
 from aerotow.sim.scenario import (
     Avoidance,
     Noise,
@@ -31,7 +30,6 @@ from aerotow.sim.scenario import (
     scenario_vehicle,
 )
 from aerotow.sim.schedule import Schedule
-from aerotow.statics.elastic import elastic_rest, restretch
 from aerotow.vehicle.params import QuadrotorParams
 
 
@@ -69,22 +67,6 @@ class Setup:
     room: tuple | None = None  # ((3,), (3,)) m: the room's min and max corners, or None
 
 
-def believed_team(team: Team, mismatch) -> Team:
-    """The team the controller believes in: payload mass (and inertia) and cable lengths scaled by
-    the scenario's mismatch factors."""
-    p = team.payload
-    payload = Payload(
-        p.attachments,
-        p.mass * mismatch.payload_mass_factor,
-        p.com,
-        p.inertia * mismatch.payload_mass_factor,
-        p.name,
-    )
-    return Team(
-        payload, team.cable_lengths * mismatch.cable_length_factor, team.robots, team.gravity
-    )
-
-
 def pid_gains(sc: Scenario) -> PIDGains:
     """The scenario's position-controller gains."""
     c = sc.control
@@ -93,12 +75,7 @@ def pid_gains(sc: Scenario) -> PIDGains:
 
 def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | None = None) -> Setup:
     """The run's fixed values from ``sc`` (``team``, ``vehicle``: already resolved from it)."""
-    from aerotow.sim.phases import (
-        build_schedule,
-        configuration,
-        feedforward,
-        ground_pose,
-    )
+    from aerotow.sim.phases import build_schedule, configuration, feedforward, start_state
 
     team = scenario_team(sc) if team is None else team
     vehicle = scenario_vehicle(sc) if vehicle is None else vehicle
@@ -112,49 +89,10 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         _held(feedforward, team, p_j, q_j, f"plan.{j}")
     lam = np.linalg.norm(true_ff, axis=1)
     ff = feedforward(believed, pose, targets, "configuration")
-    offset = np.array(sc.payload_offset)
-    start = Pose(
-        pose.position + offset[:3],
-        rotation_from_euler(*offset[3:]) @ pose.rotation,
-    )
-    initial_robots = targets
+    start, initial_robots, rest = start_state(sc, team, pose, targets)
     integral = np.zeros((team.n, 3))
-    if sc.start == "ground":
-        # payload resting level on the ground under its design position (its contact spheres of
-        # 15 mm radius touch the floor), robots landed under their targets, cables slack
-        start = ground_pose(team, pose)
-        initial_robots = targets.copy()
-        initial_robots[:, 2] = 0.03
-        if sc.robots_fixed:
-            raise AerotowError("start = 'ground': needs flying robots (robots_fixed: false)")
-    else:
-        # start at rest in equilibrium: the payload where the elastic statics put it under the
-        # robots at their targets, every cable already stretched by T l / EA (a start at the
-        # rigid pose has every cable at its natural length, slack, and the payload drops onto
-        # them: a snap of 1.8 times the hold tension), the integrators at the hold
-        rest = elastic_rest(team, targets, pose)
-        start = Pose(
-            rest.pose.position + offset[:3], rotation_from_euler(*offset[3:]) @ rest.pose.rotation
-        )
-        att_off = start.to_world(team.payload.attachments, team.payload.com)
-        if np.any(
-            np.linalg.norm(targets - att_off, axis=1) > team.cable_lengths + rest.stretch + 1e-12
-        ):
-            # the offset stretches some cable further: move the pose the least distance back onto
-            # the set where every cable carries its rest stretch, so the release starts without a
-            # snap (an offset that only slackens cables, such as a lift, is kept: the payload then
-            # falls onto them)
-            start = restretch(team, targets, start, rest.stretch)
-        if not sc.robots_fixed:
-            integral = hold_integral(rest.cable_forces - ff, vehicle.mass, pid_gains(sc))
-    att0 = start.to_world(team.payload.attachments, team.payload.com)
-    if sc.start == "ground" and np.any(
-        np.linalg.norm(initial_robots - att0, axis=1) >= team.cable_lengths
-    ):
-        raise AerotowError(
-            "start = 'ground': a landed robot would stretch its cable; the configuration "
-            "needs cables leaning less from the vertical"
-        )
+    if rest is not None and not sc.robots_fixed:
+        integral = hold_integral(rest.cable_forces - ff, vehicle.mass, pid_gains(sc))
     boxes = obstacle_boxes(sc)
     model, index = build_model(
         team,
