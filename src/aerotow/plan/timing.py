@@ -57,6 +57,7 @@ from aerotow.plan.evaluation import (
     _passes,
 )
 from aerotow.plan.forces import ForceChecker, frequencies, geometry
+from aerotow.plan.pathopt import reshape_path
 from aerotow.plan.smoothing import _polyline_legs, _smooth_leg
 from aerotow.plan.timelaw import LAW_GRID, _time_law
 
@@ -148,6 +149,8 @@ DYNAMIC_SMOOTH_S = 1.3  # time-smoothing width of the dynamic law, s
 
 QUASI_STATIC_SMOOTH_S = 1.0
 
+RESHAPE_ITERS = 100  # vertex moves tried per leg before the dynamic timing (0: none)
+
 
 def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
     """(K,) each sample's largest ratio of a robot's speed, acceleration or thrust to its
@@ -225,24 +228,38 @@ def time_path(
     # the reduced one flew square-plate at 0.093 m against clearance_m 0.1)
     flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
-    legs = []
-    for i0, i1 in itertools.pairwise(cuts):
-        legs += _smooth_leg(checker, W[i0 : i1 + 1])
-    if not legs:
-        raise AerotowError("plan: start and goal coincide; nothing to time")
-    a_bound = a_max
-    if model == "quasi-static":
-        us = np.concatenate([leg.spline(np.linspace(0, leg.U, 60)) for leg in legs])
-        f = frequencies(team, geometry(checker, us))
-        if np.isfinite(f).any():
-            a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
     dt = 1.0 / (rate_hz * OVERSAMPLE)
+    candidates = [W]
+    if model == "dynamic" and RESHAPE_ITERS > 0:
+        # step 0: move the polyline's corners where the robots turn faster (the quasi-static
+        # model keeps the planner's path: its swing bound, not the corners, sets its pace)
+        W2, c0, c1 = reshape_path(
+            checker, W, cuts, margin * v_max, margin * a_max, smooth_s, dt, RESHAPE_ITERS
+        )
+        if c1 < c0:
+            candidates.insert(0, W2)
     ev = None
-    if model == "dynamic":
-        ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
-        scale = 1.0
-    if ev is None:
-        ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
+    for Wc in candidates:
+        legs = []
+        for i0, i1 in itertools.pairwise(cuts):
+            legs += _smooth_leg(checker, Wc[i0 : i1 + 1])
+        if not legs:
+            raise AerotowError("plan: start and goal coincide; nothing to time")
+        a_bound = a_max
+        if model == "quasi-static":
+            us = np.concatenate([leg.spline(np.linspace(0, leg.U, 60)) for leg in legs])
+            f = frequencies(team, geometry(checker, us))
+            if np.isfinite(f).any():
+                a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
+        if model == "dynamic":
+            ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
+            scale = 1.0
+        if ev is None:
+            ev, scale, beta = _attempt(
+                flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model
+            )
+        if ev is not None:
+            break  # a re-shaped path that cannot be timed in Q_M falls back to the planner's
     if ev is None and any(leg.half > 0 for leg in legs):
         # the smoothed legs cannot be timed in Q_M: fly the polyline, edge by edge
         legs = [p for i0, i1 in itertools.pairwise(cuts)
