@@ -94,6 +94,9 @@ class Timing(Strict):
     quasi_static_m: float = Field(0.02, ge=1e-4, le=1.0)  # allowed swing a / omega_min^2, m
     margin: float = Field(0.9, ge=0.01, le=1)  # of the limits, for the time-optimal pass
     rate_hz: float = Field(100.0, ge=1.0, le=1000.0)  # plan samples per second
+    # dynamic model: vertex moves per leg that re-shape the path before timing (0: none;
+    # ``aerotow.plan.pathopt``: about 30 ms of planning each)
+    reshape_moves: int = Field(0, ge=0, le=2000)
 
 
 class Mission(Strict):

@@ -7,57 +7,40 @@ the formation yaws through the gap, which caps them at 0.3-0.5 m/s, and no smoot
 polyline may round those corners wider without leaving Q_M. Moving the corners themselves
 does: a deterministic local search moves one interior vertex at a time (Gaussian steps in the
 coordinates scaled to the checking resolution, shrinking from 20 to 5 steps) and keeps a move
-when the moved vertex is valid, both its edges pass the planner's refined edge check (the
-edges the smoothing falls back to stay ones that were checked), and the leg's cost falls. The
-cost is what the timing will see: the duration of the time-optimal law (step 2, the
-quasi-static robots at the robots' limits) on the smoothed geometry (step 1, its validity
-included; a leg whose smoothing falls back to its polyline costs infinity). The waypoints the
-robots must stop at (the legs' ends) never move.
+when the moved vertex is valid, both its edges pass the planner's refined edge check (so the
+polyline the timing may fall back to is still one of checked edges), and the leg's cost falls.
+The cost is given by the caller: the timing uses its own steps 1-4 on a coarse time grid (the
+duration the dynamic timing would find, within a few percent, in a fifteenth of the time). The
+waypoints the robots must stop at (the legs' ends) never move.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 
 from aerotow.plan.forces import ForceChecker
-from aerotow.plan.smoothing import _smooth_leg
-from aerotow.plan.timelaw import _time_law
 
 SIGMAS = (2.0, 1.0, 0.5)  # step sizes of the search, in units of 10 checking steps
 
 EDGE_REFINE = 4  # edges checked this much finer than the resolution (the planner's REFINE)
 
 
-def leg_cost(
-    checker: ForceChecker, W: np.ndarray, v: float, a: float, smooth_s: float, dt: float
-) -> float:
-    """Duration (s) of the first time law of the timing on the smoothed polyline W (k, 3n),
-    robots' speed <= v (m/s) and acceleration <= a (m/s^2); inf where the smoothing falls back
-    to the polyline (stops at every vertex)."""
-    legs = _smooth_leg(checker, W)
-    if any(leg.half <= 0 for leg in legs):
-        return float("inf")
-    return float(sum(_time_law(checker, leg, v, a, smooth_s, dt, 0.0)[1] for leg in legs))
-
-
 def reshape_leg(
     checker: ForceChecker,
     W: np.ndarray,
-    v: float,
-    a: float,
-    smooth_s: float,
-    dt: float,
+    cost: Callable[[np.ndarray], float],
     iters: int,
     seed: int = 0,
 ) -> tuple[np.ndarray, float, float]:
     """(W', cost before, cost after): the polyline W (k, 3n), ends fixed, after ``iters``
-    proposed vertex moves (see the module docstring); deterministic for a seed. W' has W's
-    shape, every vertex valid and every edge valid at EDGE_REFINE times the resolution."""
+    proposed vertex moves (see the module docstring); cost(W) (s, inf where W cannot be timed)
+    is what the moves lower. Deterministic for a seed. W' has W's shape, every vertex valid
+    and every edge valid at EDGE_REFINE times the resolution."""
     W = np.array(W, dtype=float)
-    best = leg_cost(checker, W, v, a, smooth_s, dt)
-    first = best
+    best = first = float(cost(W))
     k = len(W)
     if k <= 2 or iters <= 0:
         return W, first, best
@@ -67,16 +50,14 @@ def reshape_leg(
         i = 1 + it % (k - 2)
         s = SIGMAS[min(len(SIGMAS) - 1, it * len(SIGMAS) // iters)]
         cand = W[i] + s * step * rng.standard_normal(W.shape[1])
-        if checker.codes(cand[None])[0] != 0:
-            continue
-        if (
+        if checker.codes(cand[None])[0] != 0 or (
             checker.edge(W[i - 1], cand, EDGE_REFINE)[0]
             or checker.edge(cand, W[i + 1], EDGE_REFINE)[0]
         ):
             continue
         trial = W.copy()
         trial[i] = cand
-        c = leg_cost(checker, trial, v, a, smooth_s, dt)
+        c = float(cost(trial))
         if c < best:
             best, W = c, trial
     return W, first, best
@@ -86,19 +67,18 @@ def reshape_path(
     checker: ForceChecker,
     W: np.ndarray,
     cuts: list[int],
-    v: float,
-    a: float,
-    smooth_s: float,
-    dt: float,
+    cost: Callable[[np.ndarray], float],
     iters: int,
     seed: int = 0,
-) -> tuple[np.ndarray, float, float]:
+) -> tuple[np.ndarray, list[int], float, float]:
     """``reshape_leg`` on every leg of W (k, 3n) between the indices ``cuts`` (sorted, the first
-    0 and the last k - 1; those vertices stay). Returns (W', summed cost before, after)."""
-    W = np.array(W, dtype=float)
+    0 and the last k - 1; those vertices stay). Returns (W', its cuts, summed cost before,
+    after)."""
+    parts, new_cuts = [], [0]
     before = after = 0.0
     for j, (i0, i1) in enumerate(itertools.pairwise(cuts)):
-        P, c0, c1 = reshape_leg(checker, W[i0 : i1 + 1], v, a, smooth_s, dt, iters, seed + j)
-        W[i0 : i1 + 1] = P
+        P, c0, c1 = reshape_leg(checker, W[i0 : i1 + 1], cost, iters, seed + j)
+        parts.append(P if j == 0 else P[1:])
+        new_cuts.append(new_cuts[-1] + len(P) - 1)
         before, after = before + c0, after + c1
-    return W, before, after
+    return np.concatenate(parts), new_cuts, before, after

@@ -219,6 +219,7 @@ def plan_mission(mission: Mission, unique_samples: int = UNIQUE_SAMPLES) -> Plan
         tm.margin,
         tm.rate_hz,
         path.leg_ends,
+        reshape=tm.reshape_moves,
     )
     g = geometry(checker, timed.states, timed.wrenches)
     clear = min_clearance(checker, g)

@@ -9,6 +9,7 @@ is valid the leg falls back to its polyline, flown edge by edge with a stop at e
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 
@@ -18,13 +19,22 @@ from aerotow.plan.forces import ForceChecker
 
 
 def _kernel(width: int) -> np.ndarray:
-    """Quintic B-spline weights over ``width`` samples (odd), summing to 1."""
+    """Quintic B-spline weights over ``width`` samples (odd), summing to 1 (a read-only array,
+    computed once per width: the timing and the path re-shaping ask for the same few widths
+    thousands of times)."""
+    return _kernel_cached(int(width))
+
+
+@functools.lru_cache(maxsize=256)
+def _kernel_cached(width: int) -> np.ndarray:
     from scipy.interpolate import BSpline
 
     b = BSpline.basis_element(np.linspace(-3.0, 3.0, 7), extrapolate=False)
     x = np.linspace(-3.0, 3.0, width + 2)[1:-1]
     k = np.nan_to_num(b(x))
-    return k / k.sum()
+    k = k / k.sum()
+    k.setflags(write=False)
+    return k
 
 
 def _uniform(W: np.ndarray, res: np.ndarray, h: float = 0.5) -> np.ndarray:

@@ -149,8 +149,6 @@ DYNAMIC_SMOOTH_S = 1.3  # time-smoothing width of the dynamic law, s
 
 QUASI_STATIC_SMOOTH_S = 1.0
 
-RESHAPE_ITERS = 100  # vertex moves tried per leg before the dynamic timing (0: none)
-
 
 def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray, np.ndarray]:
     """(K,) each sample's largest ratio of a robot's speed, acceleration or thrust to its
@@ -161,7 +159,7 @@ def _ratios(checker, ev: _Eval, v_max: float, a_max: float) -> tuple[np.ndarray,
     return r, checker.codes(ev.states, ev.wrench) != 0
 
 
-def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
+def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, iters=REPAIR_ITERS):
     """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
     repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
     bound s(u) a (s = 1 at first); the law is evaluated with the dynamic robots, and where a
@@ -176,7 +174,7 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
     scales = [np.ones(m) for _ in legs]
     win = 2 * max(1, round(0.5 * smooth_s / dt)) + 1
     best, best_scale = None, 0.0
-    for _ in range(REPAIR_ITERS):
+    for _ in range(iters):
         laws = [
             _time_law(checker, leg, margin * v_max, margin * a_max * scales[j], smooth_s, dt, 0.0)
             for j, leg in enumerate(legs)
@@ -202,6 +200,22 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt):
     return best, best_scale
 
 
+RESHAPE_DT = 0.02  # the coarse time step of the re-shaping's cost, s
+
+RESHAPE_REPAIR_ITERS = 10  # its repair steps
+
+
+def _coarse_cost(checker, flown, P, v_max, a_max, margin, smooth_s) -> float:
+    """Duration (s) the dynamic timing finds for the leg polyline P (k, 3n) on a coarse time
+    grid (RESHAPE_DT, RESHAPE_REPAIR_ITERS repair steps; inf where it finds none or the
+    smoothing falls back to the polyline): the cost of ``pathopt``'s search."""
+    legs = _smooth_leg(checker, P)
+    if any(leg.half <= 0 for leg in legs):
+        return float("inf")
+    ev, _ = _repair(flown, legs, v_max, a_max, margin, smooth_s, RESHAPE_DT, RESHAPE_REPAIR_ITERS)
+    return float("inf") if ev is None else float(ev.t[-1])
+
+
 def time_path(
     checker: ForceChecker,
     W: np.ndarray,
@@ -214,10 +228,12 @@ def time_path(
     fixed: tuple[int, ...] = (),
     smooth_s: float | None = None,
     deviation_m: float = 0.01,
+    reshape: int = 0,
 ) -> TimedPlan:
     """Time the planned polyline W (k, 3n) (see the module docstring); ``fixed``: indices of
     waypoints the path must pass (the robots stop there); smooth_s: the time-smoothing width
-    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S)."""
+    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S); reshape: the dynamic model's vertex
+    moves per leg before timing (step 0, ``aerotow.plan.pathopt``; 0: the planner's path)."""
     if model not in ("dynamic", "quasi-static"):
         raise AerotowError(f"timing.model = {model!r}: must be dynamic or quasi-static")
     team = checker.team
@@ -229,19 +245,23 @@ def time_path(
     flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
     dt = 1.0 / (rate_hz * OVERSAMPLE)
-    candidates = [W]
-    if model == "dynamic" and RESHAPE_ITERS > 0:
+    candidates = [(W, cuts)]
+    if model == "dynamic" and reshape > 0:
         # step 0: move the polyline's corners where the robots turn faster (the quasi-static
         # model keeps the planner's path: its swing bound, not the corners, sets its pace)
-        W2, c0, c1 = reshape_path(
-            checker, W, cuts, margin * v_max, margin * a_max, smooth_s, dt, RESHAPE_ITERS
+        W2, cuts2, c0, c1 = reshape_path(
+            checker,
+            W,
+            cuts,
+            lambda P: _coarse_cost(checker, flown, P, v_max, a_max, margin, smooth_s),
+            reshape,
         )
         if c1 < c0:
-            candidates.insert(0, W2)
+            candidates.insert(0, (W2, cuts2))
     ev = None
-    for Wc in candidates:
+    for Wc, cc in candidates:
         legs = []
-        for i0, i1 in itertools.pairwise(cuts):
+        for i0, i1 in itertools.pairwise(cc):
             legs += _smooth_leg(checker, Wc[i0 : i1 + 1])
         if not legs:
             raise AerotowError("plan: start and goal coincide; nothing to time")
