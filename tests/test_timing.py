@@ -15,7 +15,7 @@ import itertools
 import numpy as np
 import pytest
 
-from aerotow.plan import evaluation, timing
+from aerotow.plan import evaluation, pathopt, planner, timing
 from aerotow.plan.forces import ForceChecker, load_kernels
 from aerotow.plan.mission import load_mission
 from aerotow.plan.planner import plan_path
@@ -39,11 +39,11 @@ def fast_legs():
     legs = [
         leg for i0, i1 in itertools.pairwise(cuts) for leg in _smooth_leg(checker, W[i0 : i1 + 1])
     ]
-    return ms, flown, legs
+    return ms, flown, legs, checker, W, cuts
 
 
 def test_local_repair_beats_one_bound_and_passes_everywhere(fast_legs):
-    ms, flown, legs = fast_legs
+    ms, flown, legs, *_ = fast_legs
     v, a = ms.robot_limits.v_max, ms.robot_limits.a_max
     dt = 1.0 / (ms.timing.rate_hz * timing.OVERSAMPLE)
     margin = ms.timing.margin
@@ -67,3 +67,36 @@ def test_local_repair_beats_one_bound_and_passes_everywhere(fast_legs):
     # robots reach more of their acceleration limit than under the single bound
     assert smallest < beta
     assert np.linalg.norm(ev.racc, axis=2).max() > np.linalg.norm(one.racc, axis=2).max()
+
+
+def test_reshaped_path_times_within_a_third_of_quasi_static(fast_legs):
+    """Step 0 (``aerotow.plan.pathopt``) on the same planner path: the re-shaped polyline keeps
+    its ends, stays valid vertex by vertex and edge by edge (at the planner's refined check),
+    and its dynamic timing lasts at most a third of the planner's path timed quasi-statically
+    (the issue's bar; 10.1 s, 0.40 of it, without the re-shaping) and clearly less than the
+    planner's path timed dynamically."""
+    ms, flown, _legs, checker, W, cuts = fast_legs
+    v, a, tm = ms.robot_limits.v_max, ms.robot_limits.a_max, ms.timing
+    assert tm.reshape_moves > 0
+    W2, cuts2, c0, c1 = pathopt.reshape_path(
+        checker,
+        W,
+        cuts,
+        lambda P: timing._coarse_cost(checker, flown, P, v, a, tm.margin, timing.DYNAMIC_SMOOTH_S),
+        tm.reshape_moves,
+    )
+    assert c1 < 0.85 * c0, (c0, c1)
+    assert W2.shape == W.shape and cuts2 == cuts
+    assert np.array_equal(W2[cuts], W[cuts])  # the stops never move
+    assert (checker.codes(W2) == 0).all()
+    assert all(checker.edge(p, q, planner.REFINE)[0] == 0 for p, q in itertools.pairwise(W2))
+    args = (v, a)
+    rest = (tm.quasi_static_m, tm.margin, tm.rate_hz, tuple(cuts[1:]))
+    fast = timing.time_path(checker, W, *args, "dynamic", *rest, reshape=tm.reshape_moves)
+    plain = timing.time_path(checker, W, *args, "dynamic", *rest)
+    slow = timing.time_path(checker, W, *args, "quasi-static", *rest)
+    # the timed plan is the re-shaped path's (the same search, deterministic)
+    assert np.allclose(fast.states[0], W[0]) and np.allclose(fast.states[-1], W[-1])
+    assert fast.t[-1] <= slow.t[-1] / 3.0, (fast.t[-1], slow.t[-1])
+    assert fast.t[-1] < 0.85 * plain.t[-1], (fast.t[-1], plain.t[-1])
+    assert (flown.codes(fast.states, fast.wrenches) == 0).all()

@@ -200,7 +200,7 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, iters=REPAIR_ITER
     return best, best_scale
 
 
-RESHAPE_DT = 0.02  # the coarse time step of the re-shaping's cost, s
+RESHAPE_DT = 0.04  # the coarse time step of the re-shaping's cost, s
 
 RESHAPE_REPAIR_ITERS = 10  # its repair steps
 

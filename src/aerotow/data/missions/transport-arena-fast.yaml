@@ -16,3 +16,4 @@ limits: {lambda_max_frac: 0.5, min_separation_m: 1.0, clearance_m: 0.1, max_tilt
          tracking_margin_m: 0.08}
 robot_limits: {v_max: 2.0, a_max: 2.0}
 planner: {name: RRTConnect, time_limit_s: 5.0, seed: 0}
+timing: {reshape_moves: 150, margin: 0.7}
