@@ -2,9 +2,12 @@ name: transport-arena-fast
 description: >-
   transport-arena with robots allowed 2 m/s and 2 m/s^2: timed with the payload's dynamics it
   lasts a fraction of its quasi-static timing (the swing bound caps the quasi-static one). The
-  robots, faster, track their plan less closely (up to 10-17 cm at 2 m/s^2), so the plan keeps
-  8 cm of clearance beyond clearance_m for it (3 cm in transport-arena; with 6 cm it flew
-  with 11.7 cm of payload error).
+  planner's path is re-shaped before the dynamic timing (150 vertex moves: its corners are
+  where OMPL turned, not where the robots turn fast; 8.1 s against 10.1 s at seed 0, a third
+  of the quasi-static 25.1 s). The robots, faster, track their plan less closely (12-19 cm at
+  2 m/s^2), so the plan keeps 8 cm of clearance beyond clearance_m for it (3 cm in
+  transport-arena; with 6 cm it flew with 11.7 cm of payload error) and times at 0.7 of the
+  robots' limits (at 0.9: 6.9 s, flown with 14.7 cm of payload error and 0.101 m of clearance).
 team: null
 room: {min: [-3.35, -2.2, 0.0], max: [3.35, 2.2, 2.75]}
 obstacles:
