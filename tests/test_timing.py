@@ -86,6 +86,21 @@ def test_reshaped_path_times_within_a_third_of_quasi_static(fast_legs):
         tm.reshape_moves,
     )
     assert c1 < 0.85 * c0, (c0, c1)
+    # deterministic: the same search again (fewer moves, to keep the test short) gives the same
+    # vertices twice
+    again = [
+        pathopt.reshape_path(
+            checker,
+            W,
+            cuts,
+            lambda P: timing._coarse_cost(
+                checker, flown, P, v, a, tm.margin, timing.DYNAMIC_SMOOTH_S
+            ),
+            12,
+        )[0]
+        for _ in range(2)
+    ]
+    assert np.array_equal(again[0], again[1])
     assert W2.shape == W.shape and cuts2 == cuts
     assert np.array_equal(W2[cuts], W[cuts])  # the stops never move
     assert (checker.codes(W2) == 0).all()
