@@ -10,7 +10,7 @@ coordinates scaled to the checking resolution, shrinking from 20 to 5 steps) and
 when the moved vertex is valid, both its edges pass the planner's refined edge check (so the
 polyline the timing may fall back to is still one of checked edges), and the leg's cost falls.
 The cost is given by the caller: the timing uses its own steps 1-4 on a coarse time grid (the
-duration the dynamic timing would find, within a few percent, in a fifteenth of the time). The
+duration the dynamic timing would find, within 6%, in about a seventeenth of its CPU time). The
 waypoints the robots must stop at (the legs' ends) never move.
 """
 
