@@ -67,3 +67,32 @@ def test_local_repair_beats_one_bound_and_passes_everywhere(fast_legs):
     # robots reach more of their acceleration limit than under the single bound
     assert smallest < beta
     assert np.linalg.norm(ev.racc, axis=2).max() > np.linalg.norm(one.racc, axis=2).max()
+
+
+def test_repair_goes_on_while_no_law_has_passed(fast_legs, monkeypatch):
+    """Stopped after REPAIR_ITERS iterations with no law passed, the repair gives up (the
+    mission then falls back to one bound and a time scale: hexagon seed 48 gave a 220 s plan
+    that way); allowed to go on while none has passed, it finds a law that passes everywhere,
+    and then stops REPAIR_AFTER iterations after the first one that passed."""
+    ms, flown, legs = fast_legs
+    v, a = ms.robot_limits.v_max, ms.robot_limits.a_max
+    dt = 1.0 / (ms.timing.rate_hz * timing.OVERSAMPLE)
+    args = (flown, legs, v, a, ms.timing.margin, timing.DYNAMIC_SMOOTH_S, dt)
+    evals = []
+    evaluate = timing._evaluate
+
+    def count(*a, **kw):
+        evals.append(1)
+        return evaluate(*a, **kw)
+
+    monkeypatch.setattr(timing, "_evaluate", count)
+    monkeypatch.setattr(timing, "REPAIR_ITERS", 1)  # the first law (no local bound) fails here
+    monkeypatch.setattr(timing, "REPAIR_MAX_ITERS", 1)
+    assert timing._repair(*args) == (None, 0.0)
+    monkeypatch.setattr(timing, "REPAIR_MAX_ITERS", 120)
+    evals.clear()
+    ev, smallest = timing._repair(*args)
+    assert ev is not None and 0.0 < smallest < 1.0
+    assert evaluation._passes(flown, ev, v, a)
+    assert (flown.codes(ev.states, ev.wrench) == 0).all()
+    assert timing.REPAIR_AFTER < len(evals) < 120

@@ -138,6 +138,16 @@ def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
 
 REPAIR_ITERS = 30
 
+# while no law has passed, the repair goes on past REPAIR_ITERS up to this many iterations:
+# where the planned path touches a limit that any motion pushes across (hexagon, planner seed 48:
+# two robots 1.0006 m apart against the minimum 1.0 m), the bound there must fall to about
+# 0.006 of a_max, some 35 lowering steps at REPAIR_STEP; stopping at 30 sent that seed to the
+# global time scale (a 220 s plan where the repair then finds 25.6 s and the quasi-static
+# timing 22.2 s). Plans whose repair passed within REPAIR_ITERS are unchanged.
+REPAIR_MAX_ITERS = 120
+
+REPAIR_AFTER = 10  # iterations after a first law that passed past REPAIR_ITERS (to raise)
+
 REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
 
 REPAIR_STEP = 0.85  # the least it lowers one that fails in Q_M only
@@ -184,7 +194,8 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
     are ones it met before (a fixed point, or a cycle: from there it would only repeat
     evaluations it has seen, none of them faster than the best), a leg whose bound did not
     change keeps its law, and each leg's robots and their path derivatives are computed once
-    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations, bit for bit.
+    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations (REPAIR_MAX_ITERS while none
+    passed), bit for bit.
     ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference)."""
     from scipy.ndimage import minimum_filter1d
 
@@ -196,7 +207,11 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
     laws: list = [None] * len(legs)
     used: list = [None] * len(legs)  # the bound each law was made with
     seen: set[bytes] = set()
-    for _ in range(REPAIR_ITERS):
+    passed = 0  # the iteration whose law passed first
+    for it in range(REPAIR_MAX_ITERS):
+        late = passed >= REPAIR_ITERS  # the first law passed only past REPAIR_ITERS
+        if best is not None and it >= (passed + REPAIR_AFTER if late else REPAIR_ITERS):
+            break
         key = b"".join(sc.tobytes() for sc in scales)
         if key in seen and shortcuts:
             break
@@ -213,6 +228,8 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
         r, outside = _ratios(checker, ev, v_max, a_max, compiled=shortcuts)
         bad = (r > 1.0) | outside
         if not bad.any():
+            if best is None:
+                passed = it
             if best is None or ev.t[-1] < best.t[-1]:
                 best, best_scale = ev, float(min(s.min() for s in scales))
             f = np.clip(1.0 / np.maximum(r, 1e-9), 1.0, REPAIR_RAISE)
