@@ -115,3 +115,32 @@ def test_reshaped_path_times_within_a_third_of_quasi_static(fast_legs):
     assert fast.t[-1] <= slow.t[-1] / 3.0, (fast.t[-1], slow.t[-1])
     assert fast.t[-1] < 0.85 * plain.t[-1], (fast.t[-1], plain.t[-1])
     assert (flown.codes(fast.states, fast.wrenches) == 0).all()
+
+
+def test_repair_goes_on_while_no_law_has_passed(fast_legs, monkeypatch):
+    """Stopped after REPAIR_ITERS iterations with no law passed, the repair gives up (the
+    mission then falls back to one bound and a time scale: hexagon seed 48 gave a 220 s plan
+    that way); allowed to go on while none has passed, it finds a law that passes everywhere,
+    and then stops REPAIR_AFTER iterations after the first one that passed."""
+    ms, flown, legs, *_ = fast_legs
+    v, a = ms.robot_limits.v_max, ms.robot_limits.a_max
+    dt = 1.0 / (ms.timing.rate_hz * timing.OVERSAMPLE)
+    args = (flown, legs, v, a, ms.timing.margin, timing.DYNAMIC_SMOOTH_S, dt)
+    evals = []
+    evaluate = timing._evaluate
+
+    def count(*a, **kw):
+        evals.append(1)
+        return evaluate(*a, **kw)
+
+    monkeypatch.setattr(timing, "_evaluate", count)
+    monkeypatch.setattr(timing, "REPAIR_ITERS", 1)  # the first law (no local bound) fails here
+    monkeypatch.setattr(timing, "REPAIR_MAX_ITERS", 1)
+    assert timing._repair(*args) == (None, 0.0)
+    monkeypatch.setattr(timing, "REPAIR_MAX_ITERS", 120)
+    evals.clear()
+    ev, smallest = timing._repair(*args)
+    assert ev is not None and 0.0 < smallest < 1.0
+    assert evaluation._passes(flown, ev, v, a)
+    assert (flown.codes(ev.states, ev.wrench) == 0).all()
+    assert timing.REPAIR_AFTER < len(evals) < 120

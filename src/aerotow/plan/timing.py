@@ -139,6 +139,16 @@ def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
 
 REPAIR_ITERS = 30
 
+# while no law has passed, the repair goes on past REPAIR_ITERS up to this many iterations:
+# where the planned path touches a limit that any motion pushes across (hexagon, planner seed 48:
+# two robots 1.0006 m apart against the minimum 1.0 m), the bound there must fall to about
+# 0.006 of a_max, some 35 lowering steps at REPAIR_STEP; stopping at 30 sent that seed to the
+# global time scale (a 220 s plan where the repair then finds 25.6 s and the quasi-static
+# timing 22.2 s). Plans whose repair passed within REPAIR_ITERS are unchanged.
+REPAIR_MAX_ITERS = 120
+
+REPAIR_AFTER = 10  # iterations after a first law that passed past REPAIR_ITERS (to raise)
+
 REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
 
 REPAIR_STEP = 0.85  # the least it lowers one that fails in Q_M only
@@ -172,7 +182,15 @@ def _ratios(
 
 
 def _repair(
-    checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool = True, iters=REPAIR_ITERS
+    checker,
+    legs,
+    v_max,
+    a_max,
+    margin,
+    smooth_s,
+    dt,
+    shortcuts: bool = True,
+    iters: int | None = None,
 ):
     """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
     repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
@@ -187,9 +205,10 @@ def _repair(
     are ones it met before (a fixed point, or a cycle: from there it would only repeat
     evaluations it has seen, none of them faster than the best), a leg whose bound did not
     change keeps its law, and each leg's robots and their path derivatives are computed once
-    (``leg_grid``): the result is the one of all ``iters`` iterations, bit for bit.
+    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations (REPAIR_MAX_ITERS while
+    none passed), bit for bit.
     ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference).
-    ``iters``: REPAIR_ITERS, fewer for the path re-shaping's coarse cost."""
+    ``iters``: at most this many iterations instead (the path re-shaping's coarse cost)."""
     from scipy.ndimage import minimum_filter1d
 
     m = LAW_GRID
@@ -200,7 +219,12 @@ def _repair(
     laws: list = [None] * len(legs)
     used: list = [None] * len(legs)  # the bound each law was made with
     seen: set[bytes] = set()
-    for _ in range(iters):
+    passed = 0  # the iteration whose law passed first
+    n_iters = REPAIR_ITERS if iters is None else iters
+    for it in range(REPAIR_MAX_ITERS if iters is None else iters):
+        late = passed >= n_iters  # the first law passed only past REPAIR_ITERS
+        if best is not None and it >= (passed + REPAIR_AFTER if late else n_iters):
+            break
         key = b"".join(sc.tobytes() for sc in scales)
         if key in seen and shortcuts:
             break
@@ -217,6 +241,8 @@ def _repair(
         r, outside = _ratios(checker, ev, v_max, a_max, compiled=shortcuts)
         bad = (r > 1.0) | outside
         if not bad.any():
+            if best is None:
+                passed = it
             if best is None or ev.t[-1] < best.t[-1]:
                 best, best_scale = ev, float(min(s.min() for s in scales))
             f = np.clip(1.0 / np.maximum(r, 1e-9), 1.0, REPAIR_RAISE)
