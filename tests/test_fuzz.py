@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from aerotow.cli.main import app, main
@@ -585,6 +585,8 @@ TEAM_PATHS = list(_paths(TEAM))
 
 @settings(max_examples=200 * SCALE, deadline=None)
 @given(path=st.sampled_from(SCENARIO_PATHS), value=LEAVES)
+@example(path=("rates", "mocap_hz"), value=5e-324)  # found: the period's step count overflowed
+@example(path=("rates", "log_hz"), value=1e-300)
 def test_scenario_schema_mutations(path, value):
     from aerotow.sim.scenario import check_scenario_team, scenario_from_dict
 

@@ -73,6 +73,11 @@ class RateSteps:
     latency: int
 
 
+#: the slowest rate of the loop, Hz (a period of 1000 s; a slower one, down to 5e-324 Hz, overflowed
+#: the period's step count)
+MIN_RATE_HZ = 1e-3
+
+
 class Rates(Strict):
     """The rates of the loop; each period must be a whole number of physics steps.
 
@@ -83,10 +88,10 @@ class Rates(Strict):
         log_hz: rate of the log's rows, Hz.
     """
 
-    mocap_hz: float = Field(100.0, gt=0, le=1e4)
-    command_hz: float = Field(20.0, gt=0, le=1e4)
+    mocap_hz: float = Field(100.0, ge=MIN_RATE_HZ, le=1e4)
+    command_hz: float = Field(20.0, ge=MIN_RATE_HZ, le=1e4)
     latency_s: float = Field(0.0, ge=0, le=10.0)
-    log_hz: float = Field(100.0, gt=0, le=1e4)
+    log_hz: float = Field(100.0, ge=MIN_RATE_HZ, le=1e4)
 
     def steps(self, dt: float) -> RateSteps:
         """Physics steps per period at timestep ``dt``; the scenario checks they are whole.
