@@ -57,6 +57,7 @@ from aerotow.plan.evaluation import (
     _passes,
 )
 from aerotow.plan.forces import ForceChecker, frequencies, geometry
+from aerotow.plan.pathopt import reshape_path
 from aerotow.plan.smoothing import _polyline_legs, _smooth_leg
 from aerotow.plan.timelaw import LAW_GRID, _time_law, leg_grid
 
@@ -138,6 +139,16 @@ def _attempt(checker, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model):
 
 REPAIR_ITERS = 30
 
+# while no law has passed, the repair goes on past REPAIR_ITERS up to this many iterations:
+# where the planned path touches a limit that any motion pushes across (hexagon, planner seed 48:
+# two robots 1.0006 m apart against the minimum 1.0 m), the bound there must fall to about
+# 0.006 of a_max, some 35 lowering steps at REPAIR_STEP; stopping at 30 sent that seed to the
+# global time scale (a 220 s plan where the repair then finds 25.6 s and the quasi-static
+# timing 22.2 s). Plans whose repair passed within REPAIR_ITERS are unchanged.
+REPAIR_MAX_ITERS = 120
+
+REPAIR_AFTER = 10  # iterations after a first law that passed past REPAIR_ITERS (to raise)
+
 REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
 
 REPAIR_STEP = 0.85  # the least it lowers one that fails in Q_M only
@@ -170,7 +181,17 @@ def _ratios(
     return r, checker.codes(ev.states, ev.wrench) != 0
 
 
-def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool = True):
+def _repair(
+    checker,
+    legs,
+    v_max,
+    a_max,
+    margin,
+    smooth_s,
+    dt,
+    shortcuts: bool = True,
+    iters: int | None = None,
+):
     """(evaluation, smallest local bound factor) of the fastest dynamic law found by a local
     repair, or (None, 0): the time-optimal pass of ``topp`` is given a per-sample acceleration
     bound s(u) a (s = 1 at first); the law is evaluated with the dynamic robots, and where a
@@ -184,8 +205,10 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
     are ones it met before (a fixed point, or a cycle: from there it would only repeat
     evaluations it has seen, none of them faster than the best), a leg whose bound did not
     change keeps its law, and each leg's robots and their path derivatives are computed once
-    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations, bit for bit.
-    ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference)."""
+    (``leg_grid``): the result is the one of all REPAIR_ITERS iterations (REPAIR_MAX_ITERS while
+    none passed), bit for bit.
+    ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference).
+    ``iters``: at most this many iterations instead (the path re-shaping's coarse cost)."""
     from scipy.ndimage import minimum_filter1d
 
     m = LAW_GRID
@@ -196,7 +219,12 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
     laws: list = [None] * len(legs)
     used: list = [None] * len(legs)  # the bound each law was made with
     seen: set[bytes] = set()
-    for _ in range(REPAIR_ITERS):
+    passed = 0  # the iteration whose law passed first
+    n_iters = REPAIR_ITERS if iters is None else iters
+    for it in range(REPAIR_MAX_ITERS if iters is None else iters):
+        late = passed >= n_iters  # the first law passed only past REPAIR_ITERS
+        if best is not None and it >= (passed + REPAIR_AFTER if late else n_iters):
+            break
         key = b"".join(sc.tobytes() for sc in scales)
         if key in seen and shortcuts:
             break
@@ -213,6 +241,8 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
         r, outside = _ratios(checker, ev, v_max, a_max, compiled=shortcuts)
         bad = (r > 1.0) | outside
         if not bad.any():
+            if best is None:
+                passed = it
             if best is None or ev.t[-1] < best.t[-1]:
                 best, best_scale = ev, float(min(s.min() for s in scales))
             f = np.clip(1.0 / np.maximum(r, 1e-9), 1.0, REPAIR_RAISE)
@@ -230,6 +260,24 @@ def _repair(checker, legs, v_max, a_max, margin, smooth_s, dt, shortcuts: bool =
     return best, best_scale
 
 
+RESHAPE_DT = 0.04  # the coarse time step of the re-shaping's cost, s
+
+RESHAPE_REPAIR_ITERS = 10  # its repair steps
+
+
+def _coarse_cost(checker, flown, P, v_max, a_max, margin, smooth_s) -> float:
+    """Duration (s) the dynamic timing finds for the leg polyline P (k, 3n) on a coarse time
+    grid (RESHAPE_DT, RESHAPE_REPAIR_ITERS repair steps; inf where it finds none or the
+    smoothing falls back to the polyline): the cost of ``pathopt``'s search."""
+    legs = _smooth_leg(checker, P)
+    if any(leg.half <= 0 for leg in legs):
+        return float("inf")
+    ev, _ = _repair(
+        flown, legs, v_max, a_max, margin, smooth_s, RESHAPE_DT, iters=RESHAPE_REPAIR_ITERS
+    )
+    return float("inf") if ev is None else float(ev.t[-1])
+
+
 def time_path(
     checker: ForceChecker,
     W: np.ndarray,
@@ -242,10 +290,12 @@ def time_path(
     fixed: tuple[int, ...] = (),
     smooth_s: float | None = None,
     deviation_m: float = 0.01,
+    reshape: int = 0,
 ) -> TimedPlan:
     """Time the planned polyline W (k, 3n) (see the module docstring); ``fixed``: indices of
     waypoints the path must pass (the robots stop there); smooth_s: the time-smoothing width
-    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S)."""
+    (None: DYNAMIC_SMOOTH_S or QUASI_STATIC_SMOOTH_S); reshape: the dynamic model's vertex
+    moves per leg before timing (step 0, ``aerotow.plan.pathopt``; 0: the planner's path)."""
     if model not in ("dynamic", "quasi-static"):
         raise AerotowError(f"timing.model = {model!r}: must be dynamic or quasi-static")
     team = checker.team
@@ -256,24 +306,42 @@ def time_path(
     # the reduced one flew square-plate at 0.093 m against clearance_m 0.1)
     flown = checker.with_clearance(max(0.0, checker.clearance - deviation_m))
     cuts = sorted({0, len(W) - 1, *fixed})
-    legs = []
-    for i0, i1 in itertools.pairwise(cuts):
-        legs += _smooth_leg(checker, W[i0 : i1 + 1])
-    if not legs:
-        raise AerotowError("plan: start and goal coincide; nothing to time")
-    a_bound = a_max
-    if model == "quasi-static":
-        us = np.concatenate([leg.spline(np.linspace(0, leg.U, 60)) for leg in legs])
-        f = frequencies(team, geometry(checker, us))
-        if np.isfinite(f).any():
-            a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
     dt = 1.0 / (rate_hz * OVERSAMPLE)
+    candidates = [(W, cuts)]
+    if model == "dynamic" and reshape > 0:
+        # step 0: move the polyline's corners where the robots turn faster (the quasi-static
+        # model keeps the planner's path: its swing bound, not the corners, sets its pace)
+        W2, cuts2, c0, c1 = reshape_path(
+            checker,
+            W,
+            cuts,
+            lambda P: _coarse_cost(checker, flown, P, v_max, a_max, margin, smooth_s),
+            reshape,
+        )
+        if c1 < c0:
+            candidates.insert(0, (W2, cuts2))
     ev = None
-    if model == "dynamic":
-        ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
-        scale = 1.0
-    if ev is None:
-        ev, scale, beta = _attempt(flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model)
+    for Wc, cc in candidates:
+        legs = []
+        for i0, i1 in itertools.pairwise(cc):
+            legs += _smooth_leg(checker, Wc[i0 : i1 + 1])
+        if not legs:
+            raise AerotowError("plan: start and goal coincide; nothing to time")
+        a_bound = a_max
+        if model == "quasi-static":
+            us = np.concatenate([leg.spline(np.linspace(0, leg.U, 60)) for leg in legs])
+            f = frequencies(team, geometry(checker, us))
+            if np.isfinite(f).any():
+                a_bound = min(a_max, quasi_static_m * (2 * np.pi * float(np.nanmin(f))) ** 2)
+        if model == "dynamic":
+            ev, beta = _repair(flown, legs, v_max, a_max, margin, smooth_s, dt)
+            scale = 1.0
+        if ev is None:
+            ev, scale, beta = _attempt(
+                flown, legs, v_max, a_max, a_bound, margin, smooth_s, dt, model
+            )
+        if ev is not None:
+            break  # a re-shaped path that cannot be timed in Q_M falls back to the planner's
     if ev is None and any(leg.half > 0 for leg in legs):
         # the smoothed legs cannot be timed in Q_M: fly the polyline, edge by edge
         legs = [p for i0, i1 in itertools.pairwise(cuts)
