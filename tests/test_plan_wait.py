@@ -104,7 +104,8 @@ def _plan_imports(tmp_path: Path, mission: str) -> dict:
         "import json, sys\n"
         "from aerotow.cli.main import main\n"
         f"rc = main(['plan', {mission!r}, '--out', {str(tmp_path / 'p')!r}])\n"
-        "mods = ['matplotlib', 'mujoco', 'pandas', 'aerotow.statics.direct', 'aerotow.sim.setup']\n"
+        "mods = ['matplotlib', 'mujoco', 'pandas', 'aerotow.statics.direct', 'aerotow.sim.setup',"
+        " 'aerotow.sim.scenario', 'pyarrow.compute']\n"
         "print(json.dumps({'rc': rc, 'loaded': [m for m in mods if m in sys.modules]}))\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([SRC, os.environ.get("PYTHONPATH", "")]))
@@ -118,8 +119,8 @@ def _plan_imports(tmp_path: Path, mission: str) -> dict:
 def test_plan_command_imports_only_what_it_needs(tmp_path):
     """``aerotow plan`` plans in its own process with numpy, numba, OMPL (in the planner's child)
     and the timing; the figure's matplotlib and the direct problem of the uniqueness check live in
-    its two helper processes, and the flight's duration is the simulator's schedule without
-    MuJoCo or the set-up; every file is written all the same."""
+    its two helper processes, and the flight's duration is the end of the simulator's schedule
+    from the plan's values (no MuJoCo, no set-up); every file is written all the same."""
     res = _plan_imports(tmp_path, "reorient")
     assert res["rc"] == 0
     assert res["loaded"] == []
@@ -172,24 +173,31 @@ def _same_schedule(a, b) -> None:
 
 
 def test_schedule_without_mujoco_is_the_setups(tmp_path):
-    """The flight's length comes from ``phases.schedule_of`` (no MuJoCo model): the schedule
-    ``setup`` builds, segment for segment, bit for bit, for a plan's flight (ground start, the
-    planned track, landing) and for built-in scenarios that start in the air (the elastic
-    rest, an offset that re-stretches the cables, a plan of moves); and the command's
-    flight_duration_s is that schedule's end, as the set-up gives it."""
+    """The flight's length needs no MuJoCo: ``phases.schedule_of`` is the schedule ``setup``
+    builds, segment for segment, bit for bit, for a plan's flight (ground start, the planned
+    track, landing) and for built-in scenarios that start in the air (the elastic rest, an
+    offset that re-stretches the cables, a plan of moves); and ``run.flight_end``, from the
+    plan's values alone, is that schedule's end to the last bit for plans of 3 and 4 robots
+    (the paper's team flown as a plate, a team file), with scenario.yaml's duration from it."""
+    import yaml
+
     from aerotow.plan.mission import load_mission
-    from aerotow.plan.run import flight_scenario, plan_mission, write_plan
+    from aerotow.plan.run import flight_end, flight_scenario, plan_mission, write_plan
     from aerotow.sim.phases import schedule_of
     from aerotow.sim.scenario import load_scenario, scenario_from_dict
     from aerotow.sim.setup import setup
 
-    plan = plan_mission(load_mission("reorient"), unique_samples=0)
-    s = write_plan(plan, tmp_path)
-    sc = dict(flight_scenario(plan), trajectory=str(tmp_path / "plan.parquet"))
-    sc = scenario_from_dict(sc, "scenario.yaml")
-    _same_schedule(schedule_of(sc), setup(sc).schedule)
-    assert s.flight_duration_s == float(np.ceil(setup(sc).schedule.end + 0.5))
-    assert s.flight_duration_s > s.duration_s + 10  # take-off and landing around the plan
+    for name in ("reorient", "square-plate"):
+        plan = plan_mission(load_mission(name), unique_samples=0)
+        s = write_plan(plan, tmp_path / name)
+        sc = dict(flight_scenario(plan), trajectory=str(tmp_path / name / "plan.parquet"))
+        sc = scenario_from_dict(sc, "scenario.yaml")
+        ref = setup(sc).schedule
+        _same_schedule(schedule_of(sc), ref)
+        assert flight_end(plan) == ref.end
+        assert s.flight_duration_s == float(np.ceil(ref.end + 0.5)) > s.duration_s + 10
+        written = yaml.safe_load((tmp_path / name / "scenario.yaml").read_text())
+        assert written["duration"] == s.flight_duration_s
     for name in ("hover", "pose-sequence", "free-oscillation", "lift-from-ground"):
         sc = load_scenario(name)
         _same_schedule(schedule_of(sc), setup(sc).schedule)

@@ -95,7 +95,6 @@ def plan(
     from aerotow.plan.run import (
         UNIQUE_SAMPLES,
         flight_duration,
-        flight_scenario,
         preload_uniqueness,
         unique_samples_of,
         uniqueness_summary,
@@ -147,8 +146,8 @@ def plan(
                 clear_outputs(out, PLAN_OUTPUTS)
                 Path(out).mkdir(parents=True, exist_ok=True)
                 helpers["figure"].submit(p, Path(out) / "plan.png")
-                parquet = write_table(p, out)
-                duration = flight_duration(flight_scenario(p), parquet)
+                write_table(p, out)
+                duration = flight_duration(p)
                 extra = helpers["unique"].result()
                 summary = write_documents(p, out, duration, extra)
                 prog.update(task, description="drawing plan.png")

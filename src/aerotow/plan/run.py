@@ -8,8 +8,8 @@ plan with its feedforward, sets down and lands), each through a temporary file; 
 ``write_plan`` is steps that ``aerotow plan`` runs apart, so that the slow ones run in helper
 processes beside it (their imports done while it plans): ``uniqueness_summary`` (the uniqueness
 of the planned rest, the direct problem: started as soon as the plan is timed),
-``write_table`` (plan.parquet), ``flight_duration`` (the simulator's schedule of scenario.yaml,
-without MuJoCo) and ``write_documents`` (scenario.yaml, plan.json).
+``write_table`` (plan.parquet), ``flight_duration`` (the end of the simulator's schedule for
+scenario.yaml, from the plan's values) and ``write_documents`` (scenario.yaml, plan.json).
 """
 
 from __future__ import annotations
@@ -418,21 +418,35 @@ def write_table(plan: Plan, out: Path) -> Path:
     return path
 
 
-def flight_duration(scenario: dict, parquet: Path) -> float:
-    """s: how long the flight scenario (``flight_scenario``) of the plan in ``parquet`` runs: its
-    schedule's end (take-off, the plan, hold, set-down, landing) and half a second, rounded up to
-    a whole second. The schedule is the simulator's own (``aerotow.sim.phases.schedule_of``, the
-    one ``aerotow.sim.setup.setup`` builds, the same segments), without the MuJoCo model: a few
-    hundredths of a second in the planning process, where the set-up cost a helper process
-    0.3 CPU-s (MuJoCo's import and the model)."""
-    from aerotow.sim.phases import schedule_of
-    from aerotow.sim.scenario import scenario_from_dict
+def flight_duration(plan: Plan) -> float:
+    """s: how long the flight scenario (``flight_scenario``) of the plan runs: its schedule's end
+    (``flight_end``) and half a second, rounded up to a whole second."""
+    return float(np.ceil(flight_end(plan) + 0.5))
 
-    probe = dict(scenario, trajectory=str(Path(parquet).resolve()))
-    if probe["team"] is not None:
-        probe["team"] = str(Path(probe["team"]).resolve())
-    end = schedule_of(scenario_from_dict(probe, "scenario.yaml")).end
-    return float(np.ceil(end + 0.5))
+
+def flight_end(plan: Plan) -> float:
+    """s: the end of the flight scenario's schedule (take-off, the plan, hold, set-down,
+    landing). It is the simulator's own schedule (``aerotow.sim.phases.ground_flight_end``:
+    its segment functions, the same sums), from the values the scenario and plan.parquet hold:
+    the team the scenario flies, its configuration (the pose as written, the plan's first
+    robots), the track's length and its end (the pose through plan.parquet's quaternion), so it
+    is the number ``aerotow.sim.setup.setup`` gives (test), without reading the file back,
+    validating the scenario or importing MuJoCo: a millisecond in the planning process, where
+    the set-up cost a helper process 0.3 CPU-s."""
+    from aerotow.model.pose import Pose, rotation_from_quaternion
+    from aerotow.sim.phases import ground_flight_end
+
+    sc, tp = flight_scenario(plan), plan.timed
+    # the team the scenario flies: the paper's as a plate (flight_scenario), or the team file
+    team = paper_team(sc["paper_inertia_model"]) if sc["team"] is None else plan.team
+    pose = Pose.from_vector(np.array(sc["configuration"]["pose"], dtype=float))
+    targets = np.array(sc["configuration"]["robots"], dtype=float)
+    quat = quaternion_from_rotation(tp.rotation[-1:])  # plan.parquet's last row
+    end_pose = Pose(tp.states[-1, :3].copy(), rotation_from_quaternion(quat[-1]))
+    track_s = float(tp.t[-1] - tp.t[0])
+    return ground_flight_end(
+        team, pose, targets, track_s, end_pose, tp.robots[-1], sc["hold_s"], sc["land"]
+    )
 
 
 def preload_uniqueness() -> None:
@@ -487,5 +501,5 @@ def write_plan(plan: Plan, out: Path) -> PlanSummary:
     ``report.plan_figures.plan_figure``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    parquet = write_table(plan, out)
-    return write_documents(plan, out, flight_duration(flight_scenario(plan), parquet))
+    write_table(plan, out)
+    return write_documents(plan, out, flight_duration(plan))

@@ -147,6 +147,71 @@ def schedule_of(sc: Scenario) -> Schedule:
     return build_schedule(sc, team, believed, pose, targets, ff, initial, start)
 
 
+def pickup(
+    team: Team,
+    pose: Pose,
+    targets: np.ndarray,
+    ff: np.ndarray,
+    initial: np.ndarray,
+    start_pose: Pose,
+) -> list[Segment]:
+    """The take-off of a ground start (``build_schedule``'s first segments): the robots rise from
+    ``initial`` to the taut height over the payload resting at ``start_pose``, take up its load
+    ``ff`` (n, 3) N and lift it to the configuration (``pose``, ``targets``)."""
+    segs: list[Segment] = []
+    # Pick-up (measured, tests/test_fidelity.py): once taut, a cable is a spring far stiffer
+    # than the robot's position loop, so its tension follows the force the robot pushes
+    # with, not its position; and a robot hovering just below the taut height jitters by
+    # about 1 mm at 1 cm/s (motion-capture noise through the loop), so a slow approach taps
+    # the cable again and again. Hence: (A) rise briskly, cables slack, to 3 cm below the
+    # taut height; (B) slowly to 3 mm below it; (C) fade the feedforward in over 0.6 s with
+    # the references held: the robots take up the last 3 mm under a force that grows past
+    # the jitter at once, each cable goes taut once, and the payload leaves the ground
+    # when the cables carry its weight; (D) rise to the target (peak 0.35 m/s).
+    ground = start_pose  # the payload at rest on the ground
+    q_taut = _taut_positions(team, pose, targets)
+    far, near = q_taut - [0.0, 0.0, 0.03], q_taut - [0.0, 0.0, _PICKUP_GAP_M]
+    far[:, 2] = np.maximum(far[:, 2], initial[:, 2])
+    t1 = max(2.0, 1.875 * float(np.abs(far - initial).max()) / 0.6)
+    segs.append(Segment(0.0, t1, initial, far, 0.0 * ff, 0.0 * ff, ground, -1))
+    t2 = t1 + 2.0
+    segs.append(Segment(t1, t2, far, near, 0.0 * ff, 0.0 * ff, ground, -1))
+    t3 = t2 + _LOAD_S
+    segs.append(Segment(t2, t3, near, near, 0.0 * ff, ff, ground, -1))
+    t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - near).max()) / 0.35)
+    segs.append(Segment(t3, t4, near, targets, ff, ff, pose, -1, pose_from=ground))
+    return segs
+
+
+def ground_flight_end(
+    team: Team,
+    pose: Pose,
+    targets: np.ndarray,
+    track_s: float,
+    end_pose: Pose,
+    end_robots: np.ndarray,
+    hold_s: float,
+    land: bool,
+) -> float:
+    """s: the end of the schedule ``build_schedule`` makes for a ground start that lifts the
+    payload to (``pose``, ``targets`` (n, 3) m), holds ``hold_s``, flies a planned track of
+    ``track_s`` s that ends at (``end_pose``, ``end_robots``), holds ``hold_s`` and, if
+    ``land``, sets down and lands (a plan's flight, ``aerotow.plan.run.flight_scenario``). The
+    same segment functions and the same sums in the same order as ``build_schedule``, from
+    plain values: no scenario to validate, no plan file to read, no MuJoCo model (the
+    segments' times do not depend on the feedforward, which is left at zero here)."""
+    zero = np.zeros_like(np.asarray(targets, dtype=float))
+    initial = np.array(targets, dtype=float)
+    initial[:, 2] = 0.03  # landed under their targets, as ``start_state``
+    t = pickup(team, pose, targets, zero, initial, ground_pose(team, pose))[-1].t1
+    t = t + max(hold_s, 1e-9)  # the hold at the configuration
+    t = t + track_s  # the track (``trajectory_segments``)
+    t = t + max(hold_s, 1e-9)  # the hold at its end
+    if land:
+        t = landing(team, team, end_pose, end_robots, zero, t, hold_s)[-1].t1
+    return t
+
+
 def build_schedule(
     sc: Scenario,
     team: Team,
@@ -160,28 +225,8 @@ def build_schedule(
     segs: list[Segment] = []
     t = 0.0
     if sc.start == "ground":
-        # Pick-up (measured, tests/test_fidelity.py): once taut, a cable is a spring far stiffer
-        # than the robot's position loop, so its tension follows the force the robot pushes
-        # with, not its position; and a robot hovering just below the taut height jitters by
-        # about 1 mm at 1 cm/s (motion-capture noise through the loop), so a slow approach taps
-        # the cable again and again. Hence: (A) rise briskly, cables slack, to 3 cm below the
-        # taut height; (B) slowly to 3 mm below it; (C) fade the feedforward in over 0.6 s with
-        # the references held: the robots take up the last 3 mm under a force that grows past
-        # the jitter at once, each cable goes taut once, and the payload leaves the ground
-        # when the cables carry its weight; (D) rise to the target (peak 0.35 m/s).
-        ground = start_pose  # the payload at rest on the ground
-        q_taut = _taut_positions(team, pose, targets)
-        far, near = q_taut - [0.0, 0.0, 0.03], q_taut - [0.0, 0.0, _PICKUP_GAP_M]
-        far[:, 2] = np.maximum(far[:, 2], initial[:, 2])
-        t1 = max(2.0, 1.875 * float(np.abs(far - initial).max()) / 0.6)
-        segs.append(Segment(0.0, t1, initial, far, 0.0 * ff, 0.0 * ff, ground, -1))
-        t2 = t1 + 2.0
-        segs.append(Segment(t1, t2, far, near, 0.0 * ff, 0.0 * ff, ground, -1))
-        t3 = t2 + _LOAD_S
-        segs.append(Segment(t2, t3, near, near, 0.0 * ff, ff, ground, -1))
-        t4 = t3 + max(4.0, 1.875 * float(np.abs(targets - near).max()) / 0.35)
-        segs.append(Segment(t3, t4, near, targets, ff, ff, pose, -1, pose_from=ground))
-        t = t4
+        segs += pickup(team, pose, targets, ff, initial, start_pose)
+        t = segs[-1].t1
     segs.append(Segment(t, t + max(sc.hold_s, 1e-9), targets, targets, ff, ff, pose, 0))
     t = segs[-1].t1
     q_prev, ff_prev, p_prev = targets, ff, pose
