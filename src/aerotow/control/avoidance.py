@@ -14,14 +14,13 @@ barrier, so avoidance does not shift a valid hold at rest (with 1.2 m it pushed 
 hold, clearance 0.90 m, by about 0.1 m/s^2 and moved the disturbance experiment's settling). The
 damping of closing speed, which is zero for robots at rest, still reaches out to
 ``brake_influence`` (1.2 m), so fast approaches are braked early. Compiled
-(``_kernels.repulsion_field``, a loop over pairs); tests check it against a numpy reference.
+(``_kernels.repulsion_field``, a loop over pairs; ``_twins.repulsion_field``, its pure-Python
+twin, gives the same numbers without loading numba); tests check it against a numpy reference.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from aerotow.control._kernels import repulsion_field, repulsion_fields
 
 
 def repulsion(
@@ -33,6 +32,8 @@ def repulsion(
     damping: float = 3.0,
     max_accel: float = 30.0,
     brake_influence: float = 1.2,
+    *,
+    compiled: bool = True,
 ) -> np.ndarray:
     """Repulsive accelerations between robots: a barrier on clearance plus braking of approaches.
 
@@ -53,10 +54,16 @@ def repulsion(
         max_accel: bound on each robot's total repulsive acceleration, m/s^2.
         brake_influence: clearance where the braking starts, m (when it is larger than
             ``influence``; otherwise braking acts within ``influence``).
+        compiled: the compiled field (numba); False: its pure-Python twin, the same numbers bit
+            for bit without loading numba (for short runs, ``aerotow.sim.kernels``).
 
     Returns:
         acc: (n, 3) repulsive accelerations, world frame, m/s^2.
     """
+    if compiled:
+        from aerotow.control._kernels import repulsion_field
+    else:
+        from aerotow.control._twins import repulsion_field
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
     r = np.ascontiguousarray(np.broadcast_to(radii, (len(q),)), dtype=float)
@@ -95,6 +102,7 @@ def repulsion_teams(
     Returns:
         acc: (E, n, 3) repulsive accelerations, world frame, m/s^2.
     """
+    from aerotow.control._kernels import repulsion_fields
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
     r = np.ascontiguousarray(np.broadcast_to(radii, (q.shape[1],)), dtype=float)

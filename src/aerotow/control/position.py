@@ -2,7 +2,8 @@
 
 F_i = m_i (g e3 + Kp e_i + Kd de_i/dt + Ki int e_i) + F_ff,i, mapped to (alpha, beta, f_z) by the
 closed form of (13) at the current yaw, then to nu by (10), saturated; nu3 drives yaw to zero
-(compiled: ``_kernels.pid_to_inputs``; tests check it against ``aerotow.vehicle.mapping``).
+(compiled: ``_kernels.pid_to_inputs``; tests check it against ``aerotow.vehicle.mapping``; its
+pure-Python twin ``_twins.pid_to_inputs`` gives the same numbers without loading numba).
 F_ff,i is the force robot i must add to carry its cable at the target configuration (the cable
 pulls the robot toward the payload with lambda_i along -u_i). The controller is a pure function
 of its explicit state (integrators), vectorised over robots.
@@ -16,7 +17,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from aerotow.control._kernels import pid_to_inputs
 from aerotow.vehicle.params import QuadrotorParams
 
 
@@ -105,6 +105,7 @@ def position_control(
     gravity: float,
     extra_acceleration: np.ndarray | None = None,
     integrate: bool = True,
+    compiled: bool = True,
 ) -> tuple[np.ndarray, ControllerState, np.ndarray]:
     """One control update for n robots: the paper's PID plus feedforward (Sect. IV-B, (11)).
 
@@ -128,6 +129,9 @@ def position_control(
             avoidance, ``repulsion``); None: zero.
         integrate: False freezes the integrators (while the reference moves, so the lag during a
             move does not wind them up).
+        compiled: the compiled law (numba); False: its pure-Python twin, the same numbers bit
+            for bit without loading numba (a third of a second; for short runs,
+            ``aerotow.sim.kernels``).
 
     Returns:
         nu: (n, 4) the paper's inputs (nu1..nu3 in [-1, 1], nu4 in [0, 1]), dimensionless.
@@ -148,6 +152,10 @@ def position_control(
         return x if x.shape == (m, 3) else np.broadcast_to(x, (m, 3))
 
     yaw = np.asarray(yaw, dtype=float)
+    if compiled:
+        from aerotow.control._kernels import pid_to_inputs
+    else:
+        from aerotow.control._twins import pid_to_inputs
     nu, integral, F = pid_to_inputs(
         position,
         rows(velocity),

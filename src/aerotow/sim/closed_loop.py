@@ -17,7 +17,9 @@ from aerotow.vehicle.params import QuadrotorParams
 @dataclass(frozen=True)
 class ClosedLoop:
     """vehicle, gains: every robot's; gravity: m/s^2; radii: (n,) robot radii of one team, m;
-    avoidance: the potential field's settings; period: s between command updates."""
+    avoidance: the potential field's settings; period: s between command updates; compiled:
+    numba's laws, or their pure-Python twins (one team only; the same numbers,
+    ``aerotow.sim.kernels``)."""
 
     vehicle: QuadrotorParams
     gains: PIDGains
@@ -25,6 +27,7 @@ class ClosedLoop:
     radii: np.ndarray
     avoidance: Avoidance
     period: float
+    compiled: bool = True
 
     def command(
         self,
@@ -44,7 +47,9 @@ class ClosedLoop:
             n = len(self.radii)
             a = self.avoidance
             if len(position) == n:
-                extra = repulsion(position, self.radii, a.influence_m, a.gain, velocity)
+                extra = repulsion(
+                    position, self.radii, a.influence_m, a.gain, velocity, compiled=self.compiled
+                )
             else:
                 # every team at once (one compiled call; the same numbers as one per team)
                 extra = repulsion_teams(
@@ -63,5 +68,6 @@ class ClosedLoop:
             gravity=self.gravity,
             extra_acceleration=extra,
             integrate=integrate,
+            compiled=self.compiled,
         )
         return nu, state

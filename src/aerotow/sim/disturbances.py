@@ -8,7 +8,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow.sim._drag_kernel import add_quadratic_drag
 from aerotow.sim.index import drag_kernel_args
 from aerotow.sim.sensors import Normals
 
@@ -97,9 +96,11 @@ class ExternalForces:
         stream: np.random.SeedSequence,
         period: float,
         index=None,
+        compiled: bool = True,
     ):
         """index: the model's ``ModelIndex``; with quadratic drag in it, the drag at the current
-        velocities is added at every call (held, like the other forces, until the next)."""
+        velocities is added at every call (held, like the other forces, until the next), by
+        ``_drag_kernel.add_quadratic_drag`` (``compiled``, numba) or its twin (the same numbers)."""
         self.dist, self.period, self.ix = dist, period, index
         self.noise = Normals(np.random.default_rng(stream), (n, 3))
         self.gust = np.zeros((n, 3))
@@ -109,6 +110,11 @@ class ExternalForces:
         if index is not None and index.has_quadratic_drag:
             # the arguments of ``index.apply_quadratic_drag``'s kernel call, bound once
             self._drag = drag_kernel_args(index)
+            if compiled:
+                from aerotow.sim._drag_kernel import add_quadratic_drag
+            else:
+                from aerotow.sim._twins import add_quadratic_drag
+            self._add_drag = add_quadratic_drag
 
     def apply(self, d, payload_body: int, robot_body: np.ndarray | None, t: float, advance: bool):
         """Set the forces at time t (held until the next call); the gust advances by one period
@@ -126,4 +132,4 @@ class ExternalForces:
             xfrc[robot_body, :3] += np.asarray(w.force) + self.gust
         if self._drag is not None:
             # ``mjcf.apply_quadratic_drag``, its arguments bound at construction
-            add_quadratic_drag(xfrc, d.qpos, d.qvel, *self._drag)
+            self._add_drag(xfrc, d.qpos, d.qvel, *self._drag)

@@ -14,8 +14,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from aerotow.sim._contact_kernel import pair_contact_possible
-
 #: m: a pair closer than this (plus what the fastest joint can cover in one period) keeps contacts on.
 MARGIN_M = 0.1
 
@@ -34,13 +32,21 @@ class ContactGate:
     """
 
     def __init__(
-        self, model: mujoco.MjModel, data: mujoco.MjData, enabled: bool, boxes, period: float
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        enabled: bool,
+        boxes,
+        period: float,
+        compiled: bool = True,
     ):
         """Args:
         model, data: the run's MuJoCo model and data.
         enabled: skip contact work while nothing can touch (``physics.skip_far_contacts``).
         boxes: the obstacles and walls (``obstacles.Boxes``), or None.
         period: s between motion-capture samples (the gate's horizon).
+        compiled: decide with ``_contact_kernel.pair_contact_possible`` (numba), else with its
+            twin (``_twins.PairContactCheck``, the same answers; ``aerotow.sim.kernels``).
         """
         m = model
         self.m, self.period = m, period
@@ -52,6 +58,14 @@ class ContactGate:
         self._rb = m.geom_rbound.copy()
         self._type, self._size = m.geom_type.copy(), m.geom_size.copy()
         self._xpos, self._xmat, self._qvel = data.geom_xpos, data.geom_xmat, data.qvel
+        self._twin = None
+        if not compiled:
+            from aerotow.sim._twins import PairContactCheck
+
+            self._twin = PairContactCheck(
+                self._type, self._size, self._g1, self._g2, self._rb, self._plane, self._arm,
+                MARGIN_M,
+            )  # fmt: skip
         self.obstacles = None
         if boxes is not None:
             from aerotow.sim.obstacles import ObstacleGate
@@ -72,10 +86,15 @@ class ContactGate:
         next sample, off otherwise."""
         if not self.gated:
             return
-        need = pair_contact_possible(
-            self._xpos, self._xmat, self._type, self._size, self._g1, self._g2, self._rb,
-            self._plane, self._qvel, self.period, self._arm, MARGIN_M,
-        )  # fmt: skip
+        if self._twin is not None:
+            need = self._twin(self._xpos, self._xmat, self._qvel, self.period)
+        else:
+            from aerotow.sim._contact_kernel import pair_contact_possible
+
+            need = pair_contact_possible(
+                self._xpos, self._xmat, self._type, self._size, self._g1, self._g2, self._rb,
+                self._plane, self._qvel, self.period, self._arm, MARGIN_M,
+            )  # fmt: skip
         if self.obstacles is not None and not need:
             need = self.obstacles.near(
                 self._xpos, float(np.abs(self._qvel).max()) * 2.0, self.period

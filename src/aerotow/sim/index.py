@@ -12,8 +12,6 @@ from enum import IntEnum
 import mujoco
 import numpy as np
 
-from aerotow.sim._drag_kernel import add_quadratic_drag
-
 
 class ContactKind(IntEnum):
     """What a geom is when contacts are counted (``contact_kinds``); ``ModelIndex.contact_kind``
@@ -106,6 +104,8 @@ def apply_quadratic_drag(d: mujoco.MjData, index: ModelIndex) -> None:
     """Add the quadratic drag at the current velocities (``quadratic_drag_wrench``, compiled:
     ``_drag_kernel``) to ``d.xfrc_applied`` (world force and torque at each body's centre of
     mass)."""
+    from aerotow.sim._drag_kernel import add_quadratic_drag
+
     add_quadratic_drag(d.xfrc_applied, d.qpos, d.qvel, *drag_kernel_args(index))
 
 

@@ -22,13 +22,10 @@ from enum import StrEnum
 import mujoco
 import numpy as np
 
-from aerotow.control.position import ControllerState, Reference
-from aerotow.sim._contact_kernel import pair_contact_possible
-from aerotow.sim._drag_kernel import add_quadratic_drag
-from aerotow.sim._estimate_kernel import mocap_update
 from aerotow.sim.disturbances import ExternalForces
 from aerotow.sim.gate import ContactGate
 from aerotow.sim.interrupts import Interrupts
+from aerotow.sim.kernels import load_compiled, use_compiled
 from aerotow.sim.link import CommandLink
 from aerotow.sim.log import RunLog
 from aerotow.sim.pilot import Pilot
@@ -108,26 +105,30 @@ def event_loop(
     log: RunLog | None = None,
     progress: bool = True,
     signals: Interrupts | None = None,
+    compiled: bool | None = None,
 ) -> LoopResult:
     """The event loop of one run of ``s`` for ``duration`` s; ``log``: a ``RunLog`` (closed here).
 
     The loop visits only the steps where something happens (``event_steps``) and lets MuJoCo run
     the steps between them in C; per visit its parts do a handful of array operations, so the
-    physics dominates the wall time (see bench/sim.py).
+    physics dominates the wall time (see bench/sim.py). ``compiled``: numba's kernels or their
+    pure-Python twins, the same numbers (None: by the duration, ``kernels.use_compiled``).
     """
     m, ix, dt = s.model, s.index, s.model.opt.timestep
+    compiled = use_compiled(duration, compiled)
     d = mujoco.MjData(m)
-    nu, state = start_state(s, d)
+    nu, state = start_state(s, d, compiled)
     steps, period, flying = round(duration / dt), s.steps.mocap * dt, not ix.fixed
     streams = noise_streams(seed)
-    pilot = Pilot(s, d, streams, state)
-    forces = ExternalForces(s.disturbances, s.team.n, streams[2], period, ix)
+    pilot = Pilot(s, d, streams, state, compiled)
+    forces = ExternalForces(s.disturbances, s.team.n, streams[2], period, ix, compiled)
     external = s.disturbances.external(flying) or ix.has_quadratic_drag
     robot_body = ix.robot_body if flying else None
     link = CommandLink(m, d, s.disturbances, s.steps.latency, nu, flying)
-    gate = ContactGate(m, d, s.skip_far_contacts, s.boxes, period)
+    gate = ContactGate(m, d, s.skip_far_contacts, s.boxes, period, compiled)
     watch = DivergenceWatch(s, d, period)
-    _load_kernels(s)  # compiled code loads from numba's cache on first use: not in the timing
+    if compiled:
+        load_compiled(s)  # from numba's cache on first use: not in the timing
     recorder = Recorder(m, ix, s.team.n, s.schedule, log)
     at, what = event_steps(steps, s.steps, s.disturbances.edges(), dt)
     bar = ProgressBar(f"simulating {s.name}", steps, progress and duration > 1.0)
@@ -181,28 +182,3 @@ def _flushed(recorder: Recorder, log: RunLog | None) -> Iterator[None]:
         finally:
             if log is not None:
                 log.close()
-
-
-def _load_kernels(s: Setup) -> None:
-    """Every compiled kernel the run calls, called once on small arrays (numba loads them)."""
-    from aerotow.control.avoidance import repulsion
-    from aerotow.control.position import PIDGains, position_control
-
-    z = np.zeros((2, 3))
-    mocap_update(z, z, z.copy(), z.copy(), np.zeros(0), 0.5, 1.0)
-    # the types the run passes (MuJoCo's geom ids are int32): one specialisation to load
-    ids = np.zeros(1, dtype=np.int32)
-    pair_contact_possible(
-        z, np.zeros((2, 9)), np.zeros(2, dtype=np.int32), z.copy(), ids, ids, np.ones(2),
-        np.zeros(1, dtype=bool), np.zeros(3), 0.01, 1.0, 0.1,
-    )  # fmt: skip
-    c3 = np.zeros(3)
-    add_quadratic_drag(
-        np.zeros((2, 6)), np.zeros(7), np.zeros(6), 0, 0, 1, np.zeros(1, dtype=np.int64),
-        np.zeros((1, 6), dtype=np.int32), c3, c3, c3,
-    )  # fmt: skip
-    repulsion(z, np.ones(2), velocities=z)
-    position_control(
-        s.vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), Reference(z, z, z, z),
-        dt=0.05, gravity=9.81,
-    )  # fmt: skip

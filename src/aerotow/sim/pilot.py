@@ -76,12 +76,14 @@ class Pilot:
         data: mujoco.MjData,
         streams: list[np.random.SeedSequence],
         state: ControllerState,
+        compiled: bool = True,
     ):
         """Args:
         s: the run's set-up.
         data: the run's MuJoCo data (the truth the motion capture samples).
         streams: the run's noise streams (``sensors.noise_streams``): robots' and payload's.
         state: the controller's state at the start (``setup.start_state``).
+        compiled: numba's kernels or their pure-Python twins (``aerotow.sim.kernels``).
         """
         ix, dt = s.index, s.model.opt.timestep
         self.s, self.d, self.state = s, data, state
@@ -96,10 +98,12 @@ class Pilot:
             s.velocity_tau_s,
             streams[0],
             streams[1],
+            compiled=compiled,
         )
         self.loop = ClosedLoop(
-            s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, s.steps.command * dt
-        )
+            s.vehicle, s.gains, s.team.gravity, s.team.radii, s.avoidance, s.steps.command * dt,
+            compiled,
+        )  # fmt: skip
         self._robots = None if ix.fixed else robot_qpos_view(data, ix)  # x y z yaw pitch roll
         self._held = ix.robot_mocap
         self._aware = s.payload_aware.enabled

@@ -72,6 +72,8 @@ def run(
     progress: bool = True,
     duration: float | None = None,
     seed: int | None = None,
+    *,
+    compiled: bool | None = None,
 ) -> RunResult:
     """Simulate a scenario in MuJoCo, closed loop; optionally write its output folder.
 
@@ -88,6 +90,10 @@ def run(
         duration: simulated time, s, overriding the scenario's (at least one log period, at
             most a day).
         seed: the seed of the run's random streams, overriding the scenario's.
+        compiled: step with numba's compiled kernels (True) or their pure-Python twins (False),
+            the same numbers either way; None: the twins below
+            ``aerotow.sim.kernels.COMPILED_FROM_S`` simulated seconds, where loading numba
+            would take longer than it saves.
 
     Returns:
         The summary, the log's path and the schedule followed.
@@ -120,7 +126,7 @@ def run(
             s = setup(sc, team, vehicle)
             signals.check()
             if out is None:
-                return _run(s, None, progress, T, seed, signals)
+                return _run(s, None, progress, T, seed, signals, compiled)
             from aerotow.io import atomic_write
             from aerotow.sim.outdir import claim, clear_outputs
 
@@ -138,19 +144,27 @@ def run(
                 text = _yaml(data)
                 atomic_write(out / SCENARIO, lambda f: f.write(text), "w")
                 signals.check()
-                return _run(s, out, progress, T, seed, signals)
+                return _run(s, out, progress, T, seed, signals, compiled)
         finally:
             signals.deferred = False
 
 
-def _run(s: Setup, out: Path | None, progress: bool, T: float, seed: int, signals) -> RunResult:
+def _run(
+    s: Setup,
+    out: Path | None,
+    progress: bool,
+    T: float,
+    seed: int,
+    signals,
+    compiled: bool | None = None,
+) -> RunResult:
     """The log, the event loop and the summary (signals deferred: they stop the loop)."""
     log = None
     if out is not None:
         from aerotow.sim.log import RunLog
 
         log = RunLog(out, columns(s.team.n))
-    loop = event_loop(s, T, seed, log, progress, signals)
+    loop = event_loop(s, T, seed, log, progress, signals, compiled)
     summary = _summary(s, loop, seed, out)
     if out is not None:
         summary.write(out)

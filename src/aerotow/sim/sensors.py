@@ -1,15 +1,13 @@
 """Motion capture: noisy samples of the robots (and the payload) at the capture rate, the velocity
 estimate (a first-order filter of finite differences), and the seeded noise streams.
 
-The estimate is updated in place by the compiled ``mocap_update`` (one call per sample); the arrays
-it holds are what the controller reads.
+The estimate is updated in place by the compiled ``mocap_update`` (one call per sample; or its
+pure-Python twin, ``aerotow.sim.kernels``); the arrays it holds are what the controller reads.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from aerotow.sim._estimate_kernel import mocap_update
 
 
 class Normals:
@@ -48,7 +46,9 @@ class MotionCapture:
 
     pos, vel: (n, 3) estimated positions (m, the latest measurement) and velocities (m/s); yaw: (n,)
     rad. payload_pos, payload_vel: (1, 3), updated by ``sample_payload``. sigma_p: position noise,
-    m; sigma_a: yaw noise, rad; period: sample period, s; tau: velocity filter time constant, s.
+    m; sigma_a: yaw noise, rad; period: sample period, s; tau: velocity filter time constant, s;
+    compiled: update with ``_estimate_kernel.mocap_update`` (numba), else with its twin
+    (``_twins.mocap_update``, the same numbers).
     """
 
     def __init__(
@@ -61,7 +61,13 @@ class MotionCapture:
         tau: float,
         robot_stream: np.random.SeedSequence,
         payload_stream: np.random.SeedSequence,
+        compiled: bool = True,
     ):
+        if compiled:
+            from aerotow.sim._estimate_kernel import mocap_update
+        else:
+            from aerotow.sim._twins import mocap_update
+        self._update = mocap_update
         n = len(initial)
         self.robot_noise = Normals(
             np.random.default_rng(robot_stream), (n, 4), [sigma_p] * 3 + [sigma_a]
@@ -81,11 +87,11 @@ class MotionCapture:
         noise = self.robot_noise.next()
         if truth.shape[1] < 4:
             noise = noise[:, :3]
-        mocap_update(truth, noise, self.pos, self.vel, self.yaw, self.a, self.c)
+        self._update(truth, noise, self.pos, self.vel, self.yaw, self.a, self.c)
 
     def sample_payload(self, truth: np.ndarray) -> None:
         """A sample of the payload's position: truth (1, 3), m."""
-        mocap_update(
+        self._update(
             truth, self.payload_noise.next(), self.payload_pos, self.payload_vel, self._no_yaw,
             self.a, self.c,
         )  # fmt: skip

@@ -229,9 +229,12 @@ def obstacle_boxes(sc: Scenario):
     return scenario_boxes(sc.obstacles, sc.room)
 
 
-def hover_inputs(s: Setup, gains: PIDGains | None = None) -> tuple[np.ndarray, ControllerState]:
+def hover_inputs(
+    s: Setup, gains: PIDGains | None = None, compiled: bool = True
+) -> tuple[np.ndarray, ControllerState]:
     """Inputs nu (n, 4) and controller state for robots at rest at their targets: gravity and the
-    cable feedforward alone (what a run starting in equilibrium applies before its first command)."""
+    cable feedforward alone (what a run starting in equilibrium applies before its first command;
+    ``compiled``: numba's law, else its pure-Python twin, the same numbers)."""
     n = s.team.n
     nu, state, _ = position_control(
         s.vehicle,
@@ -243,6 +246,7 @@ def hover_inputs(s: Setup, gains: PIDGains | None = None) -> tuple[np.ndarray, C
         Reference(s.targets, feedforward=s.feedforward),
         dt=0.0,
         gravity=s.team.gravity,
+        compiled=compiled,
     )
     return nu, state
 
@@ -257,7 +261,9 @@ def hold_integral(extra_force: np.ndarray, mass: float, gains: PIDGains) -> np.n
     return np.clip(s, -gains.i_limit, gains.i_limit)
 
 
-def start_state(s: Setup, d: mujoco.MjData) -> tuple[np.ndarray, ControllerState]:
+def start_state(
+    s: Setup, d: mujoco.MjData, compiled: bool = True
+) -> tuple[np.ndarray, ControllerState]:
     """Put ``d`` in the run's initial state and return the inputs nu (n, 4) applied before the
     first command and the controller's state.
 
@@ -265,12 +271,12 @@ def start_state(s: Setup, d: mujoco.MjData) -> tuple[np.ndarray, ControllerState
     (roll = alpha_max nu1, pitch = beta_max nu2: the attitude loop's equilibrium), with the
     hold's inputs applied and motors with lag already spun up to them; the payload (placed by
     the model at ``s.pose``) rests on stretched cables. Landed, or with the robots held, nothing
-    is applied."""
+    is applied. ``compiled``: the controller's law compiled (numba) or its twin."""
     m, ix, n = s.model, s.index, s.team.n
     set_robot_state(d, ix, s.initial_robots)
     nu, state = np.zeros((n, 4)), ControllerState(np.zeros((n, 3)))
     if not ix.fixed and not s.from_ground:
-        nu, state = hover_inputs(s)
+        nu, state = hover_inputs(s, compiled=compiled)
         v = s.vehicle
         d.qpos[ix.robot_qpos[:, 4]] = v.beta_max * nu[:, 1]  # pitch
         d.qpos[ix.robot_qpos[:, 5]] = v.alpha_max * nu[:, 0]  # roll
