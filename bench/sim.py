@@ -1,7 +1,10 @@
 """Benchmark: simulator speed with the whole control stack in the loop.
 
 1. Single environment, ``hover`` (10 s): real-time factor of ``aerotow.sim.runner.run`` (events at
-   the real rates, MuJoCo stepping ``nstep`` at a time, attitude loop as actuators, recording).
+   the real rates, MuJoCo stepping ``nstep`` at a time, attitude loop as actuators, recording),
+   with numba's compiled kernels (what a run of 30 s or more uses), and with their pure-Python
+   twins (``single_twins_real_time_factor``: what a shorter run uses, as it then need not load
+   numba; the same numbers, slower per event).
 2. Batch: ``aerotow.sim.batch.run_batch`` over many environments with ``mujoco.rollout`` threads:
    robot-steps per second.
 Baseline for both, in the same run: one ``mj_step`` at a time from Python, with the motion
@@ -78,18 +81,28 @@ def main() -> None:
     ap.add_argument("--envs", type=int, default=256)
     args = ap.parse_args()
     sc = load_scenario("hover")
-    run(sc, None, progress=False, duration=1.0)  # warm up
+    run(sc, None, progress=False, duration=1.0, compiled=True)  # warm up
     best = max(
-        run(sc, None, progress=False, duration=args.duration).summary.real_time_factor
+        run(
+            sc, None, progress=False, duration=args.duration, compiled=True
+        ).summary.real_time_factor
+        for _ in range(3)
+    )
+    twins = max(
+        run(
+            sc, None, progress=False, duration=args.duration, compiled=False
+        ).summary.real_time_factor
         for _ in range(3)
     )
     physics = max(physics_ceiling(sc) for _ in range(3))
     cpu, cpu_physics = _cpu_share(sc, args.duration)
     base = baseline(sc, min(args.duration, 5.0))
     fast = sc.model_copy(update={"physics": sc.physics.model_copy(update={"timestep": 0.002})})
-    run(fast, None, progress=False, duration=1.0)
+    run(fast, None, progress=False, duration=1.0, compiled=True)
     best_2ms = max(
-        run(fast, None, progress=False, duration=args.duration).summary.real_time_factor
+        run(
+            fast, None, progress=False, duration=args.duration, compiled=True
+        ).summary.real_time_factor
         for _ in range(3)
     )
     n = setup(sc).team.n
@@ -100,6 +113,7 @@ def main() -> None:
     base_rsps = base * n / 1e-3  # robot-steps per second of the plain loop
     result = {
         "single_real_time_factor": best,
+        "single_twins_real_time_factor": twins,
         "baseline_real_time_factor": base,
         "single_ratio": best / base,
         "physics_only_real_time_factor": physics,
@@ -116,6 +130,7 @@ def main() -> None:
     }
     print("simulator, hover scenario (3 robots + payload, 1 ms implicitfast steps)")
     print(f"  single environment, full stack : {best:7.1f}x real time")
+    print(f"  the same, Python twins (< 30 s): {twins:7.1f}x real time")
     print(f"  plain per-step Python baseline : {base:7.1f}x real time  (ratio {best / base:.1f}x)")
     print(
         f"  mj_step alone (ceiling)        : {physics:7.1f}x real time  "
@@ -144,11 +159,11 @@ def _cpu_share(sc, duration: float, tries: int = 3) -> tuple[float, float]:
     short = 1.0 / sc.rates.log_hz
     cpu = {short: float("inf"), duration: float("inf")}
     with tempfile.TemporaryDirectory() as tmp:
-        run(sc, Path(tmp) / "warm", progress=False, duration=short)  # the log's first use
+        run(sc, Path(tmp) / "warm", progress=False, duration=short, compiled=True)  # log's 1st use
         for k in range(tries):
             for dur in (short, duration):
                 c0 = time.thread_time()
-                run(sc, Path(tmp) / f"{k}-{dur}", progress=False, duration=dur)
+                run(sc, Path(tmp) / f"{k}-{dur}", progress=False, duration=dur, compiled=True)
                 cpu[dur] = min(cpu[dur], time.thread_time() - c0)
     # the fastest of each, then the difference (the difference of one try's pair is noisier)
     rtf = (duration - short) / (cpu[duration] - cpu[short])
