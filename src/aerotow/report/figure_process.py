@@ -2,8 +2,9 @@
 
 Importing the plotting stack (matplotlib and the figure code) takes about as long as simulating a
 10 s hover. ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once: it
-imports, and builds the figure's empty panels (``run_figures.blank_run_figure``), while the
-caller sets up and runs the simulation on another core, then waits for one request on its
+imports, and builds the figure's empty panels (``run_figures.blank_run_figure``; not when the
+request is already waiting by then), while the caller sets up and runs the simulation on another
+core, then waits for one request on its
 standard input, draws ``run.png`` (written to a temporary file, then renamed) and answers with
 one JSON line on its standard output. What is left after the run is reading the log and drawing
 the data: what the user waits for beyond the run itself (``bench/startup.py``). Closing it
@@ -145,6 +146,16 @@ def _terminated(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
+def _input_waiting() -> bool:
+    """Whether the caller has written (or closed) this process's input already."""
+    import select
+
+    try:
+        return bool(select.select([sys.stdin], [], [], 0.0)[0])
+    except (OSError, ValueError):  # no pollable input: wait for it as usual
+        return False
+
+
 def _serve() -> int:
     """The child: import, wait for one request, draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
@@ -162,7 +173,10 @@ def _serve() -> int:
     from aerotow.report.run_figures import blank_run_figure, plot_run
     from aerotow.report.timeline import Phase
 
-    blank = blank_run_figure()
+    # the empty panels make the draw after the run cheaper, but building them takes longer than
+    # they save: only while nothing is asked yet (a request already waiting, the run of a short
+    # scenario done first, is drawn at once on a new figure: the same pixels, test)
+    blank = None if _input_waiting() else blank_run_figure()
     gc.freeze()  # what is loaded and built stays out of the collections while it draws
     gc.enable()
     line = sys.stdin.readline()
