@@ -80,6 +80,28 @@ def test_repulsion_twin_matches_the_kernel(use_v):
     assert pushed > 100
 
 
+def test_braked_repulsion_kernel_matches_the_numpy_combination():
+    """``repulsion`` with braking: one compiled call (barrier, brake, bound) against the twins'
+    two fields combined and bounded in numpy, the same numbers."""
+    from aerotow.control.avoidance import repulsion
+
+    rng = np.random.default_rng(9)
+    bounded = 0
+    for trial in range(300):
+        n = int(rng.integers(2, 7))
+        q = rng.uniform(-1.0, 1.0, (n, 3))
+        if trial % 9 == 0:
+            q[1] = q[0]
+        radii = rng.uniform(0.1, 0.3, n)
+        v = rng.normal(scale=[0.3, 3.0][trial % 2], size=(n, 3))
+        max_accel = [30.0, 0.5][trial % 2]
+        want = repulsion(q, radii, 0.4, 0.3, v, 3.0, max_accel, 1.2, compiled=False)
+        got = repulsion(q, radii, 0.4, 0.3, v, 3.0, max_accel, 1.2, compiled=True)
+        assert same_bits(want, got), trial
+        bounded += int(np.any(np.isclose(np.linalg.norm(want, axis=1), max_accel)))
+    assert bounded > 20
+
+
 @pytest.mark.parametrize("cols", [3, 4])
 def test_mocap_twin_matches_the_kernel(cols):
     from aerotow.sim import _estimate_kernel, _twins

@@ -156,6 +156,28 @@ def repulsion_field(q, radii, influence, gain, v, use_v, damping, max_accel):
 
 
 @njit(cache=True)
+def braked_repulsion_field(q, radii, influence, gain, v, brake_influence, damping, max_accel):
+    """q, v: (n, 3); radii: (n,). The barrier within ``influence`` plus the braking of closing
+    speed within ``brake_influence`` (two ``repulsion_field``), each robot's sum bounded by
+    ``max_accel``: ``avoidance.repulsion``'s numpy combination in one call, the same numbers (the
+    norm summed in numpy's order)."""
+    barrier = repulsion_field(q, radii, influence, gain, v, False, 0.0, np.inf)
+    brake = repulsion_field(q, radii, brake_influence, 0.0, v, True, damping, np.inf)
+    n = q.shape[0]
+    out = np.empty((n, 3))
+    for i in range(n):
+        s = 0.0
+        for k in range(3):
+            a = barrier[i, k] + brake[i, k]
+            out[i, k] = a
+            s += a * a
+        f = min(1.0, max_accel / max(math.sqrt(s), 1e-300))
+        for k in range(3):
+            out[i, k] *= f
+    return out
+
+
+@njit(cache=True)
 def repulsion_fields(q, radii, influence, gain, v, use_v, damping, max_accel):
     """q, v: (E, n, 3), E teams; radii: (n,). Returns (E, n, 3): ``repulsion_field`` of each team
     (the same compiled loop, so the same numbers as one call per team)."""

@@ -61,17 +61,29 @@ def repulsion(
         acc: (n, 3) repulsive accelerations, world frame, m/s^2.
     """
     if compiled:
-        from aerotow.control._kernels import repulsion_field
+        from aerotow.control._kernels import braked_repulsion_field, repulsion_field
     else:
         from aerotow.control._twins import repulsion_field
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
-    r = np.ascontiguousarray(np.broadcast_to(radii, (len(q),)), dtype=float)
+    r = radii
+    if not (
+        isinstance(r, np.ndarray)
+        and r.shape == (len(q),)
+        and r.dtype == float
+        and r.flags.c_contiguous
+    ):
+        r = np.ascontiguousarray(np.broadcast_to(radii, (len(q),)), dtype=float)
     use_v = velocities is not None
     if brake_influence <= influence or not use_v:
         return repulsion_field(
             q, r, float(influence), float(gain), v, use_v, float(damping), float(max_accel)
         )
+    if compiled:  # the combination below in one compiled call (the same numbers, test)
+        return braked_repulsion_field(
+            q, r, float(influence), float(gain), v, float(brake_influence), float(damping),
+            float(max_accel),
+        )  # fmt: skip
     # barrier within ``influence``, damping of closing speed within ``brake_influence``
     barrier = repulsion_field(q, r, float(influence), float(gain), v, False, 0.0, np.inf)
     brake = repulsion_field(q, r, float(brake_influence), 0.0, v, True, float(damping), np.inf)
@@ -103,6 +115,7 @@ def repulsion_teams(
         acc: (E, n, 3) repulsive accelerations, world frame, m/s^2.
     """
     from aerotow.control._kernels import repulsion_fields
+
     q = np.ascontiguousarray(positions, dtype=float)
     v = np.zeros_like(q) if velocities is None else np.ascontiguousarray(velocities, dtype=float)
     r = np.ascontiguousarray(np.broadcast_to(radii, (q.shape[1],)), dtype=float)

@@ -53,7 +53,8 @@ def load_compiled(s: Setup) -> None:
         np.zeros((2, 6)), np.zeros(7), np.zeros(6), 0, 0, 1, np.zeros(1, dtype=np.int64),
         np.zeros((1, 6), dtype=np.int32), c3, c3, c3,
     )  # fmt: skip
-    repulsion(z, np.ones(2), velocities=z)
+    repulsion(z, np.ones(2), velocities=z)  # with braking
+    repulsion(z, np.ones(2))
     position_control(
         s.vehicle, PIDGains(), ControllerState(), z, z, np.zeros(2), Reference(z, z, z, z),
         dt=0.05, gravity=9.81,
