@@ -18,7 +18,8 @@
    two ceilings around it (``*_paired``: a run and its ceilings share the machine's state of the
    moment; the ceiling is never the slower one). Also the whole command's 60 s over its wall
    time, and the run in CPU time (``user_run_no_plot_cpu_share_of_mj_step``: the 60 s command's
-   CPU time less that of a run of one log period, against the ceiling in CPU time), which a
+   CPU time less that of a 30 s run, ``kernels.COMPILED_FROM_S``, the shortest that loads the
+   same kernels, against the ceiling in CPU time), which a
    loaded machine distorts far less than wall time. A run of 60 s steps with numba's compiled
    kernels, one of 10 s with their pure-Python twins (``aerotow.sim.kernels``: the same numbers,
    without loading numba).
@@ -89,6 +90,7 @@ def main() -> None:
     from _physics import physics_ceiling
 
     from aerotow.sim import load_scenario
+    from aerotow.sim.kernels import COMPILED_FROM_S
 
     tmp = Path(tempfile.mkdtemp())
     try:
@@ -134,11 +136,12 @@ def main() -> None:
                 # this run against the faster of the ceilings just before and just after it
                 paired[kind].append(rtf[kind][-1] / max(physics[-2], physics[-1]))
         load.append(os.getloadavg()[0])
-        # the same in CPU time, which load inflates far less: the 60 s run's process less a run
-        # of one log period's (the same start-up, kernels and log), without the figure (its
-        # process draws on the other core), against the ceiling on this thread's CPU clock
+        # the same in CPU time, which load inflates far less: the 60 s run's process less a 30 s
+        # run's (the same start-up, kernels and log), without the figure (its process draws on
+        # the other core), against the ceiling on this thread's CPU clock
         cpu_long, cpu_short = float("inf"), float("inf")
-        short = 1.0 / sc.rates.log_hz
+        # (the shortest run that also steps with numba's kernels, so that their loading cancels)
+        short = COMPILED_FROM_S
         for k in range(min(args.rounds, 3)):
             for dur in (60.0, short):
                 c0 = _children_cpu()

@@ -177,7 +177,8 @@ def execute_run(run_id: str, scenario: dict, out: str, modal: bool = False) -> R
     tmp = runs / f".{run_id}.{uuid.uuid4().hex[:8]}.tmp"
     tmp.mkdir(parents=True)
     try:
-        res = run_scenario(Scenario.model_validate(scenario), tmp, progress=False)
+        # numba's kernels whatever the duration: a worker runs many tasks, and loads them once
+        res = run_scenario(Scenario.model_validate(scenario), tmp, progress=False, compiled=True)
         fit = _modal(tmp, scenario) if modal else None
         try:
             os.rename(tmp, final)
@@ -207,4 +208,4 @@ def warm_worker() -> None:
     from aerotow.sim.runner import run as run_scenario
     from aerotow.sim.scenario import scenario_from_dict
 
-    run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False)
+    run_scenario(scenario_from_dict({"duration": 0.05}), None, progress=False, compiled=True)
