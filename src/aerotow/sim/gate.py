@@ -58,8 +58,12 @@ class ContactGate:
         self._rb = m.geom_rbound.copy()
         self._type, self._size = m.geom_type.copy(), m.geom_size.copy()
         self._xpos, self._xmat, self._qvel = data.geom_xpos, data.geom_xmat, data.qvel
-        self._twin = None
-        if not compiled:
+        self._twin = self._kernel = None
+        if compiled:
+            from aerotow.sim._contact_kernel import pair_contact_possible
+
+            self._kernel = pair_contact_possible
+        else:
             from aerotow.sim._twins import PairContactCheck
 
             self._twin = PairContactCheck(
@@ -89,9 +93,7 @@ class ContactGate:
         if self._twin is not None:
             need = self._twin(self._xpos, self._xmat, self._qvel, self.period)
         else:
-            from aerotow.sim._contact_kernel import pair_contact_possible
-
-            need = pair_contact_possible(
+            need = self._kernel(
                 self._xpos, self._xmat, self._type, self._size, self._g1, self._g2, self._rb,
                 self._plane, self._qvel, self.period, self._arm, MARGIN_M,
             )  # fmt: skip
