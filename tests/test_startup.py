@@ -158,3 +158,50 @@ def test_cli_collection_switch_only_in_the_program():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["False", "True", "False", "True"]
+
+
+@pytest.mark.parametrize("name", ["hover", "free-oscillation"])
+def test_figure_process_draws_sent_panels_as_plot_run(runs, name, tmp_path):
+    """The figure's process, sent the panels' series (``run_panels``), gives the bytes
+    ``plot_run`` writes here, flying and with the robots held (the spectrum); the series survive
+    the message bit for bit."""
+    from aerotow.report import FigureProcess
+    from aerotow.report.run_figures import plot_run, run_panels
+    from aerotow.report.run_panels import RunPanels
+
+    log = runs[name] / "log.parquet"
+    panels = run_panels(log, "t")
+    back = RunPanels.from_message(panels.to_message())
+    for key in ("time", "pos", "ang", "rot_err", "tension", "robot_err", "spectra"):
+        a, b = getattr(panels, key), getattr(back, key)
+        assert (a is None) == (b is None), key
+        if a is not None:
+            assert np.asarray(a).tobytes() == b.tobytes() and a.shape == b.shape, key
+    assert back.phases == panels.phases and back.title == panels.title
+    here = plot_run(log, tmp_path / "here.png", "t")
+    with FigureProcess() as fp:
+        there = fp.draw(log, tmp_path / "there.png", "t")
+    assert there.read_bytes() == here.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["here.png", "there.png"]
+
+
+def test_figure_process_loads_no_run_reader():
+    """While it waits, the figure's process has loaded matplotlib and the panels' code but
+    neither pyarrow, pydantic, YAML nor the simulator's modules (the caller reads the run)."""
+    code = textwrap.dedent(
+        """
+        import sys
+        import aerotow.report.figure_process as fp
+        fp._load()
+        heavy = ("pyarrow", "pydantic", "yaml", "aerotow.sim", "aerotow.io", "aerotow.model")
+        print("matplotlib.figure" in sys.modules, sorted(m for m in heavy if m in sys.modules))
+        """
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": SRC},
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "True []"

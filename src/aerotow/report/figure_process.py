@@ -2,13 +2,17 @@
 
 Importing the plotting stack (matplotlib and the figure code) takes about as long as simulating a
 10 s hover. ``FigureProcess()`` starts ``python -m aerotow.report.figure_process`` at once: it
-imports, and builds the figure's empty panels (``run_figures.blank_run_figure``; not when the
-request is already waiting by then), while the caller sets up and runs the simulation on another
-core, then waits for one request on its
-standard input, draws ``run.png`` (written to a temporary file, then renamed) and answers with
-one JSON line on its standard output. What is left after the run is reading the log and drawing
-the data: what the user waits for beyond the run itself (``bench/startup.py``). Closing it
-without a request (the run failed or was interrupted) ends it and writes nothing.
+imports matplotlib and the panels' code (``run_panels``: numpy and matplotlib only, no reader of
+runs), and builds the figure's empty panels (``run_panels.blank_run_figure``; not when the request
+is already waiting by then), while the caller sets up and runs the simulation on another core.
+Then ``draw`` reads the run in the caller, where the reader is loaded
+(``run_figures.run_panels``), and sends the panels' series as one JSON line on the child's
+standard input; the child draws them and answers with one JSON line, the PNG's bytes, which the
+caller writes (a temporary file, then a rename). A log too long to send
+(``MAX_SENT_ROWS``) is read by the child itself, which then writes the file. What is left after
+the run is reading the log and drawing the data: what the user waits for beyond the run itself
+(``bench/startup.py``). Closing it without a request (the run failed or was interrupted) ends it
+and writes nothing.
 
 The caller owns the process: Ctrl-C reaches both (the terminal signals the whole process group),
 and this process ignores it, so that the caller alone decides; the caller ends it with SIGTERM,
@@ -33,6 +37,11 @@ from aerotow.errors import AerotowError
 
 if TYPE_CHECKING:
     from aerotow.report.timeline import Phase
+
+
+#: Log rows up to which the caller sends the panels' series (a few hundred bytes a row) and
+#: writes the PNG the child draws; beyond, the child reads the log and writes the file itself.
+MAX_SENT_ROWS = 100_000
 
 
 class FigureProcess:
@@ -73,8 +82,9 @@ class FigureProcess:
     ) -> Path:
         """Write the figure of the run whose log is ``log_path`` to ``png`` and wait for it.
 
-        The same figure as ``plot_run``, written to a temporary file and renamed. One request per
-        process: after ``draw`` the process has ended.
+        The same figure as ``plot_run`` (the same bytes), written to a temporary file and renamed:
+        this process reads the run, the child draws it. One request per process: after ``draw``
+        the process has ended.
 
         Args:
             log_path: the run's ``log.parquet`` (its folder's summary.json and scenario.yaml are
@@ -91,16 +101,27 @@ class FigureProcess:
                 or the process failed (its last line of stderr, or its exit status); without a
                 process (none could be started), the errors of ``plot_run``.
         """
-        if self._proc is None:
-            from aerotow.report.run_figures import plot_run
+        from aerotow.report.run_figures import plot_run, run_panels
 
+        if self._proc is None:
             return plot_run(log_path, png, title, phases=phases)
-        request = {
-            "log": str(log_path),
-            "png": str(png),
-            "title": title,
-            "phases": None if phases is None else [asdict(p) for p in phases],
-        }
+        try:
+            # read here, where the reader is loaded: the child only draws (``run_panels``)
+            panels = run_panels(log_path, title, phases=phases)
+        except Exception as err:
+            self.close()
+            if isinstance(err, AerotowError):
+                raise
+            raise AerotowError(f"{png}: {type(err).__name__}: {err}") from None
+        if len(panels.time) <= MAX_SENT_ROWS:
+            request: dict = {"panels": panels.to_message(), "png": str(png)}
+        else:  # a long log: the child reads it itself (and writes the file)
+            request = {
+                "log": str(log_path),
+                "png": str(png),
+                "title": title,
+                "phases": None if phases is None else [asdict(p) for p in phases],
+            }
         proc, self._proc = self._proc, None
         try:
             out, err = proc.communicate(json.dumps(request) + "\n")
@@ -109,6 +130,13 @@ class FigureProcess:
             raise
         lines = out.strip().splitlines()
         reply = json.loads(lines[-1]) if lines else {}
+        if "png_b64" in reply:
+            import base64
+
+            from aerotow.io import atomic_write
+
+            data = base64.b64decode(reply["png_b64"])
+            return atomic_write(Path(png), lambda f: f.write(data))
         if "ok" in reply:
             return Path(reply["ok"])
         if "error" in reply:
@@ -146,6 +174,17 @@ def _terminated(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
+def _png(fig) -> str:
+    """The figure as PNG bytes (``plot_run``'s settings), base64."""
+    import base64
+    import io
+
+    buf = io.BytesIO()
+    # zlib level 1, as plot_run: a third of the encoding time for a file 5% larger
+    fig.savefig(buf, format="png", pil_kwargs={"compress_level": 1})
+    return base64.b64encode(buf.getvalue()).decode()
+
+
 def _input_waiting() -> bool:
     """Whether the caller has written (or closed) this process's input already."""
     import select
@@ -156,23 +195,26 @@ def _input_waiting() -> bool:
         return False
 
 
+def _load():
+    """What the child loads while the run goes on: matplotlib, the panels' code and PIL's PNG
+    encoder (the caller reads the run and sends the series: no pyarrow, pydantic or scenario
+    schemas here). Returns ``RunPanels``, ``blank_run_figure`` and ``draw_run_panels``."""
+    import matplotlib.backends.backend_agg
+    import matplotlib.figure  # noqa: F401
+    import PIL.PngImagePlugin  # noqa: F401
+
+    from aerotow.report.run_panels import RunPanels, blank_run_figure, draw_run_panels
+
+    return RunPanels, blank_run_figure, draw_run_panels
+
+
 def _serve() -> int:
     """The child: import, wait for one request, draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides, and ends this process
     signal.signal(signal.SIGTERM, _terminated)
     # no garbage collection walks the modules while they load (they live as long as this process)
     gc.disable()
-    # while the run goes on: what the figure reads with (the folder's reader, its summary and
-    # scenario schemas), writes with (PIL's PNG encoder), and the empty panels with their ticks
-    import PIL.PngImagePlugin  # noqa: F401
-    import pyarrow.parquet  # noqa: F401
-
-    import aerotow.sim.folders
-    import aerotow.sim.results
-    import aerotow.sim.scenario  # noqa: F401
-    from aerotow.report.run_figures import blank_run_figure, plot_run
-    from aerotow.report.timeline import Phase
-
+    RunPanels, blank_run_figure, draw_run_panels = _load()
     # the empty panels make the draw after the run cheaper, but building them takes longer than
     # they save: only while nothing is asked yet (a request already waiting, the run of a short
     # scenario done first, is drawn at once on a new figure: the same pixels, test)
@@ -185,9 +227,15 @@ def _serve() -> int:
     req: dict = {}
     try:
         req = json.loads(line)
-        phases = None if req["phases"] is None else [Phase(**p) for p in req["phases"]]
-        png = plot_run(req["log"], req["png"], req["title"], phases=phases, figure=blank)
-        reply = {"ok": str(png)}
+        if "panels" in req:
+            reply = {"png_b64": _png(draw_run_panels(RunPanels.from_message(req["panels"]), blank))}
+        else:  # a log to read here (a long one), and the file to write
+            from aerotow.report.run_figures import plot_run
+            from aerotow.report.timeline import Phase
+
+            phases = None if req["phases"] is None else [Phase(**p) for p in req["phases"]]
+            png = plot_run(req["log"], req["png"], req["title"], phases=phases, figure=blank)
+            reply = {"ok": str(png)}
     except AerotowError as err:
         reply = {"error": str(err)}
     except Exception as err:  # one line back to the caller, not a traceback in this process

@@ -1,4 +1,9 @@
-"""Figures of a simulated run in the style of the paper's Figs. 6 and 8."""
+"""Figures of a simulated run in the style of the paper's Figs. 6 and 8.
+
+``run_panels`` reads a run (log, summary, scenario) into the series the panels plot;
+``run_panels.draw_run_panels`` draws them (numpy and matplotlib only, so that the figure's own
+process need not import what reading a run needs); ``run_figure`` and ``plot_run`` do both.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from aerotow.io import atomic_write
 from aerotow.model.pose import (
@@ -17,23 +21,34 @@ from aerotow.model.pose import (
     rotation_angle,
     rotvec_from_quaternion,
 )
+from aerotow.report.run_panels import (
+    EVENT_COLORS,
+    PHASE_COLORS,
+    SPECTRUM_NAMES,
+    Mark,
+    RunPanels,
+    Span,
+    blank_run_figure,
+    draw_run_panels,
+)
 from aerotow.sim import columns as logcols
 from aerotow.sim.log import column
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from aerotow.report.timeline import Phase
     from aerotow.sim.scenario import Scenario
 
-
-#: Face colours of the phases drawn behind every panel of run.png.
-PHASE_COLORS = {
-    "take-off": "#e8d9b0",
-    "move": "#cfe0f2",
-    "hold": "#d4eedd",
-    "set-down": "#ead0c0",
-    "landing": "#e0d0e8",
-}
-EVENT_COLORS = {"fault": "#d62728", "push": "#9467bd"}
+__all__ = [
+    "EVENT_COLORS",
+    "PHASE_COLORS",
+    "blank_run_figure",
+    "plot_run",
+    "run_figure",
+    "run_panels",
+    "swing_spectrum",
+]
 
 
 def swing_spectrum(
@@ -70,22 +85,6 @@ def swing_spectrum(
         spec = np.abs(np.fft.rfft((series - series.mean()) * window, nfft)) * 2 / window.sum()
         spectra[name] = spec[keep]
     return freq[keep], spectra
-
-
-def _spectrum_panel(ax, time: np.ndarray, pos: np.ndarray, quat: np.ndarray, summary: dict) -> None:
-    """The swing's spectrum (robots held) with the frequencies the stability analysis predicts."""
-    freq, spectra = swing_spectrum(time, pos, quat)
-    for k, (name, spec) in enumerate(spectra.items()):
-        ax.semilogy(freq, np.maximum(spec, 1e-9), lw=0.9, label=name, ls="-" if k < 3 else ":")
-    nf = summary.get("natural_frequencies_hz") or {}
-    for j, f in enumerate(nf.get("predicted", [])):
-        ax.axvline(f, color="black", ls="--", lw=0.8, label="predicted" if j == 0 else None)
-    for j, f in enumerate(nf.get("measured", [])):
-        ax.axvline(f, color="#d62728", ls=":", lw=1.0, label="measured peak" if j == 0 else None)
-    ax.set_xlabel("frequency (Hz)")
-    ax.set_ylabel("swing amplitude spectrum")
-    ax.set_title("robots held: spectrum of the swing", fontsize=9)
-    ax.legend(fontsize=7, ncol=3)
 
 
 def _title(title: str, sc: Scenario | None, summary: dict) -> str:
@@ -132,25 +131,6 @@ def plot_run(
     )
 
 
-def blank_run_figure() -> Figure:
-    """The empty canvas of ``run_figure``: its six panels, drawn once without data.
-
-    What a process that waits for a run to finish builds while it waits
-    (``aerotow.report.figure_process``): the panels and their first ticks cost about as much as
-    drawing the data, and ``run_figure(..., figure=blank_run_figure())`` then only adds the data
-    (the same pixels as a figure built from nothing).
-
-    Returns:
-        figure: a ``Figure`` of 3 x 2 panels sharing their time axis, for one ``run_figure``.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    fig = Figure(figsize=(11, 9), dpi=100)
-    fig.subplots(3, 2, sharex=True)
-    FigureCanvasAgg(fig).draw()  # creates the ticks and their labels, reused by the data's
-    return fig
-
-
 def run_figure(
     log_path: str | Path,
     title: str = "",
@@ -184,6 +164,25 @@ def run_figure(
     Raises:
         OSError: the log is missing or unreadable (pyarrow's error, passed on as it is).
     """
+    return draw_run_panels(run_panels(log_path, title, scenario, summary, phases), figure)
+
+
+def run_panels(
+    log_path: str | Path,
+    title: str = "",
+    scenario: Scenario | None = None,
+    summary: dict | None = None,
+    phases: list[Phase] | None = None,
+) -> RunPanels:
+    """What ``run_figure`` plots, read from a run: the series of each panel, phases, events and
+    the title (arguments as ``run_figure``'s).
+
+    Returns:
+        panels: the ``RunPanels`` (``run_panels.draw_run_panels`` draws them).
+
+    Raises:
+        OSError: the log is missing or unreadable (pyarrow's error, passed on as it is).
+    """
     from aerotow.report.timeline import events, scenario_of_run
     from aerotow.report.timeline import phases as phases_of
     from aerotow.sim.folders import read_parquet_log, read_summary
@@ -204,115 +203,46 @@ def run_figure(
     ref = cols(*logcols.PAYLOAD_REF_POSITION)
     quat = cols(*logcols.PAYLOAD_QUATERNION)
     quat_ref = cols(*logcols.PAYLOAD_REF_QUATERNION)
-    ang, ang_ref = euler_from_quaternion(quat), euler_from_quaternion(quat_ref)
-    if figure is None:
-        fig = Figure(figsize=(11, 9), dpi=100)
-        axes = fig.subplots(3, 2, sharex=True)
-    else:
-        fig, axes = figure, np.array(figure.axes).reshape(3, 2)
-    for k, name in enumerate("xyz"):
-        (line,) = axes[0, 0].plot(time, pos[:, k], lw=1.2, label=name)
-        axes[0, 0].plot(time, ref[:, k], "--", lw=1.0, color=line.get_color())
-    axes[0, 0].set_ylabel("payload position (m)")
-    axes[0, 0].legend(fontsize=8, ncol=3)
-    for k, name in enumerate(("roll", "pitch", "yaw")):
-        (line,) = axes[0, 1].plot(time, ang[:, k], lw=1.2, label=name)
-        axes[0, 1].plot(time, ang_ref[:, k], "--", lw=1.0, color=line.get_color())
-    axes[0, 1].set_ylabel("payload angles (rad)")
-    axes[0, 1].legend(fontsize=8, ncol=3)
-    axes[1, 0].plot(time, np.linalg.norm(pos - ref, axis=1), color="black", lw=1.0)
-    axes[1, 0].set_ylabel("payload position error (m)")
     rot_err = rotation_angle(
         quaternion_multiply(
             normalized_quaternion(quat), quaternion_inverse(normalized_quaternion(quat_ref))
         )
     )
-    axes[1, 1].plot(time, rot_err, color="black", lw=1.0)
-    axes[1, 1].set_ylabel("payload orientation error (rad)")
     held = (sc is not None and sc.robots_fixed) or all(
         np.ptp(column(table, c)) < 1e-9 for i in range(n) for c in logcols.robot_position(i)
     )
-    tension = cols(*(logcols.tension(i) for i in range(n)))
-    for i in range(n):
-        if not held:
-            q = cols(*logcols.robot_position(i))
-            qr = cols(*logcols.robot_reference(i))
-            axes[2, 0].plot(time, np.linalg.norm(q - qr, axis=1), lw=1.0, label=f"robot {i}")
-        axes[2, 1].plot(time, tension[:, i], lw=1.0, label=f"cable {i}")
+    robot_err = freq = spectra = None
     if held:
-        axes[2, 0].remove()
-        axes[1, 0].tick_params(labelbottom=True)
-        axes[1, 0].set_xlabel("t (s)")
-        spec_ax = fig.add_subplot(3, 2, 5)
-        _spectrum_panel(spec_ax, time, pos, quat, summary)
+        freq, spec = swing_spectrum(time, pos, quat)
+        spectra = np.stack([spec[name] for name in SPECTRUM_NAMES])
     else:
-        axes[2, 0].set_ylabel("robot control error (m)")
-        axes[2, 0].legend(fontsize=8)
-        axes[2, 0].set_xlabel("t (s)")
+        robot_err = np.stack(
+            [
+                np.linalg.norm(
+                    cols(*logcols.robot_position(i)) - cols(*logcols.robot_reference(i)), axis=1
+                )
+                for i in range(n)
+            ],
+            axis=1,
+        ).reshape(len(time), n)
+    nf = summary.get("natural_frequencies_hz") or {}
     ph = phases if phases is not None else phases_of(sc) if sc is not None else []
-    # the tension axis: the range held in the holds (snaps would squash it), snaps marked on top
-    in_hold = np.zeros(len(time), bool)
-    for p in ph:
-        if p.kind == "hold":
-            in_hold |= (time >= p.t0) & (time < p.t1)
-    # (at least ten samples of holds: never a zero-length phase's one sample; else the run's)
-    ref = tension[in_hold] if in_hold.sum() >= 10 else tension
-    top = 1.35 * float(np.max(ref)) if ref.size else 1.0
-    axes[2, 1].set_ylim(0.0, max(top, 1e-3))
-    snaps = summary.get("snaps", [])
-    if snaps:
-        ts = np.array([s["t"] for s in snaps])
-        axes[2, 1].plot(ts, np.full(len(ts), 0.97 * top), "v", color="#ff7f0e", ms=5, label="snap")
-        peak = float(tension.max())
-        if peak > top:
-            axes[2, 1].text(
-                0.01,
-                0.9,
-                f"snap peaks up to {peak:.2f} N (clipped)",
-                fontsize=7,
-                transform=axes[2, 1].transAxes,
-            )
-    axes[2, 1].set_ylabel("tension (N)")
-    axes[2, 1].legend(fontsize=8, ncol=2)
-    axes[2, 1].set_xlabel("t (s)")
-    time_axes = [ax for ax in axes.ravel() if ax.figure is fig and ax.get_subplotspec() is not None]
-    if held:
-        time_axes = [ax for ax in time_axes if ax is not axes[2, 0]]
-    for ax in time_axes:
-        ax.grid(alpha=0.3)
-        for p in ph:
-            ax.axvspan(
-                p.t0, p.t1, color=PHASE_COLORS.get(p.kind, "#eeeeee"), alpha=0.5, lw=0, zorder=0
-            )
-        for e in events(sc, None):
-            ax.axvline(e.t, color=EVENT_COLORS.get(e.kind, "grey"), lw=1.0, ls="--", zorder=1)
-    # phase names along the top panel (each kind once where it first appears, holds numbered)
-    ax0 = axes[0, 0]
-    for p in ph:
-        if p.t1 - p.t0 > 0.03 * (time[-1] - time[0]):
-            label = p.label.replace("move to pose ", "move ")
-            ax0.text(
-                (p.t0 + p.t1) / 2,
-                1.01,
-                label,
-                transform=ax0.get_xaxis_transform(),
-                ha="center",
-                va="bottom",
-                fontsize=6,
-                rotation=90 if p.t1 - p.t0 < 6 else 0,
-            )
-    for e in events(sc, None):
-        axes[0, 1].text(
-            e.t,
-            1.01,
-            e.kind,
-            transform=axes[0, 1].get_xaxis_transform(),
-            color=EVENT_COLORS[e.kind],
-            ha="center",
-            va="bottom",
-            fontsize=7,
-        )
-    fig.suptitle(_title(title, sc, summary), fontsize=11)
-    # fixed margins: tight_layout measures every label and costs as much as drawing the figure
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.06, top=0.89, wspace=0.2, hspace=0.16)
-    return fig
+    return RunPanels(
+        title=_title(title, sc, summary),
+        time=time,
+        pos=pos,
+        ref=ref,
+        ang=euler_from_quaternion(quat),
+        ang_ref=euler_from_quaternion(quat_ref),
+        pos_err=np.linalg.norm(pos - ref, axis=1),
+        rot_err=rot_err,
+        tension=cols(*(logcols.tension(i) for i in range(n))),
+        robot_err=robot_err,
+        freq=freq,
+        spectra=spectra,
+        predicted=[float(f) for f in nf.get("predicted", [])],
+        measured=[float(f) for f in nf.get("measured", [])],
+        phases=[Span(p.t0, p.t1, p.kind, p.label) for p in ph],
+        events=[Mark(e.t, e.kind) for e in events(sc, None)],
+        snaps=[float(x["t"]) for x in summary.get("snaps", [])],
+    )
