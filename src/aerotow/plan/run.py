@@ -245,6 +245,7 @@ def plan_mission(
         tm.margin,
         tm.rate_hz,
         path.leg_ends,
+        reshape=tm.reshape_moves,
     )
     stage("timed", timed)
     g = geometry(checker, timed.states, timed.wrenches)
