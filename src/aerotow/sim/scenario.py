@@ -6,6 +6,7 @@ angles in rad, positions in m. See ``aerotow scenarios show hover`` for a comple
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
@@ -211,7 +212,12 @@ class Scenario(Strict):
             ("latency_s", self.rates.latency_s),
         ):
             k = period / dt
-            if abs(k - round(k)) > 1e-6 * max(1.0, k) or (name != "latency_s" and round(k) < 1):
+            # (a subnormal timestep makes k infinite: no whole number of steps, not a crash)
+            if (
+                not math.isfinite(k)
+                or abs(k - round(k)) > 1e-6 * max(1.0, k)
+                or (name != "latency_s" and round(k) < 1)
+            ):
                 raise ValueError(
                     f"rates.{name}: {period:g} s is not a whole number of physics steps "
                     f"(physics.timestep {dt:g} s)"
