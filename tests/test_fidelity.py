@@ -506,3 +506,35 @@ def test_paper_mapping_fails_for_fx_zero_and_fy_positive_at_all_but_three_yaws()
             np.testing.assert_allclose(yaws[~bad], [-np.pi, 0.0, np.pi], atol=1e-12)
             # the pitch sign flips: the error is 2 |F_y| |sin gamma| at every yaw
             np.testing.assert_allclose(err, 2 * abs(F[1]) * np.abs(np.sin(yaws)), atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "overrides", [{}, {"attitude_bandwidth": 30.0}, {"drag_rotational": [0.01, 0.02, 0.0]}]
+)
+def test_tilt_delay_is_how_late_mujoco_tilts_behind_a_ramp(overrides):
+    """QuadrotorParams.tilt_delay_s, (kv + d) / kp, against MuJoCo: a hinge of the vehicle's
+    roll (pitch) inertia driven by the paper's attitude actuator (as ``sim.mjcf`` writes it) and
+    the rotational drag as joint damping follows a commanded ramp that late once the start has
+    decayed. ``aerotow plan``'s flights read their references this far ahead."""
+    import mujoco
+
+    from aerotow.vehicle.params import load_quadrotor
+
+    v = load_quadrotor().with_overrides(**overrides)
+    lags = []
+    for k, lim in ((0, v.alpha_max), (1, v.beta_max)):
+        xml = f"""<mujoco><option timestep="0.0002" integrator="implicitfast"/>
+        <worldbody><body><joint name="h" type="hinge" axis="1 0 0"
+            damping="{v.drag_rotational[k]:.12g}"/>
+          <inertial pos="0 0 0" mass="1" diaginertia="{v.inertia[k]:.12g} 1 1"/></body>
+        </worldbody><actuator><general joint="h" gainprm="{v.kp_att[k] * lim:.12g}"
+            biastype="affine" biasprm="0 {-v.kp_att[k]:.12g} {-v.kv_att[k]:.12g}"/></actuator>
+        </mujoco>"""
+        m = mujoco.MjModel.from_xml_string(xml)
+        d = mujoco.MjData(m)
+        rate = 0.05  # rad/s of commanded tilt
+        while d.time < 3.0:
+            d.ctrl[0] = rate * d.time / lim
+            mujoco.mj_step(m, d)
+        lags.append((rate * d.time - d.qpos[0]) / rate)
+    assert max(lags) == pytest.approx(v.tilt_delay_s, rel=2e-3), (lags, v.tilt_delay_s)

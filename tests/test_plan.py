@@ -146,6 +146,39 @@ def test_flight_tracks_the_plan(flight):
     assert not flight.interrupted
 
 
+def test_flight_reads_the_robots_references_ahead_by_the_tilt_delay(plans, flight, tmp_path):
+    """The plan's scenario flies the robots' references ``trajectory_lead_s: attitude`` ahead
+    (the vehicle's tilt delay, 0.08 s): the track's references are the unshifted track's at t +
+    lead, the payload's commanded pose is not shifted, and the same flight without the lead
+    tracks the plan worse (robots that tilt 0.08 s late lag the plan by about speed x delay)."""
+    import yaml
+
+    from aerotow.sim.runner import run
+    from aerotow.sim.scenario import load_scenario
+    from aerotow.sim.trajectory import load_track
+    from aerotow.vehicle.params import load_quadrotor
+
+    _, d = plans["transport-arena"]
+    sc = yaml.safe_load((d / "scenario.yaml").read_text())
+    assert sc["trajectory_lead_s"] == "attitude"
+    lead = load_quadrotor().tilt_delay_s
+    assert lead == pytest.approx(0.08)
+    track = load_track(d / "plan.parquet", 3, lambda p, q: np.zeros((len(p), 3, 3))).at(5.0)
+    ahead = track.at(5.0, lead)
+    for t in (4.0, 5.0, 7.3, 5.0 + track.duration - 0.05, 40.0):
+        for a, b in zip(ahead.reference(t), track.reference(t + lead), strict=True):
+            assert np.allclose(a, b, rtol=0.0, atol=1e-9)  # (t - t0) + lead, rounded once more
+    times = np.linspace(0.0, 40.0, 101)
+    for a, b in zip(ahead.commanded(times), track.commanded(times), strict=True):
+        assert np.array_equal(a, b)
+    sc["trajectory_lead_s"] = 0.0
+    f = d / "scenario-no-lead.yaml"
+    f.write_text(yaml.safe_dump(sc))
+    late = run(load_scenario(str(f)), tmp_path / "no-lead", progress=False).summary
+    err, err_late = (s.trajectory.payload_position_error_max_m for s in (flight, late))
+    assert err < 0.8 * err_late, (err, err_late)
+
+
 def test_crazyswarm_export_matches_plan(plans, tmp_path):
     from aerotow.plan.export import evaluate, export_crazyswarm, read_polynomials
 

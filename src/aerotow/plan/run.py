@@ -388,6 +388,10 @@ def flight_scenario(plan: Plan, plan_file: str = "plan.parquet") -> dict:
         },
         "hold_s": 3.0,
         "trajectory": plan_file,
+        # the robots tilt about 80 ms behind their commands (the attitude loop's delay), and
+        # lag the plan by as much at speed: fly their references that far ahead (measured on
+        # transport-arena-fast seed 0: payload error max 11.8 cm without, 7.6 cm with)
+        "trajectory_lead_s": "attitude",
         # the plan keeps the robots min_separation_m apart; collision avoidance acts only below
         # 0.1 m less than that, as a safety net, instead of pushing the planned formation apart
         "avoidance": {"influence_m": influence},

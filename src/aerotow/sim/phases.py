@@ -71,7 +71,11 @@ def build_schedule(
     ff: np.ndarray,
     initial: np.ndarray,
     start_pose: Pose,
+    lead: float = 0.0,
 ) -> Schedule:
+    """The run's schedule: pick-up from the ground (``start: ground``), the first hold, the
+    ``plan`` steps, the planned trajectory (its robots' references ``lead`` s ahead) and the
+    landing."""
     segs: list[Segment] = []
     t = 0.0
     if sc.start == "ground":
@@ -112,7 +116,9 @@ def build_schedule(
     if sc.trajectory is not None:
         from aerotow.sim.trajectory import trajectory_segments
 
-        segs += trajectory_segments(sc, team, believed, t, q_prev, p_prev, ff_prev, feedforward)
+        segs += trajectory_segments(
+            sc, team, believed, t, q_prev, p_prev, ff_prev, feedforward, lead
+        )
         t = segs[-1].t1
         q_prev, ff_prev, p_prev = segs[-1].q_to, segs[-1].ff_to, segs[-1].pose
     if sc.land:

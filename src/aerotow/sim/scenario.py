@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
@@ -131,6 +131,8 @@ class Scenario(Strict):
         trajectory: a planned trajectory (``aerotow plan`` output, plan.parquet or its
             directory, relative to the scenario file) flown after the first hold and the
             ``plan`` steps, or None.
+        trajectory_lead_s: how far ahead the robots' references are read while the
+            trajectory is flown, s, or ``attitude`` (the vehicle's tilt delay).
         obstacles: obstacles in the room.
         room: the room's bounds, or None.
         away_m: the run stops, reported like a divergence, once the payload is this far from
@@ -167,6 +169,12 @@ class Scenario(Strict):
     # a planned trajectory (``aerotow plan`` output, plan.parquet or its directory, relative to
     # the scenario file), flown after the first hold and the ``plan`` steps; obstacles and a room
     trajectory: str | None = Field(None, min_length=1, max_length=4096)
+    # how far ahead of the schedule the robots' references are read while the trajectory is
+    # flown, s, or ``attitude``: the vehicle's tilt delay (QuadrotorParams.tilt_delay_s), so that
+    # robots that follow their commands that late are where the plan is (``aerotow plan`` writes
+    # ``attitude``); the payload's commanded pose, which the errors are measured against, is not
+    # shifted
+    trajectory_lead_s: Annotated[float, Field(ge=0, le=1.0)] | Literal["attitude"] = 0.0
     obstacles: list[ObstacleSpec] = Field([], max_length=MAX_ITEMS)
     room: RoomSpec | None = None
     # the run stops, reported like a divergence, once the payload is this far from its commanded

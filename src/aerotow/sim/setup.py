@@ -170,7 +170,8 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         sc.robots_fixed,
         boxes,
     )
-    schedule = build_schedule(sc, team, believed, pose, targets, ff, initial_robots, start)
+    lead = vehicle.tilt_delay_s if sc.trajectory_lead_s == "attitude" else sc.trajectory_lead_s
+    schedule = build_schedule(sc, team, believed, pose, targets, ff, initial_robots, start, lead)
     return Setup(
         sc.name,
         team,

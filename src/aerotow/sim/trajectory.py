@@ -9,7 +9,7 @@ payload command is the planned pose. The robots' ends are at rest (the planner's
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,28 +32,21 @@ class PlannedTrack:
     payload_position: np.ndarray
     payload_quat: np.ndarray
     t0: float = 0.0
+    lead: float = 0.0  # the robots' references are read this far ahead, s (not the payload's)
 
     @property
     def duration(self) -> float:
         return float(self.t[-1])
 
-    def at(self, t0: float) -> PlannedTrack:
-        """The same track starting at schedule time t0 (s)."""
-        return PlannedTrack(
-            self.t,
-            self.robots,
-            self.velocities,
-            self.accelerations,
-            self.feedforward,
-            self.payload_position,
-            self.payload_quat,
-            t0,
-        )
+    def at(self, t0: float, lead: float = 0.0) -> PlannedTrack:
+        """The same track starting at schedule time t0 (s), the robots' references read lead
+        (s) ahead."""
+        return replace(self, t0=t0, lead=lead)
 
     def reference(self, t: float) -> Reference:
         """The robots' reference at schedule time t: targets, velocities, accelerations,
-        feedforward, each (n, 3)."""
-        x = min(max(t - self.t0, 0.0), self.duration)
+        feedforward, each (n, 3), read ``lead`` ahead (held at the track's ends)."""
+        x = min(max(t - self.t0 + self.lead, 0.0), self.duration)
         k = min(int(np.searchsorted(self.t, x, side="right")) - 1, len(self.t) - 2)
         k = max(k, 0)
         w = (x - self.t[k]) / (self.t[k + 1] - self.t[k])
@@ -145,13 +138,16 @@ def _attachments_of(team):
     return f
 
 
-def trajectory_segments(sc, team, believed, t: float, q_prev, p_prev, ff_prev, feedforward):
+def trajectory_segments(
+    sc, team, believed, t: float, q_prev, p_prev, ff_prev, feedforward, lead: float = 0.0
+):
     """Schedule segments that fly the scenario's planned trajectory from time t (s): the track,
-    then a hold at its end. The track must start where the schedule is (robots within 1 mm)."""
+    its robots' references read lead (s) ahead, then a hold at its end. The track must start
+    where the schedule is (robots within 1 mm)."""
     from aerotow.model.pose import Pose
     from aerotow.sim.schedule import Segment
 
-    track = load_track(Path(sc.trajectory), team.n, _attachments_of(team)).at(t)
+    track = load_track(Path(sc.trajectory), team.n, _attachments_of(team)).at(t, lead)
     gap = float(np.abs(track.robots[0] - q_prev).max())
     if gap > 1e-3:
         raise AerotowError(

@@ -155,6 +155,18 @@ class QuadrotorParams:
                 "maximum tilt must be below pi/2",
             )
 
+    @property
+    def tilt_delay_s(self) -> float:
+        """How late roll and pitch follow their commands at low frequency, s.
+
+        The attitude loop is I theta'' = kp (theta_c - theta) - (kv + d) theta' per axis (d: the
+        rotational drag), which follows a ramp theta_c = r t as theta = r (t - (kv + d) / kp); the
+        robot's horizontal acceleration, g tan(theta), is as late. The larger of roll and pitch
+        (0.08 s for the built-in vehicle). A planned trajectory is flown this far ahead
+        (``trajectory_lead_s: attitude`` in a scenario) so the robots are where the plan is.
+        """
+        return max((self.kv_att[k] + self.drag_rotational[k]) / self.kp_att[k] for k in range(2))
+
     def with_overrides(self, **kw) -> QuadrotorParams:
         """A copy with some parameters replaced, each checked against the vehicle schema.
 
