@@ -170,6 +170,7 @@ def _same_schedule(a, b) -> None:
         assert (x.track is None) == (y.track is None)
         if x.track is not None:
             np.testing.assert_array_equal(x.track.robots, y.track.robots)
+            assert (x.track.t0, x.track.lead) == (y.track.t0, y.track.lead)
 
 
 def test_schedule_without_mujoco_is_the_setups(tmp_path):

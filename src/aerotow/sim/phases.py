@@ -135,16 +135,19 @@ def start_state(
 
 def schedule_of(sc: Scenario) -> Schedule:
     """The schedule of a run of ``sc``, exactly as ``aerotow.sim.setup.setup`` builds it, without
-    the MuJoCo model (and without importing MuJoCo): e.g. a plan's flight length for its
-    scenario.yaml (``aerotow plan``), in the planning process itself."""
-    from aerotow.sim.scenario import scenario_team
+    the MuJoCo model (and without importing MuJoCo): the segments, their times and the track
+    with its lead (``aerotow.plan.run.flight_end`` is checked against it)."""
+    from aerotow.sim.scenario import scenario_team, scenario_vehicle
 
     team = scenario_team(sc)
+    lead = sc.trajectory_lead_s
+    if lead == "attitude":
+        lead = scenario_vehicle(sc).tilt_delay_s
     pose, targets = configuration(team, sc.configuration, "configuration")
     believed = believed_team(team, sc.mismatch)
     ff = feedforward(believed, pose, targets, "configuration")
     start, initial, _ = start_state(sc, team, pose, targets)
-    return build_schedule(sc, team, believed, pose, targets, ff, initial, start)
+    return build_schedule(sc, team, believed, pose, targets, ff, initial, start, lead)
 
 
 def pickup(
