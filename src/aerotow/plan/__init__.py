@@ -10,12 +10,14 @@ if TYPE_CHECKING:  # the lazy map's names, for type checkers and editors (a test
     # them the same; F401: they are exported, through __all__, not used here)
     from aerotow.plan.choice import Choice, choose_configuration, design_frequencies  # noqa: F401
     from aerotow.plan.mission import load_mission  # noqa: F401
-    from aerotow.plan.run import Plan, PlanSummary, plan_mission  # noqa: F401
+    from aerotow.plan.run import Plan, plan_mission  # noqa: F401
+    from aerotow.plan.summary import PlanSummary  # noqa: F401
 
 _MODULES = {
     "aerotow.plan.choice": ["Choice", "choose_configuration", "design_frequencies"],
     "aerotow.plan.mission": ["load_mission"],
-    "aerotow.plan.run": ["Plan", "PlanSummary", "plan_mission"],
+    "aerotow.plan.run": ["Plan", "plan_mission"],
+    "aerotow.plan.summary": ["PlanSummary"],
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
