@@ -18,8 +18,8 @@
    two ceilings around it (``*_paired``: a run and its ceilings share the machine's state of the
    moment; the ceiling is never the slower one). Also the whole command's 60 s over its wall
    time, and the run in CPU time (``user_run_no_plot_cpu_share_of_mj_step``: the 60 s command's
-   CPU time less that of a 30 s run, ``kernels.COMPILED_FROM_S``, the shortest that loads the
-   same kernels, against the ceiling in CPU time), which a
+   CPU time, measured as a 300 s command's less that of a 30 s run, ``kernels.COMPILED_FROM_S``,
+   the shortest that loads the same kernels, against the ceiling in CPU time), which a
    loaded machine distorts far less than wall time. A run of 60 s steps with numba's compiled
    kernels, one of 10 s with their pure-Python twins (``aerotow.sim.kernels``: the same numbers,
    without loading numba).
@@ -140,10 +140,12 @@ def main() -> None:
         # run's (the same start-up, kernels and log), without the figure (its process draws on
         # the other core), against the ceiling on this thread's CPU clock
         cpu_long, cpu_short = float("inf"), float("inf")
-        # (the shortest run that also steps with numba's kernels, so that their loading cancels)
-        short = COMPILED_FROM_S
+        # (the shortest run that also steps with numba's kernels, so that their loading cancels;
+        # the long one 300 s: 60 s against 30 s left 0.24 CPU-s of stepping under the start-up's
+        # noise of about 0.1 s, and once read a negative difference)
+        short, long = COMPILED_FROM_S, 300.0
         for k in range(min(args.rounds, 3)):
-            for dur in (60.0, short):
+            for dur in (long, short):
                 c0 = _children_cpu()
                 subprocess.run(
                     [*AEROTOW, "simulate", "hover", "--out", str(tmp / f"c{dur}{k}")]
@@ -153,11 +155,11 @@ def main() -> None:
                     env=ENV,
                 )
                 c = _children_cpu() - c0
-                if dur == 60.0:
+                if dur == long:
                     cpu_long = min(cpu_long, c)
                 else:
                     cpu_short = min(cpu_short, c)
-        cpu_rtf = (60.0 - short) / (cpu_long - cpu_short)
+        cpu_rtf = (long - short) / (cpu_long - cpu_short)
         cpu_ceiling = max(physics_ceiling(sc, clock=time.thread_time) for _ in range(3))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
