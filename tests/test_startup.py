@@ -7,11 +7,7 @@ speed; bench/digests.py the logs bit for bit)."""
 from __future__ import annotations
 
 import gc
-import os
-import subprocess
-import sys
 import textwrap
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -21,8 +17,7 @@ import pytest
 from aerotow.sim.log import float_values
 from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario
-
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+from tests.fresh_python import fresh_python
 
 
 @pytest.fixture(scope="module")
@@ -76,14 +71,8 @@ def test_log_reader_reads_the_file_and_imports_no_pandas(runs):
         print("ok")
         """
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": SRC},
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "ok"
+    stdout = fresh_python(code)
+    assert stdout.strip() == "ok"
 
 
 @pytest.mark.parametrize("name", ["hover", "free-oscillation"])
@@ -150,14 +139,8 @@ def test_cli_collection_switch_only_in_the_program():
         "with c.loading():\n    inside = gc.isenabled()\n"
         "print(a, b, inside, gc.isenabled())"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": SRC},
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["False", "True", "False", "True"]
+    stdout = fresh_python(code)
+    assert stdout.split() == ["False", "True", "False", "True"]
 
 
 @pytest.mark.parametrize("name", ["hover", "free-oscillation"])
@@ -197,11 +180,5 @@ def test_figure_process_loads_no_run_reader():
         print("matplotlib.figure" in sys.modules, sorted(m for m in heavy if m in sys.modules))
         """
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": SRC},
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "True []"
+    stdout = fresh_python(code)
+    assert stdout.strip() == "True []"

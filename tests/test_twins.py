@@ -8,11 +8,7 @@ either way."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import textwrap
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -21,8 +17,7 @@ import pytest
 from aerotow.sim.log import read_log
 from aerotow.sim.runner import run
 from aerotow.sim.scenario import load_scenario
-
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+from tests.fresh_python import fresh_python
 
 
 def same_bits(a, b) -> bool:
@@ -225,11 +220,5 @@ def test_short_runs_import_no_numba():
         print(short, "numba" in sys.modules, COMPILED_FROM_S > 2)
         """
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": SRC},
-    )
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "[] True True"
+    stdout = fresh_python(code)
+    assert stdout.strip().splitlines()[-1] == "[] True True"
