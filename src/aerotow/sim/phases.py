@@ -21,6 +21,7 @@ from aerotow.statics import solve_normalized, tensions_from_positions
 if TYPE_CHECKING:
     from aerotow.sim.scenario import Scenario
     from aerotow.statics.elastic import ElasticRest
+    from aerotow.vehicle.params import QuadrotorParams
 
 
 def configuration(team: Team, spec, field_name: str) -> tuple[Pose, np.ndarray]:
@@ -80,7 +81,7 @@ def believed_team(team: Team, mismatch) -> Team:
     )
 
 
-def start_state(
+def start_placement(
     sc: Scenario, team: Team, pose: Pose, targets: np.ndarray
 ) -> tuple[Pose, np.ndarray, ElasticRest | None]:
     """Where a run of ``sc`` starts (``setup``'s start; the schedule's pick-up starts there too):
@@ -133,20 +134,33 @@ def start_state(
     return start, initial_robots, rest
 
 
-def schedule_of(sc: Scenario) -> Schedule:
-    """The schedule of a run of ``sc``, exactly as ``aerotow.sim.setup.setup`` builds it, without
-    the MuJoCo model (and without importing MuJoCo): the segments, their times and the track
-    with its lead (``aerotow.plan.run.flight_end`` is checked against it)."""
-    from aerotow.sim.scenario import scenario_team, scenario_vehicle
-
-    team = scenario_team(sc)
+def trajectory_lead(sc: Scenario, vehicle: QuadrotorParams) -> float:
+    """How far ahead the robots' references of the planned trajectory are read, s: the
+    scenario's ``trajectory_lead_s``, ``attitude`` being the vehicle's tilt delay."""
     lead = sc.trajectory_lead_s
-    if lead == "attitude":
-        lead = scenario_vehicle(sc).tilt_delay_s
+    return vehicle.tilt_delay_s if lead == "attitude" else float(lead)
+
+
+def schedule_start(sc: Scenario, team: Team):
+    """What the schedule starts from, for ``setup`` and ``schedule_of`` alike: (pose, targets
+    (n, 3) m, the believed team, its feedforward (n, 3) N at the configuration, the start pose,
+    the initial robots (n, 3) m, the elastic rest or None)."""
     pose, targets = configuration(team, sc.configuration, "configuration")
     believed = believed_team(team, sc.mismatch)
     ff = feedforward(believed, pose, targets, "configuration")
-    start, initial, _ = start_state(sc, team, pose, targets)
+    start, initial, rest = start_placement(sc, team, pose, targets)
+    return pose, targets, believed, ff, start, initial, rest
+
+
+def schedule_of(sc: Scenario) -> Schedule:
+    """The schedule of a run of ``sc``, as ``aerotow.sim.setup.setup`` builds it (the same
+    ``schedule_start`` and ``build_schedule``), without the MuJoCo model (and without importing
+    MuJoCo): the segments, their times and the track with its lead."""
+    from aerotow.sim.scenario import scenario_team, scenario_vehicle
+
+    team = scenario_team(sc)
+    pose, targets, believed, ff, start, initial, _ = schedule_start(sc, team)
+    lead = trajectory_lead(sc, scenario_vehicle(sc))
     return build_schedule(sc, team, believed, pose, targets, ff, initial, start, lead)
 
 
@@ -205,7 +219,7 @@ def ground_flight_end(
     segments' times do not depend on the feedforward, which is left at zero here)."""
     zero = np.zeros_like(np.asarray(targets, dtype=float))
     initial = np.array(targets, dtype=float)
-    initial[:, 2] = 0.03  # landed under their targets, as ``start_state``
+    initial[:, 2] = 0.03  # landed under their targets, as ``start_placement``
     t = pickup(team, pose, targets, zero, initial, ground_pose(team, pose))[-1].t1
     t = t + max(hold_s, 1e-9)  # the hold at the configuration
     t = t + track_s  # the track (``trajectory_segments``)

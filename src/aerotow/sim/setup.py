@@ -19,7 +19,6 @@ from aerotow.model import Pose, Team
 from aerotow.sim.disturbances import Disturbances
 from aerotow.sim.index import ModelIndex, set_robot_state
 from aerotow.sim.mjcf import PhysicsConfig, build_model
-from aerotow.sim.phases import believed_team
 from aerotow.sim.scenario import (
     Avoidance,
     Noise,
@@ -75,12 +74,17 @@ def pid_gains(sc: Scenario) -> PIDGains:
 
 def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | None = None) -> Setup:
     """The run's fixed values from ``sc`` (``team``, ``vehicle``: already resolved from it)."""
-    from aerotow.sim.phases import build_schedule, configuration, feedforward, start_state
+    from aerotow.sim.phases import (
+        build_schedule,
+        configuration,
+        feedforward,
+        schedule_start,
+        trajectory_lead,
+    )
 
     team = scenario_team(sc) if team is None else team
     vehicle = scenario_vehicle(sc) if vehicle is None else vehicle
     pose, targets = configuration(team, sc.configuration, "configuration")
-    believed = believed_team(team, sc.mismatch)
     # the real team must hold the payload there (statics tensions, also for the summary); the
     # feedforward comes from what the controller believes about the payload and cables
     true_ff = _held(feedforward, team, pose, targets, "configuration")
@@ -88,8 +92,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         p_j, q_j = configuration(team, step, f"plan.{j}")
         _held(feedforward, team, p_j, q_j, f"plan.{j}")
     lam = np.linalg.norm(true_ff, axis=1)
-    ff = feedforward(believed, pose, targets, "configuration")
-    start, initial_robots, rest = start_state(sc, team, pose, targets)
+    pose, targets, believed, ff, start, initial_robots, rest = schedule_start(sc, team)
     integral = np.zeros((team.n, 3))
     if rest is not None and not sc.robots_fixed:
         integral = hold_integral(rest.cable_forces - ff, vehicle.mass, pid_gains(sc))
@@ -108,7 +111,7 @@ def setup(sc: Scenario, team: Team | None = None, vehicle: QuadrotorParams | Non
         sc.robots_fixed,
         boxes,
     )
-    lead = vehicle.tilt_delay_s if sc.trajectory_lead_s == "attitude" else sc.trajectory_lead_s
+    lead = trajectory_lead(sc, vehicle)
     schedule = build_schedule(sc, team, believed, pose, targets, ff, initial_robots, start, lead)
     return Setup(
         sc.name,
