@@ -22,10 +22,11 @@ from collections.abc import Callable
 import numpy as np
 
 from aerotow.plan.forces import ForceChecker
+from aerotow.plan.planner import REFINE
 
 SIGMAS = (2.0, 1.0, 0.5)  # step sizes of the search, in units of 10 checking steps
 
-EDGE_REFINE = 4  # edges checked this much finer than the resolution (the planner's REFINE)
+EDGE_REFINE = REFINE  # edges checked as finely as the planner checks a solved path's again
 
 
 def reshape_leg(
