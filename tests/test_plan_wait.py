@@ -105,7 +105,7 @@ def _plan_imports(tmp_path: Path, mission: str) -> dict:
         "from aerotow.cli.main import main\n"
         f"rc = main(['plan', {mission!r}, '--out', {str(tmp_path / 'p')!r}])\n"
         "mods = ['matplotlib', 'mujoco', 'pandas', 'aerotow.statics.direct', 'aerotow.sim.setup',"
-        " 'aerotow.sim.scenario', 'pyarrow.compute']\n"
+        " 'aerotow.sim.scenario', 'pyarrow.compute', 'numba']\n"
         "print(json.dumps({'rc': rc, 'loaded': [m for m in mods if m in sys.modules]}))\n"
     )
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([SRC, os.environ.get("PYTHONPATH", "")]))
@@ -117,10 +117,11 @@ def _plan_imports(tmp_path: Path, mission: str) -> dict:
 
 
 def test_plan_command_imports_only_what_it_needs(tmp_path):
-    """``aerotow plan`` plans in its own process with numpy, numba, OMPL (in the planner's child)
-    and the timing; the figure's matplotlib and the direct problem of the uniqueness check live in
-    its two helper processes, and the flight's duration is the end of the simulator's schedule
-    from the plan's values (no MuJoCo, no set-up); every file is written all the same."""
+    """``aerotow plan`` plans in its own process with numpy, OMPL (in the planner's child), the
+    timing and the kernels compiled ahead of time (no numba: ``aerotow._aot``); the figure's
+    matplotlib and the direct problem of the uniqueness check live in its two helper processes,
+    and the flight's duration is the end of the simulator's schedule from the plan's values (no
+    MuJoCo, no set-up); every file is written all the same."""
     res = _plan_imports(tmp_path, "reorient")
     assert res["rc"] == 0
     assert res["loaded"] == []
@@ -435,7 +436,7 @@ def test_repair_shortcuts_give_the_same_law(monkeypatch, mission):
     keeps its law, the path derivatives once per leg, the compiled evaluation) against every
     iteration computed in full by numpy: the same evaluation and bound, bit for bit. For
     pose-sequence (four legs) the first law passes with slack nowhere to raise: the shortcut
-    stops after one evaluation instead of 30."""
+    stops after one evaluation instead of 1 + REPAIR_PATIENCE."""
     from aerotow.plan import timing as T  # noqa: N812
 
     calls, evals = _repair_calls(monkeypatch, mission)
@@ -444,9 +445,13 @@ def test_repair_shortcuts_give_the_same_law(monkeypatch, mission):
     fast = len(evals)
     evals.clear()
     ref, ref_scale = T._repair(*args, shortcuts=False)
-    assert len(evals) == T.REPAIR_ITERS
+    # both stop REPAIR_PATIENCE iterations after the fastest law (the reference without the
+    # shortcut of repeated bounds)
+    assert len(evals) <= T.REPAIR_ITERS
     if mission == "pose-sequence":
-        assert fast == 1
+        assert fast == 1 and len(evals) == 1 + T.REPAIR_PATIENCE
+    else:
+        assert fast == len(evals) < T.REPAIR_ITERS
     assert ev is not None and scale == ref_scale
     for f in ("t", "states", "wrench", "acc", "vel", "racc", "thrust", "leg", "u"):
         assert np.array_equal(getattr(ev, f), getattr(ref, f)), f

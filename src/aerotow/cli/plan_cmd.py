@@ -106,10 +106,12 @@ def plan(
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
     # helper processes that import while this one plans and finish its files beside it: the
     # figure's (matplotlib for plan.png) is forked now; the uniqueness check's (the direct
-    # problem) once the kernels are loaded, so it starts with numba started; the uniqueness
-    # checks begin as soon as the plan is timed, the figure once the plan's files may be
-    # written: the user waits for the planning and the slower of them. The flight's length
-    # (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
+    # problem) once the path is found, so it starts with the timing's scipy imported (done
+    # here while OMPL searches) and, on two cores, imports while this one times instead of
+    # while OMPL searches; the uniqueness checks begin as soon as the plan is timed, the
+    # figure once the plan's files may be written: the user waits for the planning and the
+    # slower of them. The flight's length (scenario.yaml) is the simulator's schedule without
+    # MuJoCo: computed here
     helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
     try:
         with Progress(
@@ -121,9 +123,9 @@ def plan(
             def on_stage(name: str, value: object) -> None:
                 if name == "kernels":
                     team.append(value.team)
-                    helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
                     prog.update(task, description=f"searching ({ms.planner.name})")
                 elif name == "path":
+                    helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
                     prog.update(task, description="timing the path")
                 elif name == "timed":
                     helpers["unique"].submit(team[0], *unique_samples_of(value, UNIQUE_SAMPLES))

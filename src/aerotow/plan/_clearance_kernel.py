@@ -18,6 +18,12 @@ from numba import njit
 INVPHI = 0.6180339887498949
 STEPS = 60
 
+# exports compiled ahead of time (aerotow._aot): name -> numba signature
+AOT = {
+    "clearances": "Tuple((f8[:,:,::1], f8[:,:,::1], f8[:,::1]))"
+    "(f8[:,:,::1], f8[:,:,::1], i8[:,::1], f8[:,::1], f8[:,::1])",
+}
+
 
 @njit(cache=True, inline="always")
 def _pb(x, y, z, lo, hi):

@@ -28,6 +28,15 @@ import math
 import numpy as np
 from numba import njit
 
+# exports compiled ahead of time (aerotow._aot): name -> numba signature
+AOT = {
+    "dynamic_wrench": "f8[:,::1](f8[:,:,::1], f8[:,::1], f8[:,::1], f8, f8, f8, f8[:,::1])",
+    "robots_and_rates": "Tuple((f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8[:,:,::1], f8[:,:,::1], "
+    "f8[:,:,::1], f8[:,::1]))(f8[:,::1], f8[:,:,::1], f8[:,::1], f8, f8[:,::1], f8[:,::1], "
+    "f8[:,::1], f8[::1], f8, f8[::1], f8)",
+    "largest_ratio": "f8[::1](f8[:,:,::1], f8[:,:,::1], f8[:,::1], f8, f8, f8)",
+}
+
 
 @njit(cache=True, inline="always")
 def _ein(a, b, n):

@@ -17,21 +17,26 @@ import numpy as np
 from numba import njit, prange
 
 from aerotow.plan._validity_kernel import _box_point_dist2, _segment_hits_box, _triangle_hits_box
-
-(
-    OK,
+from aerotow.plan.codes import (
     BELOW,
-    SLACK,
-    OVERLOAD,
-    THRUST,
-    SEPARATION,
-    UNSTABLE,
-    ROOM,
-    OBST_ROBOT,
     OBST_CABLE,
     OBST_PLATE,
-) = range(11)
-NCODES = 11
+    OBST_ROBOT,
+    OK,
+    OVERLOAD,
+    ROOM,
+    SEPARATION,
+    SLACK,
+    THRUST,
+    UNSTABLE,
+)
+
+# exports compiled ahead of time (aerotow._aot): name -> numba signature
+_CONSTS = "f8[:,::1], f8[:,::1], f8[:,::1], f8[::1], f8[::1], f8[::1], i8[:,::1], f8[::1], f8[:,::1], f8[:,:,::1]"
+AOT = {
+    "states_codes": f"i8[::1](f8[:,::1], f8[:,::1], {_CONSTS})",
+    "edge_code": f"UniTuple(i8, 2)(f8[::1], f8[::1], i8, {_CONSTS})",
+}
 SQRT3 = 1.7320508075688772
 
 

@@ -17,6 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
+# exports compiled ahead of time (aerotow._aot): name -> numba signature
+AOT = {"passes": "f8[::1](f8[:,:,::1], f8[:,:,::1], f8[::1], f8[::1], f8[::1], f8[::1])"}
+
 
 @njit(cache=True, inline="always")
 def _dot(x, y):

@@ -14,10 +14,18 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from aerotow.plan.codes import Q3_FLIPPED as FLIPPED
+from aerotow.plan.codes import Q3_OBST_CABLE as OBST_CABLE
+from aerotow.plan.codes import Q3_OBST_PLATE as OBST_PLATE
+from aerotow.plan.codes import Q3_OBST_ROBOT as OBST_ROBOT
+from aerotow.plan.codes import Q3_OK as OK
+from aerotow.plan.codes import Q3_OVERLOAD as OVERLOAD
+from aerotow.plan.codes import Q3_ROOM as ROOM
+from aerotow.plan.codes import Q3_SEPARATION as SEPARATION
+from aerotow.plan.codes import Q3_SLACK as SLACK
+from aerotow.plan.codes import Q3_UNSTABLE as UNSTABLE
+
 SCRATCH = 49
-OK, FLIPPED, SLACK, OVERLOAD, SEPARATION, UNSTABLE, ROOM, OBST_ROBOT, OBST_CABLE, OBST_PLATE = (
-    range(10)
-)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

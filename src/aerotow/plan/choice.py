@@ -192,7 +192,7 @@ def choose_any_n(team: Team, pose: Pose, limits: Limits, refine: int = 3) -> Cho
     best few refined by Nelder-Mead. Six or more independent taut cables hold the payload
     rigidly (no natural frequency): then the configuration deepest inside the valid set, nearest
     a splayed formation, is taken."""
-    from aerotow.plan import _forces_kernel as fk
+    from aerotow.plan import codes as vc
     from aerotow.plan.forces import ForceChecker, frequencies, geometry, vehicle_f_max
     from aerotow.plan.mission import Scene
     from aerotow.plan.space import _candidates, _states, pick_configuration, splayed
@@ -215,7 +215,7 @@ def choose_any_n(team: Team, pose: Pose, limits: Limits, refine: int = 3) -> Cho
         evaluated = 0
     else:
         Z = _candidates(chk, ref, np.random.default_rng(0))
-        ok = chk.codes(_states(p6, Z)) == fk.OK
+        ok = chk.codes(_states(p6, Z)) == vc.OK
         if not ok.any():
             from aerotow.plan.space import binding
 
@@ -230,7 +230,7 @@ def choose_any_n(team: Team, pose: Pose, limits: Limits, refine: int = 3) -> Cho
             nonlocal evaluated
             evaluated += 1
             s = _states(p6, x[None])
-            if chk.codes(s)[0] != fk.OK:
+            if chk.codes(s)[0] != vc.OK:
                 return 1e3
             v = frequencies(team, geometry(chk, s))[0]
             return -v if np.isfinite(v) else 1e3

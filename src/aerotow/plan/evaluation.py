@@ -79,7 +79,9 @@ def _evaluate(
     R = rotation_from_euler(states[:, 3], states[:, 4], states[:, 5])
     mr = np.array([r.mass for r in team.robots])
     if compiled:
-        from aerotow.plan import _evaluate_kernel as ek
+        from aerotow._aot import load
+
+        ek = load("aerotow.plan._evaluate_kernel")
 
         if model == "dynamic":
             om = _euler_rates_to_body(states[:, 3:6], vel_s[:, 3:6])

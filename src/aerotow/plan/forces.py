@@ -33,37 +33,41 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotow._aot import Lazy
 from aerotow.model.pose import rotation_from_euler
 from aerotow.model.team import Team
-from aerotow.plan import _forces_kernel as fk
+from aerotow.plan import codes as vc
 from aerotow.plan.mission import Mission, Scene
 from aerotow.plan.validator import edge_steps, smallest_clearance
 from aerotow.statics.nullspace import ForceMap, configuration, force_map
 
+# the kernels, compiled ahead of time where built (aerotow._aot: no numba in the process)
+fk = Lazy("aerotow.plan._forces_kernel")
+
 REASONS = {
-    fk.BELOW: "a cable leaves below the attachment plane (a robot under the payload's plane)",
-    fk.SLACK: "a cable tension is not above lambda_min (a cable would go slack)",
-    fk.OVERLOAD: "a cable tension exceeds lambda_max",
-    fk.THRUST: "a robot would need more thrust than f_max (its weight plus its cable's pull)",
-    fk.SEPARATION: "two robots are closer than the minimum separation",
-    fk.UNSTABLE: "the all-taut rest is not stable (reduced Hessian not positive definite)",
-    fk.ROOM: "a robot, cable or the payload leaves the room (walls, floor or ceiling, with clearance)",
-    fk.OBST_ROBOT: "a robot comes within the clearance of an obstacle",
-    fk.OBST_CABLE: "a cable comes within the clearance of an obstacle",
-    fk.OBST_PLATE: "the payload plate comes within the clearance of an obstacle",
+    vc.BELOW: "a cable leaves below the attachment plane (a robot under the payload's plane)",
+    vc.SLACK: "a cable tension is not above lambda_min (a cable would go slack)",
+    vc.OVERLOAD: "a cable tension exceeds lambda_max",
+    vc.THRUST: "a robot would need more thrust than f_max (its weight plus its cable's pull)",
+    vc.SEPARATION: "two robots are closer than the minimum separation",
+    vc.UNSTABLE: "the all-taut rest is not stable (reduced Hessian not positive definite)",
+    vc.ROOM: "a robot, cable or the payload leaves the room (walls, floor or ceiling, with clearance)",
+    vc.OBST_ROBOT: "a robot comes within the clearance of an obstacle",
+    vc.OBST_CABLE: "a cable comes within the clearance of an obstacle",
+    vc.OBST_PLATE: "the payload plate comes within the clearance of an obstacle",
 }
 NAMES = {
-    fk.OK: "valid",
-    fk.BELOW: "below_plane",
-    fk.SLACK: "tension_min",
-    fk.OVERLOAD: "tension_max",
-    fk.THRUST: "thrust",
-    fk.SEPARATION: "separation",
-    fk.UNSTABLE: "stability",
-    fk.ROOM: "room",
-    fk.OBST_ROBOT: "obstacle_robot",
-    fk.OBST_CABLE: "obstacle_cable",
-    fk.OBST_PLATE: "obstacle_plate",
+    vc.OK: "valid",
+    vc.BELOW: "below_plane",
+    vc.SLACK: "tension_min",
+    vc.OVERLOAD: "tension_max",
+    vc.THRUST: "thrust",
+    vc.SEPARATION: "separation",
+    vc.UNSTABLE: "stability",
+    vc.ROOM: "room",
+    vc.OBST_ROBOT: "obstacle_robot",
+    vc.OBST_CABLE: "obstacle_cable",
+    vc.OBST_PLATE: "obstacle_plate",
 }
 
 POSITION_RESOLUTION_M = 0.01
@@ -185,7 +189,7 @@ class ForceChecker:
         return fk.states_codes(S, W, *self.consts)
 
     def valid(self, states: np.ndarray) -> np.ndarray:
-        return self.codes(states) == fk.OK
+        return self.codes(states) == vc.OK
 
     def steps(self, s1: np.ndarray, s2: np.ndarray) -> int:
         """Number of check intervals along s1 -> s2 at the resolution."""
@@ -272,7 +276,9 @@ def clearances(checker: ForceChecker, g: Geometry) -> dict:
     (N, n, k), plate (N, 1, k) (the nearest of its fan triangles), room (N,): the smallest
     distance of a robot sphere or an attachment point from a wall, the floor or the ceiling
     (negative: outside)."""
-    from aerotow.plan._clearance_kernel import clearances as compiled
+    from aerotow._aot import load
+
+    compiled = load("aerotow.plan._clearance_kernel").clearances
 
     lo, hi = checker.scene.boxes[:, 0], checker.scene.boxes[:, 1]
     N, n = g.robots.shape[:2]
@@ -390,30 +396,30 @@ def reference_codes(
         thrust = np.linalg.norm(g.forces[j] + mrg[:, None] * np.array([0.0, 0.0, 1.0]), axis=1)
         d = np.linalg.norm(q[:, None] - q[None], axis=-1)[np.triu_indices(team.n, 1)]
         if np.any(fb @ nrm <= 0):
-            out[j] = fk.BELOW
+            out[j] = vc.BELOW
         elif np.any(lam <= checker.lambda_min):
-            out[j] = fk.SLACK
+            out[j] = vc.SLACK
         elif np.any(lam > checker.lambda_max):
-            out[j] = fk.OVERLOAD
+            out[j] = vc.OVERLOAD
         elif np.any(thrust > checker.f_max):
-            out[j] = fk.THRUST
+            out[j] = vc.THRUST
         elif np.min(d) <= checker.d_min:
-            out[j] = fk.SEPARATION
+            out[j] = vc.SEPARATION
         elif (
             np.any(q - checker.radius - checker.clearance < sc.room[0])
             or np.any(q + checker.radius + checker.clearance > sc.room[1])
             or np.any(p - checker.clearance < sc.room[0])
             or np.any(p + checker.clearance > sc.room[1])
         ):
-            out[j] = fk.ROOM
+            out[j] = vc.ROOM
         else:
             code = _obstacle_code_n(checker, q, p, checker.consts[6])
-            out[j] = {0: fk.OK, 1: fk.OBST_ROBOT, 2: fk.OBST_CABLE, 3: fk.OBST_PLATE}[code]
-            if out[j] == fk.OK:
+            out[j] = {0: vc.OK, 1: vc.OBST_ROBOT, 2: vc.OBST_CABLE, 3: vc.OBST_PLATE}[code]
+            if out[j] == vc.OK:
                 one = Geometry(
                     g.robots[j : j + 1], g.attachments[j : j + 1], g.tensions[j : j + 1],
                     g.forces[j : j + 1], g.position[j : j + 1], g.rotation[j : j + 1],
                 )  # fmt: skip
                 stable, _ = stability(team, one)
-                out[j] = fk.OK if stable[0] else fk.UNSTABLE
+                out[j] = vc.OK if stable[0] else vc.UNSTABLE
     return out

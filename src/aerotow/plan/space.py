@@ -27,7 +27,7 @@ import numpy as np
 
 from aerotow.errors import AerotowError, InfeasibleError, fmt
 from aerotow.model.pose import rotation_from_euler
-from aerotow.plan import _forces_kernel as fk
+from aerotow.plan import codes as vc
 from aerotow.plan.forces import NAMES, ForceChecker, reason
 from aerotow.plan.mission import Mission, Waypoint
 
@@ -124,7 +124,7 @@ def pick_configuration(
     Z = _candidates(checker, np.asarray(reference, float), rng)
     S = _states(pose, Z)
     codes = checker.codes(S)
-    ok = np.flatnonzero(codes == fk.OK)
+    ok = np.flatnonzero(codes == vc.OK)
     if not len(ok):
         raise InfeasibleError(f"{field}.pose = {fmt(pose)}: {binding(checker, S, codes)}")
     dist = np.linalg.norm(Z[ok] - reference, axis=1)
@@ -132,7 +132,7 @@ def pick_configuration(
     u = rng.standard_normal((DEPTH_SAMPLES, checker.fm.dim))
     u *= DEPTH_RADIUS / np.linalg.norm(u, axis=1, keepdims=True)
     P = (Z[near][:, None] + u[None]).reshape(-1, checker.fm.dim)
-    share = (checker.codes(_states(pose, P)) == fk.OK).reshape(len(near), -1).mean(axis=1)
+    share = (checker.codes(_states(pose, P)) == vc.OK).reshape(len(near), -1).mean(axis=1)
     deep = near[share >= min(0.95, share.max())]
     return Z[deep[np.argmin(np.linalg.norm(Z[deep] - reference, axis=1))]]
 
@@ -148,9 +148,9 @@ _RELAX = {
 
 def binding(checker: ForceChecker, S: np.ndarray, codes: np.ndarray) -> str:
     """Why no state of S is valid: the constraint whose relaxation alone admits some state."""
-    counts = np.bincount(codes, minlength=fk.NCODES)
+    counts = np.bincount(codes, minlength=vc.NCODES)
     for what, label in _RELAX.items():
-        n_ok = int((checker.relaxed(what).codes(S) == fk.OK).sum())
+        n_ok = int((checker.relaxed(what).codes(S) == vc.OK).sum())
         if n_ok:
             return (
                 f"no configuration in Q_M; binding constraint: {label} (relaxing it alone admits "
@@ -170,24 +170,24 @@ def describe_invalid(checker: ForceChecker, state: np.ndarray) -> str:
     text = reason(code)
     g = geometry(checker, state[None])
     n = checker.team.n
-    if code == fk.OVERLOAD:
+    if code == vc.OVERLOAD:
         i = int(np.argmax(g.tensions[0]))
         text += f" (cable {i}: {g.tensions[0, i]:.4g} N > {checker.lambda_max:.4g} N)"
-    elif code == fk.SLACK:
+    elif code == vc.SLACK:
         i = int(np.argmin(g.tensions[0]))
         text += f" (cable {i}: {g.tensions[0, i]:.4g} N)"
-    elif code == fk.THRUST:
+    elif code == vc.THRUST:
         mrg = np.array([r.mass * checker.team.gravity for r in checker.team.robots])
         u = np.linalg.norm(g.forces[0] + mrg[:, None] * [0.0, 0.0, 1.0], axis=1)
         i = int(np.argmax(u))
         text += f" (robot {i}: {u[i]:.4g} N > f_max = {checker.f_max:.4g} N)"
-    elif code == fk.SEPARATION:
+    elif code == vc.SEPARATION:
         q = g.robots[0]
         d = np.linalg.norm(q[:, None] - q[None], axis=-1) + np.eye(n) * 1e9
         i, j = np.unravel_index(np.argmin(d), d.shape)
         text += f" (robots {i} and {j}: {d[i, j]:.4g} m < {checker.d_min:g} m)"
-    elif code in (fk.OBST_ROBOT, fk.OBST_CABLE, fk.OBST_PLATE):
-        part = {fk.OBST_ROBOT: "robot", fk.OBST_CABLE: "cable", fk.OBST_PLATE: "plate"}[code]
+    elif code in (vc.OBST_ROBOT, vc.OBST_CABLE, vc.OBST_PLATE):
+        part = {vc.OBST_ROBOT: "robot", vc.OBST_CABLE: "cable", vc.OBST_PLATE: "plate"}[code]
         key = {"robot": "robots", "cable": "cables", "plate": "plate"}[part]
         arr = clearances(checker, g)[key][0]
         idx = np.unravel_index(np.argmin(arr), arr.shape)
@@ -246,7 +246,7 @@ def initial_states(checker: ForceChecker, mission: Mission) -> list[np.ndarray]:
         else given
     )
     s0 = np.concatenate([start, conf])
-    if int(checker.codes(s0[None])[0]) != fk.OK:
+    if int(checker.codes(s0[None])[0]) != vc.OK:
         raise InfeasibleError(
             f"start = {fmt(s0[:6])}: the start is not in Q_M: {describe_invalid(checker, s0)}"
         )
@@ -262,7 +262,7 @@ def initial_states(checker: ForceChecker, mission: Mission) -> list[np.ndarray]:
         given = _given(checker, g, pose, field)
         conf = pick_configuration(checker, pose, out[-1][6:], field) if given is None else given
         s = np.concatenate([pose, conf])
-        if int(checker.codes(s[None])[0]) != fk.OK:
+        if int(checker.codes(s[None])[0]) != vc.OK:
             raise InfeasibleError(
                 f"{field} = {fmt(s[:6])}: the goal is outside Q_M: {describe_invalid(checker, s)}"
             )

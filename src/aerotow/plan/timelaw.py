@@ -80,7 +80,9 @@ def topp(
         ymax = np.minimum(ymax, cap)
     if envelope > 0:
         ymax = _below(np.sqrt(ymax), envelope) ** 2
-    from aerotow.plan._topp_kernel import passes  # the two passes, compiled
+    from aerotow._aot import load
+
+    passes = load("aerotow.plan._topp_kernel").passes  # the two passes, compiled
 
     return passes(
         g.d1, g.d2, g.s1max,

@@ -27,34 +27,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerotow._aot import Lazy
 from aerotow.model.team import Team
-from aerotow.plan import _validity_kernel as vk
+from aerotow.plan import codes as vc
 from aerotow.plan.mission import Mission, Scene
 from aerotow.statics.normalized import paper_frame
 
+# the kernels on first use (the forces checker, which the planner uses, imports this module)
+vk = Lazy("aerotow.plan._validity_kernel", ahead=False)
+
 REASONS = {
-    vk.FLIPPED: "the attachment plane faces down (the payload would be flipped)",
-    vk.SLACK: "a cable tension is not above lambda_min (the line of gravity misses the attachment "
+    vc.Q3_FLIPPED: "the attachment plane faces down (the payload would be flipped)",
+    vc.Q3_SLACK: "a cable tension is not above lambda_min (the line of gravity misses the attachment "
     "triangle or a cable would go slack)",
-    vk.OVERLOAD: "a cable tension exceeds lambda_max",
-    vk.SEPARATION: "two robots are closer than the minimum separation",
-    vk.UNSTABLE: "the all-taut rest is not stable (reduced Hessian not positive definite)",
-    vk.ROOM: "a robot, cable or the payload leaves the room (walls, floor or ceiling, with clearance)",
-    vk.OBST_ROBOT: "a robot comes within the clearance of an obstacle",
-    vk.OBST_CABLE: "a cable comes within the clearance of an obstacle",
-    vk.OBST_PLATE: "the payload plate comes within the clearance of an obstacle",
+    vc.Q3_OVERLOAD: "a cable tension exceeds lambda_max",
+    vc.Q3_SEPARATION: "two robots are closer than the minimum separation",
+    vc.Q3_UNSTABLE: "the all-taut rest is not stable (reduced Hessian not positive definite)",
+    vc.Q3_ROOM: "a robot, cable or the payload leaves the room (walls, floor or ceiling, with clearance)",
+    vc.Q3_OBST_ROBOT: "a robot comes within the clearance of an obstacle",
+    vc.Q3_OBST_CABLE: "a cable comes within the clearance of an obstacle",
+    vc.Q3_OBST_PLATE: "the payload plate comes within the clearance of an obstacle",
 }
 NAMES = {
-    vk.OK: "valid",
-    vk.FLIPPED: "flipped",
-    vk.SLACK: "tension_min",
-    vk.OVERLOAD: "tension_max",
-    vk.SEPARATION: "separation",
-    vk.UNSTABLE: "stability",
-    vk.ROOM: "room",
-    vk.OBST_ROBOT: "obstacle_robot",
-    vk.OBST_CABLE: "obstacle_cable",
-    vk.OBST_PLATE: "obstacle_plate",
+    vc.Q3_OK: "valid",
+    vc.Q3_FLIPPED: "flipped",
+    vc.Q3_SLACK: "tension_min",
+    vc.Q3_OVERLOAD: "tension_max",
+    vc.Q3_SEPARATION: "separation",
+    vc.Q3_UNSTABLE: "stability",
+    vc.Q3_ROOM: "room",
+    vc.Q3_OBST_ROBOT: "obstacle_robot",
+    vc.Q3_OBST_CABLE: "obstacle_cable",
+    vc.Q3_OBST_PLATE: "obstacle_plate",
 }
 
 POSITION_RESOLUTION_M = 0.01
@@ -147,7 +151,7 @@ class Checker:
         return vk.states_codes(S, *self.consts)
 
     def valid(self, states: np.ndarray) -> np.ndarray:
-        return self.codes(states) == vk.OK
+        return self.codes(states) == vc.Q3_OK
 
     def steps(self, s1: np.ndarray, s2: np.ndarray) -> int:
         """Number of check intervals along s1 -> s2 at the resolution."""

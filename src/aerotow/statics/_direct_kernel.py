@@ -25,6 +25,18 @@ import numpy as np
 from numba import njit as _njit
 from numba import prange
 
+# exports compiled ahead of time (aerotow._aot): name -> numba signature
+_NEWTON = (
+    "f8[:,::1], f8[:,:,::1], f8[:,::1], f8[:,::1], f8[:,::1], f8[::1], i8[::1], f8, f8, f8, i8, "
+    "f8[:,::1]"
+)
+AOT = {
+    "jacobian": "f8[:,::1](f8[::1], f8[:,::1], f8[::1], f8[:,::1], f8[:,::1], f8[::1], i8[::1], "
+    "f8, f8)",
+    "newton_batch_serial": "Tuple((f8[:,::1], f8[:,:,::1], f8[:,::1], f8[::1], b1[::1]))"
+    f"({_NEWTON})",
+}
+
 #: Reassociation and contraction are harmless for Newton iterations; NaN/inf semantics are kept.
 _FAST = {"contract", "arcp", "reassoc", "nsz"}
 
@@ -360,31 +372,50 @@ def _newton_one(r, R, lam, a, q, lengths, taut, mg, Ls, tol, maxit, known):
     return fn, fn < tol and dmin > 1e-6
 
 
+@njit(cache=True, inline="always")
+def _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known, r_out, R_out,
+                  lam_out, res, ok):  # fmt: skip
+    """Newton from start s into row s of the outputs (r, R, lam, residual norm, converged)."""
+    r = r0[s].copy()
+    R = R0[s].copy()
+    lam = lam0[s].copy()
+    f, c = _newton_one(r, R, lam, a, q, lengths, taut, mg, Ls, tol, maxit, known)
+    # re-orthonormalise: many small multiplicative updates drift off SO(3) by rounding;
+    # two Newton-Schulz steps R <- R (3 - R^T R) / 2 take a 1e-12 drift to rounding level
+    for _ in range(2):
+        R = 0.5 * R @ (3.0 * np.eye(3) - R.T @ R)
+    r_out[s] = r
+    R_out[s] = R
+    lam_out[s] = lam
+    res[s] = f
+    ok[s] = c
+
+
 @njit(cache=True, parallel=True)
 def newton_batch(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
-    """Damped (and, with ``known`` solutions, deflated) Newton from every start.
+    """Damped (and, with ``known`` solutions, deflated) Newton from every start, over numba's
+    threads.
 
     known: (K, 12) poses (r, R.ravel()) to steer away from; K may be 0.
     Returns (r, R, lam, residual norm, converged to a new point).
     """
     n = r0.shape[0]
-    r_out = np.empty_like(r0)
-    R_out = np.empty_like(R0)
-    lam_out = np.empty_like(lam0)
-    res = np.empty(n)
-    ok = np.zeros(n, dtype=np.bool_)
+    r_out, R_out, lam_out = np.empty_like(r0), np.empty_like(R0), np.empty_like(lam0)
+    res, ok = np.empty(n), np.zeros(n, dtype=np.bool_)
     for s in prange(n):
-        r = r0[s].copy()
-        R = R0[s].copy()
-        lam = lam0[s].copy()
-        f, c = _newton_one(r, R, lam, a, q, lengths, taut, mg, Ls, tol, maxit, known)
-        # re-orthonormalise: many small multiplicative updates drift off SO(3) by rounding;
-        # two Newton-Schulz steps R <- R (3 - R^T R) / 2 take a 1e-12 drift to rounding level
-        for _ in range(2):
-            R = 0.5 * R @ (3.0 * np.eye(3) - R.T @ R)
-        r_out[s] = r
-        R_out[s] = R
-        lam_out[s] = lam
-        res[s] = f
-        ok[s] = c
+        _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known, r_out,
+                      R_out, lam_out, res, ok)  # fmt: skip
+    return r_out, R_out, lam_out, res, ok
+
+
+@njit(cache=True)
+def newton_batch_serial(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
+    """``newton_batch`` on one thread (the same starts and the same steps, compiled ahead of
+    time: ``aerotow._aot`` compiles no parallel kernel)."""
+    n = r0.shape[0]
+    r_out, R_out, lam_out = np.empty_like(r0), np.empty_like(R0), np.empty_like(lam0)
+    res, ok = np.empty(n), np.zeros(n, dtype=np.bool_)
+    for s in range(n):
+        _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known, r_out,
+                      R_out, lam_out, res, ok)  # fmt: skip
     return r_out, R_out, lam_out, res, ok

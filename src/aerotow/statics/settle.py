@@ -11,9 +11,8 @@ from scipy.spatial.transform import Rotation
 from aerotow.errors import AerotowError
 from aerotow.model.pose import Pose
 from aerotow.model.team import Team
-from aerotow.statics import _direct_kernel as kernel
 from aerotow.statics.equilibrium import Equilibrium, check_robots, length_scale, make_equilibrium
-from aerotow.statics.taut_set import TOL
+from aerotow.statics.taut_set import TOL, newton_batch
 
 
 def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -> Equilibrium:
@@ -70,7 +69,7 @@ def settle(team: Team, robots: np.ndarray, initial: Pose, max_iter: int = 500) -
         u = (q[taut] - p[taut]) / L[taut, None]
         Wt = np.concatenate([u, np.cross(p[taut] - r, u)], axis=1).T
         lam0 = np.linalg.lstsq(Wt, np.array([0, 0, team.weight, 0, 0, 0.0]), rcond=None)[0]
-        rr, RR, lam, _, ok = kernel.newton_batch(
+        rr, RR, lam, _, ok = newton_batch(
             r[None].copy(),
             R[None].copy(),
             lam0[None].copy(),

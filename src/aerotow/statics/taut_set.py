@@ -15,10 +15,25 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from aerotow._aot import Lazy
 from aerotow.errors import fail
 from aerotow.model.team import Team
-from aerotow.statics import _direct_kernel as kernel
 from aerotow.statics.equilibrium import Equilibrium, check_robots, length_scale, make_equilibrium
+
+# the kernels, compiled ahead of time where built (aerotow._aot: no numba in the process)
+kernel = Lazy("aerotow.statics._direct_kernel")
+
+SERIAL_BELOW = 4096  # starts: fewer run on one thread (a kernel compiled ahead of time)
+
+
+def newton_batch(r0: np.ndarray, *args: object) -> tuple:
+    """``_direct_kernel.newton_batch`` from the starts r0 (S, 3) ...: below SERIAL_BELOW
+    starts on one thread (its serial twin, the same steps and bits, compiled ahead of time, so
+    a process that checks a few rests never starts numba), above over numba's threads."""
+    if len(r0) < SERIAL_BELOW:
+        return kernel.newton_batch_serial(r0, *args)
+    return kernel.newton_batch(r0, *args)
+
 
 #: Newton tolerance on the scaled residual (dimensionless / metres).
 TOL = 1e-13
@@ -222,7 +237,7 @@ def solve_taut_set(
         known = _features(np.concatenate([known_r, found_r]), np.concatenate([known_R, found_R]))
         # deflated rounds start next to a solution: Newton either gets there fast or not at all
         maxit = FIRST_MAXIT if rnd == 0 else TWIN_MAXIT
-        r, Rs, lam, res, ok = kernel.newton_batch(
+        r, Rs, lam, res, ok = newton_batch(
             *starts, a, qc, L, idx, team.weight, Ls, TOL, maxit, known
         )
         ok &= res < 1e-11
