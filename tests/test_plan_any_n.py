@@ -219,6 +219,25 @@ def test_compiled_clearances_match_numpy():
     assert (a["plate"][~near] >= b["plate"][~near] - 1e-12).all()
 
 
+@pytest.mark.parametrize("team_file", ["square.yaml", None])
+def test_smallest_clearance_skips_only_parts_that_cannot_be_smallest(team_file):
+    """``min_clearance`` (the compiled search that skips cables and plate triangles whose
+    bounding box is farther than the smallest distance so far) is the smallest of every
+    clearance, bit for bit, on random states near and far from transport-arena's walls."""
+    from aerotow.plan.forces import min_clearance
+    from aerotow.plan.validator import smallest_clearance
+
+    team = paper_team() if team_file is None else load_team(EXAMPLES / team_file)
+    chk = ForceChecker.of(team, load_mission("transport-arena"))
+    rng = np.random.default_rng(5)
+    S = _states(rng, 400, chk.dim, 0.3)
+    S[:, 0] = rng.uniform(-1.5, 1.5, 400)
+    g = geometry(chk, S)
+    full = smallest_clearance(clearances(chk, g))
+    assert np.array_equal(min_clearance(chk, g), full)
+    assert (full < 0).sum() > 20 and (full > 0.02).sum() > 20  # inside and clear of obstacles
+
+
 def test_body_rates_and_topp_against_finite_differences():
     from aerotow.plan.evaluation import _euler_rates_to_body
     from aerotow.plan.timelaw import topp

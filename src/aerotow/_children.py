@@ -14,6 +14,11 @@ from collections.abc import Callable
 
 _PR_SET_PDEATHSIG = 1
 
+# a helper's niceness: where the helpers and the caller want more cores than there are, the
+# caller's own steps (the user's critical path) go first and the helpers take what is left
+# (nice 10 weighs about a tenth of nice 0); while the caller waits for them they run at full speed
+HELPER_NICE = 10
+
 
 def end_with_parent(parent_pid: int) -> None:
     """Call first in a child: it gets SIGKILL when its parent dies; a parent already gone (it died
@@ -138,6 +143,8 @@ def _helper_child(conn, fn: Callable, preload: Callable | None, parent_pid: int)
     import pickle
 
     end_with_parent(parent_pid)
+    with contextlib.suppress(OSError):
+        os.nice(HELPER_NICE)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the caller decides about Ctrl-C
     signal.signal(signal.SIGTERM, _terminated)
     try:

@@ -46,6 +46,36 @@ def plan(
     with the payload's dynamics (timing.model: dynamic; or quasi-static), and write DIR/plan.parquet,
     plan.json, plan.png and scenario.yaml (fly it: aerotow simulate DIR/scenario.yaml --out
     DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
+    from aerotow._children import Helper
+    from aerotow.report import plan_figures
+
+    # helper processes that import while this one plans and finish its files beside it, at a
+    # lower priority (aerotow._children.HELPER_NICE: they take what this one's steps leave): the
+    # figure's (matplotlib) is forked first, to import while this process imports the planner;
+    # the uniqueness check's (the direct problem) once the path is found, so it starts with the
+    # timing's scipy (imported here while OMPL searches) and imports while this one times. The
+    # checks begin when the plan is timed, the figure when the files may be written; the
+    # flight's length (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
+    helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
+    try:
+        _plan(mission, out, seed, planner, time_limit, export, as_json, helpers)
+    finally:
+        for h in helpers.values():
+            h.close()
+
+
+def _plan(
+    mission: str,
+    out: Path,
+    seed: int | None,
+    planner: str | None,
+    time_limit: float | None,
+    export: tuple[str, Path] | None,
+    as_json: bool,
+    helpers: dict,
+) -> None:
+    """``aerotow plan``'s steps, with its helper processes (``helpers``: the figure's, then the
+    uniqueness check's, added once the path is found; the caller closes them)."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
     from aerotow.errors import AerotowError, check_int, check_number
@@ -101,72 +131,56 @@ def plan(
         write_documents,
         write_table,
     )
-    from aerotow.report import plan_figures
 
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
-    # helper processes that import while this one plans and finish its files beside it: the
-    # figure's (matplotlib for plan.png) is forked now; the uniqueness check's (the direct
-    # problem) once the path is found, so it starts with the timing's scipy imported (done
-    # here while OMPL searches) and, on two cores, imports while this one times instead of
-    # while OMPL searches; the uniqueness checks begin as soon as the plan is timed, the
-    # figure once the plan's files may be written: the user waits for the planning and the
-    # slower of them. The flight's length (scenario.yaml) is the simulator's schedule without
-    # MuJoCo: computed here
-    helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
-    try:
-        with Progress(
-            *cols, console=console, transient=True, disable=not console.is_terminal
-        ) as prog:
-            task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
-            team = []
+    with Progress(*cols, console=console, transient=True, disable=not console.is_terminal) as prog:
+        task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+        team = []
 
-            def on_stage(name: str, value: object) -> None:
-                if name == "kernels":
-                    team.append(value.team)
-                    prog.update(task, description=f"searching ({ms.planner.name})")
-                elif name == "path":
-                    helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
-                    prog.update(task, description="timing the path")
-                elif name == "timed":
-                    helpers["unique"].submit(team[0], *unique_samples_of(value, UNIQUE_SAMPLES))
-                    prog.update(task, description="checking the clearance")
+        def on_stage(name: str, value: object) -> None:
+            if name == "kernels":
+                team.append(value.team)
+                prog.update(task, description=f"searching ({ms.planner.name})")
+            elif name == "path":
+                helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
+                prog.update(task, description="timing the path")
+            elif name == "timed":
+                helpers["unique"].submit(team[0], *unique_samples_of(value, UNIQUE_SAMPLES))
+                prog.update(task, description="checking the clearance")
 
+        try:
+            # the uniqueness: in its helper
+            p = plan_mission(ms, unique_samples=0, on_stage=on_stage)
+        except PlanningFailedError as err:
+            prog.stop()
+            sys.stderr.write(f"error: {err}\n")
+            raise typer.Exit(1) from None
+        prog.update(task, description="writing plan files")
+        from aerotow.sim.outdir import PLAN_OUTPUTS, claim, clear_outputs
+
+        # the folder is this plan's while it is written (a second plan, a run or a replay
+        # there is refused), holds no other kind of result, and keeps nothing of an
+        # earlier plan
+        with claim(out, kind="plan"):
+            clear_outputs(out, PLAN_OUTPUTS)
+            Path(out).mkdir(parents=True, exist_ok=True)
+            helpers["figure"].submit(p, Path(out) / "plan.png")
+            write_table(p, out)
+            duration = flight_duration(p)
+            extra = helpers["unique"].result()
+            summary = write_documents(p, out, duration, extra)
+            prog.update(task, description="drawing plan.png")
             try:
-                # the uniqueness: in its helper
-                p = plan_mission(ms, unique_samples=0, on_stage=on_stage)
-            except PlanningFailedError as err:
-                prog.stop()
-                sys.stderr.write(f"error: {err}\n")
-                raise typer.Exit(1) from None
-            prog.update(task, description="writing plan files")
-            from aerotow.sim.outdir import PLAN_OUTPUTS, claim, clear_outputs
+                helpers["figure"].result()
+            except AerotowError:
+                raise
+            except Exception as err:
+                raise AerotowError(f"plan.png: {type(err).__name__}: {err}") from None
+        if export is not None:
+            from aerotow.plan.export import export_crazyswarm
 
-            # the folder is this plan's while it is written (a second plan, a run or a replay
-            # there is refused), holds no other kind of result, and keeps nothing of an
-            # earlier plan
-            with claim(out, kind="plan"):
-                clear_outputs(out, PLAN_OUTPUTS)
-                Path(out).mkdir(parents=True, exist_ok=True)
-                helpers["figure"].submit(p, Path(out) / "plan.png")
-                write_table(p, out)
-                duration = flight_duration(p)
-                extra = helpers["unique"].result()
-                summary = write_documents(p, out, duration, extra)
-                prog.update(task, description="drawing plan.png")
-                try:
-                    helpers["figure"].result()
-                except AerotowError:
-                    raise
-                except Exception as err:
-                    raise AerotowError(f"plan.png: {type(err).__name__}: {err}") from None
-            if export is not None:
-                from aerotow.plan.export import export_crazyswarm
-
-                prog.update(task, description="exporting for crazyswarm")
-                export_crazyswarm(p, export[1])
-    finally:
-        for h in helpers.values():
-            h.close()
+            prog.update(task, description="exporting for crazyswarm")
+            export_crazyswarm(p, export[1])
     if as_json:
         emit_json(summary.to_dict())
     else:

@@ -22,7 +22,13 @@ STEPS = 60
 AOT = {
     "clearances": "Tuple((f8[:,:,::1], f8[:,:,::1], f8[:,::1]))"
     "(f8[:,:,::1], f8[:,:,::1], i8[:,::1], f8[:,::1], f8[:,::1])",
+    "smallest": "f8[::1](f8[:,:,::1], f8[:,:,::1], i8[:,::1], f8[:,::1], f8[:,::1], f8)",
 }
+
+# a part is skipped where the distance of its bounding box from the obstacle exceeds the
+# smallest distance so far by more than this, m: far above the rounding of either (1e-16 m), so
+# the parts skipped could not have been the smallest (the result is the full search's, bit for bit)
+PRUNE_SLACK = 1e-9
 
 
 @njit(cache=True, inline="always")
@@ -118,3 +124,54 @@ def clearances(robots, attachments, tri, lo, hi):
                 )
             plate[j, o] = best
     return rob, cab, plate
+
+
+@njit(cache=True, inline="always")
+def _box_gap(alo0, alo1, alo2, ahi0, ahi1, ahi2, lo, hi):
+    """Distance between the box [alo, ahi] (a part's bounding box) and the box [lo, hi]: no
+    more than the distance of any point of the part from [lo, hi]."""
+    dx = max(lo[0] - ahi0, 0.0, alo0 - hi[0])
+    dy = max(lo[1] - ahi1, 0.0, alo1 - hi[1])
+    dz = max(lo[2] - ahi2, 0.0, alo2 - hi[2])
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True)
+def smallest(robots, attachments, tri, lo, hi, radius):
+    """(N,) the smallest of ``clearances``' robot (less ``radius``), cable and plate distances at
+    each state, m: the robots first (points: cheap), then each cable and plate triangle only
+    where its bounding box comes within PRUNE_SLACK of the smallest so far (the same distances,
+    by the same routes, so the same minimum to the bit, at a fraction of the golden sections)."""
+    N, n = robots.shape[0], robots.shape[1]
+    k = lo.shape[0]
+    out = np.empty(N)
+    for j in range(N):
+        best = np.inf
+        for o in range(k):
+            for i in range(n):
+                d = _pb(robots[j, i, 0], robots[j, i, 1], robots[j, i, 2], lo[o], hi[o]) - radius
+                best = min(best, d)
+        for o in range(k):
+            for i in range(n):
+                a, b = robots[j, i], attachments[j, i]
+                gap = _box_gap(
+                    min(a[0], b[0]), min(a[1], b[1]), min(a[2], b[2]),
+                    max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]), lo[o], hi[o],
+                )  # fmt: skip
+                if gap <= best + PRUNE_SLACK:
+                    best = min(best, _seg(a, b, lo[o], hi[o]))
+            for t in range(tri.shape[0]):
+                p0, p1, p2 = (
+                    attachments[j, tri[t, 0]],
+                    attachments[j, tri[t, 1]],
+                    attachments[j, tri[t, 2]],
+                )
+                gap = _box_gap(
+                    min(p0[0], p1[0], p2[0]), min(p0[1], p1[1], p2[1]), min(p0[2], p1[2], p2[2]),
+                    max(p0[0], p1[0], p2[0]), max(p0[1], p1[1], p2[1]), max(p0[2], p1[2], p2[2]),
+                    lo[o], hi[o],
+                )  # fmt: skip
+                if gap <= best + PRUNE_SLACK:
+                    best = min(best, _tri(p0, p1, p2, lo[o], hi[o]))
+        out[j] = best
+    return out

@@ -38,7 +38,7 @@ from aerotow.model.pose import rotation_from_euler
 from aerotow.model.team import Team
 from aerotow.plan import codes as vc
 from aerotow.plan.mission import Mission, Scene
-from aerotow.plan.validator import edge_steps, smallest_clearance
+from aerotow.plan.validator import edge_steps
 from aerotow.statics.nullspace import ForceMap, configuration, force_map
 
 # the kernels, compiled ahead of time where built (aerotow._aot: no numba in the process)
@@ -312,8 +312,19 @@ def reference_clearances(checker: ForceChecker, g: Geometry) -> dict:
 
 def min_clearance(checker: ForceChecker, g: Geometry) -> np.ndarray:
     """(N,) the smallest clearance of any robot sphere, cable or the plate from the obstacles and
-    the room, m."""
-    return smallest_clearance(clearances(checker, g))
+    the room, m: ``smallest_clearance(clearances(checker, g))``, by the compiled search that skips
+    the parts too far to be the smallest (``aerotow.plan._clearance_kernel.smallest``: the same
+    numbers, bit for bit)."""
+    from aerotow._aot import load
+
+    room = checker.scene.room_clearance(g.robots, g.attachments, checker.radius)
+    boxes = checker.scene.boxes
+    if not len(boxes):
+        return room
+    near = load("aerotow.plan._clearance_kernel").smallest(
+        g.robots, g.attachments, checker.consts[6], boxes[:, 0], boxes[:, 1], checker.radius
+    )
+    return np.minimum(room, near)
 
 
 def stability(team: Team, g: Geometry) -> tuple[np.ndarray, np.ndarray]:

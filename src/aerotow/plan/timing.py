@@ -151,11 +151,10 @@ REPAIR_AFTER = 10  # iterations after a first law that passed past REPAIR_ITERS 
 
 # the repair stops this many iterations after its fastest law so far: past its first passing
 # law it alternates between laws that pass and laws that fail (raising where there is slack,
-# lowering where that failed), and a faster one comes rarely and by little. Counted on the
-# dynamic plans of seeds 0-99 of every built-in mission (docs/planning.md): the plans of 69 of
-# 600 seeds (none of seed 0) end 0.05% longer on average (at most 1.6%) than after all
-# REPAIR_ITERS iterations, and the repair runs 37% fewer iterations (transport-arena seed 0:
-# 11 instead of 30)
+# lowering where that failed), and a faster one comes rarely and by little. Traced on the
+# dynamic plans of planner seeds 0-99 of every built-in mission (docs/planning.md): 86 of the
+# 600 plans (no seed 0) end 0.34% longer on average (at most 1.6%) than after every iteration
+# the repair ran before, and it runs 36% fewer iterations (transport-arena seed 0: 11, not 30)
 REPAIR_PATIENCE = 6
 
 REPAIR_FLOOR = 0.7  # the most one repair step lowers a local bound (factor)
