@@ -1,15 +1,15 @@
 """Benchmark: the user's wait for ``aerotow plan transport-arena --out DIR`` (issue 21's bar: within
 6x of ``python -c "import numpy, mujoco"``), end to end, its files and figure included.
 
-Fresh processes with warm caches (one untimed run of each first: Python's bytecode and numba's
-caches written; ``PYTHONDONTWRITEBYTECODE`` is removed from the commands' environment where the
+Fresh processes with warm caches (one untimed run of each first: Python's bytecode and the
+kernels compiled ahead of time, ``aerotow._aot``, written; ``PYTHONDONTWRITEBYTECODE`` is removed from the commands' environment where the
 machine sets it, as a user's Python writes bytecode), the command and the baseline interleaved,
 best of ``--repeat`` each, as wall time and as CPU time (user + system of the command and the
 processes it waited for: the OMPL child and the two helpers that draw plan.png and check the
 uniqueness of the planned rest beside it, so on two cores its CPU time exceeds its wall time;
 the flight's length is computed in the command's own process from the plan's values). Then
 one run in a fresh process with a wall and CPU clock around each stage of the command's own
-process (imports, the kernels, OMPL with the timing's imports done while it searches, timing,
+process (imports, the kernels, OMPL with the timing's routines loaded while it searches, timing,
 clearance, writing, the flight's length, the wait for each helper).
 
     python bench/plan_wait.py [--repeat 5] [--mission transport-arena]
@@ -50,7 +50,7 @@ def wrap(mod, name, label):
         finally:
             mark(label, w, c)
     setattr(mod, name, g)
-for name, label in [("load_kernels", "numba kernels loaded"), ("initial_states", "start, goal"),
+for name, label in [("load_kernels", "kernels loaded (ahead of time)"), ("initial_states", "start, goal"),
                     ("plan_path", "OMPL search (child)"), ("time_path", "smoothing and timing"),
                     ("min_clearance", "clearance of the samples"), ("write_table", "plan.parquet"),
                     ("flight_duration", "flight's length (schedule)"),

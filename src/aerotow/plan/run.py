@@ -14,7 +14,6 @@ scenario.yaml, from the plan's values) and ``write_documents`` (scenario.yaml, p
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 from collections.abc import Callable
@@ -67,11 +66,12 @@ def mission_team(mission: Mission) -> Team:
 
 
 def _import_timing() -> None:
-    """Import what the smoothing and the timing need (scipy.interpolate brings scipy.optimize
-    along: a quarter of a second), while the planner's child searches."""
-    with contextlib.suppress(Exception):  # the timing meets the failure and reports it
-        import scipy.interpolate
-        import scipy.ndimage  # noqa: F401
+    """Load what the smoothing and the timing need (scipy's spline and filter routines,
+    ``aerotow.plan.splines``), while the planner's child searches."""
+    from aerotow.plan import splines
+
+    for key in ("dierckx", "flapack", "nd_image"):
+        splines._extension(key)
 
 
 def plan_mission(

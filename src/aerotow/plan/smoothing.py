@@ -16,6 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerotow.plan.forces import ForceChecker
+from aerotow.plan.splines import (
+    Spline,
+    basis_element,
+    interp_spline,
+    maximum_filter1d,
+    minimum_filter1d,
+)
 
 
 def _kernel(width: int) -> np.ndarray:
@@ -27,9 +34,7 @@ def _kernel(width: int) -> np.ndarray:
 
 @functools.lru_cache(maxsize=256)
 def _kernel_cached(width: int) -> np.ndarray:
-    from scipy.interpolate import BSpline
-
-    b = BSpline.basis_element(np.linspace(-3.0, 3.0, 7), extrapolate=False)
+    b = basis_element(np.linspace(-3.0, 3.0, 7), extrapolate=False)
     x = np.linspace(-3.0, 3.0, width + 2)[1:-1]
     k = np.nan_to_num(b(x))
     k = k / k.sum()
@@ -64,7 +69,7 @@ def _smoothed(P: np.ndarray, half: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class _Leg:
-    spline: object  # u -> state (quintic), u in [0, U]
+    spline: Spline  # u -> state (quintic), u in [0, U]
     U: float
     half: float
 
@@ -96,9 +101,6 @@ def _smooth_leg(checker: ForceChecker, W: np.ndarray, h: float = 0.5) -> list[_L
     level valid within twice its half-width around it, that choice is smoothed from above
     (never wider than allowed) and the levels are blended with a C4 step, so corners in open
     space are rounded widely and those in narrow passages tightly."""
-    from scipy.interpolate import make_interp_spline
-    from scipy.ndimage import maximum_filter1d
-
     if len(W) <= 2:
         return _polyline_legs(checker, W)
     P = _uniform(W, checker.resolution, h)
@@ -118,7 +120,7 @@ def _smooth_leg(checker: ForceChecker, W: np.ndarray, h: float = 0.5) -> list[_L
         w = np.clip(w, 0.0, len(LEVELS) - 1)
         X = _blend(Xs, w)
         X[0], X[-1] = P[0], P[-1]
-        sp = make_interp_spline(u, X, k=5)
+        sp = interp_spline(u, X, 5)
         fine = sp(np.linspace(0.0, u[-1], 2 * len(X)))
         bad = checker.codes(fine) != 0
         if not bad.any():
@@ -133,15 +135,13 @@ def _smooth_leg(checker: ForceChecker, W: np.ndarray, h: float = 0.5) -> list[_L
 
 def _polyline_legs(checker: ForceChecker, W: np.ndarray) -> list[_Leg]:
     """A straight leg per edge of W (the planner checked each), rest to rest."""
-    from scipy.interpolate import make_interp_spline
-
     res = checker.resolution
     legs = []
     for a, b in itertools.pairwise(W):
         U = float(np.max(np.abs(b - a) / res))
         if U <= 0:
             continue
-        sp = make_interp_spline([0.0, U], np.stack([a, b]), k=1)
+        sp = interp_spline(np.array([0.0, U]), np.stack([a, b]), 1)
         legs.append(_Leg(sp, U, 0.0))
     return legs
 
@@ -150,8 +150,6 @@ def _below(x: np.ndarray, half: int) -> np.ndarray:
     """A smooth profile below x (m,): the minimum over a window of 2 half + 1 samples, then a
     quintic B-spline average over the same window (each output is an average of values that are
     each at most x there, so the result never exceeds x). The ends stay at x's values."""
-    from scipy.ndimage import minimum_filter1d
-
     lo = minimum_filter1d(x, 2 * half + 1, mode="nearest")
     pad = np.concatenate([np.full(half, lo[0]), lo, np.full(half, lo[-1])])
     out = np.convolve(pad, _kernel(2 * half + 1), mode="valid")

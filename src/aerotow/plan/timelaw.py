@@ -15,6 +15,7 @@ import numpy as np
 
 from aerotow.plan.forces import geometry
 from aerotow.plan.smoothing import _below, _kernel, _Leg
+from aerotow.plan.splines import interp_spline
 
 LAW_GRID = 600
 
@@ -115,8 +116,6 @@ def _time_law(
     smooth_s. ``robots``: (LAW_GRID, n, 3) the robots along the leg's grid to bound (default:
     the quasi-static ones); ``grid``: their ``path_grid`` (``leg_grid``), computed before.
     Returns (quintic spline of u(t), its duration s)."""
-    from scipy.interpolate import make_interp_spline
-
     m = LAW_GRID
     us = np.linspace(0.0, leg.U, m) if grid is None else grid.u
     Q = robots
@@ -149,7 +148,7 @@ def _time_law(
     us_ = np.clip(us_, 0.0, leg.U)
     us_[0], us_[-1] = 0.0, leg.U
     tt = dt * np.arange(len(us_))
-    return make_interp_spline(tt, us_, k=5), float(tt[-1])
+    return interp_spline(tt, us_, 5), float(tt[-1])
 
 
 def leg_grid(checker, leg: _Leg) -> PathGrid:

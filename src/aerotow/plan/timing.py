@@ -59,6 +59,7 @@ from aerotow.plan.evaluation import (
 from aerotow.plan.forces import ForceChecker, frequencies, geometry
 from aerotow.plan.pathopt import reshape_path
 from aerotow.plan.smoothing import _polyline_legs, _smooth_leg
+from aerotow.plan.splines import minimum_filter1d
 from aerotow.plan.timelaw import LAW_GRID, _time_law, leg_grid
 
 OVERSAMPLE = 5
@@ -220,8 +221,6 @@ def _repair(
     ``shortcuts=False`` computes every iteration in full, by numpy (the tests' reference).
     ``iters``: at most this many iterations instead (the path re-shaping's coarse cost; without
     REPAIR_PATIENCE, which otherwise ends the repair that many iterations after its best law)."""
-    from scipy.ndimage import minimum_filter1d
-
     m = LAW_GRID
     scales = [np.ones(m) for _ in legs]
     win = 2 * max(1, round(0.5 * smooth_s / dt)) + 1

@@ -144,9 +144,13 @@ def connectivity_figure(
 
 
 def preload() -> None:
-    """Import what ``plan_figure`` needs (matplotlib with the Agg backend, pyplot): a helper
-    process started before the planning runs it while the caller plans (``aerotow plan``)."""
+    """Import what ``plan_figure`` needs (matplotlib with the Agg backend, pyplot, and the plan's
+    classes, which the plan sent to it unpickles: 0.15 s otherwise spent after the plan is
+    timed): a helper process started before the planning runs it while the caller plans
+    (``aerotow plan``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot
+
+    import aerotow.plan.run  # noqa: F401
