@@ -2,8 +2,9 @@
 6x of ``python -c "import numpy, mujoco"``), end to end, its files and figure included.
 
 Fresh processes with warm caches (one untimed run of each first: Python's bytecode and the
-kernels compiled ahead of time, ``aerotow._aot``, written; ``PYTHONDONTWRITEBYTECODE`` is removed from the commands' environment where the
-machine sets it, as a user's Python writes bytecode), the command and the baseline interleaved,
+kernels compiled ahead of time, ``aerotow._aot``, written; ``PYTHONDONTWRITEBYTECODE`` is
+removed from the commands' environment where the machine sets it, as a user's Python writes
+bytecode), the command and the baseline interleaved,
 best of ``--repeat`` each, as wall time and as CPU time (user + system of the command and the
 processes it waited for: the OMPL child and the two helpers that draw plan.png and check the
 uniqueness of the planned rest beside it, so on two cores its CPU time exceeds its wall time;
