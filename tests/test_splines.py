@@ -86,3 +86,22 @@ def test_plan_command_imports_no_scipy_package(tmp_path):
         "scipy.linalg._flapack",
         "scipy.ndimage._nd_image",
     ]
+
+
+def test_a_scipy_whose_routines_differ_gets_the_public_functions(monkeypatch):
+    """Where a routine fails its known-answer check at load (another scipy's arguments), the
+    public functions serve: the same splines, values and minima."""
+    monkeypatch.setattr(splines, "_cache", {})
+    monkeypatch.setitem(splines._CHECKS, "dierckx", lambda m: m.no_such_routine)
+    monkeypatch.setitem(splines._CHECKS, "nd_image", lambda m: m.no_such_routine)
+    assert splines._extension("dierckx") is None and splines._extension("nd_image") is None
+    rng = np.random.default_rng(4)
+    x, y = np.cumsum(rng.uniform(0.1, 1.0, 30)), rng.standard_normal((30, 2))
+    s, ref = splines.interp_spline(x, y, 5), make_interp_spline(x, y, k=5)
+    xs = np.linspace(x[0], x[-1], 97)
+    for nu in range(4):
+        assert np.array_equal(s(xs, nu), ref(xs, nu))
+    v = rng.standard_normal(200)
+    assert np.array_equal(
+        splines.minimum_filter1d(v, 9, "nearest"), ndimage.minimum_filter1d(v, 9, mode="nearest")
+    )

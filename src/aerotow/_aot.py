@@ -99,6 +99,8 @@ def key(module: str) -> str:
 
 
 def _root(module: str) -> Path:
+    """Where builds live: $AEROTOW_AOT_DIR, else ``__pycache__/aot`` beside the module where it
+    can be written, else ``~/.cache/aerotow/aot``."""
     env = os.environ.get("AEROTOW_AOT_DIR")
     if env:
         return Path(env)
@@ -108,6 +110,13 @@ def _root(module: str) -> Path:
         if os.access(here, os.W_OK):
             return here
     return Path.home() / ".cache" / "aerotow" / "aot"
+
+
+def _writable(d: Path) -> bool:
+    with contextlib.suppress(OSError):
+        d.mkdir(parents=True, exist_ok=True)
+        return os.access(d, os.W_OK)
+    return False
 
 
 def build_dir(module: str) -> Path:
@@ -286,12 +295,13 @@ def load(module: str) -> Kernels:
     if enabled():
         try:
             d = build_dir(module)
-            if not (d / MANIFEST).exists() and not (d.parent / (d.name + "." + FAILED)).exists():
+            note = d.parent / (d.name + "." + FAILED)
+            # nothing is built where nothing can be written (each run would build again)
+            if not (d / MANIFEST).exists() and not note.exists() and _writable(d.parent):
                 try:
                     build(module)
                 except Exception as err:  # no compiler: the JIT serves, and the reason is kept
                     with contextlib.suppress(OSError):
-                        note = d.parent / (d.name + "." + FAILED)
                         note.write_text(f"{type(err).__name__}: {err}\n")
             if (d / MANIFEST).exists():
                 got = _import(module, d)

@@ -54,11 +54,44 @@ def _extension(key: str) -> ModuleType | None:
             assert mspec is not None
             mod = importlib.util.module_from_spec(mspec)
             loader.exec_module(mod)
+            _CHECKS[key](mod)
             sys.modules[name] = mod
         except Exception:  # another layout of scipy: the public functions
             mod = None
+    elif key not in _cache:
+        try:
+            _CHECKS[key](mod)
+        except Exception:
+            mod = None
     _cache[key] = mod
     return mod
+
+
+def _check_dierckx(m: ModuleType) -> None:
+    # the linear spline through (0, 0) and (1, 2) at 0.25; the collocation of its two points
+    out = m.evaluate_spline(np.array([0.0, 0.0, 1.0, 1.0]), np.array([[0.0], [2.0]]), 1,
+                            np.array([0.25]), 0, True)  # fmt: skip
+    ab = np.zeros((4, 2), order="F")  # LAPACK's band storage: the diagonal in row 2
+    m._coloc(np.array([0.0, 1.0]), np.array([0.0, 0.0, 1.0, 1.0]), 1, ab.T, 0)
+    assert (
+        out.shape == (1, 1) and out[0, 0] == 0.5 and ab.tolist() == [[0, 0], [0, 0], [1, 1], [0, 0]]
+    )
+
+
+def _check_flapack(m: ModuleType) -> None:
+    _, _, x, info = m.dgbsv(0, 0, np.array([[2.0]], order="F"), np.array([[1.0]]))
+    assert info == 0 and x[0, 0] == 0.5
+
+
+def _check_nd_image(m: ModuleType) -> None:
+    x, out = np.array([3.0, 1.0, 2.0, 5.0]), np.zeros(4)
+    m.min_or_max_filter1d(x, 3, 0, out, 0, 0.0, 0, 1)
+    assert out.tolist() == [1.0, 1.0, 1.0, 2.0]
+
+
+# each routine's call, on a case whose answer is known: a scipy whose routines take other
+# arguments fails it at load, and the public functions serve instead of a wrong call
+_CHECKS = {"dierckx": _check_dierckx, "flapack": _check_flapack, "nd_image": _check_nd_image}
 
 
 class Spline:
