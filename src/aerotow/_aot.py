@@ -24,6 +24,7 @@ jitted module, imported on first use.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import importlib
 import importlib.machinery
@@ -76,6 +77,7 @@ def _sources(module: str) -> list[Path]:
     return [seen[k] for k in sorted(seen)]
 
 
+@functools.cache
 def _cpu() -> str:
     """The CPU the build is for (the JIT's target: the host): its model and feature flags."""
     with contextlib.suppress(OSError):
@@ -87,6 +89,7 @@ def _cpu() -> str:
     return platform.machine() + platform.processor()
 
 
+@functools.cache
 def key(module: str) -> str:
     """The build's key: hash of the kernel sources, numba's, numpy's, Python's versions, CPU."""
     h = hashlib.sha256()
@@ -122,6 +125,15 @@ def _writable(d: Path) -> bool:
 def build_dir(module: str) -> Path:
     """Where the module's extension for this key lives."""
     return _root(module) / f"{module.rsplit('.', 1)[-1]}-{key(module)}"
+
+
+def built(module: str) -> bool:
+    """Whether ``load(module)`` finds its extension (or is switched off, or failed before):
+    False where it would build it first."""
+    if not enabled() or module in _loaded:
+        return True
+    d = build_dir(module)
+    return (d / MANIFEST).exists() or (d.parent / (d.name + "." + FAILED)).exists()
 
 
 def _ext_name(module: str) -> str:

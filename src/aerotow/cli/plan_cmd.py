@@ -50,12 +50,11 @@ def plan(
     from aerotow.report import plan_figures
 
     # helper processes that import while this one plans and finish its files beside it, at a
-    # lower priority (aerotow._children.HELPER_NICE: they take what this one's steps leave): the
-    # figure's (matplotlib) is forked first, to import while this process imports the planner;
-    # the uniqueness check's (the direct problem) once the path is found, so it starts with the
-    # timing's scipy (imported here while OMPL searches) and imports while this one times. The
-    # checks begin when the plan is timed, the figure when the files may be written; the
-    # flight's length (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
+    # lower priority (aerotow._children.HELPER_NICE): the figure's (matplotlib) is forked first,
+    # to import while this process imports the planner; the uniqueness check's (the direct
+    # problem) once the path is found, to import while this one times. The checks begin when
+    # the plan is timed, the figure when the files may be written; the flight's length
+    # (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
     helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
     try:
         _plan(mission, out, seed, planner, time_limit, export, as_json, helpers)
@@ -125,6 +124,7 @@ def _plan(
     from aerotow.plan.run import (
         UNIQUE_SAMPLES,
         flight_duration,
+        kernels_built,
         preload_uniqueness,
         unique_samples_of,
         uniqueness_summary,
@@ -134,7 +134,8 @@ def _plan(
 
     cols = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
     with Progress(*cols, console=console, transient=True, disable=not console.is_terminal) as prog:
-        task = prog.add_task(f"planning {ms.name} ({ms.planner.name})")
+        desc = f"planning {ms.name} ({ms.planner.name})"
+        task = prog.add_task(desc if kernels_built() else "compiling the planner's kernels (once)")
         team = []
 
         def on_stage(name: str, value: object) -> None:

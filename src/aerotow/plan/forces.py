@@ -237,8 +237,23 @@ def reason(code: int) -> str:
     return REASONS.get(int(code), "valid")
 
 
+# the compiled kernels a plan uses (the last: its uniqueness check's direct problem)
+KERNEL_MODULES = (
+    "aerotow.plan._forces_kernel",
+    "aerotow.plan._clearance_kernel",
+    "aerotow.plan._topp_kernel",
+    "aerotow.plan._evaluate_kernel",
+    "aerotow.statics._direct_kernel",
+)
+
+
 def load_kernels(checker: ForceChecker) -> None:
-    """Compile or load the kernels (numba cache) before anything is timed."""
+    """Build (the first time: ahead of time, ``aerotow._aot``) or load every kernel a plan uses
+    before anything is timed, then run the validity kernels once."""
+    from aerotow._aot import load
+
+    for module in KERNEL_MODULES:
+        load(module)
     s = np.zeros((1, checker.dim))
     s[0, 2] = 1.5
     checker.codes(s)

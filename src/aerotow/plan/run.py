@@ -338,6 +338,15 @@ def flight_end(plan: Plan) -> float:
     )
 
 
+def kernels_built() -> bool:
+    """Whether every kernel a plan uses is built (``aerotow._aot``); False: the first plan
+    builds them (about a minute)."""
+    from aerotow._aot import built
+    from aerotow.plan.forces import KERNEL_MODULES
+
+    return all(built(m) for m in KERNEL_MODULES)
+
+
 def preload_uniqueness() -> None:
     """Import the direct problem and load its compiled kernels (``warm_uniqueness``), for a
     helper process that runs ``uniqueness_summary`` once the plan is timed."""
