@@ -57,9 +57,11 @@ def test_module_is_built_and_exports_every_signature(module):
 
 @pytest.mark.parametrize("mission", ["transport-arena", "square-plate"])
 def test_a_plan_gives_the_jitted_kernels_bits(monkeypatch, mission):
-    """Every call a plan (search, smoothing, timing, clearance, and the uniqueness of its rest)
-    makes to a kernel compiled ahead of time, repeated on the jitted kernel: the same outputs,
-    bit for bit (a rounding difference would move the timing's repair, and the plan)."""
+    """Every call a plan makes in its process (the validity checks of the smoothing and the
+    timing, the time-optimal passes, the evaluation, the clearance, the uniqueness of its rest;
+    the search's are in OMPL's child) to a kernel compiled ahead of time, repeated on the jitted
+    kernel: the same outputs, bit for bit (a rounding difference would move the timing's
+    repair, and the plan)."""
     from aerotow.plan.mission import load_mission
     from aerotow.plan.run import plan_mission
 
@@ -79,7 +81,7 @@ def test_a_plan_gives_the_jitted_kernels_bits(monkeypatch, mission):
 
             monkeypatch.setattr(k, name, record)
     plan_mission(load_mission(mission), unique_samples=2)
-    assert {"states_codes", "edge_code", "clearances", "passes", "robots_and_rates",
+    assert {"states_codes", "edge_code", "smallest", "passes", "robots_and_rates",
             "newton_batch_serial"} <= {key.rsplit(".", 1)[1] for key in calls}  # fmt: skip
     for key, rows in calls.items():
         module, name = key.rsplit(".", 1)
