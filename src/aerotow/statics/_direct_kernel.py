@@ -391,6 +391,19 @@ def _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, know
     ok[s] = c
 
 
+@njit(cache=True)
+def _outputs(r0, R0, lam0):
+    """The outputs of a Newton batch from the starts: r, R, lam, residual norms, converged."""
+    n = r0.shape[0]
+    return (
+        np.empty_like(r0),
+        np.empty_like(R0),
+        np.empty_like(lam0),
+        np.empty(n),
+        np.zeros(n, np.bool_),
+    )
+
+
 @njit(cache=True, parallel=True)
 def newton_batch(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
     """Damped (and, with ``known`` solutions, deflated) Newton from every start, over numba's
@@ -399,10 +412,8 @@ def newton_batch(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
     known: (K, 12) poses (r, R.ravel()) to steer away from; K may be 0.
     Returns (r, R, lam, residual norm, converged to a new point).
     """
-    n = r0.shape[0]
-    r_out, R_out, lam_out = np.empty_like(r0), np.empty_like(R0), np.empty_like(lam0)
-    res, ok = np.empty(n), np.zeros(n, dtype=np.bool_)
-    for s in prange(n):
+    r_out, R_out, lam_out, res, ok = _outputs(r0, R0, lam0)
+    for s in prange(r0.shape[0]):
         _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known, r_out,
                       R_out, lam_out, res, ok)  # fmt: skip
     return r_out, R_out, lam_out, res, ok
@@ -412,10 +423,8 @@ def newton_batch(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
 def newton_batch_serial(r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known):
     """``newton_batch`` on one thread (the same starts and the same steps, compiled ahead of
     time: ``aerotow._aot`` compiles no parallel kernel)."""
-    n = r0.shape[0]
-    r_out, R_out, lam_out = np.empty_like(r0), np.empty_like(R0), np.empty_like(lam0)
-    res, ok = np.empty(n), np.zeros(n, dtype=np.bool_)
-    for s in range(n):
+    r_out, R_out, lam_out, res, ok = _outputs(r0, R0, lam0)
+    for s in range(r0.shape[0]):
         _newton_start(s, r0, R0, lam0, a, q, lengths, taut, mg, Ls, tol, maxit, known, r_out,
                       R_out, lam_out, res, ok)  # fmt: skip
     return r_out, R_out, lam_out, res, ok
