@@ -130,8 +130,36 @@ def test_arguments_are_checked_before_the_extension():
     assert _same(got, want)
     with pytest.raises(TypeError, match="argument 0 has 2 dimensions, not 3"):
         k.clearances(robots[0], att, tri, lo, hi)
-    with pytest.raises(TypeError, match="takes 5 arguments, got 4"):
+    with pytest.raises(TypeError, match="missing 1 required positional argument"):
         k.clearances(robots, att, tri, lo)
+
+
+def test_bound_constants_are_checked_once_and_the_call_is_the_kernels():
+    """``Bound``: the checker's constants bound (checked and converted once), the leading
+    arguments checked per call; the same codes as the unbound kernel, a bound constant of the
+    wrong shape refused at binding, and it pickles (a helper process gets the plan's checker)."""
+    import pickle
+
+    from aerotow.plan.forces import ForceChecker
+    from aerotow.plan.mission import load_mission
+    from aerotow.plan.run import mission_team
+
+    m = load_mission("square-plate")
+    chk = ForceChecker.of(mission_team(m), m)
+    rng = np.random.default_rng(1)
+    S = np.zeros((50, chk.dim))
+    S[:, 2] = 1.5
+    S[:, :6] += 0.1 * rng.standard_normal((50, 6))
+    module = "aerotow.plan._forces_kernel"
+    codes = _aot.Bound(module, "states_codes", *chk.consts)
+    want = _aot.load(module).states_codes(S, np.zeros((0, 6)), *chk.consts)
+    assert _same(codes(S, np.zeros((0, 6))), want)
+    assert _same(codes(np.asfortranarray(S), np.zeros((0, 6), np.float32)), want)  # converted
+    assert _same(pickle.loads(pickle.dumps(codes))(S, np.zeros((0, 6))), want)
+    with pytest.raises(TypeError, match="argument 0 has 1 dimensions, not 2"):
+        codes(S[0], np.zeros((0, 6)))
+    with pytest.raises(TypeError, match="argument 2 has 3 dimensions, not 2"):
+        _aot.Bound(module, "states_codes", chk.consts[0][None], *chk.consts[1:])
 
 
 PROBE = """

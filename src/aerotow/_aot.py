@@ -225,39 +225,87 @@ def _trampoline(kernel: Any, nargs: int) -> Any:
     return ns["trampoline"]
 
 
-def _guard(fn: Any, name: str, spec: list[list]) -> Any:
-    """fn behind a check of its arguments against the signature: arrays converted to the
-    C-contiguous dtype (no copy when they are already), the number of dimensions checked,
-    scalars converted; a mismatch raises TypeError instead of reaching the extension."""
-    n = len(spec)
+def _convert(name: str, i: int, s: list, a: Any) -> Any:
+    """Argument i of ``name`` as its signature's spec s wants it: an array converted to the
+    C-contiguous dtype (no copy when it is already) with its number of dimensions checked, a
+    scalar converted; a mismatch raises TypeError instead of reaching the extension."""
+    if s[0] == "array":
+        if not (
+            type(a) is np.ndarray and a.dtype == s[1] and a.flags.c_contiguous and a.flags.aligned
+        ):
+            a = np.ascontiguousarray(a, dtype=s[1])
+        if a.ndim != s[2]:
+            raise TypeError(f"{name}: argument {i} has {a.ndim} dimensions, not {s[2]}")
+        return a
+    if s[0] == "float":
+        return float(a)
+    if s[0] == "int":
+        return int(a)
+    return bool(a)
 
-    def convert(i: int, a: Any) -> Any:
-        s = spec[i]
+
+def _checked(raw: Any, name: str, spec: list[list], trailing: tuple = ()) -> Any:
+    """raw(*args, *trailing) behind a check of args against spec (``_convert``), generated for
+    the exact arity: an array that is already right costs a few attribute tests (a kernel called
+    per state from Python pays about what numba's own dispatch costs), anything else goes
+    through ``_convert``."""
+    args = [f"a{i}" for i in range(len(spec))]
+    body = []
+    for i, s in enumerate(spec):
+        a = args[i]
         if s[0] == "array":
-            if not (
-                type(a) is np.ndarray
-                and a.dtype == s[1]
-                and a.flags.c_contiguous
-                and a.flags.aligned
-            ):
-                a = np.ascontiguousarray(a, dtype=s[1])
-            if a.ndim != s[2]:
-                raise TypeError(f"{name}: argument {i} has {a.ndim} dimensions, not {s[2]}")
-            return a
-        if s[0] == "float":
-            return float(a)
-        if s[0] == "int":
-            return int(a)
-        return bool(a)
+            body += [
+                f"    f = {a}.flags if {a}.__class__ is _nd else None",
+                f"    if f is None or {a}.dtype is not _dt{i} or {a}.ndim != {s[2]} "
+                f"or not (f.c_contiguous and f.aligned):",
+                f"        {a} = _convert(_name, {i}, _spec[{i}], {a})",
+            ]
+        else:
+            body.append(f"    {a} = {s[0]}({a})")
+    call = ", ".join([*args, "*_trailing"]) if trailing else ", ".join(args)
+    src = f"def {name}({', '.join(args)}):\n" + "\n".join(body) + f"\n    return _raw({call})\n"
+    ns: dict[str, Any] = {"_nd": np.ndarray, "_convert": _convert, "_name": name, "_spec": spec,
+                          "_raw": raw, "_trailing": trailing}  # fmt: skip
+    for i, s in enumerate(spec):
+        if s[0] == "array":
+            ns[f"_dt{i}"] = np.dtype(s[1])
+    exec(src, ns)
+    fn = ns[name]
+    fn.__doc__ = f"{name} compiled ahead of time (aerotow._aot)."
+    fn.aot_raw, fn.aot_spec = raw, spec
+    return fn
 
-    def guarded(*args: Any) -> Any:
-        if len(args) != n:
-            raise TypeError(f"{name}: takes {n} arguments, got {len(args)}")
-        return fn(*[convert(i, a) for i, a in enumerate(args)])
 
-    guarded.__name__ = name
-    guarded.__doc__ = f"{name} compiled ahead of time (aerotow._aot)."
-    return guarded
+class Bound:
+    """``module.name(*lead, *trailing)``: the trailing arguments (a checker's constants) checked
+    and converted once, here; a call checks only its leading ones. For a kernel that Python calls
+    once per state or edge (OMPL's callbacks), where checking a dozen constant arrays each time
+    cost 5 microseconds against the kernel's one. With the jitted kernel (not compiled ahead of
+    time) it is the plain call. Pickles as its module, name and trailing arguments, and is bound
+    again where it is loaded."""
+
+    def __init__(self, module: str, name: str, *trailing: Any) -> None:
+        self._args = (module, name, *trailing)
+        fn = getattr(load(module), name)
+        spec = getattr(fn, "aot_spec", None)
+        if spec is None:
+            self._call = functools.partial(_call_with, fn, trailing)
+            return
+        k = len(spec) - len(trailing)
+        if k < 0:
+            raise TypeError(f"{name}: takes {len(spec)} arguments, got {len(trailing)} to bind")
+        fixed = tuple(_convert(name, k + i, spec[k + i], a) for i, a in enumerate(trailing))
+        self._call = _checked(fn.aot_raw, name, spec[:k], fixed)
+
+    def __call__(self, *lead: Any) -> Any:
+        return self._call(*lead)
+
+    def __reduce__(self) -> tuple:
+        return (Bound, self._args)
+
+
+def _call_with(fn: Any, trailing: tuple, *lead: Any) -> Any:
+    return fn(*lead, *trailing)
 
 
 class Kernels:
@@ -270,7 +318,7 @@ class Kernels:
         self.compiled_ahead = ext is not None
         if ext is not None and manifest is not None:
             for name, spec in manifest["exports"].items():
-                setattr(self, name, _guard(getattr(ext, name), name, spec))
+                setattr(self, name, _checked(getattr(ext, name), name, spec))
             for name, value in manifest["constants"].items():
                 setattr(self, name, value)
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerotow._aot import Lazy
+from aerotow._aot import Bound, Lazy
 from aerotow.model.pose import rotation_from_euler
 from aerotow.model.team import Team
 from aerotow.plan import codes as vc
@@ -186,7 +186,7 @@ class ForceChecker:
         W = EMPTY_WRENCH if wrenches is None else np.ascontiguousarray(wrenches, dtype=float)
         if len(S) > 1 << 18:
             return fk.states_codes_parallel(S, W, *self.consts)
-        return fk.states_codes(S, W, *self.consts)
+        return self._bound("states_codes")(S, W)
 
     def valid(self, states: np.ndarray) -> np.ndarray:
         return self.codes(states) == vc.OK
@@ -200,7 +200,16 @@ class ForceChecker:
         checked at the resolution divided by ``refine``."""
         a = np.ascontiguousarray(s1, dtype=float)
         b = np.ascontiguousarray(s2, dtype=float)
-        return fk.edge_code(a, b, self.steps(a, b) * int(refine), *self.consts)
+        return self._bound("edge_code")(a, b, self.steps(a, b) * int(refine))
+
+    def _bound(self, name: str) -> Bound:
+        """The kernel ``name`` with this checker's constants bound (``aerotow._aot.Bound``:
+        checked once), kept on the checker: OMPL calls it once per state and edge."""
+        got = self.__dict__.get("_bound_" + name)
+        if got is None:
+            got = Bound("aerotow.plan._forces_kernel", name, *self.consts)
+            object.__setattr__(self, "_bound_" + name, got)  # a cache, not a field
+        return got
 
     def with_clearance(self, clearance: float) -> ForceChecker:
         """The same checker with another clearance, m."""
