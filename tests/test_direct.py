@@ -368,3 +368,20 @@ def test_single_cable_families_are_typed_and_the_json_is_their_to_dict(team, cap
         if f.valid_yaw_intervals_rad:  # the member shown lies in its first valid interval
             lo, hi = f.valid_yaw_intervals_rad[0]
             assert lo <= f.yaw_rad <= hi
+
+
+def test_start_rotations_are_scipys_without_scipy_spatial():
+    """The direct problem's random start orientations and its twin steps' rotations
+    (``aerotow.statics.rotations``: scipy.spatial.transform's compiled backend, loaded without
+    the package) are ``Rotation.random`` and ``Rotation.from_rotvec``, bit for bit."""
+    from scipy.spatial.transform import Rotation
+
+    from aerotow.statics import rotations
+
+    assert rotations._backend() is not None
+    for seed in range(4):
+        got = rotations.random_matrices(128, np.random.default_rng(seed))
+        want = Rotation.random(128, random_state=np.random.default_rng(seed)).as_matrix()
+        assert np.array_equal(got, want)
+        v = 0.4 * np.random.default_rng(seed).standard_normal((64, 3))
+        assert np.array_equal(rotations.rotvec_matrices(v), Rotation.from_rotvec(v).as_matrix())

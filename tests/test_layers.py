@@ -27,8 +27,9 @@ RANKS: dict[str, int] = {
     "_lazy": 0,
     # argument checks at a package's boundary, child processes that end with their parent, a
     # campaign worker's first module, kernels compiled ahead of time: helpers of the bottom rank
-    # (numpy, signals, numba, errors only)
+    # (numpy, signals, numba, scipy's compiled routines, errors only)
     "_aot": 0,
+    "_scipy": 0,
     "_boundary": 0,
     "_children": 0,
     "_quiet_child": 0,

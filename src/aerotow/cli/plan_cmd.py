@@ -47,15 +47,18 @@ def plan(
     plan.json, plan.png and scenario.yaml (fly it: aerotow simulate DIR/scenario.yaml --out
     DIR/flight). Exit 1 when no plan is found in the time limit, 2 on bad input."""
     from aerotow._children import Helper
+    from aerotow.plan import uniqueness
     from aerotow.report import plan_figures
 
-    # helper processes that import while this one plans and finish its files beside it, at a
-    # lower priority (aerotow._children.HELPER_NICE): the figure's (matplotlib) is forked first,
-    # to import while this process imports the planner; the uniqueness check's (the direct
-    # problem) once the path is found, to import while this one times. The checks begin when
-    # the plan is timed, the figure when the files may be written; the flight's length
-    # (scenario.yaml) is the simulator's schedule without MuJoCo: computed here
-    helpers: dict[str, Helper] = {"figure": Helper(plan_figures.plan_figure, plan_figures.preload)}
+    # helper processes forked first, so they import (matplotlib; the direct problem) on the other
+    # core while this one imports, searches and times, at a lower priority
+    # (aerotow._children.HELPER_NICE); the checks begin when the plan is timed, the figure when
+    # the files may be written. The flight's length (scenario.yaml) is the simulator's schedule
+    # without MuJoCo: computed here
+    helpers = {
+        "figure": Helper(plan_figures.plan_figure, plan_figures.preload),
+        "unique": Helper(uniqueness.uniqueness_summary, uniqueness.preload_uniqueness),
+    }
     try:
         _plan(mission, out, seed, planner, time_limit, export, as_json, helpers)
     finally:
@@ -73,8 +76,8 @@ def _plan(
     as_json: bool,
     helpers: dict,
 ) -> None:
-    """``aerotow plan``'s steps, with its helper processes (``helpers``: the figure's, then the
-    uniqueness check's, added once the path is found; the caller closes them)."""
+    """``aerotow plan``'s steps, with its helper processes (``helpers``: the figure's and the
+    uniqueness check's; the caller closes them)."""
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
     from aerotow.errors import AerotowError, check_int, check_number
@@ -120,14 +123,11 @@ def _plan(
         ms = ms.model_copy(update={"planner": PlannerSpec.model_validate(spec)})
     if export is not None and export[0] != "crazyswarm":
         raise AerotowError(f"--export = {export[0]!r}: unknown format (have: crazyswarm)")
-    from aerotow._children import Helper
     from aerotow.plan.run import (
         UNIQUE_SAMPLES,
         flight_duration,
         kernels_built,
-        preload_uniqueness,
         unique_samples_of,
-        uniqueness_summary,
         write_documents,
         write_table,
     )
@@ -143,7 +143,6 @@ def _plan(
                 team.append(value.team)
                 prog.update(task, description=f"searching ({ms.planner.name})")
             elif name == "path":
-                helpers["unique"] = Helper(uniqueness_summary, preload_uniqueness)
                 prog.update(task, description="timing the path")
             elif name == "timed":
                 helpers["unique"].submit(team[0], *unique_samples_of(value, UNIQUE_SAMPLES))

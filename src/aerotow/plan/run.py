@@ -33,9 +33,8 @@ from aerotow.plan.planner import GeometricPath, plan_path
 from aerotow.plan.space import check_tilt, initial_states, space_bounds
 from aerotow.plan.summary import PlanSummary
 from aerotow.plan.timing import TimedPlan, duration_lower_bound, time_path
+from aerotow.plan.uniqueness import UNIQUE_SAMPLES, unique_samples_of, uniqueness_summary
 from aerotow.statics.validity import min_separation
-
-UNIQUE_SAMPLES = 5
 
 
 @dataclass(frozen=True)
@@ -188,35 +187,6 @@ def plan_mission(
     return Plan(mission, team, checker, path, timed, summary, clear)
 
 
-def unique_samples_of(
-    timed: TimedPlan, k: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The k evenly spaced samples (fewer for a short plan) whose rest ``uniqueness_summary``
-    checks: times (m,) s, payload positions (m, 3) m, rotations (m, 3, 3), robots (m, n, 3) m."""
-    idx = np.unique(np.linspace(0, len(timed.t) - 1, k).round().astype(int))
-    return timed.t[idx], timed.states[idx, :3], timed.rotation[idx], timed.robots[idx]
-
-
-def uniqueness_summary(
-    team: Team, t: np.ndarray, positions: np.ndarray, rotations: np.ndarray, robots: np.ndarray
-) -> dict:
-    """Share of the samples (``unique_samples_of``) where the planned rest is the only stable
-    rest (the direct problem, ``aerotow.statics.stability.uniqueness``): plan.json's
-    ``unique_stable_fraction``, ``unique_checked_samples``, ``unique_checked_times_s``."""
-    from aerotow.model.pose import Pose
-    from aerotow.statics.stability import uniqueness
-
-    flags = [
-        uniqueness(team, q, Pose(x, R), include_slack=False).unique
-        for x, R, q in zip(positions, rotations, robots, strict=True)
-    ]
-    return {
-        "unique_stable_fraction": float(np.mean(flags)),
-        "unique_checked_samples": len(t),
-        "unique_checked_times_s": np.asarray(t).tolist(),
-    }
-
-
 def plan_table(plan: Plan) -> dict[str, np.ndarray]:
     """The columns of ``plan.parquet``."""
     tp = plan.timed
@@ -345,29 +315,6 @@ def kernels_built() -> bool:
     from aerotow.plan.forces import KERNEL_MODULES
 
     return all(built(m) for m in KERNEL_MODULES)
-
-
-def preload_uniqueness() -> None:
-    """Import the direct problem and load its compiled kernels (``warm_uniqueness``), for a
-    helper process that runs ``uniqueness_summary`` once the plan is timed."""
-    import aerotow.statics.direct
-    import aerotow.statics.stability  # noqa: F401
-
-    warm_uniqueness()
-
-
-def warm_uniqueness() -> None:
-    """Load the direct problem's compiled kernels (numba's start-up and its cache: about 1 CPU-s
-    in a fresh process, more than the five checks themselves) by one check of the paper's team
-    hanging on vertical cables, so a helper that runs it while the caller plans starts
-    ``uniqueness_summary`` with only the checks left to do. The kernels take arrays, so the
-    ones loaded serve every team."""
-    team = paper_team()
-    att = team.payload.attachments - team.payload.com + np.array([0.0, 0.0, 1.0])
-    robots = att + team.cable_lengths[:, None] * np.array([0.0, 0.0, 1.0])
-    uniqueness_summary(
-        team, np.zeros(1), np.array([[0.0, 0.0, 1.0]]), np.eye(3)[None], robots[None]
-    )
 
 
 def write_documents(

@@ -19,13 +19,11 @@ serve.
 
 from __future__ import annotations
 
-import importlib.machinery
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+
+from aerotow._scipy import compiled_module
 
 _EXTENSIONS = {
     "dierckx": "scipy.interpolate._dierckx",
@@ -36,35 +34,12 @@ _cache: dict[str, ModuleType | None] = {}
 
 
 def _extension(key: str) -> ModuleType | None:
-    """scipy's compiled module (``_EXTENSIONS``), loaded without its package; None where it
-    cannot be (the callers then use scipy's public functions)."""
-    if key in _cache:
-        return _cache[key]
-    name = _EXTENSIONS[key]
-    mod = sys.modules.get(name)
-    if mod is None:
-        try:
-            spec = importlib.util.find_spec("scipy")
-            assert spec is not None and spec.origin is not None
-            rel = name.split(".")[1:]
-            folder = Path(spec.origin).parent.joinpath(*rel[:-1])
-            (path,) = [p for p in folder.glob(rel[-1] + ".*") if p.suffix in (".so", ".pyd")]
-            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
-            mspec = importlib.util.spec_from_file_location(name, path, loader=loader)
-            assert mspec is not None
-            mod = importlib.util.module_from_spec(mspec)
-            loader.exec_module(mod)
-            _CHECKS[key](mod)
-            sys.modules[name] = mod
-        except Exception:  # another layout of scipy: the public functions
-            mod = None
-    elif key not in _cache:
-        try:
-            _CHECKS[key](mod)
-        except Exception:
-            mod = None
-    _cache[key] = mod
-    return mod
+    """scipy's compiled module (``_EXTENSIONS``), loaded without its package and checked
+    (``aerotow._scipy``); None where it cannot be (the callers then use scipy's public
+    functions)."""
+    if key not in _cache:
+        _cache[key] = compiled_module(_EXTENSIONS[key], _CHECKS[key])
+    return _cache[key]
 
 
 def _check_dierckx(m: ModuleType) -> None:

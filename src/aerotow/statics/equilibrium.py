@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import nnls
 
 from aerotow.errors import fail, require_finite
 from aerotow.model.pose import Pose
@@ -133,6 +132,8 @@ def make_equilibrium(
             if np.all(lam_ls >= -1e-12 * team.weight):
                 tens[taut_idx] = lam_ls  # the least-squares (most even) distribution is admissible
             else:
+                from scipy.optimize import nnls  # only here: its import is 0.4 CPU-s
+
                 lam_nn, res_nn = nnls(Wt, w)
                 tens[taut_idx] = lam_nn if res_nn < 1e-10 * team.weight else lam_ls
     net_f = (tens[:, None] * u).sum(axis=0) - [0.0, 0.0, team.weight]

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow.model.team import Team
 from aerotow.statics.equilibrium import Equilibrium, make_equilibrium
@@ -53,6 +52,10 @@ class HangingFamily:
 
 def single_cable_families(team: Team, q: np.ndarray) -> list[Equilibrium]:
     """Payload hanging from one cable: CoM directly below (or above) the attachment, free yaw."""
+    # imported here: scipy.spatial costs 0.3 CPU-s, which the checks that want no slack
+    # cables (a plan's uniqueness) need not pay
+    from scipy.spatial.transform import Rotation
+
     out = []
     a = team.payload.attachments - team.payload.com
     e3 = np.array([0.0, 0.0, 1.0])

@@ -13,12 +13,12 @@ three rods the Morse count says when a rest is missing.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from aerotow._aot import Lazy
 from aerotow.errors import fail
 from aerotow.model.team import Team
 from aerotow.statics.equilibrium import Equilibrium, check_robots, length_scale, make_equilibrium
+from aerotow.statics.rotations import random_matrices, rotvec_matrices
 
 # the kernels, compiled ahead of time where built (aerotow._aot: no numba in the process)
 kernel = Lazy("aerotow.statics._direct_kernel")
@@ -51,7 +51,7 @@ DEFAULT_SAMPLES = 128
 
 
 def _rotations(samples: int, seed: int) -> np.ndarray:
-    return Rotation.random(samples, random_state=np.random.default_rng(seed)).as_matrix()
+    return random_matrices(samples, np.random.default_rng(seed))
 
 
 def _seed_three(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -159,7 +159,7 @@ def _twin_starts(team, q, idx, r, R, lam, Ls):
     step = step.reshape(-1, v.shape[-1])
     rep = np.repeat(np.arange(nk), TWIN_DIRECTIONS * alpha.size)
     rs = r[rep] + Ls * step[:, :3]
-    Rs = Rotation.from_rotvec(step[:, 3:6]).as_matrix() @ R[rep]
+    Rs = rotvec_matrices(step[:, 3:6]) @ R[rep]
     ls = lam[rep] + team.weight * step[:, 6:]
     return rs, Rs, ls
 
