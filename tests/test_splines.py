@@ -91,7 +91,9 @@ def test_plan_command_imports_no_scipy_package(tmp_path):
 def test_a_scipy_whose_routines_differ_gets_the_public_functions(monkeypatch):
     """Where a routine fails its known-answer check at load (another scipy's arguments), the
     public functions serve: the same splines, values and minima."""
-    monkeypatch.setattr(splines, "_cache", {})
+    from aerotow import _scipy
+
+    monkeypatch.setattr(_scipy, "_cache", {})
     monkeypatch.setitem(splines._CHECKS, "dierckx", lambda m: m.no_such_routine)
     monkeypatch.setitem(splines._CHECKS, "nd_image", lambda m: m.no_such_routine)
     assert splines._extension("dierckx") is None and splines._extension("nd_image") is None

@@ -30,16 +30,13 @@ _EXTENSIONS = {
     "flapack": "scipy.linalg._flapack",
     "nd_image": "scipy.ndimage._nd_image",
 }
-_cache: dict[str, ModuleType | None] = {}
 
 
 def _extension(key: str) -> ModuleType | None:
     """scipy's compiled module (``_EXTENSIONS``), loaded without its package and checked
     (``aerotow._scipy``); None where it cannot be (the callers then use scipy's public
     functions)."""
-    if key not in _cache:
-        _cache[key] = compiled_module(_EXTENSIONS[key], _CHECKS[key])
-    return _cache[key]
+    return compiled_module(_EXTENSIONS[key], _CHECKS[key])
 
 
 def _check_dierckx(m: ModuleType) -> None:

@@ -18,7 +18,6 @@ import numpy as np
 from aerotow._scipy import compiled_module
 
 _BACKEND = "scipy.spatial.transform._rotation_cy"
-_cache: dict[str, ModuleType | None] = {}
 
 
 def _check(m: ModuleType) -> None:
@@ -31,9 +30,7 @@ def _check(m: ModuleType) -> None:
 
 
 def _backend() -> ModuleType | None:
-    if "cy" not in _cache:
-        _cache["cy"] = compiled_module(_BACKEND, _check)
-    return _cache["cy"]
+    return compiled_module(_BACKEND, _check)
 
 
 def random_matrices(num: int, rng: np.random.Generator) -> np.ndarray:
