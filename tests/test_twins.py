@@ -54,6 +54,17 @@ def test_pid_twin_matches_the_kernel():
     assert saturated > 50  # the saturated branches were taken
 
 
+def _robots(rng, trial: int, half_width: float, coincident_every: int, v_scale: float):
+    """(q (n, 3), radii (n,), v (n, 3)) of 2-6 random robots, robots 0 and 1 coincident
+    every ``coincident_every`` trials (no direction to push along)."""
+    n = int(rng.integers(2, 7))
+    q = rng.uniform(-half_width, half_width, (n, 3))
+    if trial % coincident_every == 0:
+        q[1] = q[0]
+    radii = rng.uniform(0.1, 0.3, n)
+    return q, radii, rng.normal(scale=v_scale, size=(n, 3))
+
+
 @pytest.mark.parametrize("use_v", [False, True])
 def test_repulsion_twin_matches_the_kernel(use_v):
     """The avoidance field: robots inside the influence, coincident ones, the bound on the total."""
@@ -62,12 +73,7 @@ def test_repulsion_twin_matches_the_kernel(use_v):
     rng = np.random.default_rng(4)
     pushed = 0
     for trial in range(300):
-        n = int(rng.integers(2, 7))
-        q = rng.uniform(-0.8, 0.8, (n, 3))
-        if trial % 7 == 0:
-            q[1] = q[0]  # coincident: no direction, no push
-        radii = rng.uniform(0.1, 0.3, n)
-        v = rng.normal(size=(n, 3))
+        q, radii, v = _robots(rng, trial, 0.8, 7, 1.0)
         args = (q, radii, 0.4, 0.3, v, use_v, 3.0, [30.0, np.inf, 2.0][trial % 3])
         want = _kernels.repulsion_field(*args)
         assert same_bits(want, _twins.repulsion_field(*args)), trial
@@ -83,12 +89,7 @@ def test_braked_repulsion_kernel_matches_the_numpy_combination():
     rng = np.random.default_rng(9)
     bounded = 0
     for trial in range(300):
-        n = int(rng.integers(2, 7))
-        q = rng.uniform(-1.0, 1.0, (n, 3))
-        if trial % 9 == 0:
-            q[1] = q[0]
-        radii = rng.uniform(0.1, 0.3, n)
-        v = rng.normal(scale=[0.3, 3.0][trial % 2], size=(n, 3))
+        q, radii, v = _robots(rng, trial, 1.0, 9, [0.3, 3.0][trial % 2])
         max_accel = [30.0, 0.5][trial % 2]
         want = repulsion(q, radii, 0.4, 0.3, v, 3.0, max_accel, 1.2, compiled=False)
         got = repulsion(q, radii, 0.4, 0.3, v, 3.0, max_accel, 1.2, compiled=True)
