@@ -42,7 +42,8 @@ from aerotow.plan.validator import edge_steps
 from aerotow.statics.nullspace import ForceMap, configuration, force_map
 
 # the kernels, compiled ahead of time where built (aerotow._aot: no numba in the process)
-fk = Lazy("aerotow.plan._forces_kernel")
+FORCES_KERNEL = "aerotow.plan._forces_kernel"
+fk = Lazy(FORCES_KERNEL)
 
 REASONS = {
     vc.BELOW: "a cable leaves below the attachment plane (a robot under the payload's plane)",
@@ -207,7 +208,7 @@ class ForceChecker:
         checked once), kept on the checker: OMPL calls it once per state and edge."""
         got = self.__dict__.get("_bound_" + name)
         if got is None:
-            got = Bound("aerotow.plan._forces_kernel", name, *self.consts)
+            got = Bound(FORCES_KERNEL, name, *self.consts)
             object.__setattr__(self, "_bound_" + name, got)  # a cache, not a field
         return got
 
@@ -248,7 +249,7 @@ def reason(code: int) -> str:
 
 # the compiled kernels a plan uses (the last: its uniqueness check's direct problem)
 KERNEL_MODULES = (
-    "aerotow.plan._forces_kernel",
+    FORCES_KERNEL,
     "aerotow.plan._clearance_kernel",
     "aerotow.plan._topp_kernel",
     "aerotow.plan._evaluate_kernel",

@@ -67,10 +67,9 @@ def mission_team(mission: Mission) -> Team:
 def _import_timing() -> None:
     """Load what the smoothing and the timing need (scipy's spline and filter routines,
     ``aerotow.plan.splines``), while the planner's child searches."""
-    from aerotow.plan import splines
+    from aerotow.plan.splines import load_routines
 
-    for key in ("dierckx", "flapack", "nd_image"):
-        splines._extension(key)
+    load_routines()
 
 
 def plan_mission(

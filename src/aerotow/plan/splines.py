@@ -39,6 +39,12 @@ def _extension(key: str) -> ModuleType | None:
     return compiled_module(_EXTENSIONS[key], _CHECKS[key])
 
 
+def load_routines() -> None:
+    """Load (and check) every routine here now, e.g. while another process works."""
+    for key in _EXTENSIONS:
+        _extension(key)
+
+
 def _check_dierckx(m: ModuleType) -> None:
     # the linear spline through (0, 0) and (1, 2) at 0.25; the collocation of its two points
     out = m.evaluate_spline(np.array([0.0, 0.0, 1.0, 1.0]), np.array([[0.0], [2.0]]), 1,
